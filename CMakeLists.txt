@@ -1,0 +1,63 @@
+cmake_minimum_required(VERSION 3.20)
+project(shearlab VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SHEARLAB_WERROR "Treat warnings as errors" ON)
+option(SHEARLAB_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SHEARLAB_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(nlohmann_json 3.9 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+
+# Release flags: -O3 without -ffast-math (IEEE semantics keep runs reproducible
+# and let the thread-invariance tests compare bit for bit).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+add_library(shearlab_warnings INTERFACE)
+target_compile_options(shearlab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wconversion -Wno-sign-conversion $<$<BOOL:${SHEARLAB_WERROR}>:-Werror>)
+
+file(GLOB SHEARLAB_LIB_SOURCES CONFIGURE_DEPENDS
+  ${PROJECT_SOURCE_DIR}/core/*.cpp
+  ${PROJECT_SOURCE_DIR}/contact/*.cpp
+  ${PROJECT_SOURCE_DIR}/bond/*.cpp
+  ${PROJECT_SOURCE_DIR}/geometry/*.cpp
+  ${PROJECT_SOURCE_DIR}/study/*.cpp)
+add_library(shearlab_lib STATIC ${SHEARLAB_LIB_SOURCES})
+target_include_directories(shearlab_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(shearlab_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+  nlohmann_json::nlohmann_json PkgConfig::FFTW3 PRIVATE shearlab_warnings)
+target_compile_definitions(shearlab_lib PUBLIC SHEARLAB_VERSION="${PROJECT_VERSION}"
+  SHEARLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+file(GLOB SHEARLAB_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/study/app/*.cpp)
+add_executable(shearlab ${SHEARLAB_APP_SOURCES})
+target_link_libraries(shearlab PRIVATE shearlab_lib shearlab_warnings)
+
+if(SHEARLAB_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(SHEARLAB_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    file(GLOB SHEARLAB_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/bench/*.cpp)
+    if(SHEARLAB_BENCH_SOURCES)
+      add_executable(shearlab_microbench ${SHEARLAB_BENCH_SOURCES})
+      target_link_libraries(shearlab_microbench PRIVATE shearlab_lib benchmark::benchmark shearlab_warnings)
+    endif()
+  endif()
+endif()

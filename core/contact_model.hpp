@@ -1,0 +1,53 @@
+// The type-erased interface between the step loop and a contact law. The
+// concrete class (contact/pair_kernel.hpp) is a template over the law, so the
+// virtual call happens once per step around the whole loop, never per contact.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/domain.hpp"
+#include "core/material.hpp"
+#include "core/neighbor_grid.hpp"
+#include "core/particles.hpp"
+#include "geometry/wall.hpp"
+
+namespace shearlab {
+
+// One active contact, for output and tests.
+struct ContactRecord {
+    int i = -1;
+    int j = -1;  // particle index, or -1 - wall_index for a wall contact
+    Vec3 force_on_i = Vec3::Zero();
+    double fn = 0.0;
+    Vec3 tangential_spring = Vec3::Zero();
+};
+
+class ContactModel {
+public:
+    virtual ~ContactModel() = default;
+    [[nodiscard]] virtual std::string name() const = 0;
+    // Precomputes the material-pair tables; sizes the wall histories.
+    virtual void setup(const MaterialTable& mats, std::size_t n_particles, std::size_t n_walls) = 0;
+    // Carries contact history from the old pair list to the new one.
+    virtual void remap(const PairList& old_list, const PairList& new_list) = 0;
+    // Assigns p.f and p.torque (contacts only) and every wall's reaction.
+    virtual void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
+                         double dt) = 0;
+    [[nodiscard]] virtual std::size_t pair_contacts() const = 0;
+    [[nodiscard]] virtual std::size_t wall_contacts() const = 0;
+    virtual void for_each_contact(const PairList& list, const std::function<void(const ContactRecord&)>& fn) const = 0;
+};
+
+// Extra forces added after the contacts (bonds, body forces, ...).
+class ForceSource {
+public:
+    virtual ~ForceSource() = default;
+    virtual void on_rebuild(const PairList&) {}
+    // Adds into p.f and p.torque; must be deterministic for any thread count.
+    virtual void add_forces(Particles& p, const Domain& d, double dt) = 0;
+};
+
+}  // namespace shearlab

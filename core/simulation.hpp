@@ -1,0 +1,87 @@
+// The step loop (no physics here): velocity Verlet for translation and
+// rotation, wall motion, the Verlet-list rebuild criterion, and the calls to
+// the contact model and the extra force sources.
+//
+// Integration (velocity Verlet, as LAMMPS fix nve/sphere):
+//   v += dt/2 (F/m + g);  w += dt/2 T/I;  x += dt v;  q += dt/2 (0,w) q, normalised
+//   forces at the new positions (with the half-step velocities)
+//   v += dt/2 (F/m + g);  w += dt/2 T/I
+// Particles flagged `fixed` move with their prescribed velocity.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/contact_model.hpp"
+#include "core/domain.hpp"
+#include "core/material.hpp"
+#include "core/neighbor_grid.hpp"
+#include "core/particles.hpp"
+#include "geometry/wall.hpp"
+
+namespace shearlab {
+
+struct TimeStepReport {
+    double rayleigh = 0.0;   // smallest Rayleigh step over the particles, s
+    double dt = 0.0;         // the step used, s
+    double fraction = 0.0;   // dt / rayleigh
+};
+
+class Simulation {
+public:
+    Particles particles;
+    std::vector<Wall> walls;
+    MaterialTable materials;
+    Domain domain;
+    Vec3 gravity = Vec3::Zero();
+    double skin = 0.0;  // m; 0 = half the smallest radius
+
+    void set_contact_model(std::unique_ptr<ContactModel> m) { contact_ = std::move(m); }
+    [[nodiscard]] ContactModel& contact_model() { return *contact_; }
+    [[nodiscard]] const ContactModel& contact_model() const { return *contact_; }
+    void add_force_source(std::shared_ptr<ForceSource> s) { sources_.push_back(std::move(s)); }
+    // Called at the start of every step (prescribed motions, servo controllers).
+    void add_controller(std::function<void(Simulation&)> c) { controllers_.push_back(std::move(c)); }
+
+    // Fixed step in s. With `allow_above_rayleigh` false a step above the
+    // Rayleigh step is refused (std::invalid_argument).
+    void set_time_step(double dt, bool allow_above_rayleigh = false);
+    // A fraction of the Rayleigh step of the particles present.
+    void set_time_step_fraction(double fraction);
+    [[nodiscard]] TimeStepReport time_step_report() const;
+    [[nodiscard]] double dt() const { return dt_; }
+
+    // Validates the set-up, builds tables and the first neighbour list, and
+    // computes the forces at t = 0. Call again after adding particles.
+    void initialize();
+    void step();
+    void run(std::uint64_t n_steps);
+
+    [[nodiscard]] double time() const { return time_; }
+    [[nodiscard]] std::uint64_t steps() const { return steps_; }
+    [[nodiscard]] std::size_t rebuilds() const { return grid_.builds(); }
+    [[nodiscard]] const PairList& pair_list() const { return list_; }
+    [[nodiscard]] std::size_t contacts() const { return contact_->pair_contacts() + contact_->wall_contacts(); }
+    // Rebuild the neighbour list now (e.g. after moving particles by hand).
+    void rebuild();
+
+private:
+    void compute_forces();
+    void half_kick();
+
+    std::unique_ptr<ContactModel> contact_;
+    std::vector<std::shared_ptr<ForceSource>> sources_;
+    std::vector<std::function<void(Simulation&)>> controllers_;
+    NeighborGrid grid_;
+    PairList list_;
+    std::vector<Vec3> x_at_build_;
+    double dt_ = 0.0;
+    double time_ = 0.0;
+    std::uint64_t steps_ = 0;
+    bool initialized_ = false;
+};
+
+}  // namespace shearlab

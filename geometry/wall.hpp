@@ -1,0 +1,54 @@
+// Wall primitives: an infinite plane (a half-space), a finite rectangular
+// plate (two-sided) and a circular cylinder (particles inside or outside,
+// optionally bounded along its axis). Each answers one question, the closest
+// wall point to a sphere centre, from which the pair kernel builds the same
+// ContactGeometry as for two spheres (with j of infinite radius and mass).
+//
+// Every wall may translate with a prescribed velocity (m/s) and reports, each
+// step, the total force (N) the particles exert on it and the torque (N m)
+// about its origin.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/vec.hpp"
+
+namespace shearlab {
+
+enum class WallKind { plane, plate, cylinder };
+
+struct Wall {
+    std::string name;
+    WallKind kind = WallKind::plane;
+    int material = 0;
+    Vec3 origin = Vec3::Zero();  // plane point, plate centre, point on the cylinder axis
+    Vec3 normal = Vec3::UnitZ(); // plane/plate unit normal, cylinder unit axis
+    Vec3 u = Vec3::UnitX();      // plate in-plane axis (unit, normal to `normal`)
+    double half_u = 0.0;         // plate half-lengths along u and along normal x u, m
+    double half_w = 0.0;
+    double radius = 0.0;         // cylinder radius, m
+    bool inside = true;          // cylinder: particles inside
+    double axial_min = -std::numeric_limits<double>::infinity();  // cylinder extent along the axis,
+    double axial_max = std::numeric_limits<double>::infinity();   // measured from origin, m
+    Vec3 velocity = Vec3::Zero();
+
+    // reaction, overwritten every step
+    Vec3 force = Vec3::Zero();
+    Vec3 torque = Vec3::Zero();
+    int contacts = 0;
+
+    // Distance from x to the wall surface and the unit normal pointing from the
+    // wall towards x. Returns false when a sphere of radius r at x cannot touch.
+    [[nodiscard]] bool closest(const Vec3& x, double r, double& dist, Vec3& n) const;
+    void advance(double dt) { origin += velocity * dt; }
+};
+
+[[nodiscard]] Wall make_plane(const std::string& name, int material, const Vec3& point, const Vec3& normal);
+[[nodiscard]] Wall make_plate(const std::string& name, int material, const Vec3& centre, const Vec3& normal,
+                              const Vec3& u_axis, double length_u, double length_w);
+[[nodiscard]] Wall make_cylinder(const std::string& name, int material, const Vec3& axis_point, const Vec3& axis,
+                                 double radius, bool inside, double axial_min, double axial_max);
+
+}  // namespace shearlab

@@ -1,0 +1,15 @@
+// Sub-commands of the `shearlab` executable. Each returns the process exit
+// code: 0 success, 1 run-time failure or bad input, 2 usage error.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace shearlab::app {
+
+int dispatch(const std::vector<std::string>& args);
+int cmd_bench(const std::vector<std::string>& args);   // cmd_bench.cpp
+int cmd_run(const std::vector<std::string>& args);     // cmd_run.cpp: shearlab run SCENE.json --out DIR
+int cmd_verify(const std::vector<std::string>& args);  // cmd_verify.cpp: verification suite
+
+}  // namespace shearlab::app

@@ -1,0 +1,37 @@
+#include <iostream>
+
+#include "study/app/commands.hpp"
+
+namespace shearlab::app {
+
+namespace {
+void usage(std::ostream& os) {
+    os << "usage: shearlab <command> [options]\n"
+          "commands:\n"
+          "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
+          "  verify [--quiet]                                  verification suite: computed vs analytic\n"
+          "  bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--json]\n"
+          "  --version\n";
+}
+}  // namespace
+
+int dispatch(const std::vector<std::string>& args) {
+    if (args.empty() || args[0] == "-h" || args[0] == "--help") {
+        usage(args.empty() ? std::cerr : std::cout);
+        return args.empty() ? 2 : 0;
+    }
+    const std::string cmd = args[0];
+    const std::vector<std::string> rest(args.begin() + 1, args.end());
+    if (cmd == "--version") {
+        std::cout << "shearlab " << SHEARLAB_VERSION << "\n";
+        return 0;
+    }
+    if (cmd == "bench") return cmd_bench(rest);
+    if (cmd == "run") return cmd_run(rest);
+    if (cmd == "verify") return cmd_verify(rest);
+    std::cerr << "shearlab: unknown command '" << cmd << "'\n";
+    usage(std::cerr);
+    return 2;
+}
+
+}  // namespace shearlab::app

@@ -1,0 +1,13 @@
+# One executable per test folder; the folder name is the CTest label
+# (unit, physics, regression, slow). Tests register individually through
+# gtest_discover_tests so that `ctest -L physics` selects them.
+foreach(label unit physics regression slow)
+  file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/*.cpp)
+  if(_srcs)
+    add_executable(test_${label} ${_srcs})
+    target_link_libraries(test_${label} PRIVATE shearlab_lib GTest::gtest_main shearlab_warnings)
+    target_compile_definitions(test_${label} PRIVATE SHEARLAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+      SHEARLAB_BINARY="$<TARGET_FILE:shearlab>")
+    gtest_discover_tests(test_${label} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  endif()
+endforeach()
