@@ -22,6 +22,12 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 # Release flags: -O3 without -ffast-math (IEEE semantics keep runs reproducible
 # and let the thread-invariance tests compare bit for bit).
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# The engine is built for the machine it runs on (the README builds in place).
+# Use -DSHEARLAB_ARCH=x86-64-v3 for a binary valgrind can run, or "" for generic.
+set(SHEARLAB_ARCH "native" CACHE STRING "value of -march (empty: compiler default)")
+if(SHEARLAB_ARCH)
+  add_compile_options(-march=${SHEARLAB_ARCH})
+endif()
 
 add_library(shearlab_warnings INTERFACE)
 target_compile_options(shearlab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow

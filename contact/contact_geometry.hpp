@@ -70,7 +70,7 @@ struct ContactForce {
     g.n = n;
     g.r_eff = r_i;
     g.m_eff = m_i;
-    g.lever_i = dist;  // the contact point lies on the wall surface
+    g.lever_i = r_i - 0.5 * g.delta;  // mid-lens, the r_j -> inf limit of pair_geometry (as LAMMPS)
     g.lever_j = 0.0;
     g.v_rel = (v_i - g.lever_i * w_i.cross(g.n)) - v_wall;
     g.vn = g.v_rel.dot(g.n);

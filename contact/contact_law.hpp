@@ -26,8 +26,8 @@ concept NormalModel = requires(const ContactGeometry& g, const typename N::Param
 
 template <class T>
 concept TangentialModel = requires(const ContactGeometry& g, const typename T::Params& p,
-                                   const RestitutionDamping::Params& d, typename T::History& h) {
-    { T::evaluate(g, p, d, h, 1.0, 1.0) } -> std::same_as<Vec3>;
+                                   const RestitutionDamping::Params& d, const NormalOut& nf, typename T::History& h) {
+    { T::evaluate(g, p, d, nf, h, 1.0, 1.0) } -> std::same_as<Vec3>;
 };
 
 template <class R>
@@ -65,7 +65,7 @@ struct ContactLaw {
         // The Coulomb and rolling limits use the total normal force; a contact
         // that pulls (damping while separating) has no friction capacity.
         const double fn_crit = std::max(out.fn, 0.0);
-        const Vec3 ft = Tangential::evaluate(g, p.tangential, p.damping, h.tangential, fn_crit, dt);
+        const Vec3 ft = Tangential::evaluate(g, p.tangential, p.damping, nf, h.tangential, fn_crit, dt);
         out.f = out.fn * g.n + ft;
         const Vec3 nxft = g.n.cross(ft);
         out.torque_i = -g.lever_i * nxft;

@@ -15,6 +15,7 @@ namespace shearlab {
 struct NormalOut {
     double force = 0.0;      // elastic normal force, N (> 0 repulsive)
     double stiffness = 0.0;  // tangent stiffness Sn, N/m
+    double contact_radius = 0.0;  // a = sqrt(R* delta) for Hertz (shared with Mindlin), 0 otherwise, m
 };
 
 struct HertzNormal {
@@ -26,7 +27,7 @@ struct HertzNormal {
     [[nodiscard]] static Params mix(const PairInput& in) { return {effective_youngs(in.a, in.b)}; }
     [[nodiscard]] static NormalOut evaluate(const ContactGeometry& g, const Params& p) {
         const double a = std::sqrt(g.r_eff * g.delta);  // contact radius
-        return {4.0 / 3.0 * p.e_star * a * g.delta, 2.0 * p.e_star * a};
+        return {4.0 / 3.0 * p.e_star * a * g.delta, 2.0 * p.e_star * a, a};
     }
 };
 
@@ -42,7 +43,7 @@ struct LinearNormal {
     };
     [[nodiscard]] static Params mix(const PairInput& in) { return {in.props.normal_stiffness}; }
     [[nodiscard]] static NormalOut evaluate(const ContactGeometry& g, const Params& p) {
-        return {p.k_n * g.delta, p.k_n};
+        return {p.k_n * g.delta, p.k_n, 0.0};
     }
 };
 

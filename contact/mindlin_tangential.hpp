@@ -4,18 +4,22 @@
 //     St = 8 G* sqrt(R* delta)
 // Linear alternative: St = k_t (N/m, from the interaction).
 //
-// Update per step (LIGGGHTS/LAMMPS "history" tangential model):
+// Update per step (the LIGGGHTS "tangential history" model):
 //   1. rotate the stored spring xi into the current tangent plane, keeping |xi|;
 //   2. xi += vt dt;
-//   3. Ft = -St xi - ct vt   (ct from the restitution damping with St);
-//   4. Coulomb: if |Ft| > mu_s Fn (Fn the total normal force, floored at 0),
-//      scale Ft onto the limit and truncate the spring consistently,
-//      xi = -(Ft + ct vt) / St, so sliding stores no extra elastic energy.
+//   3. if the elastic force St |xi| exceeds mu_s Fn (Fn the total normal force,
+//      floored at 0) the contact slides: the spring is truncated to the limit,
+//      xi = xi mu_s Fn / (St |xi|), and Ft = -St xi (magnitude mu_s Fn, no
+//      viscous part); otherwise it sticks and Ft = -St xi - ct vt.
+//   Capping the elastic part (not the total, as LAMMPS does) keeps the spring
+//   from reversing sign when the viscous term is large, which otherwise ends
+//   sliding early (seen in the spinning-sphere benchmark at e = 0.3).
 #pragma once
 
 #include <cmath>
 
 #include "contact/contact_geometry.hpp"
+#include "contact/hertz_normal.hpp"
 #include "contact/pair_input.hpp"
 #include "contact/restitution_damping.hpp"
 
@@ -31,15 +35,13 @@ struct TangentialHistory {
                                                 double fn_crit, double dt, Vec3& xi) {
     rotate_rescale_into_plane(xi, g.n);
     xi += g.vt * dt;
-    Vec3 ft = -k_t * xi - c_t * g.vt;
     const double f_max = mu * fn_crit;
-    const double f2 = ft.squaredNorm();
-    if (f2 > f_max * f_max) {
-        const double fmag = std::sqrt(f2);
-        ft *= f_max / fmag;
-        xi = k_t > 0.0 ? Vec3(-(ft + c_t * g.vt) / k_t) : Vec3::Zero();
+    const double fe2 = k_t * k_t * xi.squaredNorm();
+    if (fe2 > f_max * f_max) {
+        xi *= f_max / std::sqrt(fe2);
+        return -k_t * xi;
     }
-    return ft;
+    return -k_t * xi - c_t * g.vt;
 }
 
 struct MindlinTangential {
@@ -53,11 +55,19 @@ struct MindlinTangential {
         return {effective_shear(in.a, in.b), in.props.friction};
     }
     [[nodiscard]] static Vec3 evaluate(const ContactGeometry& g, const Params& p,
-                                       const RestitutionDamping::Params& damp, History& h, double fn_crit,
-                                       double dt) {
-        const double k_t = 8.0 * p.g_star * std::sqrt(g.r_eff * g.delta);
+                                       const RestitutionDamping::Params& damp, const NormalOut& nf, History& h,
+                                       double fn_crit, double dt) {
+        // the Hertz contact radius a = sqrt(R* delta) when the normal law has one
+        const double a = nf.contact_radius > 0.0 ? nf.contact_radius : std::sqrt(g.r_eff * g.delta);
+        const double k_t = 8.0 * p.g_star * a;
         const double c_t = RestitutionDamping::coefficient(damp, k_t, g.m_eff);
         return coulomb_spring_update(g, k_t, c_t, p.mu, fn_crit, dt, h.spring);
+    }
+    // Stand-alone form (no normal result at hand): recomputes what it needs.
+    [[nodiscard]] static Vec3 evaluate(const ContactGeometry& g, const Params& p,
+                                       const RestitutionDamping::Params& damp, History& h, double fn_crit,
+                                       double dt) {
+        return evaluate(g, p, damp, NormalOut{}, h, fn_crit, dt);
     }
 };
 
@@ -72,10 +82,16 @@ struct LinearTangential {
         return {in.props.tangential_stiffness, in.props.friction};
     }
     [[nodiscard]] static Vec3 evaluate(const ContactGeometry& g, const Params& p,
-                                       const RestitutionDamping::Params& damp, History& h, double fn_crit,
-                                       double dt) {
+                                       const RestitutionDamping::Params& damp, const NormalOut&, History& h,
+                                       double fn_crit, double dt) {
         const double c_t = RestitutionDamping::coefficient(damp, p.k_t, g.m_eff);
         return coulomb_spring_update(g, p.k_t, c_t, p.mu, fn_crit, dt, h.spring);
+    }
+    // Stand-alone form (no normal result at hand): recomputes what it needs.
+    [[nodiscard]] static Vec3 evaluate(const ContactGeometry& g, const Params& p,
+                                       const RestitutionDamping::Params& damp, History& h, double fn_crit,
+                                       double dt) {
+        return evaluate(g, p, damp, NormalOut{}, h, fn_crit, dt);
     }
 };
 

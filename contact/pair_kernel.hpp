@@ -53,11 +53,11 @@ public:
     }
 
     void remap(const PairList& old_list, const PairList& new_list) override {
-        match_pairs(old_list, new_list, map_);
+        match_pairs(old_list, new_list, map_, serial_);
         std::vector<History> h(new_list.size());
         std::vector<std::uint8_t> t(new_list.size(), 0);
         const long P = static_cast<long>(new_list.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (!serial_)
         for (long k = 0; k < P; ++k) {
             const int o = map_[static_cast<std::size_t>(k)];
             if (o >= 0 && static_cast<std::size_t>(o) < hist_.size()) {
@@ -67,16 +67,63 @@ public:
         }
         hist_ = std::move(h);
         touch_ = std::move(t);
+        // a particle no longer near a wall has no contact history with it
+        for (std::size_t w = 0; w < wall_touch_.size() && w < new_list.wall_candidates.size(); ++w) {
+            std::vector<std::uint8_t> keep(wall_touch_[w].size(), 0);
+            for (int i : new_list.wall_candidates[w]) keep[static_cast<std::size_t>(i)] = 1;
+            for (std::size_t i = 0; i < keep.size(); ++i)
+                if (!keep[i] && wall_touch_[w][i]) {
+                    wall_touch_[w][i] = 0;
+                    wall_hist_[w][i] = History{};
+                }
+        }
         res_.assign(new_list.size(), ContactForce{});
     }
 
     void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
                  double dt) override {
-        if (d.any_periodic())
-            pairs<true>(p, list, d, dt);
-        else
-            pairs<false>(p, list, d, dt);
-        gather(p, list, walls, dt);
+        if (hist_.size() != list.size()) {  // first call after setup
+            hist_.assign(list.size(), History{});
+            touch_.assign(list.size(), 0);
+            res_.assign(list.size(), ContactForce{});
+        }
+        const std::size_t n_chunks = (p.size() + k_reduce_chunk - 1) / k_reduce_chunk;
+        partial_.assign(n_chunks * walls.size(), WallSum{});
+        long pair_count = 0, wall_count = 0;
+        if (serial_ || thread_count() == 1) {
+            // One thread: accumulate each pair straight into both particles, in
+            // ascending pair order. For every particle this is exactly the order
+            // of the gather below (its pairs as j all precede its pairs as i), so
+            // both paths give bit-identical forces.
+            if (d.any_periodic())
+                pairs_direct<true>(p, list, d, dt, pair_count);
+            else
+                pairs_direct<false>(p, list, d, dt, pair_count);
+            add_walls(p, list, walls, dt, wall_count);
+            reduce_walls(p.size(), walls.size());
+        } else {
+            // One parallel region: the implicit barrier after each `omp for`
+            // orders the phases; fork/join is paid once.
+#pragma omp parallel
+            {
+                if (d.any_periodic())
+                    pairs<true>(p, list, d, dt, pair_count);
+                else
+                    pairs<false>(p, list, d, dt, pair_count);
+                gather(p, list);
+                add_walls(p, list, walls, dt, wall_count);
+                reduce_walls(p.size(), walls.size());
+            }
+        }
+        n_pair_contacts_ = static_cast<std::size_t>(pair_count);
+        n_wall_contacts_ = static_cast<std::size_t>(wall_count);
+        for (std::size_t wi = 0; wi < walls.size(); ++wi) {
+            WallSum total;
+            for (std::size_t c = 0; c < n_chunks; ++c) total += partial_[c * walls.size() + wi];
+            walls[wi].force = -total.f;
+            walls[wi].torque = -total.t;
+            walls[wi].contacts = static_cast<int>(total.n);
+        }
     }
 
     [[nodiscard]] std::size_t pair_contacts() const override { return n_pair_contacts_; }
@@ -107,15 +154,22 @@ public:
     }
 
 private:
-    template <bool Periodic>
-    void pairs(const Particles& p, const PairList& list, const Domain& d, double dt) {
-        if (hist_.size() != list.size()) {  // first call after setup
-            hist_.assign(list.size(), History{});
-            touch_.assign(list.size(), 0);
-            res_.assign(list.size(), ContactForce{});
+    struct WallSum {
+        Vec3 f = Vec3::Zero();
+        Vec3 t = Vec3::Zero();
+        long n = 0;
+        WallSum& operator+=(const WallSum& o) {
+            f += o.f;
+            t += o.t;
+            n += o.n;
+            return *this;
         }
+    };
+
+    // Phase 1 (inside the parallel region).
+    template <bool Periodic>
+    [[gnu::flatten]] void pairs(const Particles& p, const PairList& list, const Domain& d, double dt, long& count) {
         const int N = static_cast<int>(list.particles());
-        long count = 0;
         const Vec3* x = p.x.data();
         const Vec3* v = p.v.data();
         const Vec3* w = p.omega.data();
@@ -129,7 +183,7 @@ private:
         ContactForce* res = res_.data();
         const Params* table = table_.data();
         const std::size_t nm = n_mat_;
-#pragma omp parallel for schedule(static) reduction(+ : count)
+#pragma omp for schedule(static) reduction(+ : count)
         for (int i = 0; i < N; ++i) {
             const int k_end = first[i + 1];
             if (first[i] == k_end) continue;
@@ -156,69 +210,146 @@ private:
                 ++count;
             }
         }
-        n_pair_contacts_ = static_cast<std::size_t>(count);
     }
 
-    void gather(Particles& p, const PairList& list, std::vector<Wall>& walls, double dt) {
+    // Serial variant of phase 1 + 2: forces go straight to both particles.
+    template <bool Periodic>
+    [[gnu::flatten]] void pairs_direct(Particles& p, const PairList& list, const Domain& d, double dt, long& count) {
+        const int N = static_cast<int>(list.particles());
+        const Vec3* x = p.x.data();
+        const Vec3* v = p.v.data();
+        const Vec3* w = p.omega.data();
+        const double* rad = p.radius.data();
+        const double* mass = p.mass.data();
+        const int* mat = p.material.data();
+        const int* first = list.first.data();
+        const int* partner = list.partner.data();
+        Vec3* f = p.f.data();
+        Vec3* tq = p.torque.data();
+        History* hist = hist_.data();
+        std::uint8_t* touch = touch_.data();
+        const Params* table = table_.data();
+        const std::size_t nm = n_mat_;
+        for (int i = 0; i < N; ++i) {
+            const int k_end = first[i + 1];
+            if (first[i] == k_end) continue;
+            const Vec3 xi = x[i];
+            const double ri = rad[i];
+            const std::size_t row = static_cast<std::size_t>(mat[i]) * nm;
+            for (int k = first[i]; k < k_end; ++k) {
+                const int j = partner[k];
+                Vec3 dx = xi - x[j];
+                if constexpr (Periodic) dx = d.min_image(dx);
+                const double r2 = dx.squaredNorm();
+                const double rs = ri + rad[j];
+                if (r2 >= rs * rs) {
+                    if (touch[k]) {
+                        hist[k] = History{};
+                        touch[k] = 0;
+                    }
+                    continue;
+                }
+                const double dist = std::sqrt(r2);
+                const ContactGeometry g = pair_geometry(dx, dist, ri, rad[j], mass[i], mass[j], v[i], v[j], w[i], w[j]);
+                const ContactForce c = Law::evaluate(g, table[row + static_cast<std::size_t>(mat[j])], hist[k], dt);
+                f[i] += c.f;
+                tq[i] += c.torque_i;
+                f[j] -= c.f;
+                tq[j] += c.torque_j;
+                touch[k] = 1;
+                if (keep_results_) res_[static_cast<std::size_t>(k)] = c;
+                ++count;
+            }
+        }
+    }
+
+    // Phase 2 (inside the parallel region): per-particle sums in ascending pair
+    // order (pairs as j first: they all precede the particle's own segment).
+    void gather(Particles& p, const PairList& list) {
         const int N = static_cast<int>(p.size());
-        const std::size_t nw = walls.size();
-        const Wall* wl = walls.data();
-        long wall_count = 0;
-#pragma omp parallel for schedule(static) reduction(+ : wall_count)
+        const std::uint8_t* touch = touch_.data();
+        const ContactForce* res = res_.data();
+#pragma omp for schedule(static)
         for (int i = 0; i < N; ++i) {
             const auto ui = static_cast<std::size_t>(i);
             Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-            if (!p.active[ui]) {
-                p.f[ui] = f;
-                p.torque[ui] = t;
-                continue;
+            for (int s = list.jfirst[ui]; s < list.jfirst[ui + 1]; ++s) {
+                const int k = list.jpair[static_cast<std::size_t>(s)];
+                if (touch[k]) {
+                    f -= res[k].f;
+                    t += res[k].torque_j;
+                }
             }
             for (int k = list.first[ui]; k < list.first[ui + 1]; ++k)
-                if (touch_[static_cast<std::size_t>(k)]) {
-                    f += res_[static_cast<std::size_t>(k)].f;
-                    t += res_[static_cast<std::size_t>(k)].torque_i;
+                if (touch[k]) {
+                    f += res[k].f;
+                    t += res[k].torque_i;
                 }
-            for (int s = list.jfirst[ui]; s < list.jfirst[ui + 1]; ++s) {
-                const auto k = static_cast<std::size_t>(list.jpair[static_cast<std::size_t>(s)]);
-                if (touch_[k]) {
-                    f -= res_[k].f;
-                    t += res_[k].torque_j;
-                }
-            }
-            for (std::size_t wi = 0; wi < nw; ++wi) {
+            p.f[ui] += f;
+            p.torque[ui] += t;
+        }
+    }
+
+    // Wall contacts, added after the pair forces, wall by wall (so for every
+    // particle in wall index order, whatever the thread count). Only the
+    // candidates listed at the last neighbour build are tested.
+    [[gnu::flatten]] void add_walls(Particles& p, const PairList& list, const std::vector<Wall>& walls, double dt,
+                                    long& wall_count) {
+        const std::size_t nw = walls.size();
+        for (std::size_t wi = 0; wi < nw; ++wi) {
+            const Wall& wall = walls[wi];
+            const std::vector<int>& cand = list.wall_candidates[wi];
+            const int nc = static_cast<int>(cand.size());
+            auto& hist = wall_hist_[wi];
+            auto& touch = wall_touch_[wi];
+            auto& wf = wall_f_[wi];
+            auto& wt = wall_t_[wi];
+#pragma omp for schedule(static) reduction(+ : wall_count)
+            for (int c = 0; c < nc; ++c) {
+                const auto ui = static_cast<std::size_t>(cand[static_cast<std::size_t>(c)]);
+                const double ri = p.radius[ui];
                 double dist = 0.0;
                 Vec3 n;
-                const double ri = p.radius[ui];
-                if (wl[wi].closest(p.x[ui], ri, dist, n)) {
-                    const ContactGeometry g = wall_geometry(dist, n, ri, p.mass[ui], p.v[ui], p.omega[ui], wl[wi].velocity);
-                    const std::size_t s = static_cast<std::size_t>(p.material[ui]) * n_mat_ + static_cast<std::size_t>(wl[wi].material);
-                    const ContactForce c = Law::evaluate(g, table_[s], wall_hist_[wi][ui], dt);
-                    f += c.f;
-                    t += c.torque_i;
-                    // reaction on the wall about its origin: -( (x_i - o) x F + tau_i )
-                    wall_f_[wi][ui] = c.f;
-                    wall_t_[wi][ui] = (p.x[ui] - wl[wi].origin).cross(c.f) + c.torque_i;
-                    wall_touch_[wi][ui] = 1;
+                if (wall.closest(p.x[ui], ri, dist, n)) {
+                    const ContactGeometry g = wall_geometry(dist, n, ri, p.mass[ui], p.v[ui], p.omega[ui], wall.velocity);
+                    const std::size_t s = static_cast<std::size_t>(p.material[ui]) * n_mat_ + static_cast<std::size_t>(wall.material);
+                    const ContactForce cf = Law::evaluate(g, table_[s], hist[ui], dt);
+                    p.f[ui] += cf.f;
+                    p.torque[ui] += cf.torque_i;
+                    // the wall receives -( F, (x_i - o) x F + tau_i ) about its origin o
+                    wf[ui] = cf.f;
+                    wt[ui] = (p.x[ui] - wall.origin).cross(cf.f) + cf.torque_i;
+                    touch[ui] = 1;
                     ++wall_count;
-                } else if (wall_touch_[wi][ui]) {
-                    wall_hist_[wi][ui] = History{};
-                    wall_touch_[wi][ui] = 0;
+                } else if (touch[ui]) {
+                    hist[ui] = History{};
+                    touch[ui] = 0;
                 }
             }
-            p.f[ui] = f;
-            p.torque[ui] = t;
         }
-        n_wall_contacts_ = static_cast<std::size_t>(wall_count);
-        for (std::size_t wi = 0; wi < nw; ++wi) {
-            const auto& touch = wall_touch_[wi];
-            const auto& wf = wall_f_[wi];
-            const auto& wt = wall_t_[wi];
-            walls[wi].force = -deterministic_sum(p.size(), Vec3(Vec3::Zero()),
-                                                 [&](std::size_t i) { return touch[i] ? wf[i] : Vec3(Vec3::Zero()); });
-            walls[wi].torque = -deterministic_sum(p.size(), Vec3(Vec3::Zero()),
-                                                  [&](std::size_t i) { return touch[i] ? wt[i] : Vec3(Vec3::Zero()); });
-            walls[wi].contacts = static_cast<int>(deterministic_sum(p.size(), std::size_t{0},
-                                                                    [&](std::size_t i) { return std::size_t{touch[i]}; }));
+    }
+
+    // Phase 3 (inside the parallel region): wall reactions summed per fixed
+    // chunk of particles; the chunks are added in order by the caller, so the
+    // total does not depend on the thread count.
+    void reduce_walls(std::size_t n, std::size_t nw) {
+        if (nw == 0) return;
+        const long n_chunks = static_cast<long>((n + k_reduce_chunk - 1) / k_reduce_chunk);
+#pragma omp for schedule(static)
+        for (long c = 0; c < n_chunks; ++c) {
+            const std::size_t b = static_cast<std::size_t>(c) * k_reduce_chunk;
+            const std::size_t e = std::min(n, b + k_reduce_chunk);
+            for (std::size_t wi = 0; wi < nw; ++wi) {
+                WallSum s;
+                const auto& touch = wall_touch_[wi];
+                for (std::size_t i = b; i < e; ++i)
+                    if (touch[i]) {
+                        s.f += wall_f_[wi][i];
+                        s.t += wall_t_[wi][i];
+                        ++s.n;
+                    }
+                partial_[static_cast<std::size_t>(c) * nw + wi] = s;
+            }
         }
     }
 
@@ -234,6 +365,8 @@ private:
     std::vector<std::vector<std::uint8_t>> wall_touch_;
     std::vector<std::vector<Vec3>> wall_f_;
     std::vector<std::vector<Vec3>> wall_t_;
+    std::vector<WallSum> partial_;
+    bool keep_results_ = true;  // serial path also stores per-pair results (for output)
     std::size_t n_pair_contacts_ = 0;
     std::size_t n_wall_contacts_ = 0;
 };

@@ -33,12 +33,20 @@ public:
     virtual void setup(const MaterialTable& mats, std::size_t n_particles, std::size_t n_walls) = 0;
     // Carries contact history from the old pair list to the new one.
     virtual void remap(const PairList& old_list, const PairList& new_list) = 0;
-    // Assigns p.f and p.torque (contacts only) and every wall's reaction.
+    // Adds the contact forces and torques to p.f and p.torque, which the caller
+    // has zeroed, and assigns every wall's reaction.
     virtual void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
                          double dt) = 0;
+    // Serial evaluation (one thread, or a system too small to gain from more).
+    // Both paths give bit-identical forces; this only chooses the faster one.
+    void set_serial(bool serial) { serial_ = serial; }
+    [[nodiscard]] bool serial() const { return serial_; }
     [[nodiscard]] virtual std::size_t pair_contacts() const = 0;
     [[nodiscard]] virtual std::size_t wall_contacts() const = 0;
     virtual void for_each_contact(const PairList& list, const std::function<void(const ContactRecord&)>& fn) const = 0;
+
+protected:
+    bool serial_ = true;
 };
 
 // Extra forces added after the contacts (bonds, body forces, ...).

@@ -125,7 +125,7 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
 
     // Pass 1: count; pass 2: fill and sort each segment. Both parallel over i,
     // each i writing only its own slots, so the list is thread-count independent.
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (!serial)
     for (int i = 0; i < N; ++i) {
         int count = 0;
         visit(i, [&](int) { ++count; });
@@ -135,7 +135,7 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
     const auto P = static_cast<std::size_t>(out.first.back());
     out.partner.assign(P, 0);
     out.owner.assign(P, 0);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (!serial)
     for (int i = 0; i < N; ++i) {
         int k = out.first[static_cast<std::size_t>(i)];
         const int begin = k;
@@ -156,11 +156,11 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
         out.jpair[static_cast<std::size_t>(fill[static_cast<std::size_t>(out.partner[k])]++)] = static_cast<int>(k);
 }
 
-void match_pairs(const PairList& old, const PairList& now, std::vector<int>& old_index) {
+void match_pairs(const PairList& old, const PairList& now, std::vector<int>& old_index, bool serial) {
     old_index.assign(now.size(), -1);
     const int N = static_cast<int>(now.particles());
     const int N_old = static_cast<int>(old.particles());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (!serial)
     for (int i = 0; i < N; ++i) {
         if (i >= N_old) continue;
         int a = old.first[static_cast<std::size_t>(i)];

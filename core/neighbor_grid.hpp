@@ -25,19 +25,23 @@ struct PairList {
     std::vector<int> owner;    // size P: i of each pair
     std::vector<int> jfirst;   // size N+1
     std::vector<int> jpair;    // size P: pair indices where the particle is j
+    // Per wall, the particles (ascending) within r + skin of it at the build:
+    // only these are tested against the wall until the next build.
+    std::vector<std::vector<int>> wall_candidates;
     [[nodiscard]] std::size_t size() const { return partner.size(); }
     [[nodiscard]] std::size_t particles() const { return first.empty() ? 0 : first.size() - 1; }
 };
 
 // Maps every pair of `now` to its index in `old` (-1 if new). Deterministic,
 // parallel over the first index.
-void match_pairs(const PairList& old, const PairList& now, std::vector<int>& old_index);
+void match_pairs(const PairList& old, const PairList& now, std::vector<int>& old_index, bool serial = false);
 
 class NeighborGrid {
 public:
     // Builds the half list of all active pairs with |xi - xj| < ri + rj + skin.
     void build(const Particles& p, const Domain& d, double skin, PairList& out);
     [[nodiscard]] std::size_t builds() const { return builds_; }
+    bool serial = false;  // build on one thread (same list either way)
 
 private:
     std::vector<int> cell_start_;

@@ -1,5 +1,6 @@
 #include "core/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -64,6 +65,10 @@ void Simulation::initialize() {
     contact_->setup(materials, particles.size(), walls.size());
     list_ = PairList{};
     rebuild();
+    for (std::size_t i = 0; i < particles.size(); ++i) {
+        particles.f[i].setZero();
+        particles.torque[i].setZero();
+    }
     compute_forces();
     initialized_ = true;
 }
@@ -72,14 +77,33 @@ void Simulation::rebuild() {
     if (domain.any_periodic())
         for (std::size_t i = 0; i < particles.size(); ++i) particles.x[i] = domain.wrap(particles.x[i]);
     PairList fresh;
+    grid_.serial = serial();
+    contact_->set_serial(serial());
     grid_.build(particles, domain, skin, fresh);
+    fresh.wall_candidates.assign(walls.size(), {});
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        auto& c = fresh.wall_candidates[w];
+        for (std::size_t i = 0; i < particles.size(); ++i) {
+            if (!particles.active[i]) continue;
+            double dist = 0.0;
+            Vec3 n;
+            if (walls[w].closest(particles.x[i], particles.radius[i] + skin, dist, n)) c.push_back(static_cast<int>(i));
+        }
+    }
+    wall_origin_at_build_.clear();
+    for (const Wall& w : walls) wall_origin_at_build_.push_back(w.origin);
     contact_->remap(list_, fresh);
     list_ = std::move(fresh);
     x_at_build_ = particles.x;
     for (auto& s : sources_) s->on_rebuild(list_);
 }
 
+bool Simulation::serial() const {
+    return thread_count() == 1 || particles.size() < parallel_threshold;
+}
+
 void Simulation::compute_forces() {
+    contact_->set_serial(serial());
     contact_->compute(particles, list_, walls, domain, dt_);
     for (auto& s : sources_) s->add_forces(particles, domain, dt_);
 }
@@ -89,7 +113,8 @@ void Simulation::half_kick() {
     const int N = static_cast<int>(particles.size());
     Particles& p = particles;
     const Vec3 g = gravity;
-#pragma omp parallel for schedule(static)
+    const bool ser = serial();
+#pragma omp parallel for schedule(static) if (!ser)
     for (int i = 0; i < N; ++i) {
         const auto u = static_cast<std::size_t>(i);
         if (p.fixed[u] || !p.active[u]) continue;
@@ -101,29 +126,66 @@ void Simulation::half_kick() {
 void Simulation::step() {
     if (!initialized_) initialize();
     for (auto& c : controllers_) c(*this);
-    half_kick();
+    // First half kick, drift and the largest displacement since the last
+    // neighbour build, in one pass over the particles.
     const int N = static_cast<int>(particles.size());
     Particles& p = particles;
     const double dt = dt_;
-#pragma omp parallel for schedule(static)
+    const double h = 0.5 * dt_;
+    const Vec3 g = gravity;
+    const Vec3* x0 = x_at_build_.data();
+    double max_d2 = 0.0;
+    const bool ser = serial();
+#pragma omp parallel for schedule(static) reduction(max : max_d2) if (!ser)
     for (int i = 0; i < N; ++i) {
         const auto u = static_cast<std::size_t>(i);
         if (!p.active[u]) continue;
-        p.x[u] += dt * p.v[u];
-        if (p.fixed[u]) continue;
-        const Vec3& w = p.omega[u];
-        Quat& q = p.q[u];
-        const Quat dq(0.0, 0.5 * dt * w.x(), 0.5 * dt * w.y(), 0.5 * dt * w.z());
-        q.coeffs() += (dq * q).coeffs();
-        q.normalize();
+        Vec3& v = p.v[u];
+        Vec3& x = p.x[u];
+        if (!p.fixed[u]) {
+            const double im = p.inv_mass[u], ii = h * p.inv_inertia[u];
+            const Vec3& f = p.f[u];
+            const Vec3& t = p.torque[u];
+            v[0] += h * (f[0] * im + g[0]);
+            v[1] += h * (f[1] * im + g[1]);
+            v[2] += h * (f[2] * im + g[2]);
+            Vec3& w = p.omega[u];
+            w[0] += ii * t[0];
+            w[1] += ii * t[1];
+            w[2] += ii * t[2];
+            // q += dt/2 (0, w) q, then renormalise (first order; the orientation
+            // is a diagnostic and a frame for bonds, not an input to the forces)
+            Quat& q = p.q[u];
+            const double qw = q.w(), qx = q.x(), qy = q.y(), qz = q.z();
+            const double ax = h * w[0], ay = h * w[1], az = h * w[2];
+            const double nw = qw - ax * qx - ay * qy - az * qz;
+            const double nx = qx + ax * qw + ay * qz - az * qy;
+            const double ny = qy - ax * qz + ay * qw + az * qx;
+            const double nz = qz + ax * qy - ay * qx + az * qw;
+            const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+            q.w() = nw * inv;
+            q.x() = nx * inv;
+            q.y() = ny * inv;
+            q.z() = nz * inv;
+        }
+        x[0] += dt * v[0];
+        x[1] += dt * v[1];
+        x[2] += dt * v[2];
+        const double d0 = x[0] - x0[u][0], d1 = x[1] - x0[u][1], d2 = x[2] - x0[u][2];
+        max_d2 = std::max(max_d2, d0 * d0 + d1 * d1 + d2 * d2);
+        // the contact model accumulates into zeroed arrays (ContactModel::compute)
+        p.f[u].setZero();
+        p.torque[u].setZero();
     }
-    for (Wall& w : walls) w.advance(dt);
+    // A particle and a wall approach by at most the sum of their displacements.
+    double wall_d2 = 0.0;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        walls[w].advance(dt);
+        wall_d2 = std::max(wall_d2, (walls[w].origin - wall_origin_at_build_[w]).squaredNorm());
+    }
     const double half_skin = 0.5 * skin;
-    const std::vector<Vec3>& x0 = x_at_build_;
-    const double max_d2 = parallel_max(particles.size(), [&](std::size_t i) {
-        return p.active[i] ? (p.x[i] - x0[i]).squaredNorm() : 0.0;
-    });
-    if (max_d2 > half_skin * half_skin) rebuild();
+    const double reach = std::sqrt(max_d2) + std::sqrt(wall_d2);
+    if (reach > half_skin || walls.size() != wall_origin_at_build_.size()) rebuild();
     compute_forces();
     half_kick();
     ++steps_;

@@ -38,6 +38,10 @@ public:
     Domain domain;
     Vec3 gravity = Vec3::Zero();
     double skin = 0.0;  // m; 0 = half the smallest radius
+    // Below this many particles the step runs on one thread: fork/join costs
+    // more than it saves. Results do not depend on it (tests set 0 to force
+    // the parallel paths on small systems).
+    std::size_t parallel_threshold = 1000;
 
     void set_contact_model(std::unique_ptr<ContactModel> m) { contact_ = std::move(m); }
     [[nodiscard]] ContactModel& contact_model() { return *contact_; }
@@ -70,6 +74,7 @@ public:
 
 private:
     void compute_forces();
+    [[nodiscard]] bool serial() const;
     void half_kick();
 
     std::unique_ptr<ContactModel> contact_;
@@ -78,6 +83,7 @@ private:
     NeighborGrid grid_;
     PairList list_;
     std::vector<Vec3> x_at_build_;
+    std::vector<Vec3> wall_origin_at_build_;
     double dt_ = 0.0;
     double time_ = 0.0;
     std::uint64_t steps_ = 0;

@@ -6,50 +6,6 @@
 
 namespace shearlab {
 
-bool Wall::closest(const Vec3& x, double r, double& dist, Vec3& n) const {
-    switch (kind) {
-        case WallKind::plane: {
-            dist = (x - origin).dot(normal);
-            if (dist >= r) return false;
-            n = normal;
-            return true;
-        }
-        case WallKind::plate: {
-            const Vec3 d = x - origin;
-            const Vec3 w = normal.cross(u);
-            const double h = d.dot(normal);
-            if (std::abs(h) >= r) return false;
-            const double cu = std::clamp(d.dot(u), -half_u, half_u);
-            const double cw = std::clamp(d.dot(w), -half_w, half_w);
-            const Vec3 cp = origin + cu * u + cw * w;
-            const Vec3 e = x - cp;
-            const double e2 = e.squaredNorm();
-            if (e2 >= r * r) return false;
-            dist = std::sqrt(e2);
-            n = dist > 0.0 ? Vec3(e / dist) : normal;
-            return true;
-        }
-        case WallKind::cylinder: {
-            const Vec3 d = x - origin;
-            const double s = d.dot(normal);
-            if (s < axial_min || s > axial_max) return false;
-            const Vec3 radial = d - s * normal;
-            const double rho = radial.norm();
-            if (inside) {
-                dist = radius - rho;
-                if (dist >= r || rho == 0.0) return false;
-                n = -radial / rho;
-            } else {
-                dist = rho - radius;
-                if (dist >= r || rho == 0.0) return false;
-                n = radial / rho;
-            }
-            return true;
-        }
-    }
-    return false;
-}
-
 namespace {
 Vec3 unit(const Vec3& v, const char* what) {
     const double l = v.norm();

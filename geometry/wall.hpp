@@ -9,6 +9,8 @@
 // about its origin.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -41,9 +43,61 @@ struct Wall {
 
     // Distance from x to the wall surface and the unit normal pointing from the
     // wall towards x. Returns false when a sphere of radius r at x cannot touch.
-    [[nodiscard]] bool closest(const Vec3& x, double r, double& dist, Vec3& n) const;
+    [[nodiscard]] inline bool closest(const Vec3& x, double r, double& dist, Vec3& n) const;
     void advance(double dt) { origin += velocity * dt; }
 };
+
+// Inline: evaluated for every particle and wall each step.
+inline bool Wall::closest(const Vec3& x, double r, double& dist, Vec3& n) const {
+    switch (kind) {
+        case WallKind::plane: {
+            dist = (x - origin).dot(normal);
+            if (dist >= r) return false;
+            n = normal;
+            return true;
+        }
+        case WallKind::plate: {
+            const Vec3 d = x - origin;
+            const Vec3 w = normal.cross(u);
+            const double h = d.dot(normal);
+            if (std::abs(h) >= r) return false;
+            const double cu = std::clamp(d.dot(u), -half_u, half_u);
+            const double cw = std::clamp(d.dot(w), -half_w, half_w);
+            const Vec3 cp = origin + cu * u + cw * w;
+            const Vec3 e = x - cp;
+            const double e2 = e.squaredNorm();
+            if (e2 >= r * r) return false;
+            dist = std::sqrt(e2);
+            n = dist > 0.0 ? Vec3(e / dist) : normal;
+            return true;
+        }
+        case WallKind::cylinder: {
+            const Vec3 d = x - origin;
+            const double s = d.dot(normal);
+            if (s < axial_min || s > axial_max) return false;
+            const Vec3 radial = d - s * normal;
+            const double rho2 = radial.squaredNorm();
+            if (inside) {
+                // touching needs rho > R - r: reject most particles without a sqrt
+                const double lim = radius - r;
+                if (lim > 0.0 && rho2 <= lim * lim) return false;
+                const double rho = std::sqrt(rho2);
+                dist = radius - rho;
+                if (dist >= r || rho == 0.0) return false;
+                n = -radial / rho;
+            } else {
+                const double lim = radius + r;
+                if (rho2 >= lim * lim) return false;
+                const double rho = std::sqrt(rho2);
+                dist = rho - radius;
+                if (rho == 0.0) return false;
+                n = radial / rho;
+            }
+            return true;
+        }
+    }
+    return false;
+}
 
 [[nodiscard]] Wall make_plane(const std::string& name, int material, const Vec3& point, const Vec3& normal);
 [[nodiscard]] Wall make_plate(const std::string& name, int material, const Vec3& centre, const Vec3& normal,

@@ -9,7 +9,8 @@ void usage(std::ostream& os) {
     os << "usage: shearlab <command> [options]\n"
           "commands:\n"
           "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
-          "  verify [--quiet]                                  verification suite: computed vs analytic\n"
+          "  verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n"
+          "                                                    verification suite: computed vs analytic\n"
           "  bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--json]\n"
           "  --version\n";
 }
