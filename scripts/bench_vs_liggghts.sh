@@ -22,6 +22,9 @@
 #   "mpirun --allow-run-as-root --oversubscribe --bind-to core"), LIGGGHTS_NRELAX (untimed
 #   LIGGGHTS steps before the timed run, default 0 = start from the identical state as
 #   shearlab), RUN_TIMEOUT_S (per run, default 7200).
+# CSV kinetic energies: ke_start_J / ke_end_J = total (translational + rotational) kinetic
+#   energy at the start / end of the timed run (shearlab: its kinetic_energy_*_J keys),
+#   ke_rot_end_J = rotational part (LIGGGHTS only).
 # Output (all under --out, default build/bench): bench_results.csv (one row per run),
 #   shearlab_raw.jsonl, summary.md (the table), logs/, data/ (LIGGGHTS data files).
 set -u
@@ -40,7 +43,7 @@ MPIRUN="${MPIRUN:-mpirun --allow-run-as-root --oversubscribe --bind-to core}"
 LIGGGHTS_NRELAX="${LIGGGHTS_NRELAX:-0}"
 RUN_TIMEOUT_S="${RUN_TIMEOUT_S:-7200}"
 
-usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
+usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --cases)    CASES="$2"; shift 2 ;;
@@ -141,11 +144,16 @@ t, procs, s, n = loop
 psps = n * s / t if t > 0 else float("nan")
 g = lambda r, k: r.get(k, "") if r else ""
 first, last = (rows[0], rows[-1]) if rows else (None, None)
-print(f"{n},{s},{t:.6g},{psps:.6g},{z},{g(first,'KinEng')},{g(last,'KinEng')},"
+def ketot(r):  # translational + rotational kinetic energy, J
+    try: return f"{float(r['KinEng']) + float(r['rke']):.6g}"
+    except (TypeError, KeyError, ValueError): return ""
+print(f"{n},{s},{t:.6g},{psps:.6g},{z},{ketot(first)},{ketot(last)},"
       f"{g(last,'rke')},{g(first,'Atoms')},{g(last,'Atoms')}")
 PY
 }
-# shearlab stdout -> "particles,steps,particle_steps_per_s,Z,threads" (last JSON line);
+# shearlab stdout -> "particles,steps,particle_steps_per_s,Z,threads,seconds,ke_start,ke_end"
+# (last JSON line; the last three are optional keys "seconds", "kinetic_energy_start_J",
+# "kinetic_energy_end_J");
 # also appends that JSON object (plus rep, run_case) to the raw JSONL file.
 parse_shearlab() {
   python3 - "$@" <<'PY'
@@ -158,11 +166,12 @@ for ln in open(out, errors="replace"):
         try: obj = json.loads(ln)
         except ValueError: pass
 if not isinstance(obj, dict):
-    print(",,,,"); sys.exit(0)
+    print(",,,,,,,"); sys.exit(0)
 with open(jsonl, "a") as f:
     f.write(json.dumps(dict({"rep": int(rep), "run_case": case}, **obj)) + "\n")
 g = lambda k: "" if obj.get(k) is None else str(obj.get(k))
-print(",".join([g("particles"), g("steps"), g("particle_steps_per_s"), g("contacts_per_particle"), g("threads")]))
+print(",".join([g("particles"), g("steps"), g("particle_steps_per_s"), g("contacts_per_particle"), g("threads"),
+                g("seconds"), g("kinetic_energy_start_J"), g("kinetic_energy_end_J")]))
 PY
 }
 
@@ -204,17 +213,17 @@ run_shearlab() {  # rep case threads steps
       > "$out" 2> "$err"
   rc=$?; t1=$(date +%s.%N)
   vals=$(parse_shearlab "$out" "$JSONL" "$r" "$c")
-  IFS=, read -r n ss psps z tj <<< "$vals"
+  IFS=, read -r n ss psps z tj secs ke0 ke1 <<< "$vals"
   status=""
   [ $rc -ne 0 ] && status+="+failed_rc$rc"
   [ -z "$psps" ] && status+="+no_json"
   [ -n "$ss" ] && [ "$ss" != "$s" ] && status+="+steps_mismatch"
   [ -n "$tj" ] && [ "$tj" != "$th" ] && status+="+threads_mismatch"
   status=${status#+}; status=${status:-ok}
-  local lt=""
-  [ -n "$psps" ] && [ -n "$n" ] && lt=$(awk -v n="$n" -v s="${ss:-$s}" -v p="$psps" 'BEGIN{ if (p>0) printf "%.6g", n*s/p }')
-  echo "$r,$c,shearlab,$th,$n,${ss:-$s},$lt,$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.3f", b-a}'),$psps,$z,,,,,,$status,$err" >> "$CSV"
-  echo "    -> shearlab T=$th: N=$n steps=${ss:-$s} particle_steps_per_s=$psps Z=$z [$status]"
+  local lt="$secs"
+  [ -z "$lt" ] && [ -n "$psps" ] && [ -n "$n" ] && lt=$(awk -v n="$n" -v s="${ss:-$s}" -v p="$psps" 'BEGIN{ if (p>0) printf "%.6g", n*s/p }')
+  echo "$r,$c,shearlab,$th,$n,${ss:-$s},$lt,$(awk -v a="$t0" -v b="$t1" 'BEGIN{printf "%.3f", b-a}'),$psps,$z,$ke0,$ke1,,,,$status,$err" >> "$CSV"
+  echo "    -> shearlab T=$th: N=$n steps=${ss:-$s} time=${lt}s particle_steps_per_s=$psps Z=$z KE ${ke0} -> ${ke1} J [$status]"
   if [ $rc -ne 0 ]; then echo "       (stderr tail: $(tail -n 3 "$err" | tr '\n' ' '))"; fi
 }
 

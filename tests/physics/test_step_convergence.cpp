@@ -1,0 +1,41 @@
+// The error of the Hertz quantities shrinks as the step shrinks, at the
+// second order of velocity Verlet (study/verify_impacts.cpp).
+#include <gtest/gtest.h>
+
+#include "study/verify.hpp"
+#include "verify_test_util.hpp"
+
+namespace shearlab {
+namespace {
+
+using StepConvergence = testing_util::OneThread;
+
+TEST_F(StepConvergence, HertzErrorsShrinkWithTheStep) {
+    const Material g = benchmark_material("glass");
+    ImpactSpec s;
+    s.a = g;
+    s.r_a = 0.01;
+    s.v_a = 10.0;
+    s.b = g;
+    s.r_b = 0.01;
+    s.v_b = -10.0;
+    const std::vector<ConvergencePoint> c = hertz_convergence(s, {20.0, 40.0, 80.0});
+    ASSERT_EQ(c.size(), 3u);
+    for (std::size_t k = 0; k + 1 < c.size(); ++k) {
+        EXPECT_NEAR(c[k + 1].dt, 0.5 * c[k].dt, 1e-12 * c[k].dt);
+        // Second order: halving dt divides the error by ~4; > 3 rules out
+        // first order (2) with margin.
+        EXPECT_GT(c[k].err_contact_time, 3.0 * c[k + 1].err_contact_time) << "at " << c[k].steps_per_contact;
+        EXPECT_GT(c[k].err_max_overlap, 3.0 * c[k + 1].err_max_overlap) << "at " << c[k].steps_per_contact;
+        EXPECT_GT(c[k].err_max_force, 3.0 * c[k + 1].err_max_force) << "at " << c[k].steps_per_contact;
+    }
+    // The bound: <= 1 % at a small enough step (here already at 20).
+    EXPECT_LT(c.back().err_contact_time, 0.01);
+    EXPECT_LT(c.back().err_max_overlap, 0.01);
+    EXPECT_LT(c.back().err_max_force, 0.01);
+}
+
+TEST_F(StepConvergence, VerifyRows) { testing_util::expect_rows_pass(case_step_convergence()); }
+
+}  // namespace
+}  // namespace shearlab
