@@ -38,6 +38,7 @@ struct ContactForce {
     Vec3 torque_i = Vec3::Zero();
     Vec3 torque_j = Vec3::Zero();
     double fn = 0.0;  // scalar normal force (elastic + damping), N, > 0 repulsive
+    double kn = 0.0;  // normal tangent stiffness, N/m (servo stiffness estimates)
 };
 
 // Geometry of two spheres with separation dx = x_i - x_j (minimum image) and

@@ -62,6 +62,7 @@ struct ContactLaw {
         const double c_n = RestitutionDamping::coefficient(p.damping, nf.stiffness, g.m_eff);
         ContactForce out;
         out.fn = nf.force - c_n * g.vn;
+        out.kn = nf.stiffness;
         // The Coulomb and rolling limits use the total normal force; a contact
         // that pulls (damping while separating) has no friction capacity.
         const double fn_crit = std::max(out.fn, 0.0);

@@ -43,6 +43,7 @@ public:
         wall_touch_.assign(n_walls, std::vector<std::uint8_t>(n_particles, 0));
         wall_f_.assign(n_walls, std::vector<Vec3>(n_particles, Vec3::Zero()));
         wall_t_.assign(n_walls, std::vector<Vec3>(n_particles, Vec3::Zero()));
+        wall_k_.assign(n_walls, std::vector<double>(n_particles, 0.0));
         hist_.clear();
         touch_.clear();
         res_.clear();
@@ -123,6 +124,7 @@ public:
             walls[wi].force = -total.f;
             walls[wi].torque = -total.t;
             walls[wi].contacts = static_cast<int>(total.n);
+            walls[wi].stiffness = total.k;
         }
     }
 
@@ -158,10 +160,12 @@ private:
         Vec3 f = Vec3::Zero();
         Vec3 t = Vec3::Zero();
         long n = 0;
+        double k = 0.0;
         WallSum& operator+=(const WallSum& o) {
             f += o.f;
             t += o.t;
             n += o.n;
+            k += o.k;
             return *this;
         }
     };
@@ -304,6 +308,7 @@ private:
             auto& touch = wall_touch_[wi];
             auto& wf = wall_f_[wi];
             auto& wt = wall_t_[wi];
+            auto& wk = wall_k_[wi];
 #pragma omp for schedule(static) reduction(+ : wall_count)
             for (int c = 0; c < nc; ++c) {
                 const auto ui = static_cast<std::size_t>(cand[static_cast<std::size_t>(c)]);
@@ -319,6 +324,7 @@ private:
                     // the wall receives -( F, (x_i - o) x F + tau_i ) about its origin o
                     wf[ui] = cf.f;
                     wt[ui] = (p.x[ui] - wall.origin).cross(cf.f) + cf.torque_i;
+                    wk[ui] = cf.kn;
                     touch[ui] = 1;
                     ++wall_count;
                 } else if (touch[ui]) {
@@ -346,6 +352,7 @@ private:
                     if (touch[i]) {
                         s.f += wall_f_[wi][i];
                         s.t += wall_t_[wi][i];
+                        s.k += wall_k_[wi][i];
                         ++s.n;
                     }
                 partial_[static_cast<std::size_t>(c) * nw + wi] = s;
@@ -365,6 +372,7 @@ private:
     std::vector<std::vector<std::uint8_t>> wall_touch_;
     std::vector<std::vector<Vec3>> wall_f_;
     std::vector<std::vector<Vec3>> wall_t_;
+    std::vector<std::vector<double>> wall_k_;
     std::vector<WallSum> partial_;
     bool keep_results_ = true;  // serial path also stores per-pair results (for output)
     std::size_t n_pair_contacts_ = 0;

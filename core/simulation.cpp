@@ -98,6 +98,19 @@ void Simulation::rebuild() {
     for (auto& s : sources_) s->on_rebuild(list_);
 }
 
+namespace {
+// Cundall's local non-viscous damping (Cundall 1987; PFC, YADE NewtonIntegrator):
+// each component of the unbalanced force loses alpha |F_k| against the motion.
+inline Vec3 local_damped(const Vec3& f, const Vec3& v, double alpha) {
+    Vec3 out;
+    for (int k = 0; k < 3; ++k) {
+        const double sgn = v[k] > 0.0 ? 1.0 : (v[k] < 0.0 ? -1.0 : 0.0);
+        out[k] = f[k] - alpha * std::abs(f[k]) * sgn;
+    }
+    return out;
+}
+}  // namespace
+
 bool Simulation::serial() const {
     return thread_count() == 1 || particles.size() < parallel_threshold;
 }
@@ -114,12 +127,18 @@ void Simulation::half_kick() {
     Particles& p = particles;
     const Vec3 g = gravity;
     const bool ser = serial();
+    const double alpha = local_damping;
 #pragma omp parallel for schedule(static) if (!ser)
     for (int i = 0; i < N; ++i) {
         const auto u = static_cast<std::size_t>(i);
         if (p.fixed[u] || !p.active[u]) continue;
-        p.v[u] += h * (p.f[u] * p.inv_mass[u] + g);
-        p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
+        if (alpha > 0.0) {
+            p.v[u] += h * (local_damped(p.f[u] + p.mass[u] * g, p.v[u], alpha) * p.inv_mass[u]);
+            p.omega[u] += h * p.inv_inertia[u] * local_damped(p.torque[u], p.omega[u], alpha);
+        } else {
+            p.v[u] += h * (p.f[u] * p.inv_mass[u] + g);
+            p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
+        }
     }
 }
 
@@ -134,6 +153,7 @@ void Simulation::step() {
     const double h = 0.5 * dt_;
     const Vec3 g = gravity;
     const Vec3* x0 = x_at_build_.data();
+    const double alpha = local_damping;
     double max_d2 = 0.0;
     const bool ser = serial();
 #pragma omp parallel for schedule(static) reduction(max : max_d2) if (!ser)
@@ -144,6 +164,10 @@ void Simulation::step() {
         Vec3& x = p.x[u];
         if (!p.fixed[u]) {
             const double im = p.inv_mass[u], ii = h * p.inv_inertia[u];
+            if (alpha > 0.0) {  // Cundall local damping: fold it into the force and torque
+                p.f[u] = local_damped(p.f[u] + p.mass[u] * g, v, alpha) - p.mass[u] * g;
+                p.torque[u] = local_damped(p.torque[u], p.omega[u], alpha);
+            }
             const Vec3& f = p.f[u];
             const Vec3& t = p.torque[u];
             v[0] += h * (f[0] * im + g[0]);

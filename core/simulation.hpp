@@ -42,6 +42,9 @@ public:
     // more than it saves. Results do not depend on it (tests set 0 to force
     // the parallel paths on small systems).
     std::size_t parallel_threshold = 1000;
+    // Cundall local damping coefficient alpha in [0, 1): numerical damping for
+    // quasi-static preparation (settling); 0 = off, the physical default.
+    double local_damping = 0.0;
 
     void set_contact_model(std::unique_ptr<ContactModel> m) { contact_ = std::move(m); }
     [[nodiscard]] ContactModel& contact_model() { return *contact_; }

@@ -34,12 +34,18 @@ struct Wall {
     bool inside = true;          // cylinder: particles inside
     double axial_min = -std::numeric_limits<double>::infinity();  // cylinder extent along the axis,
     double axial_max = std::numeric_limits<double>::infinity();   // measured from origin, m
+    // Cylinder of finite extent as a ring (a tube of this wall thickness, m):
+    // beyond an axial end a sphere meets the ring's end face (an annulus from
+    // radius to radius + rim_thickness) or its inner edge. 0: no ends, the
+    // wall simply stops at axial_min/axial_max.
+    double rim_thickness = 0.0;
     Vec3 velocity = Vec3::Zero();
 
     // reaction, overwritten every step
     Vec3 force = Vec3::Zero();
     Vec3 torque = Vec3::Zero();
     int contacts = 0;
+    double stiffness = 0.0;  // sum of the normal contact stiffnesses, N/m
 
     // Distance from x to the wall surface and the unit normal pointing from the
     // wall towards x. Returns false when a sphere of radius r at x cannot touch.
@@ -74,9 +80,31 @@ inline bool Wall::closest(const Vec3& x, double r, double& dist, Vec3& n) const 
         case WallKind::cylinder: {
             const Vec3 d = x - origin;
             const double s = d.dot(normal);
-            if (s < axial_min || s > axial_max) return false;
             const Vec3 radial = d - s * normal;
             const double rho2 = radial.squaredNorm();
+            if (s < axial_min || s > axial_max) {
+                if (rim_thickness <= 0.0 || !inside) return false;
+                // beyond an end of a ring: its end face or its inner edge
+                const double s_end = s < axial_min ? axial_min : axial_max;
+                const double ds = s - s_end;
+                if (std::abs(ds) >= r) return false;
+                const double rho = std::sqrt(rho2);
+                const double ro = radius + rim_thickness;
+                if (rho >= radius && rho <= ro) {  // over the end face
+                    dist = std::abs(ds);
+                    n = ds > 0.0 ? normal : Vec3(-normal);
+                    return true;
+                }
+                const double rc = rho < radius ? radius : ro;  // inner or outer edge
+                if (rho == 0.0) return false;
+                const Vec3 cp = origin + s_end * normal + (rc / rho) * radial;
+                const Vec3 e = x - cp;
+                const double e2 = e.squaredNorm();
+                if (e2 >= r * r || e2 == 0.0) return false;
+                dist = std::sqrt(e2);
+                n = e / dist;
+                return true;
+            }
             if (inside) {
                 // touching needs rho > R - r: reject most particles without a sqrt
                 const double lim = radius - r;

@@ -11,5 +11,6 @@ int dispatch(const std::vector<std::string>& args);
 int cmd_bench(const std::vector<std::string>& args);   // cmd_bench.cpp
 int cmd_run(const std::vector<std::string>& args);     // cmd_run.cpp: shearlab run SCENE.json --out DIR
 int cmd_verify(const std::vector<std::string>& args);  // cmd_verify.cpp: verification suite
+int cmd_shear(const std::vector<std::string>& args);   // cmd_shear.cpp: the direct shear test
 
 }  // namespace shearlab::app

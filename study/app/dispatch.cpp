@@ -8,6 +8,8 @@ namespace {
 void usage(std::ostream& os) {
     os << "usage: shearlab <command> [options]\n"
           "commands:\n"
+          "  shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] [--cache DIR|--no-cache] [--vtk]\n"
+          "                                                    the direct shear test\n"
           "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
           "  verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n"
           "                                                    verification suite: computed vs analytic\n"
@@ -29,6 +31,7 @@ int dispatch(const std::vector<std::string>& args) {
     }
     if (cmd == "bench") return cmd_bench(rest);
     if (cmd == "run") return cmd_run(rest);
+    if (cmd == "shear") return cmd_shear(rest);
     if (cmd == "verify") return cmd_verify(rest);
     std::cerr << "shearlab: unknown command '" << cmd << "'\n";
     usage(std::cerr);

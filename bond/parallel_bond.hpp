@@ -1,0 +1,292 @@
+// Parallel bond (Potyondy & Cundall 2004, "A bonded-particle model for rock",
+// IJRMMS 41, sec. 2.2; METHOD.md "Parallel bond"): a cemented disc of radius
+// R_B between two sphere centres that acts in parallel with the contact law.
+//
+//   A = pi R_B^2        J = 1/2 pi R_B^4        (I = J/2 = pi R_B^4 / 4)
+//
+// Incremental update per step (PC2004 sec. 2.2, METHOD.md), from the relative
+// velocities v (at the bond point) and omega of particle i relative to j, split
+// along and across the bond axis n:
+//
+//   dFn = -Sn A vn dt        dFt = -St A vt dt
+//   dMn = -St J wn dt        dMt = -Sn (J/2) wt dt
+//
+// Sn, St: bond stiffness per unit area, N/m^3 ("Pa/m").
+//
+// Break test (PC2004 sec. 2.2; METHOD.md), checked after every update:
+//
+//   sigma = -Fn/A + 2 |Mt| R_B / J  > sigma_max   -> "tension"
+//   tau   = |Ft|/A +  |Mn| R_B / J  > tau_max     -> "shear"
+//   (optional) sigma_c = Fn/A + 2 |Mt| R_B / J > sigma_max -> "compression"
+//
+// SIGN CONVENTION (published codes differ, so it is stated here once):
+//   n points from j to i (as in contact/contact_geometry.hpp). All loads are
+//   those the bond exerts ON PARTICLE i; j receives the opposite force and
+//   moment. Fn > 0 is COMPRESSION (it pushes i away from j, like a contact's
+//   repulsive fn > 0), Fn < 0 is TENSION. vn = v_rel . n > 0 while the pair
+//   separates, so dFn = -Sn A vn dt < 0 builds tension, and -Fn/A is the tensile
+//   stress. This is the convention of PC2004 (compression positive, hence the
+//   minus sign in its strength test) and of METHOD.md, whose formulas are used verbatim; it
+//   also matches the contact law's sign of fn, so a bond in compression and a
+//   Hertz contact add with the same sign. Codes that store the bond as a stretched
+//   spring (LAMMPS BPM, several LIGGGHTS bond add-ons) take tension positive and
+//   write sigma = +Fn/A + ...; the two agree after flipping the sign of Fn.
+//   Ft, Mn, Mt likewise act on i (Ft opposes the tangential motion of i relative
+//   to j, Mt and Mn oppose the relative rotation w_i - w_j).
+//
+// Objectivity and the exact form of the increments. v dt and w dt above are
+// evaluated as finite rotations, so that a rigid motion of the pair produces no
+// load to round-off, however large w dt is:
+//  * the stored Ft and Mt (normal to the axis) are carried with the bond: first
+//    turned by the finite rotation R(wbar dt) of the mean spin wbar = (w_i + w_j)/2
+//    (the rigid part of the pair's rotation, including its spin about the axis
+//    that the axis alone cannot see; PC2004 sec. 2.2), then by the minimal
+//    rotation taking the so-rotated old axis onto the new one (Rodrigues);
+//  * the relative displacement of the bond point over the step is
+//      du = dt (v_i - v_j) - (R(w_i dt) - I) l_i n_old - (R(w_j dt) - I) l_j n_old
+//    (lever arms of the old configuration). Velocity Verlet moves the centres by
+//    exactly dt v, so a rigid rotation R gives du = (R - I) d_old - (R - I) d_old = 0;
+//    to first order du = v_rel dt at the bond point, as in METHOD.md;
+//  * du and the relative rotation (w_i - w_j) dt are split with the mid-step
+//    axis n_mid = (n_old + n_new)/|n_old + n_new|; dFn = -Sn A du.n_mid etc.
+// The bond point lies on the line of centres, in the middle of the gap: lever
+// arms l_i = (d + r_i - r_j)/2, l_j = (d - r_i + r_j)/2, l_i + l_j = d, so the
+// bond's forces and moments conserve angular momentum exactly (the same point
+// contact_geometry.hpp uses for overlapping spheres).
+//
+// A bond that breaks applies no load in that step and never again; its stored
+// elastic energy is dropped (dissipated), so breaking can only remove energy.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "core/vec.hpp"
+
+namespace shearlab {
+
+// Parameters per material pair, as the user gives them (SI units).
+struct BondParams {
+    double radius = 0.0;           // R_B, m; used when radius_scale == 0
+    double radius_scale = 0.0;     // if > 0: R_B = radius_scale * min(r_i, r_j), -
+    double normal_stiffness = 0.0; // Sn, N/m^3
+    double shear_stiffness = 0.0;  // St, N/m^3
+    double normal_strength = 0.0;  // sigma_max, Pa
+    double shear_strength = 0.0;   // tau_max, Pa
+    bool compression_breaks = false;
+
+    [[nodiscard]] double bond_radius(double r_i, double r_j) const {
+        return radius_scale > 0.0 ? radius_scale * std::min(r_i, r_j) : radius;
+    }
+};
+
+// Geometry of the bond cross-section.
+struct BondSection {
+    double radius = 0.0;  // R_B, m
+    double area = 0.0;    // A = pi R_B^2, m^2
+    double polar = 0.0;   // J = 1/2 pi R_B^4, m^4
+};
+
+[[nodiscard]] inline BondSection bond_section(double r_b) {
+    const double r2 = r_b * r_b;
+    return {r_b, k_pi * r2, 0.5 * k_pi * r2 * r2};
+}
+
+// The loads carried by one bond (on particle i; see the sign convention above).
+struct BondState {
+    double fn = 0.0;               // normal force, N (> 0 compression, < 0 tension)
+    Vec3 ft = Vec3::Zero();        // shear force, N, normal to `axis`
+    double mn = 0.0;               // twisting moment about `axis`, N m
+    Vec3 mt = Vec3::Zero();        // bending moment, N m, normal to `axis`
+    Vec3 axis = Vec3::UnitZ();     // unit n from j to i at the last update
+    double length = 0.0;           // centre distance at the last update, m
+};
+
+// Kinematics of the pair at the current (end of drift) positions. dx is the
+// minimum-image separation x_i - x_j; velocities are the half-step velocities
+// velocity Verlet uses for the force evaluation.
+struct BondInput {
+    Vec3 dx = Vec3::Zero();
+    double r_i = 0.0;
+    double r_j = 0.0;
+    Vec3 v_i = Vec3::Zero();
+    Vec3 v_j = Vec3::Zero();
+    Vec3 w_i = Vec3::Zero();
+    Vec3 w_j = Vec3::Zero();
+};
+
+// Force on i (j receives -force_i) and the torques on i and j about their centres.
+struct BondResult {
+    Vec3 force_i = Vec3::Zero();
+    Vec3 torque_i = Vec3::Zero();
+    Vec3 torque_j = Vec3::Zero();
+};
+
+enum class BondBreak : std::uint8_t { none = 0, tension = 1, shear = 2, compression = 3 };
+
+[[nodiscard]] inline const char* bond_break_name(BondBreak b) {
+    switch (b) {
+        case BondBreak::tension: return "tension";
+        case BondBreak::shear: return "shear";
+        case BondBreak::compression: return "compression";
+        case BondBreak::none: break;
+    }
+    return "none";
+}
+
+// Peak stresses in the bond disc (PC2004 sec. 2.2), Pa.
+struct BondStress {
+    double tensile = 0.0;      // sigma   = -Fn/A + 2 |Mt| R_B / J
+    double shear = 0.0;        // tau     =  |Ft|/A + |Mn| R_B / J
+    double compressive = 0.0;  // sigma_c =  Fn/A + 2 |Mt| R_B / J
+};
+
+[[nodiscard]] inline BondStress bond_stress(const BondState& s, const BondSection& sec) {
+    const double bend = 2.0 * s.mt.norm() * sec.radius / sec.polar;
+    return {-s.fn / sec.area + bend, s.ft.norm() / sec.area + std::abs(s.mn) * sec.radius / sec.polar,
+            s.fn / sec.area + bend};
+}
+
+// The break test. When both criteria are exceeded the larger ratio to its
+// strength names the mode (ties go to tension).
+[[nodiscard]] inline BondBreak broken(const BondStress& st, const BondParams& p) {
+    const double rt = st.tensile / p.normal_strength;
+    const double rs = st.shear / p.shear_strength;
+    const double rc = p.compression_breaks ? st.compressive / p.normal_strength : 0.0;
+    if (rt <= 1.0 && rs <= 1.0 && rc <= 1.0) return BondBreak::none;
+    if (rt >= rs && rt >= rc) return BondBreak::tension;
+    return rs >= rc ? BondBreak::shear : BondBreak::compression;
+}
+
+[[nodiscard]] inline BondBreak broken(const BondState& s, const BondParams& p, const BondSection& sec) {
+    return broken(bond_stress(s, sec), p);
+}
+
+// Applies the minimal rotation that takes unit vector a onto unit vector b to v:
+//   R v = v + w x v + w x (w x v) / (1 + c),   w = a x b, c = a . b
+// (Rodrigues' formula with sin = |w|, cos = c). The axis cannot flip within one
+// step, so c > -1 always holds in use; a flip leaves v unchanged.
+[[nodiscard]] inline Vec3 rotate_between(const Vec3& v, const Vec3& a, const Vec3& b) {
+    const double c = a.dot(b);
+    if (!(c > -1.0 + 1e-12)) return v;
+    const Vec3 w = a.cross(b);
+    const Vec3 wv = w.cross(v);
+    return v + wv + w.cross(wv) / (1.0 + c);
+}
+
+// A finite rotation given by its rotation vector th (axis * angle, rad):
+//   R v = v + a th x v + b th x (th x v),   a = sin t / t, b = (1 - cos t) / t^2
+// (Rodrigues), with the Taylor series below t = 1e-3 (truncation < 1e-21), so
+// the usual tiny per-step rotations need no trigonometry.
+struct FiniteRotation {
+    Vec3 th = Vec3::Zero();
+    double a = 1.0;
+    double b = 0.5;
+    explicit FiniteRotation(const Vec3& rot) : th(rot) {
+        const double t2 = th.squaredNorm();
+        if (t2 < 1e-6) {
+            a = 1.0 - t2 / 6.0 * (1.0 - t2 / 20.0);
+            b = 0.5 - t2 / 24.0 * (1.0 - t2 / 30.0);
+        } else {
+            const double t = std::sqrt(t2);
+            a = std::sin(t) / t;
+            b = (1.0 - std::cos(t)) / t2;
+        }
+    }
+    // (R - I) v
+    [[nodiscard]] Vec3 delta(const Vec3& v) const {
+        const Vec3 tv = th.cross(v);
+        return a * tv + b * th.cross(tv);
+    }
+    [[nodiscard]] Vec3 apply(const Vec3& v) const { return v + delta(v); }
+};
+
+struct ParallelBond {
+    // State of a new bond: no load, axis along dx.
+    [[nodiscard]] static BondState initial(const Vec3& dx) {
+        BondState s;
+        const double d = dx.norm();
+        if (d > 0.0) s.axis = dx / d;
+        s.length = d;
+        return s;
+    }
+
+    // Lever arms from the centres to the bond point (middle of the gap).
+    static void lever_arms(double dist, double r_i, double r_j, double& l_i, double& l_j) {
+        l_i = 0.5 * (dist + r_i - r_j);
+        l_j = 0.5 * (dist - r_i + r_j);
+    }
+
+    // Loads of the current state as forces and torques on the two particles.
+    [[nodiscard]] static BondResult loads(const BondState& s, double l_i, double l_j) {
+        BondResult r;
+        const Vec3& n = s.axis;
+        r.force_i = s.fn * n + s.ft;
+        const Vec3 m = s.mn * n + s.mt;
+        const Vec3 nxft = n.cross(s.ft);
+        // the shear force acts at the bond point: (c - x_i) = -l_i n, (c - x_j) = +l_j n
+        r.torque_i = -l_i * nxft + m;
+        r.torque_j = -l_j * nxft - m;
+        return r;
+    }
+
+    // One incremental update (see the header). Updates `s` in place and returns
+    // the loads it now applies. Pure in everything else.
+    [[nodiscard]] static BondResult evaluate(const BondParams& p, const BondSection& sec, BondState& s,
+                                             const BondInput& in, double dt) {
+        const double dist = in.dx.norm();
+        const Vec3 n_old = s.axis;
+        const Vec3 n_new = dist > 0.0 ? Vec3(in.dx / dist) : n_old;
+        Vec3 n_mid = n_old + n_new;
+        const double mid_len = n_mid.norm();
+        n_mid = mid_len > 0.0 ? Vec3(n_mid / mid_len) : n_new;
+
+        // carry the stored shear force and bending moment with the bond
+        const FiniteRotation mean(0.5 * dt * (in.w_i + in.w_j));
+        const Vec3 n_rot = mean.apply(n_old);
+        Vec3 ft = rotate_between(mean.apply(s.ft), n_rot, n_new);
+        Vec3 mt = rotate_between(mean.apply(s.mt), n_rot, n_new);
+
+        // relative displacement of i with respect to j at the bond point
+        double l_i = 0.0, l_j = 0.0;
+        lever_arms(s.length, in.r_i, in.r_j, l_i, l_j);
+        const Vec3 du = dt * (in.v_i - in.v_j) - FiniteRotation(dt * in.w_i).delta(l_i * n_old) -
+                        FiniteRotation(dt * in.w_j).delta(l_j * n_old);
+        const double du_n = du.dot(n_mid);
+        const Vec3 du_t = du - du_n * n_mid;
+        const Vec3 dth = dt * (in.w_i - in.w_j);
+        const double dth_n = dth.dot(n_mid);
+        const Vec3 dth_t = dth - dth_n * n_mid;
+
+        const double k_n = p.normal_stiffness * sec.area;          // N/m
+        const double k_t = p.shear_stiffness * sec.area;           // N/m
+        const double k_tw = p.shear_stiffness * sec.polar;         // N m/rad
+        const double k_b = p.normal_stiffness * 0.5 * sec.polar;   // N m/rad
+        s.fn -= k_n * du_n;
+        ft -= k_t * du_t;
+        s.mn -= k_tw * dth_n;
+        mt -= k_b * dth_t;
+        // the increments lie normal to n_mid; keep the stored vectors exactly in the new plane
+        ft -= ft.dot(n_new) * n_new;
+        mt -= mt.dot(n_new) * n_new;
+        s.ft = ft;
+        s.mt = mt;
+        s.axis = n_new;
+        s.length = dist;
+        lever_arms(dist, in.r_i, in.r_j, l_i, l_j);
+        return loads(s, l_i, l_j);
+    }
+
+    // Elastic energy stored in the bond, J:
+    //   Fn^2/(2 Sn A) + |Ft|^2/(2 St A) + Mn^2/(2 St J) + |Mt|^2/(2 Sn J/2)
+    [[nodiscard]] static double elastic_energy(const BondState& s, const BondParams& p, const BondSection& sec) {
+        const double k_n = p.normal_stiffness * sec.area;
+        const double k_t = p.shear_stiffness * sec.area;
+        const double k_tw = p.shear_stiffness * sec.polar;
+        const double k_b = p.normal_stiffness * 0.5 * sec.polar;
+        return 0.5 * (s.fn * s.fn / k_n + s.ft.squaredNorm() / k_t + s.mn * s.mn / k_tw + s.mt.squaredNorm() / k_b);
+    }
+};
+
+}  // namespace shearlab

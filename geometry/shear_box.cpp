@@ -1,0 +1,106 @@
+#include "geometry/shear_box.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace shearlab {
+
+namespace {
+
+int add_wall(Simulation& sim, Wall w) {
+    sim.walls.push_back(std::move(w));
+    return static_cast<int>(sim.walls.size() - 1);
+}
+
+// Four plates forming a square frame of inner side L between z0 and z1.
+std::vector<int> square_frame(Simulation& sim, const std::string& name, int mat, double L, double z0, double z1) {
+    std::vector<int> ids;
+    const double h = z1 - z0, zc = 0.5 * (z0 + z1), a = 0.5 * L;
+    // normals point into the box
+    ids.push_back(add_wall(sim, make_plate(name + "_xmin", mat, Vec3(-a, 0, zc), Vec3::UnitX(), Vec3::UnitY(), L, h)));
+    ids.push_back(add_wall(sim, make_plate(name + "_xmax", mat, Vec3(a, 0, zc), -Vec3::UnitX(), Vec3::UnitY(), L, h)));
+    ids.push_back(add_wall(sim, make_plate(name + "_ymin", mat, Vec3(0, -a, zc), Vec3::UnitY(), Vec3::UnitX(), L, h)));
+    ids.push_back(add_wall(sim, make_plate(name + "_ymax", mat, Vec3(0, a, zc), -Vec3::UnitY(), Vec3::UnitX(), L, h)));
+    return ids;
+}
+
+double sum_x(const Simulation& sim, const std::vector<int>& ids) {
+    double f = 0.0;
+    for (int i : ids) f += sim.walls[static_cast<std::size_t>(i)].force.x();
+    return f;
+}
+
+}  // namespace
+
+void ShearBox::install(Simulation& sim, const ShearBoxSpec& spec, double lid_height) {
+    if (!(spec.width > 0.0)) throw std::invalid_argument("shear box width must be > 0 m");
+    if (!(spec.ring_height > 0.0)) throw std::invalid_argument("shear box ring height must be > 0 m");
+    if (spec.gap < 0.0) throw std::invalid_argument("ring gap must be >= 0 m");
+    spec_ = spec;
+    if (spec_.upper_ring_height <= 0.0) spec_.upper_ring_height = spec_.ring_height;
+    const double H = spec_.ring_height, g = spec_.gap;
+    const double up0 = H + g, up1 = H + g + spec_.upper_ring_height;
+    if (!(lid_height > 0.0)) throw std::invalid_argument("lid height must be > 0 m");
+    bottom_ = add_wall(sim, make_plane("bottom", spec_.plate_material, Vec3::Zero(), Vec3::UnitZ()));
+    if (spec_.shape == ShearBoxSpec::Shape::cylinder) {
+        const double R = 0.5 * spec_.width;
+        Wall lo = make_cylinder("lower_ring", spec_.ring_material, Vec3::Zero(), Vec3::UnitZ(), R, true, 0.0, H);
+        lo.rim_thickness = spec_.wall_thickness;
+        lower_ = {add_wall(sim, lo)};
+        // the upper ring reaches high enough to hold the lid however the sample dilates
+        Wall up = make_cylinder("upper_ring", spec_.ring_material, Vec3::Zero(), Vec3::UnitZ(), R, true, up0,
+                                std::max(up1, lid_height + 0.5 * spec_.width));
+        up.rim_thickness = spec_.wall_thickness;
+        upper_ = {add_wall(sim, up)};
+    } else {
+        lower_ = square_frame(sim, "lower_ring", spec_.ring_material, spec_.width, 0.0, H);
+        upper_ = square_frame(sim, "upper_ring", spec_.ring_material, spec_.width, up0,
+                              std::max(up1, lid_height + 0.5 * spec_.width));
+    }
+    lid_ = add_wall(sim, make_plane("lid", spec_.plate_material, Vec3(0, 0, lid_height), -Vec3::UnitZ()));
+    upper_x0_ = sim.walls[static_cast<std::size_t>(upper_.front())].origin.x();
+}
+
+double ShearBox::top() const { return spec_.ring_height + spec_.gap + spec_.upper_ring_height; }
+
+double ShearBox::area() const {
+    return spec_.shape == ShearBoxSpec::Shape::cylinder ? 0.25 * k_pi * spec_.width * spec_.width
+                                                        : spec_.width * spec_.width;
+}
+
+bool ShearBox::contains(const Vec3& x, double offset, double lid_z, double margin) const {
+    if (x.z() < -margin || x.z() > lid_z + margin) return false;
+    const double dx = x.z() > shear_plane() ? x.x() - offset : x.x();
+    const double a = 0.5 * spec_.width + margin;
+    if (spec_.shape == ShearBoxSpec::Shape::cylinder) return dx * dx + x.y() * x.y() <= a * a;
+    return std::abs(dx) <= a && std::abs(x.y()) <= a;
+}
+
+void ShearBox::set_shear_velocity(Simulation& sim, double v) const {
+    for (int i : upper_) sim.walls[static_cast<std::size_t>(i)].velocity.x() = v;
+    sim.walls[static_cast<std::size_t>(lid_)].velocity.x() = v;
+}
+
+void ShearBox::set_lid_velocity(Simulation& sim, double vz) const {
+    sim.walls[static_cast<std::size_t>(lid_)].velocity.z() = vz;
+}
+
+double ShearBox::shear_force(const Simulation& sim) const { return sum_x(sim, upper_); }
+double ShearBox::lower_shear_force(const Simulation& sim) const { return sum_x(sim, lower_); }
+double ShearBox::lid_shear_force(const Simulation& sim) const {
+    return sim.walls[static_cast<std::size_t>(lid_)].force.x();
+}
+double ShearBox::normal_force(const Simulation& sim) const {
+    return sim.walls[static_cast<std::size_t>(lid_)].force.z();
+}
+double ShearBox::lid_stiffness(const Simulation& sim) const {
+    return sim.walls[static_cast<std::size_t>(lid_)].stiffness;
+}
+double ShearBox::lid_height(const Simulation& sim) const {
+    return sim.walls[static_cast<std::size_t>(lid_)].origin.z();
+}
+double ShearBox::offset(const Simulation& sim) const {
+    return sim.walls[static_cast<std::size_t>(upper_.front())].origin.x() - upper_x0_;
+}
+
+}  // namespace shearlab

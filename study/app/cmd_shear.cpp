@@ -1,0 +1,70 @@
+// shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet]
+//                          [--cache DIR | --no-cache] [--vtk]
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <stdexcept>
+
+#include "study/app/commands.hpp"
+#include "study/shear_test.hpp"
+#include "study/spec_util.hpp"
+
+namespace shearlab::app {
+
+std::string default_cache_dir() {
+    if (const char* c = std::getenv("SHEARLAB_CACHE"); c && *c) return c;
+    if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/shearlab/packings";
+    if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/shearlab/packings";
+    return ".shearlab_cache";
+}
+
+int cmd_shear(const std::vector<std::string>& args) {
+    std::string case_file;
+    std::vector<std::string> sets;
+    ShearRunOptions o;
+    o.cache_dir = default_cache_dir();
+    try {
+        for (std::size_t i = 0; i < args.size(); ++i) {
+            const std::string& a = args[i];
+            auto value = [&]() -> const std::string& {
+                if (i + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
+                return args[++i];
+            };
+            if (a == "--out") o.out_dir = value();
+            else if (a == "--set") sets.push_back(value());
+            else if (a == "--threads") o.threads = std::stoi(value());
+            else if (a == "--quiet") o.quiet = true;
+            else if (a == "--cache") o.cache_dir = value();
+            else if (a == "--no-cache") o.cache_dir.clear();
+            else if (a == "--vtk") o.vtk = true;
+            else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
+            else if (case_file.empty()) case_file = a;
+            else throw std::invalid_argument("more than one case file given ('" + case_file + "', '" + a + "')");
+        }
+        if (case_file.empty()) throw std::invalid_argument("no case file given");
+        if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
+        if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
+    } catch (const std::exception& e) {
+        std::cerr << "shearlab shear: " << e.what()
+                  << "\nusage: shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] "
+                     "[--cache DIR | --no-cache] [--vtk]\n";
+        return 2;
+    }
+    try {
+        const ShearCase c = load_shear_case(case_file, sets);
+        const ShearResult r = run_shear_test(c, o);
+        const auto& s = r.summary;
+        std::printf("peak shear force %.2f N at %.2f mm; force at 10 mm %s N; %d particles, %d of %d bonds broken; "
+                    "wall time %.1f s -> %s\n",
+                    s["peak_shear_force_N"].get<double>(), s["displacement_at_peak_mm"].get<double>(),
+                    s["force_at_10mm_N"].is_null() ? "n/a" : std::to_string(s["force_at_10mm_N"].get<double>()).c_str(),
+                    s["particles"].get<int>(), s["bonds"]["broken"].get<int>(), s["bonds"]["total"].get<int>(),
+                    s["wall_time_s"].get<double>(), o.out_dir.c_str());
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "shearlab shear: " << e.what() << "\n";
+        return 1;
+    }
+}
+
+}  // namespace shearlab::app

@@ -1,0 +1,195 @@
+// Thread invariance (STYLE.md 2.7 item 4, after LAMMPS TEST(PairStyle, omp)):
+// the same run with 1 and 2 threads must give BIT-IDENTICAL positions,
+// velocities, angular velocities, orientations, forces, torques and wall
+// reactions. The runs are small but exercise everything the force loop does:
+// a few hundred Hertz-Mindlin spheres with friction and rolling resistance
+// colliding and settling in a cylinder under a moving lid, with neighbour
+// rebuilds, and the same in a box periodic in x and y.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "contact/registry.hpp"
+#include "core/parallel.hpp"
+#include "core/simulation.hpp"
+
+namespace shearlab {
+namespace {
+
+struct Case {
+    std::string name;
+    LawSpec law;
+    bool periodic = false;
+};
+
+struct Snapshot {
+    std::vector<Vec3> x, v, w, f, t;
+    std::vector<Quat> q;
+    std::vector<Vec3> wall_f, wall_t;
+    std::vector<int> wall_n;
+    std::size_t contacts = 0, rebuilds = 0;
+    int threads = 0;
+};
+
+// Particles on a jittered lattice (gaps 0.05-0.45 mm) with random velocities
+// of up to 0.6 m/s per axis, so that collisions start at once; the lid moves down at 0.5 m/s.
+Simulation make_case(const Case& c) {
+    Simulation sim;
+    const int m = sim.materials.add(Material{"soil", 1.488e7, 0.25, 1800.0});
+    const int steel = sim.materials.add(Material{"steel", 7.9e10, 0.3, 7850.0});
+    InteractionProps pp;
+    pp.restitution = 0.5;
+    pp.friction = 0.5;
+    pp.rolling_friction = 0.1;
+    pp.normal_stiffness = 1e4;  // linear law only, N/m
+    pp.tangential_stiffness = 0.8e4;
+    InteractionProps pw = pp;
+    pw.friction = 0.3;
+    sim.materials.set_interaction(m, m, pp);
+    sim.materials.set_interaction(m, steel, pw);
+    sim.materials.set_interaction(steel, steel, pw);
+    sim.set_contact_model(make_contact_model(c.law));
+    sim.gravity = Vec3(0, 0, -9.81);
+    sim.skin = 0.1e-3;
+    std::mt19937_64 rng(42);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    const double spacing = 2.45e-3, r_lo = 1.0e-3, r_hi = 1.2e-3;
+    double top = 0.0;
+    int id = 0;
+    if (!c.periodic) {
+        const double R = 12e-3;
+        sim.walls.push_back(make_plane("bottom", steel, Vec3::Zero(), Vec3::UnitZ()));
+        sim.walls.push_back(make_cylinder("cylinder", steel, Vec3::Zero(), Vec3::UnitZ(), R, true, -1.0, 1.0));
+        for (int k = 0; id < 300; ++k)
+            for (int j = -5; j <= 5 && id < 300; ++j)
+                for (int i = -5; i <= 5 && id < 300; ++i) {
+                    const Vec3 x(i * spacing, j * spacing, 1.3e-3 + k * spacing);
+                    if (x.head<2>().norm() > R - 1.3e-3) continue;
+                    const double r = 0.5 * (r_lo + r_hi) + 0.5 * (r_hi - r_lo) * u(rng);
+                    const Vec3 jitter = 0.15 * (spacing - 2.0 * r) * Vec3(u(rng), u(rng), u(rng));
+                    sim.particles.add(id++, m, r, 1800.0, x + jitter, 0.6 * Vec3(u(rng), u(rng), u(rng)),
+                                      50.0 * Vec3(u(rng), u(rng), u(rng)));
+                    top = std::max(top, x.z() + jitter.z());
+                }
+    } else {
+        const int n_side = 8;
+        sim.domain.lo = Vec3(0.0, 0.0, -1e-3);
+        sim.domain.hi = Vec3(n_side * spacing, n_side * spacing, 0.1);
+        sim.domain.periodic = {true, true, false};
+        sim.walls.push_back(make_plane("bottom", steel, Vec3::Zero(), Vec3::UnitZ()));
+        for (int k = 0; id < 320; ++k)
+            for (int j = 0; j < n_side && id < 320; ++j)
+                for (int i = 0; i < n_side && id < 320; ++i) {
+                    const Vec3 x((i + 0.5) * spacing, (j + 0.5) * spacing, 1.3e-3 + k * spacing);
+                    const double r = 0.5 * (r_lo + r_hi) + 0.5 * (r_hi - r_lo) * u(rng);
+                    const Vec3 jitter = 0.15 * (spacing - 2.0 * r) * Vec3(u(rng), u(rng), u(rng));
+                    sim.particles.add(id++, m, r, 1800.0, x + jitter, 0.6 * Vec3(u(rng), u(rng), u(rng)),
+                                      50.0 * Vec3(u(rng), u(rng), u(rng)));
+                    top = std::max(top, x.z() + jitter.z());
+                }
+    }
+    Wall lid = make_plane("lid", steel, Vec3(0, 0, top + 1.3e-3), -Vec3::UnitZ());
+    lid.velocity = Vec3(0.0, 0.0, -0.5);
+    sim.walls.push_back(lid);
+    sim.set_time_step(5e-6);
+    return sim;
+}
+
+// `force_parallel` sets Simulation::parallel_threshold to 0 so that a system
+// this small really runs the parallel force loop instead of the serial one.
+Snapshot run_case(const Case& c, int threads, int steps, bool force_parallel = true) {
+    const int saved = thread_count();
+    set_thread_count(threads);
+    Simulation sim = make_case(c);
+    if (force_parallel) sim.parallel_threshold = 0;
+    sim.initialize();
+    std::size_t max_contacts = 0;
+    for (int s = 0; s < steps; ++s) {
+        sim.step();
+        max_contacts = std::max(max_contacts, sim.contacts());
+    }
+    Snapshot out;
+    out.threads = thread_count();
+    set_thread_count(saved);
+    const Particles& p = sim.particles;
+    out.x = p.x;
+    out.v = p.v;
+    out.w = p.omega;
+    out.f = p.f;
+    out.t = p.torque;
+    out.q = p.q;
+    for (const Wall& w : sim.walls) {
+        out.wall_f.push_back(w.force);
+        out.wall_t.push_back(w.torque);
+        out.wall_n.push_back(w.contacts);
+    }
+    out.contacts = max_contacts;
+    out.rebuilds = sim.rebuilds();
+    return out;
+}
+
+// Bitwise equality, so that -0.0 vs 0.0 or a NaN cannot hide a difference.
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+template <class T>
+std::string first_difference(const std::vector<T>& a, const std::vector<T>& b) {
+    for (std::size_t i = 0; i < a.size() && i < b.size(); ++i)
+        if (std::memcmp(&a[i], &b[i], sizeof(T)) != 0) return "first difference at index " + std::to_string(i);
+    return "sizes " + std::to_string(a.size()) + " vs " + std::to_string(b.size());
+}
+
+void expect_bit_identical(const Snapshot& a, const Snapshot& b) {
+    EXPECT_TRUE(same_bits(a.x, b.x)) << "positions: " << first_difference(a.x, b.x);
+    EXPECT_TRUE(same_bits(a.v, b.v)) << "velocities: " << first_difference(a.v, b.v);
+    EXPECT_TRUE(same_bits(a.w, b.w)) << "angular velocities: " << first_difference(a.w, b.w);
+    EXPECT_TRUE(same_bits(a.q, b.q)) << "orientations: " << first_difference(a.q, b.q);
+    EXPECT_TRUE(same_bits(a.f, b.f)) << "forces: " << first_difference(a.f, b.f);
+    EXPECT_TRUE(same_bits(a.t, b.t)) << "torques: " << first_difference(a.t, b.t);
+    EXPECT_TRUE(same_bits(a.wall_f, b.wall_f)) << "wall forces: " << first_difference(a.wall_f, b.wall_f);
+    EXPECT_TRUE(same_bits(a.wall_t, b.wall_t)) << "wall torques: " << first_difference(a.wall_t, b.wall_t);
+    EXPECT_EQ(a.wall_n, b.wall_n);
+    EXPECT_EQ(a.contacts, b.contacts);
+    EXPECT_EQ(a.rebuilds, b.rebuilds);
+}
+
+class ThreadInvariance : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ThreadInvariance, OneAndTwoThreadsAreBitIdentical) {
+    const Case& c = GetParam();
+    const int steps = 250;  // 1.25 ms: each step is ~6 barriers, costly on a loaded machine
+    const Snapshot one = run_case(c, 1, steps);
+    // the run must be non-trivial for the comparison to mean anything
+    EXPECT_EQ(one.threads, 1);
+    EXPECT_GT(one.contacts, one.x.size() / 6) << "too few contacts to exercise the force loop";
+    EXPECT_GE(one.rebuilds, 3u);
+    RecordProperty("max_contacts", static_cast<int>(one.contacts));
+    RecordProperty("rebuilds", static_cast<int>(one.rebuilds));
+    EXPECT_GT(one.wall_f.back().norm(), 0.0) << "the moving lid never touched a particle";
+    for (int threads : {2}) {
+        SCOPED_TRACE(std::to_string(threads) + " threads");
+        const Snapshot many = run_case(c, threads, steps);
+        EXPECT_EQ(many.threads, threads);
+        expect_bit_identical(one, many);
+    }
+    // the serial fast path (below parallel_threshold) on 2 threads must agree too
+    SCOPED_TRACE("2 threads, serial path");
+    expect_bit_identical(one, run_case(c, 2, steps, false));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, ThreadInvariance,
+    ::testing::Values(Case{"cylinder_epsd", LawSpec{"hertz", "mindlin", "epsd"}, false},
+                      Case{"cylinder_constant_torque", LawSpec{"hertz", "mindlin", "constant_torque"}, false},
+                      Case{"periodic_epsd", LawSpec{"hertz", "mindlin", "epsd"}, true},
+                      Case{"periodic_linear", LawSpec{"linear", "linear", "none"}, true}),
+    [](const ::testing::TestParamInfo<Case>& param_info) { return param_info.param.name; });
+
+}  // namespace
+}  // namespace shearlab
