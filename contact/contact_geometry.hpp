@@ -29,6 +29,7 @@ struct ContactGeometry {
     double vn = 0.0;
     Vec3 vt = Vec3::Zero();
     Vec3 omega_rel = Vec3::Zero();  // w_i - w_j, rad/s
+    double spin_n = 0.0;            // mean spin about n, (w_i + w_j)/2 . n (w_j = 0 for a wall), rad/s
 };
 
 // Result of a contact law for one contact: the force on i (j receives -f) and
@@ -58,6 +59,7 @@ struct ContactForce {
     g.vn = g.v_rel.dot(g.n);
     g.vt = g.v_rel - g.vn * g.n;
     g.omega_rel = w_i - w_j;
+    g.spin_n = 0.5 * (w_i + w_j).dot(g.n);
     return g;
 }
 
@@ -77,15 +79,21 @@ struct ContactForce {
     g.vn = g.v_rel.dot(g.n);
     g.vt = g.v_rel - g.vn * g.n;
     g.omega_rel = w_i;
+    g.spin_n = 0.5 * w_i.dot(g.n);  // the limit of a non-spinning sphere j
     return g;
 }
 
 // Keeps a history vector in the current tangent plane: projects out the normal
-// component and restores the original length, so a rigidly rotating contact
+// component and restores the original length, so a contact whose normal turns
 // carries its spring with it (cf. LAMMPS gk_rotate_rescale_vec; Luding 2008).
-inline void rotate_rescale_into_plane(Vec3& s, const Vec3& n) {
+// `twist` (rad, the pair's mean spin about n times dt) also turns the vector
+// about n, so a pair spinning rigidly about its normal keeps its spring fixed
+// relative to the pair (Luding 2008, sec. 2.4); projection alone would leave it
+// fixed in space.
+inline void rotate_rescale_into_plane(Vec3& s, const Vec3& n, double twist = 0.0) {
     const double len2 = s.squaredNorm();
     if (len2 == 0.0) return;
+    if (twist != 0.0) s += twist * n.cross(s);
     s -= s.dot(n) * n;
     const double new2 = s.squaredNorm();
     if (new2 > 0.0) s *= std::sqrt(len2 / new2);

@@ -10,7 +10,8 @@
 //   3. if the elastic force St |xi| exceeds mu_s Fn (Fn the total normal force,
 //      floored at 0) the contact slides: the spring is truncated to the limit,
 //      xi = xi mu_s Fn / (St |xi|), and Ft = -St xi (magnitude mu_s Fn, no
-//      viscous part); otherwise it sticks and Ft = -St xi - ct vt.
+//      viscous part); otherwise it sticks and Ft = -St xi - ct vt, scaled down
+//      onto mu_s Fn if the viscous part takes it over (the spring is kept).
 //   Capping the elastic part (not the total, as LAMMPS does) keeps the spring
 //   from reversing sign when the viscous term is large, which otherwise ends
 //   sliding early (seen in the spinning-sphere benchmark at e = 0.3).
@@ -33,7 +34,7 @@ struct TangentialHistory {
 // viscous coefficient.
 [[nodiscard]] inline Vec3 coulomb_spring_update(const ContactGeometry& g, double k_t, double c_t, double mu,
                                                 double fn_crit, double dt, Vec3& xi) {
-    rotate_rescale_into_plane(xi, g.n);
+    rotate_rescale_into_plane(xi, g.n, g.spin_n * dt);
     xi += g.vt * dt;
     const double f_max = mu * fn_crit;
     const double fe2 = k_t * k_t * xi.squaredNorm();
@@ -41,7 +42,11 @@ struct TangentialHistory {
         xi *= f_max / std::sqrt(fe2);
         return -k_t * xi;
     }
-    return -k_t * xi - c_t * g.vt;
+    Vec3 ft = -k_t * xi - c_t * g.vt;
+    // a sticking contact with a large viscous part is still bounded by mu Fn
+    const double f2 = ft.squaredNorm();
+    if (f2 > f_max * f_max) ft *= f_max / std::sqrt(f2);
+    return ft;
 }
 
 struct MindlinTangential {

@@ -72,7 +72,7 @@ struct EpsdRolling {
     [[nodiscard]] static RollingTorque evaluate(const ContactGeometry& g, const Params& p, const NormalOut& nf,
                                                 History& h, double fn_crit, double dt) {
         const double k_r = 2.25 * nf.stiffness * p.mu_r * p.mu_r * g.r_eff * g.r_eff;
-        rotate_rescale_into_plane(h.spring, g.n);
+        rotate_rescale_into_plane(h.spring, g.n, g.spin_n * dt);
         h.spring -= k_r * rolling_velocity(g) * dt;
         const double m_max = p.mu_r * g.r_eff * fn_crit;
         const double m2 = h.spring.squaredNorm();

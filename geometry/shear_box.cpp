@@ -85,10 +85,12 @@ void ShearBox::set_lid_velocity(Simulation& sim, double vz) const {
     sim.walls[static_cast<std::size_t>(lid_)].velocity.z() = vz;
 }
 
-double ShearBox::shear_force(const Simulation& sim) const { return sum_x(sim, upper_); }
+// Resistance of the sample to the motion of the upper ring (+x): the particles
+// push the ring along -x, so the shear force is minus their x force on it.
+double ShearBox::shear_force(const Simulation& sim) const { return -sum_x(sim, upper_); }
 double ShearBox::lower_shear_force(const Simulation& sim) const { return sum_x(sim, lower_); }
 double ShearBox::lid_shear_force(const Simulation& sim) const {
-    return sim.walls[static_cast<std::size_t>(lid_)].force.x();
+    return -sim.walls[static_cast<std::size_t>(lid_)].force.x();
 }
 double ShearBox::normal_force(const Simulation& sim) const {
     return sim.walls[static_cast<std::size_t>(lid_)].force.z();

@@ -13,9 +13,11 @@
 // a sphere at a ring's rim meets its end face or edge (matters once the rings
 // are offset, and with a gap).
 //
-// Forces: the shear force is the x force the particles exert on the upper
-// ring's walls (N); the lid's x force (friction on the lid) is reported
-// separately; the normal force is the z force on the lid.
+// Forces (N): the shear force is the resistance to the upper ring's motion,
+// minus the x force the particles exert on its walls; the lid's share (friction
+// on the lid, same sign) is reported separately; the lower ring's force is the
+// +x force the particles exert on it (it balances the shear force through the
+// sample); the normal force is the upward force on the lid.
 #pragma once
 
 #include <string>
@@ -32,7 +34,7 @@ struct ShearBoxSpec {
     double ring_height = 0.0127;    // each ring, m
     double upper_ring_height = 0.0; // m; 0: same as ring_height
     double gap = 0.0;               // vertical gap between the rings, m
-    double wall_thickness = 0.005;  // ring wall thickness, m
+    double wall_thickness = 0.020;  // ring wall thickness, m (covers the crescents opened by the offset)
     int ring_material = 0;          // material index of the rings
     int plate_material = 0;         // bottom plate and lid
 };

@@ -173,7 +173,7 @@ std::uint64_t RunPlan::total_steps() const {
 SceneSpec parse_scene(const nlohmann::json& j, const std::string& file) {
     const JsonReader root(j, file);
     root.only_keys({"description", "materials", "interactions", "contact_law", "particles", "walls", "domain",
-                    "gravity", "time_step", "skin", "stages", "outputs"});
+                    "gravity", "time_step", "skin", "stages", "outputs", "bonds"});
     SceneSpec s;
     s.file = file;
     s.description = root.has("description") ? root.string("description") : "";
@@ -262,6 +262,11 @@ SceneSpec parse_scene(const nlohmann::json& j, const std::string& file) {
         s.outputs.snapshot_every = o.integer_or("snapshot_every", s.outputs.snapshot_every, 0, big);
         s.outputs.vtk = o.boolean_or("vtk", s.outputs.vtk);
         s.outputs.csv = o.boolean_or("csv", s.outputs.csv);
+    }
+    if (root.has("bonds")) {
+        MaterialTable names;
+        for (const Material& m : s.materials) (void)names.add(m);
+        s.bonds = read_bond_spec(root.at("bonds"), names);
     }
     return s;
 }
@@ -401,6 +406,14 @@ Scene build_scene(const SceneSpec& s) {
             p.steps = static_cast<std::uint64_t>(std::max(1.0, std::ceil(n * (1.0 - 1e-12))));
         }
         out.plan.stages.push_back(p);
+    }
+    if (s.bonds) {
+        try {
+            out.bonds = make_bond_model(*s.bonds, sim.materials);
+        } catch (const std::invalid_argument& e) {
+            throw SpecError(s.file, "/bonds", e.what());
+        }
+        attach_bonds(sim, out.bonds, s.bonds->bond_time);
     }
     return out;
 }

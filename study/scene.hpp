@@ -31,6 +31,10 @@
 //                        (default 0 = final state only), vtk: bool (true), csv: bool (true)}
 #pragma once
 
+#include <memory>
+
+#include "bond/bond_spec.hpp"
+
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -105,6 +109,7 @@ struct SceneSpec {
     std::optional<double> skin;
     std::vector<StageSpec> stages;
     OutputSpec outputs;
+    std::optional<BondSpec> bonds;  // "bonds" object (bond/bond_spec.hpp)
 };
 
 struct StagePlan {
@@ -123,6 +128,7 @@ struct Scene {
     Simulation sim;  // not initialised; ready for initialize() / run()
     RunPlan plan;
     std::string time_step_mode;  // "fixed" or "rayleigh_fraction"
+    std::shared_ptr<BondModel> bonds;  // attached to sim when the scene has bonds
 };
 
 // JSON -> spec (all checks that need no particles). `file` names the source in errors.

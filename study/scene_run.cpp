@@ -1,5 +1,7 @@
 #include "study/scene_run.hpp"
 
+#include "bond/bond_output.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -94,6 +96,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
     if (out.time_series_every > 0) {
         ts.add_standard(sim);
         ts.add("stage", [&stage_index](const Simulation&) { return static_cast<double>(stage_index); });
+        if (scene.bonds) add_bond_columns(ts, scene.bonds);
         ts.open((dir / "time_series.csv").string());
         ts.sample(sim);
     }
@@ -102,6 +105,10 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
         if (out.vtk) {
             write_vtk_particles((dir / (stem + ".vtk")).string(), sim.particles, sim.time());
             if (listed) sum.files.push_back(stem + ".vtk");
+            if (scene.bonds) {
+                write_vtk_bonds((dir / (stem + "_bonds.vtk")).string(), sim.particles, sim.domain, *scene.bonds, sim.time());
+                if (listed) sum.files.push_back(stem + "_bonds.vtk");
+            }
         }
         if (out.csv) {
             write_csv_particles((dir / (stem + ".csv")).string(), sim.particles, sim.materials);
@@ -177,6 +184,10 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
         sum.files.push_back("time_series.csv");
     }
     snapshot("particles_final", true);
+    if (scene.bonds) {
+        write_csv_break_events((dir / "bond_breaks.csv").string(), *scene.bonds);
+        sum.files.push_back("bond_breaks.csv");
+    }
 
     sum.steps = sim.steps();
     sum.time = sim.time();

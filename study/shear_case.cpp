@@ -134,7 +134,7 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         c.box.ring_height = b.number_or("ring_height", 0.0127, Range::positive(), "m");
         c.box.upper_ring_height = b.number_or("upper_ring_height", c.box.ring_height, Range::positive(), "m");
         c.box.gap = b.number_or("gap", 0.0, Range::non_negative(), "m");
-        c.box.wall_thickness = b.number_or("wall_thickness", 0.005, Range::positive(), "m");
+        c.box.wall_thickness = b.number_or("wall_thickness", 0.020, Range::positive(), "m");
         c.box.ring_material = 1;
         c.box.plate_material = 1;
     }
@@ -192,6 +192,10 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         if (q.max_displacement >= 0.5 * c.box.width)
             p.fail("max_displacement", "expected less than half the box width (" + std::to_string(500.0 * c.box.width) +
                                            " mm), got " + std::to_string(q.max_displacement * 1e3) + " mm");
+        if (c.box.wall_thickness < q.max_displacement)
+            c.warnings.push_back("/box/wall_thickness (" + std::to_string(c.box.wall_thickness * 1e3) +
+                                 " mm) is less than /protocol/max_displacement: the ring ends will not cover the "
+                                 "openings the offset makes, and particles may escape (they are counted)");
         if (q.record_every > q.max_displacement)
             p.fail("record_every", "expected at most max_displacement, got " + std::to_string(q.record_every) + " m");
         if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");

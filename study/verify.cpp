@@ -4,6 +4,8 @@
 // and verify_plane.cpp (spheres on a plane, energy, rolling resistance).
 #include "study/verify.hpp"
 
+#include "bond/bond_verify.hpp"
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -90,6 +92,9 @@ const std::vector<VerifyCase>& verification_cases() {
         {"energy_conservation", [] { return case_energy_conservation(); }},
         {"rolling_constant_torque", [] { return case_rolling_constant_torque(); }},
         {"rolling_epsd", [] { return case_rolling_epsd(); }},
+        {"bond_two_spheres", [] { return case_bond_two_spheres(); }},
+        {"bond_rigid_rotation", [] { return case_bond_rigid_rotation(); }},
+        {"bond_cantilever", [] { return case_bond_cantilever(); }},
     };
     return cases;
 }

@@ -8,6 +8,8 @@ foreach(label unit physics regression slow)
     target_link_libraries(test_${label} PRIVATE shearlab_lib GTest::gtest_main shearlab_warnings)
     target_compile_definitions(test_${label} PRIVATE SHEARLAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
       SHEARLAB_BINARY="$<TARGET_FILE:shearlab>")
+    # CLI tests run the shearlab binary: build it with the tests
+    add_dependencies(test_${label} shearlab)
     gtest_discover_tests(test_${label} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()

@@ -269,7 +269,8 @@ TEST(MindlinTangential, DampedSpringSlidesOnTheElasticTrialForce) {
     // The documented rule (mindlin_tangential.hpp): the contact slides when the
     // elastic trial force St |xi + vt dt| exceeds mu Fn; the spring is then
     // scaled onto the limit and Ft = -St xi (|Ft| = mu Fn, no viscous part).
-    // While sticking Ft = -St xi - ct vt, so |Ft| <= mu Fn + ct |vt|.
+    // While sticking Ft = -St xi - ct vt, scaled onto mu Fn if the viscous part
+    // takes it over (the spring is kept), so |Ft| <= mu Fn always.
     const PairInput in = pair_input(k_soil, k_soil, 0.4, 0.5);
     const auto law = HertzMindlin::mix(in);
     ContactGeometry g = static_geometry(1e-5);
@@ -291,8 +292,11 @@ TEST(MindlinTangential, DampedSpringSlidesOnTheElasticTrialForce) {
             ASSERT_LT((h.spring - trial * (0.5 * fn / (k_t * trial.norm()))).norm(), 1e-12 * trial.norm()) << s;
         } else {
             ++stuck;
-            ASSERT_LT((ft - (-k_t * trial - c_t * g.vt)).norm(), 1e-12 * fn) << s;
-            ASSERT_LE(ft.norm(), 0.5 * fn + c_t * g.vt.norm() * (1.0 + 1e-12)) << s;
+            Vec3 expect = -k_t * trial - c_t * g.vt;
+            if (expect.norm() > 0.5 * fn) expect *= 0.5 * fn / expect.norm();
+            ASSERT_LT((ft - expect).norm(), 1e-12 * fn) << s;
+            ASSERT_LE(ft.norm(), 0.5 * fn * (1.0 + 1e-12)) << s;
+            ASSERT_LT((h.spring - trial).norm(), 1e-12 * trial.norm() + 1e-30) << s;
         }
     }
     EXPECT_GT(slid, 500);  // both sliding phases were reached

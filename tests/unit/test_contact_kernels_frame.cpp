@@ -186,14 +186,12 @@ TYPED_TEST(FrameTest, CoRotatingPairKeepsItsSpring) {
     EXPECT_GT(e2, 0.4 * e1);
 }
 
-// KNOWN LIMITATION (reported to the lead, disabled so the suite stays green):
-// a rigid rotation with a component about the contact normal (a rigid twist of
-// the pair) is not followed by the spring, because the update only projects
-// the spring into the new plane (as LAMMPS/LIGGGHTS do) and has no term for the
-// rotation of the tangent plane about n. The force stays fixed in space while
-// the pair turns: the error is O(1), independent of dt (measured 1.05 for a
-// 45-degree axis). Run with --gtest_also_run_disabled_tests.
-TYPED_TEST(FrameTest, DISABLED_CoRotatingAboutTheNormalKeepsItsSpring) {
+// A rigid rotation with a component about the contact normal (a rigid twist of
+// the pair): projection alone (LAMMPS/LIGGGHTS) leaves the spring fixed in
+// space, an O(1) error independent of dt (measured 1.05 for this 45-degree axis
+// before the fix); the spring is now also turned by the mean spin about n
+// (contact_geometry.hpp rotate_rescale_into_plane), which is first order in dt.
+TYPED_TEST(FrameTest, CoRotatingAboutTheNormalKeepsItsSpring) {
     using Law = TypeParam;
     const auto p = Law::mix(frame_input());
     const Vec3 n0 = Vec3(1, 0.2, -0.3).normalized();

@@ -127,7 +127,7 @@ TEST(Scene, RayleighFractionSetsTheStepFromTheSmallestParticle) {
 TEST(Scene, UnknownKeysAreRejectedWithASuggestion) {
     json j = base_scene();
     j["materail"] = 1;
-    expect_error(j, "/materail", "unknown key 'materail' (did you mean 'materials'?)");
+    expect_error(j, "/materail", "(did you mean 'materials'?), got unknown key 'materail'");
     j = base_scene();
     j["materials"][0]["poison_ratio"] = 0.3;
     expect_error(j, "/materials/0/poison_ratio", "did you mean 'poisson_ratio'");
