@@ -18,12 +18,15 @@ struct Domain {
     [[nodiscard]] bool any_periodic() const { return periodic[0] || periodic[1] || periodic[2]; }
     [[nodiscard]] Vec3 length() const { return hi - lo; }
 
-    // Minimum image of a separation vector (only periodic axes change).
+    // Minimum image of a separation vector (only periodic axes change). One
+    // shift suffices: positions are wrapped at every neighbour build and move
+    // less than half a skin between builds, so |d| < 1.5 L on every axis.
     [[nodiscard]] Vec3 min_image(Vec3 d) const {
         for (int a = 0; a < 3; ++a)
             if (periodic[static_cast<std::size_t>(a)]) {
                 const double L = hi[a] - lo[a];
-                d[a] -= L * std::nearbyint(d[a] / L);
+                if (d[a] > 0.5 * L) d[a] -= L;
+                else if (d[a] < -0.5 * L) d[a] += L;
             }
         return d;
     }

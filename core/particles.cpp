@@ -1,6 +1,7 @@
 #include "core/particles.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -35,6 +36,42 @@ void Particles::reserve(std::size_t n) {
     inv_mass.reserve(n); inertia.reserve(n); inv_inertia.reserve(n); fixed.reserve(n);
     active.reserve(n); x.reserve(n); v.reserve(n); omega.reserve(n); q.reserve(n);
     f.reserve(n); torque.reserve(n);
+}
+
+namespace {
+template <class T>
+void apply(std::vector<T>& v, const std::vector<std::size_t>& order) {
+    std::vector<T> out;
+    out.reserve(order.size());
+    for (std::size_t k : order) out.push_back(v[k]);
+    v = std::move(out);
+}
+}  // namespace
+
+void Particles::permute(const std::vector<std::size_t>& order) {
+    if (order.size() != size()) throw std::invalid_argument("permutation size does not match the particle count");
+    apply(id, order); apply(material, order); apply(radius, order); apply(mass, order);
+    apply(inv_mass, order); apply(inertia, order); apply(inv_inertia, order); apply(fixed, order);
+    apply(active, order); apply(x, order); apply(v, order); apply(omega, order); apply(q, order);
+    apply(f, order); apply(torque, order);
+}
+
+std::vector<std::size_t> Particles::spatial_order(double cell) const {
+    std::vector<std::size_t> order(size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    if (size() == 0 || !(cell > 0.0)) return order;
+    Vec3 lo = x.front();
+    for (const Vec3& p : x) lo = lo.cwiseMin(p);
+    std::vector<std::array<long, 3>> key(size());
+    for (std::size_t i = 0; i < size(); ++i)
+        for (int a = 0; a < 3; ++a)
+            key[i][static_cast<std::size_t>(a)] = static_cast<long>(std::floor((x[i][a] - lo[a]) / cell));
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        if (key[a][2] != key[b][2]) return key[a][2] < key[b][2];
+        if (key[a][1] != key[b][1]) return key[a][1] < key[b][1];
+        return key[a][0] < key[b][0];
+    });
+    return order;
 }
 
 double Particles::max_radius() const {

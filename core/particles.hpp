@@ -41,6 +41,11 @@ struct Particles {
                     const Vec3& vel = Vec3::Zero(), const Vec3& w = Vec3::Zero());
 
     void reserve(std::size_t n);
+    // Reorders every field: new index k holds the particle that was at order[k].
+    void permute(const std::vector<std::size_t>& order);
+    // The order that groups particles by cells of size `cell` (z, then y, then x),
+    // stable inside a cell: neighbours end up close in memory (cf. LAMMPS atom sort).
+    [[nodiscard]] std::vector<std::size_t> spatial_order(double cell) const;
     [[nodiscard]] double max_radius() const;
     [[nodiscard]] double min_radius() const;
     [[nodiscard]] double kinetic_energy() const;          // translational + rotational, J

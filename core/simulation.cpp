@@ -73,6 +73,12 @@ void Simulation::initialize() {
     initialized_ = true;
 }
 
+void Simulation::sort_particles_spatially() {
+    if (initialized_) throw std::logic_error("sort_particles_spatially() must be called before initialize()");
+    const double s = skin > 0.0 ? skin : 0.5 * particles.min_radius();
+    particles.permute(particles.spatial_order(2.0 * particles.max_radius() + s));
+}
+
 void Simulation::rebuild() {
     if (domain.any_periodic())
         for (std::size_t i = 0; i < particles.size(); ++i) particles.x[i] = domain.wrap(particles.x[i]);

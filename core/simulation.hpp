@@ -41,7 +41,7 @@ public:
     // Below this many particles the step runs on one thread: fork/join costs
     // more than it saves. Results do not depend on it (tests set 0 to force
     // the parallel paths on small systems).
-    std::size_t parallel_threshold = 1000;
+    std::size_t parallel_threshold = 2000;  // measured: at 1,000 particles 2 threads were slower than 1
     // Cundall local damping coefficient alpha in [0, 1): numerical damping for
     // quasi-static preparation (settling); 0 = off, the physical default.
     double local_damping = 0.0;
@@ -64,6 +64,9 @@ public:
     // Validates the set-up, builds tables and the first neighbour list, and
     // computes the forces at t = 0. Call again after adding particles.
     void initialize();
+    // Renumbers the particles (their ids stay) so that neighbours are close in
+    // memory; call before initialize(). Cell = 2 r_max + skin.
+    void sort_particles_spatially();
     void step();
     void run(std::uint64_t n_steps);
 

@@ -82,6 +82,7 @@ Simulation make_bench_simulation(const BenchOptions& o) {
     sim.particles.reserve(spheres.size());
     for (const Sphere& s : spheres) sim.particles.add(s.id, m, s.r, soil.density, s.x);
     sim.set_time_step(5e-6);
+    sim.sort_particles_spatially();  // as LIGGGHTS sorts atoms (atom_modify sort)
     return sim;
 }
 
