@@ -1,0 +1,91 @@
+// Shear-test inputs and the servo controller (no simulation runs here).
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "geometry/servo.hpp"
+#include "study/shear_case.hpp"
+#include "study/spec_util.hpp"
+
+namespace shearlab {
+namespace {
+
+nlohmann::json calibrated() { return load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/calibrated.json"); }
+
+std::string error_of(const nlohmann::json& doc) {
+    try {
+        (void)read_shear_case(doc, "case.json");
+    } catch (const SpecError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(ShearCase, CalibratedCaseReads) {
+    const ShearCase c = read_shear_case(calibrated(), "calibrated.json");
+    EXPECT_DOUBLE_EQ(c.material.shear_modulus, 1.488e7);
+    EXPECT_DOUBLE_EQ(c.protocol.normal_load, 400.0);
+    ASSERT_EQ(c.bonds.pairs.size(), 1u);
+    EXPECT_DOUBLE_EQ(*c.bonds.pairs[0].radius, 0.93e-3);
+}
+
+TEST(ShearCase, NonPositiveLidLoadNamesThePath) {
+    auto doc = calibrated();
+    doc["protocol"]["normal_load"] = 0.0;
+    const std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/normal_load"), std::string::npos) << e;
+    EXPECT_NE(e.find("> 0"), std::string::npos) << e;
+}
+
+TEST(ShearCase, WideGapIsAnErrorUnlessAllowed) {
+    auto doc = calibrated();
+    doc["box"]["gap"] = 3e-3;  // wider than the smallest particle (2.66 mm)
+    doc["sample"]["height"] = 0.023;  // still one diameter above the raised shear plane
+    const std::string e = error_of(doc);
+    EXPECT_NE(e.find("/box/gap"), std::string::npos) << e;
+    doc["box"]["allow_leaky_gap"] = true;
+    const ShearCase c = read_shear_case(doc, "case.json");
+    ASSERT_EQ(c.warnings.size(), 1u);
+    EXPECT_NE(c.warnings[0].find("escape"), std::string::npos);
+}
+
+TEST(ShearCase, SampleThatDoesNotFitIsRefused) {
+    auto doc = calibrated();
+    doc["sample"]["height"] = 0.030;  // above the 25.4 mm rings
+    EXPECT_NE(error_of(doc).find("/sample/height"), std::string::npos);
+    doc["sample"]["height"] = 0.013;  // not one diameter above the shear plane
+    EXPECT_NE(error_of(doc).find("/sample/height"), std::string::npos);
+}
+
+TEST(ShearCase, UnknownKeyAndOverride) {
+    auto doc = calibrated();
+    doc["protocol"]["normal_lod"] = 100;
+    EXPECT_NE(error_of(doc).find("/protocol"), std::string::npos);
+    auto ok = calibrated();
+    apply_override(ok, "material.shear_modulus=2e7", "case.json");
+    EXPECT_DOUBLE_EQ(read_shear_case(ok, "case.json").material.shear_modulus, 2e7);
+    EXPECT_THROW(apply_override(ok, "materal.shear_modulus=2e7", "case.json"), SpecError);
+    EXPECT_THROW(apply_override(ok, "no_equals_sign", "case.json"), SpecError);
+}
+
+// The servo against a linear spring sample F = k (z0 - z): it must reach the
+// target within 1 % and never overshoot it by more than 1 % (a stiffness
+// estimate equal to the true k, as the lid's summed contact stiffness is).
+TEST(Servo, ReachesTheTargetWithoutOvershoot) {
+    ServoController s;
+    const double k = 2e5, target = 400.0, dt = 5e-6, z0 = 0.0;
+    double z = 1e-3;  // starts 1 mm above the sample
+    double max_f = 0.0;
+    for (int i = 0; i < 200000; ++i) {
+        const double f = z < z0 ? k * (z0 - z) : 0.0;
+        max_f = std::max(max_f, f);
+        const double v = s.step(f, target, z < z0 ? k : 0.0, dt);
+        z -= v * dt;
+    }
+    const double f_end = k * (z0 - z);
+    EXPECT_NEAR(f_end, target, 0.01 * target);
+    EXPECT_LT(max_f, 1.01 * target);
+}
+
+}  // namespace
+}  // namespace shearlab
