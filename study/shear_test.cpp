@@ -115,6 +115,20 @@ void write_packing(const std::string& path, const std::vector<SphereRow>& rows) 
     f.commit();
 }
 
+// Removes (deactivates) the particles that left the box; returns how many.
+std::size_t remove_lost(Simulation& sim, const ShearBox& box, double margin) {
+    const double off = box.offset(sim), lid_z = box.lid_height(sim);
+    std::size_t gone = 0;
+    for (std::size_t i = 0; i < sim.particles.size(); ++i)
+        if (sim.particles.active[i] && !box.contains(sim.particles.x[i], off, lid_z, margin)) {
+            sim.particles.active[i] = 0;
+            sim.particles.v[i].setZero();
+            ++gone;
+        }
+    if (gone) sim.rebuild();
+    return gone;
+}
+
 double top_of(const Particles& p) {
     double top = 0.0;
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -183,8 +197,10 @@ std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRun
     progress.start_stage("settle");
     bool settled = false;
     double vmax = 0.0;
+    std::size_t lost_settling = 0;
     while (sim.time() < c.protocol.settle_max_time) {
         sim.run(chunk);
+        lost_settling += remove_lost(sim, box, 2.0 * c.sample.radius.max);
         vmax = sim.particles.max_speed();
         char d[96];
         std::snprintf(d, sizeof d, "max speed %.3g mm/s (target %.3g)", vmax * 1e3, c.protocol.settle_speed * 1e3);
@@ -218,6 +234,7 @@ std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRun
                   top_of(sim.particles) * 1e3, vmax * 1e3);
     progress.finish_stage(d);
     info["source"] = "settled";
+    info["particles_lost_settling"] = lost_settling;
     info["settle_time_s"] = sim.time();
     info["settle_steps"] = sim.steps();
     if (!cache_file.empty()) {
@@ -308,8 +325,10 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
 
     progress.start_stage("re-equilibrate");
     const auto n_eq = static_cast<std::uint64_t>(std::llround(c.protocol.reequilibrate_time / sim.dt()));
+    std::size_t lost = 0;  // particles that left the box (removed and counted)
     for (std::uint64_t s = 0; s < n_eq; ++s) {
         sim.step();
+        if ((s & 255) == 255) lost += remove_lost(sim, box, 2.0 * rmax);
         if ((s & 1023) == 0)
             progress.update(sim.steps(), sim.time(), static_cast<double>(s) / static_cast<double>(n_eq), "");
     }
@@ -351,6 +370,7 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
         sim.step();
         const double F = box.normal_force(sim);
         held = std::abs(F - F0) < c.protocol.load_tolerance * F0 ? held + dt : 0.0;
+        if ((sim.steps() & 255) == 0) lost += remove_lost(sim, box, 2.0 * rmax);
         if ((sim.steps() & 1023) == 0) {
             char d[96];
             std::snprintf(d, sizeof d, "lid force %.1f N (target %.1f N)", F, F0);
@@ -374,7 +394,6 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
     box.set_shear_velocity(sim, c.protocol.shear_speed);
     progress.start_stage("shear");
     ShearResult res;
-    std::size_t lost = 0;
     double dev_max = 0.0;  // largest |F - F0| / F0 of the interval means during shearing
     const auto steps_per_record =
         static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.record_every / (c.protocol.shear_speed * dt))));
@@ -406,18 +425,8 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
         st->reset();
         sim.run(steps_per_record);
         // particles that left the box are removed and counted
-        const double off = box.offset(sim), lid_z = box.lid_height(sim);
-        std::size_t gone = 0;
-        for (std::size_t i = 0; i < sim.particles.size(); ++i)
-            if (sim.particles.active[i] && !box.contains(sim.particles.x[i], off, lid_z, 2.0 * rmax)) {
-                sim.particles.active[i] = 0;
-                sim.particles.v[i].setZero();
-                ++gone;
-            }
-        if (gone) {
-            lost += gone;
-            sim.rebuild();
-        }
+        const double off = box.offset(sim);
+        lost += remove_lost(sim, box, 2.0 * rmax);
         record();
         dev_max = std::max(dev_max, std::abs(res.curve.back().normal_force - F0) / F0);
         char d[128];

@@ -88,3 +88,42 @@ TEST(ShearSmall, DISABLED_BondsRaiseThePeak) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+TEST(ShearSmall, SquareBoxRuns) {
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    d["box"]["shape"] = "square";
+    const ShearResult r = run(d);
+    const double ratio = peak(r) / 400.0;  // same bounds and reason as the ring box
+    EXPECT_GT(ratio, 0.2);
+    EXPECT_LT(ratio, 1.0);
+    EXPECT_EQ(r.summary["particles_lost"].get<int>(), 0);
+}
+
+// A gap wider than the particles: spheres fall out between the rings and must
+// be counted, never silently lost.
+TEST(ShearSmall, ParticlesThroughALeakyGapAreCounted) {
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    d["box"]["gap"] = 0.011;  // wider than the largest sphere (10 mm)
+    d["box"]["allow_leaky_gap"] = true;
+    d["sample"]["height"] = 0.036;
+    d["box"]["upper_ring_height"] = 0.035;
+    try {
+        const ShearResult r = run(d);
+        const int lost = r.summary["particles_lost"].get<int>();
+        EXPECT_GT(lost, 0);
+        EXPECT_EQ(r.curve.back().lost, static_cast<std::size_t>(lost));
+    } catch (const std::runtime_error& e) {
+        // escaping particles are removed at every stage (settle, load, shear),
+        // so the run must not fail on them (it did: the neighbour grid grew
+        // without bound while a lost sphere rolled away)
+        ADD_FAILURE() << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace shearlab
