@@ -97,9 +97,9 @@ public:
             // of the gather below (its pairs as j all precede its pairs as i), so
             // both paths give bit-identical forces.
             if (d.any_periodic())
-                pairs_direct<true>(p, list, d, dt, pair_count);
+                pairs<true, true>(p, list, d, dt, pair_count);
             else
-                pairs_direct<false>(p, list, d, dt, pair_count);
+                pairs<false, true>(p, list, d, dt, pair_count);
             add_walls(p, list, walls, dt, wall_count);
             reduce_walls(p.size(), walls.size());
         } else {
@@ -108,9 +108,9 @@ public:
 #pragma omp parallel
             {
                 if (d.any_periodic())
-                    pairs<true>(p, list, d, dt, pair_count);
+                    pairs<true, false>(p, list, d, dt, pair_count);
                 else
-                    pairs<false>(p, list, d, dt, pair_count);
+                    pairs<false, false>(p, list, d, dt, pair_count);
                 gather(p, list);
                 add_walls(p, list, walls, dt, wall_count);
                 reduce_walls(p.size(), walls.size());
@@ -170,9 +170,13 @@ private:
         }
     };
 
-    // Phase 1 (inside the parallel region).
-    template <bool Periodic>
-    [[gnu::flatten]] void pairs(const Particles& p, const PairList& list, const Domain& d, double dt, long& count) {
+    // Phase 1. Direct = false: inside the parallel region, each pair writes its
+    // own result slot (gathered in phase 2). Direct = true: called outside any
+    // parallel region (the orphaned `omp for` then runs on one thread), each
+    // pair's force also goes straight to both particles in ascending pair
+    // order, the gather's order, so both paths give bit-identical forces.
+    template <bool Periodic, bool Direct>
+    [[gnu::flatten]] void pairs(Particles& p, const PairList& list, const Domain& d, double dt, long& count) {
         const int N = static_cast<int>(list.particles());
         const Vec3* x = p.x.data();
         const Vec3* v = p.v.data();
@@ -182,6 +186,8 @@ private:
         const int* mat = p.material.data();
         const int* first = list.first.data();
         const int* partner = list.partner.data();
+        Vec3* f = p.f.data();
+        Vec3* tq = p.torque.data();
         History* hist = hist_.data();
         std::uint8_t* touch = touch_.data();
         ContactForce* res = res_.data();
@@ -210,58 +216,13 @@ private:
                 const double dist = std::sqrt(r2);
                 const ContactGeometry g = pair_geometry(dx, dist, ri, rad[j], mass[i], mass[j], v[i], v[j], w[i], w[j]);
                 res[k] = Law::evaluate(g, table[row + static_cast<std::size_t>(mat[j])], hist[k], dt);
-                touch[k] = 1;
-                ++count;
-            }
-        }
-    }
-
-    // Serial variant of phase 1 + 2: forces go straight to both particles.
-    template <bool Periodic>
-    [[gnu::flatten]] void pairs_direct(Particles& p, const PairList& list, const Domain& d, double dt, long& count) {
-        const int N = static_cast<int>(list.particles());
-        const Vec3* x = p.x.data();
-        const Vec3* v = p.v.data();
-        const Vec3* w = p.omega.data();
-        const double* rad = p.radius.data();
-        const double* mass = p.mass.data();
-        const int* mat = p.material.data();
-        const int* first = list.first.data();
-        const int* partner = list.partner.data();
-        Vec3* f = p.f.data();
-        Vec3* tq = p.torque.data();
-        History* hist = hist_.data();
-        std::uint8_t* touch = touch_.data();
-        const Params* table = table_.data();
-        const std::size_t nm = n_mat_;
-        for (int i = 0; i < N; ++i) {
-            const int k_end = first[i + 1];
-            if (first[i] == k_end) continue;
-            const Vec3 xi = x[i];
-            const double ri = rad[i];
-            const std::size_t row = static_cast<std::size_t>(mat[i]) * nm;
-            for (int k = first[i]; k < k_end; ++k) {
-                const int j = partner[k];
-                Vec3 dx = xi - x[j];
-                if constexpr (Periodic) dx = d.min_image(dx);
-                const double r2 = dx.squaredNorm();
-                const double rs = ri + rad[j];
-                if (r2 >= rs * rs) {
-                    if (touch[k]) {
-                        hist[k] = History{};
-                        touch[k] = 0;
-                    }
-                    continue;
+                if constexpr (Direct) {
+                    f[i] += res[k].f;
+                    tq[i] += res[k].torque_i;
+                    f[j] -= res[k].f;
+                    tq[j] += res[k].torque_j;
                 }
-                const double dist = std::sqrt(r2);
-                const ContactGeometry g = pair_geometry(dx, dist, ri, rad[j], mass[i], mass[j], v[i], v[j], w[i], w[j]);
-                const ContactForce c = Law::evaluate(g, table[row + static_cast<std::size_t>(mat[j])], hist[k], dt);
-                f[i] += c.f;
-                tq[i] += c.torque_i;
-                f[j] -= c.f;
-                tq[j] += c.torque_j;
                 touch[k] = 1;
-                if (keep_results_) res_[static_cast<std::size_t>(k)] = c;
                 ++count;
             }
         }
@@ -374,7 +335,6 @@ private:
     std::vector<std::vector<Vec3>> wall_t_;
     std::vector<std::vector<double>> wall_k_;
     std::vector<WallSum> partial_;
-    bool keep_results_ = true;  // serial path also stores per-pair results (for output)
     std::size_t n_pair_contacts_ = 0;
     std::size_t n_wall_contacts_ = 0;
 };
