@@ -19,8 +19,8 @@
 namespace shearlab {
 
 struct ServoController {
-    double gain = 0.05;               // fraction of the force error corrected per step, (0, 1]
-    double alpha = 0.2;               // velocity filter weight per step, (0, 1]
+    double gain = 0.1;                // fraction of the force error corrected per step, (0, 1]
+    double alpha = 0.3;               // velocity filter weight per step, (0, 1]
     double max_velocity = 0.02;       // m/s
     double approach_velocity = 0.01;  // m/s, used while the lid touches nothing
     double velocity = 0.0;            // state: current lid velocity, m/s

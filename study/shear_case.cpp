@@ -87,8 +87,8 @@ void apply_override(nlohmann::json& doc, const std::string& assignment, const st
 ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
     const JsonReader root(doc, file);
     root.require_object();
-    root.only_keys({"description", "material", "wall_material", "contact", "wall_contact", "bond", "box", "sample",
-                    "protocol"});
+    root.only_keys({"description", "material", "wall_material", "contact", "wall_contact", "plate_material",
+                    "plate_contact", "bond", "box", "sample", "protocol"});
     ShearCase c;
     c.file = file;
     c.resolved = doc;
@@ -96,6 +96,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
     c.wall_material = read_material(root.at("wall_material"), "wall");
     c.contact = read_interaction(root.at("contact"), true, &c.law);
     c.wall_contact = read_interaction(root.at("wall_contact"), false, nullptr);
+    if (root.has("plate_material")) c.plate_material = read_material(root.at("plate_material"), "plate");
+    if (root.has("plate_contact")) c.plate_contact = read_interaction(root.at("plate_contact"), false, nullptr);
     if (c.law.normal == "linear" && !(c.wall_contact.normal_stiffness > 0.0))
         root.at("wall_contact").fail("normal_stiffness", "expected a number > 0 (N/m) for the linear normal law, got none");
     if (c.law.tangential == "linear" && !(c.wall_contact.tangential_stiffness > 0.0))
@@ -136,7 +138,7 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         c.box.gap = b.number_or("gap", 0.0, Range::non_negative(), "m");
         c.box.wall_thickness = b.number_or("wall_thickness", 0.020, Range::positive(), "m");
         c.box.ring_material = 1;
-        c.box.plate_material = 1;
+        c.box.plate_material = (root.has("plate_material") || root.has("plate_contact")) ? 2 : 1;
     }
     {
         const JsonReader s = root.at("sample");
@@ -232,6 +234,14 @@ MaterialTable case_materials(const ShearCase& c) {
     t.set_interaction(s, s, c.contact);
     t.set_interaction(s, w, c.wall_contact);
     t.set_interaction(w, w, c.wall_contact);
+    if (c.plate_material || c.plate_contact) {
+        const int pl = t.add(c.plate_material.value_or(Material{"plate", c.wall_material.shear_modulus,
+                                                               c.wall_material.poisson_ratio, c.wall_material.density}));
+        const InteractionProps pc = c.plate_contact.value_or(c.wall_contact);
+        t.set_interaction(s, pl, pc);
+        t.set_interaction(w, pl, pc);
+        t.set_interaction(pl, pl, pc);
+    }
     return t;
 }
 

@@ -7,7 +7,9 @@
 //   wall_material  rings, bottom plate and lid (same three keys)
 //   contact        particle-particle: law {normal, tangential, rolling},
 //                  restitution, friction, rolling_friction
-//   wall_contact   particle-wall: restitution, friction, rolling_friction
+//   wall_contact   particle-ring: restitution, friction, rolling_friction
+//   plate_material, plate_contact  optional: the bottom plate and lid's own
+//                  material and particle-plate properties (default: the rings')
 //   bond           enabled, radius m | radius_scale, normal_stiffness and
 //                  shear_stiffness N/m^3, normal_strength and shear_strength Pa,
 //                  compression_breaks, contact_gap m, contact_radius_scale
@@ -71,10 +73,12 @@ struct ShearCase {
     std::string file;              // where it came from (messages)
     nlohmann::json resolved;       // the input after overrides and defaults
     Material material{"soil", 0.0, 0.0, 0.0};
-    Material wall_material{"wall", 0.0, 0.0, 0.0};
+    Material wall_material{"wall", 0.0, 0.0, 0.0};    // the rings
+    std::optional<Material> plate_material;           // bottom plate and lid; default: the rings' material
     LawSpec law;
     InteractionProps contact;
-    InteractionProps wall_contact;
+    InteractionProps wall_contact;                    // particle-ring
+    std::optional<InteractionProps> plate_contact;    // particle-plate; default: wall_contact
     bool bonded = true;
     BondSpec bonds;                // one pair soil-soil when bonded
     ShearBoxSpec box;
@@ -92,7 +96,7 @@ void apply_override(nlohmann::json& doc, const std::string& assignment, const st
 [[nodiscard]] ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file);
 [[nodiscard]] ShearCase load_shear_case(const std::string& path, const std::vector<std::string>& overrides = {});
 
-// Builds the material table of a case: 0 = particle material, 1 = wall material.
+// Builds the material table of a case: 0 = particles, 1 = rings, 2 = plates (if given).
 [[nodiscard]] MaterialTable case_materials(const ShearCase& c);
 
 }  // namespace shearlab

@@ -90,7 +90,11 @@ nlohmann::json packing_key(const ShearCase& c, std::int64_t count) {
                           {"wall_poisson_ratio", c.wall_material.poisson_ratio},
                           {"wall_restitution", c.wall_contact.restitution},
                           {"wall_friction", c.wall_contact.friction},
-                          {"wall_rolling_friction", c.wall_contact.rolling_friction}}}};
+                          {"wall_rolling_friction", c.wall_contact.rolling_friction},
+                          {"plate_friction", c.plate_contact ? c.plate_contact->friction : c.wall_contact.friction},
+                          {"plate_restitution", c.plate_contact ? c.plate_contact->restitution : c.wall_contact.restitution},
+                          {"plate_shear_modulus_Pa", c.plate_material ? c.plate_material->shear_modulus
+                                                                      : c.wall_material.shear_modulus}}}};
 }
 
 // A simulation of the case's box with the case's materials and law.

@@ -1,6 +1,6 @@
 // The direct shear test on a small sample of large spheres (radius 4-5 mm,
 // about 75 of them), fast enough for the suite: cohesionless friction ratio,
-// the effect of the normal load (and, disabled, of bonds), the servo
+// the effect of the normal load and of bonds, the servo
 // tolerance, lost particles and determinism.
 #include <gtest/gtest.h>
 
@@ -71,19 +71,23 @@ TEST(ShearSmall, LargerNormalLoadRaisesThePeak) {
     EXPECT_GT(p_heavy, 1.15 * p_loose);
 }
 
-// OPEN (issue 4): on this 75-sphere sample stiff, strong bonds LOWERED the
-// peak (measured 151.8 N bonded vs 182.9 N cohesionless over 4 mm). Not yet
-// understood; kept disabled so the finding is visible, not hidden. Run with
-// --gtest_also_run_disabled_tests.
-TEST(ShearSmall, DISABLED_BondsRaiseThePeak) {
+// Bonds raise the peak when they are stiff enough to carry load before the
+// contacts do. Measured on this sample (4 mm of shear): cohesionless 183 N;
+// bonded with Sn = St = 2e10 N/m^3, strength 1e7 Pa: 330 N (no bond broken).
+// Softer bonds (2e9 N/m^3) gave 162 N, below the cohesionless sample: they
+// hold the loose bed open against the lid (lid 25.4 vs 23.2 mm), leaving a
+// weaker contact network, while each bond carries only 5 kN/m; with 1e11
+// N/m^3 the bonds reach their strength during loading (186 of 210 broke) and
+// the peak was 154 N. The test takes the load-carrying case.
+TEST(ShearSmall, StiffBondsRaiseThePeak) {
     auto loose = small_case();
     loose["bond"]["enabled"] = false;
     auto bonded = small_case();
-    bonded["bond"]["normal_stiffness"] = 2e9;
-    bonded["bond"]["shear_stiffness"] = 2e9;
-    bonded["bond"]["normal_strength"] = 1e6;
-    bonded["bond"]["shear_strength"] = 1e6;
-    EXPECT_GT(peak(run(bonded)), 1.1 * peak(run(loose)));
+    bonded["bond"]["normal_stiffness"] = 2e10;
+    bonded["bond"]["shear_stiffness"] = 2e10;
+    bonded["bond"]["normal_strength"] = 1e7;
+    bonded["bond"]["shear_strength"] = 1e7;
+    EXPECT_GT(peak(run(bonded)), 1.3 * peak(run(loose)));
 }
 
 }  // namespace

@@ -89,3 +89,28 @@ TEST(Servo, ReachesTheTargetWithoutOvershoot) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+TEST(ShearCase, PlatesCanHaveTheirOwnFriction) {
+    auto doc = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/calibrated.json");
+    EXPECT_EQ(read_shear_case(doc, "c.json").box.plate_material, 1);  // default: the rings' material
+    doc["plate_contact"] = {{"restitution", 0.4}, {"friction", 0.1}};
+    const ShearCase c = read_shear_case(doc, "c.json");
+    ASSERT_EQ(c.box.plate_material, 2);
+    const MaterialTable t = case_materials(c);
+    ASSERT_EQ(t.size(), 3);
+    EXPECT_DOUBLE_EQ(t.interaction(0, 2).friction, 0.1);
+    EXPECT_DOUBLE_EQ(t.interaction(0, 1).friction, c.wall_contact.friction);
+    doc["plate_contact"]["friction"] = -1.0;
+    try {
+        (void)read_shear_case(doc, "c.json");
+        ADD_FAILURE() << "negative plate friction accepted";
+    } catch (const SpecError& e) {
+        EXPECT_NE(std::string(e.what()).find("/plate_contact/friction"), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace shearlab
