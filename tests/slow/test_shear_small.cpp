@@ -131,3 +131,39 @@ TEST(ShearSmall, ParticlesThroughALeakyGapAreCounted) {
 
 }  // namespace
 }  // namespace shearlab
+
+#include <filesystem>
+
+namespace shearlab {
+namespace {
+
+// The settled packing is cached by what determines it: a second run with
+// another shear modulus reuses it (no re-settling) and a run that hits the
+// cache gives the same curve as one that settled afresh.
+TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
+    const auto dir = std::filesystem::temp_directory_path() / "shearlab_test_cache";
+    std::filesystem::remove_all(dir);
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    ShearRunOptions o;
+    o.quiet = true;
+    o.cache_dir = dir.string();
+    const ShearResult fresh = run_shear_test(read_shear_case(d, "small_case.json"), o);
+    const ShearResult hit = run_shear_test(read_shear_case(d, "small_case.json"), o);
+    EXPECT_EQ(fresh.summary["packing"]["source"], "settled");
+    EXPECT_EQ(hit.summary["packing"]["source"], "cache");
+    ASSERT_EQ(fresh.curve.size(), hit.curve.size());
+    for (std::size_t i = 0; i < fresh.curve.size(); ++i) ASSERT_EQ(fresh.curve[i].shear_force, hit.curve[i].shear_force);
+    auto stiffer = d;
+    stiffer["material"]["shear_modulus"] = 3e7;
+    const ShearResult other = run_shear_test(read_shear_case(stiffer, "small_case.json"), o);
+    EXPECT_EQ(other.summary["packing"]["source"], "cache");
+    auto rougher = d;
+    rougher["contact"]["friction"] = 0.3;  // friction shapes the packing: a new one
+    const ShearResult resettled = run_shear_test(read_shear_case(rougher, "small_case.json"), o);
+    EXPECT_EQ(resettled.summary["packing"]["source"], "settled");
+    std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace shearlab
