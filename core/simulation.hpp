@@ -74,7 +74,11 @@ public:
     [[nodiscard]] std::uint64_t steps() const { return steps_; }
     [[nodiscard]] std::size_t rebuilds() const { return grid_.builds(); }
     [[nodiscard]] const PairList& pair_list() const { return list_; }
-    [[nodiscard]] std::size_t contacts() const { return contact_->pair_contacts() + contact_->wall_contacts(); }
+    // Active contacts (pairs + walls) at the last force evaluation; 0 before a
+    // contact model is set.
+    [[nodiscard]] std::size_t contacts() const {
+        return contact_ ? contact_->pair_contacts() + contact_->wall_contacts() : 0;
+    }
     // Rebuild the neighbour list now (e.g. after moving particles by hand).
     void rebuild();
 
