@@ -1,7 +1,6 @@
 #include "bond/bond_spec.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "study/spec_util.hpp"
@@ -9,13 +8,6 @@
 namespace shearlab {
 
 namespace {
-
-std::string num(double x) {
-    std::ostringstream os;
-    os.precision(15);
-    os << x;
-    return os.str();
-}
 
 struct Problem {
     std::string path;
@@ -33,19 +25,19 @@ struct Problems {
 // "PATH: expected a number > 0 (UNIT), got X" when x is not finite and > 0.
 void check_positive(Problems& err, const std::string& path, double x, const char* unit) {
     if (!(x > 0.0) || !std::isfinite(x))
-        err.push_back(path + ": expected a number > 0 (" + unit + "), got " + num(x));
+        err.push_back(path + ": expected a number > 0 (" + unit + "), got " + format_number(x));
 }
 
 Problems find_problems(const BondSpec& spec, const MaterialTable& mats, const std::string& path) {
     Problems err;
     if (!(spec.bond_time >= 0.0) || !std::isfinite(spec.bond_time))
-        err.push_back(path + "/bond_time: expected a number >= 0 (s), got " + num(spec.bond_time));
+        err.push_back(path + "/bond_time: expected a number >= 0 (s), got " + format_number(spec.bond_time));
     if (!(spec.contact_gap >= 0.0) || !std::isfinite(spec.contact_gap))
         err.push_back(path + "/contact_gap: expected a number >= 0 (m) (a contact radius cannot be smaller than "
-                             "the contact), got " + num(spec.contact_gap));
+                             "the contact), got " + format_number(spec.contact_gap));
     if (!(spec.contact_radius_scale >= 1.0) || !std::isfinite(spec.contact_radius_scale))
         err.push_back(path + "/contact_radius_scale: expected a number >= 1 (-) (the contact radius cannot be "
-                             "smaller than the particle radius), got " + num(spec.contact_radius_scale));
+                             "smaller than the particle radius), got " + format_number(spec.contact_radius_scale));
     std::vector<std::pair<int, int>> seen;
     for (std::size_t k = 0; k < spec.pairs.size(); ++k) {
         const BondPairSpec& b = spec.pairs[k];

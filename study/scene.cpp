@@ -6,18 +6,12 @@
 #include <filesystem>
 #include <limits>
 #include <map>
-#include <sstream>
 
 namespace shearlab {
 
 namespace {
 
-std::string fmt(double x) {
-    std::ostringstream os;
-    os.precision(6);
-    os << x;
-    return os.str();
-}
+std::string fmt(double x) { return format_number(x, 6); }
 
 // Material name -> index, failing at the key with the list of known names.
 int material_index(const std::vector<Material>& mats, const JsonReader& r, std::string_view key) {

@@ -9,12 +9,6 @@ namespace shearlab {
 
 namespace {
 
-std::string fmt_number(double x) {
-    std::ostringstream os;
-    os.precision(15);
-    os << x;
-    return os.str();
-}
 
 std::string unit_suffix(std::string_view unit) {
     if (unit.empty()) return "";
@@ -65,9 +59,16 @@ bool Range::contains(double x) const {
 std::string Range::describe() const {
     const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
     if (!has_lo && !has_hi) return "";
-    if (has_lo && !has_hi) return (lo_open ? "> " : ">= ") + fmt_number(lo);
-    if (!has_lo) return (hi_open ? "< " : "<= ") + fmt_number(hi);
-    return std::string("in ") + (lo_open ? "(" : "[") + fmt_number(lo) + ", " + fmt_number(hi) + (hi_open ? ")" : "]");
+    if (has_lo && !has_hi) return (lo_open ? "> " : ">= ") + format_number(lo);
+    if (!has_lo) return (hi_open ? "< " : "<= ") + format_number(hi);
+    return std::string("in ") + (lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) + (hi_open ? ")" : "]");
+}
+
+std::string format_number(double x, int precision) {
+    std::ostringstream os;
+    os.precision(precision);
+    os << x;
+    return os.str();
 }
 
 std::string describe_json(const nlohmann::json& j) {
@@ -81,7 +82,7 @@ std::string describe_json(const nlohmann::json& j) {
         }
         case nlohmann::json::value_t::number_integer:
         case nlohmann::json::value_t::number_unsigned: return j.dump();
-        case nlohmann::json::value_t::number_float: return fmt_number(j.get<double>());
+        case nlohmann::json::value_t::number_float: return format_number(j.get<double>());
         case nlohmann::json::value_t::object: return "an object";
         case nlohmann::json::value_t::array: return "an array of " + std::to_string(j.size());
         default: return "a value of unsupported type";

@@ -70,6 +70,9 @@ struct Range {
     [[nodiscard]] std::string describe() const;  // "> 0", "in (-1, 0.5)", "" for any
 };
 
+// A number for messages: shortest of `precision` significant digits (15 keeps
+// input values recognisable, 6 suits measured quantities).
+[[nodiscard]] std::string format_number(double x, int precision = 15);
 // Short rendering of a JSON value for error messages ("string \"abc\"", "7", "an object").
 [[nodiscard]] std::string describe_json(const nlohmann::json& j);
 // Escapes a key for use in a JSON Pointer (~ -> ~0, / -> ~1).
