@@ -63,10 +63,11 @@ void ShearBox::install(Simulation& sim, const ShearBoxSpec& spec, double lid_hei
 
 double ShearBox::top() const { return spec_.ring_height + spec_.gap + spec_.upper_ring_height; }
 
-double ShearBox::area() const {
-    return spec_.shape == ShearBoxSpec::Shape::cylinder ? 0.25 * k_pi * spec_.width * spec_.width
-                                                        : spec_.width * spec_.width;
+double sample_area(const ShearBoxSpec& s) {
+    return s.shape == ShearBoxSpec::Shape::cylinder ? 0.25 * k_pi * s.width * s.width : s.width * s.width;
 }
+
+double ShearBox::area() const { return sample_area(spec_); }
 
 bool ShearBox::contains(const Vec3& x, double offset, double lid_z, double margin) const {
     if (x.z() < -margin || x.z() > lid_z + margin) return false;

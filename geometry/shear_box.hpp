@@ -39,6 +39,9 @@ struct ShearBoxSpec {
     int plate_material = 0;         // bottom plate and lid
 };
 
+// Horizontal cross-section area of the sample in a box of this shape, m^2.
+[[nodiscard]] double sample_area(const ShearBoxSpec& s);
+
 class ShearBox {
 public:
     // Adds the walls to the simulation (the lid at lid_height, m).

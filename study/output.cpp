@@ -1,14 +1,26 @@
 #include "study/output.hpp"
 
+#include <atomic>
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 #include <system_error>
 
+#include <unistd.h>
+
 namespace shearlab {
 
-AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), tmp_(path_ + ".tmp") {
+namespace {
+// PATH.tmp.<pid>.<n>: writers in other threads or processes (study workers,
+// cluster shards sharing a packing cache) never share a temporary file.
+std::string temporary_name(const std::string& path) {
+    static std::atomic<unsigned long> counter{0};
+    return path + ".tmp." + std::to_string(static_cast<long>(::getpid())) + "." + std::to_string(counter++);
+}
+}  // namespace
+
+AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), tmp_(temporary_name(path_)) {
     out_.open(tmp_, std::ios::binary | std::ios::trunc);
     if (!out_) throw std::runtime_error("cannot write '" + tmp_ + "' (does the output directory exist?)");
 }

@@ -1,6 +1,6 @@
 // Output writers shared by every command (run, and later the shear test).
 //
-// All files are written atomically: the text goes to "PATH.tmp" and is renamed
+// All files are written atomically: the text goes to "PATH.tmp.<pid>.<n>" (unique per writer) and is renamed
 // to PATH only when complete, so a reader (ParaView, a plotting script, a
 // crashed run) never sees a half-written file under the final name.
 //
@@ -33,7 +33,7 @@
 
 namespace shearlab {
 
-// Writes to PATH.tmp; commit() flushes, checks and renames it to PATH.
+// Writes to a unique PATH.tmp.<pid>.<n>; commit() flushes, checks and renames it to PATH.
 // Destroyed without commit(), the temporary file is removed.
 class AtomicFile {
 public:
@@ -60,7 +60,7 @@ void append_number(std::string& out, double x);
 void write_vtk_particles(const std::string& path, const Particles& p, double time);
 void write_csv_particles(const std::string& path, const Particles& p, const MaterialTable& mats);
 
-// A CSV time series with caller-defined columns; rows are streamed to PATH.tmp
+// A CSV time series with caller-defined columns; rows are streamed to a temporary
 // and the file appears under PATH at close().
 class TimeSeries {
 public:

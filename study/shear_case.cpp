@@ -53,6 +53,39 @@ InteractionProps read_interaction(const JsonReader& r, bool with_law, LawSpec* l
 
 }  // namespace
 
+void set_case_value(nlohmann::json& doc, const std::string& key, const nlohmann::json& value, const std::string& file) {
+    nlohmann::json* node = &doc;
+    std::string path;
+    std::stringstream ss(key);
+    std::string part;
+    std::vector<std::string> parts;
+    while (std::getline(ss, part, '.')) parts.push_back(part);
+    if (parts.empty() || key.back() == '.') throw SpecError(file, "", "case key '" + key + "' has an empty component");
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+        if (parts[i].empty()) throw SpecError(file, path, "case key '" + key + "' has an empty component");
+        path += '/';
+        path += pointer_escape(parts[i]);
+        if (!node->is_object()) throw SpecError(file, path, "the parent of case key '" + key + "' is not an object");
+        if (i + 1 == parts.size()) {
+            (*node)[parts[i]] = value;
+        } else {
+            if (!node->contains(parts[i])) throw SpecError(file, path, "no such key in the case (from '" + key + "')");
+            node = &(*node)[parts[i]];
+        }
+    }
+}
+
+const nlohmann::json* find_case_value(const nlohmann::json& doc, const std::string& key) {
+    const nlohmann::json* node = &doc;
+    std::stringstream ss(key);
+    std::string part;
+    while (std::getline(ss, part, '.')) {
+        if (!node->is_object() || !node->contains(part)) return nullptr;
+        node = &(*node)[part];
+    }
+    return node;
+}
+
 void apply_override(nlohmann::json& doc, const std::string& assignment, const std::string& file) {
     const auto eq = assignment.find('=');
     if (eq == std::string::npos || eq == 0)
@@ -65,23 +98,7 @@ void apply_override(nlohmann::json& doc, const std::string& assignment, const st
     } catch (const nlohmann::json::parse_error&) {
         value = text;
     }
-    nlohmann::json* node = &doc;
-    std::string path;
-    std::stringstream ss(key);
-    std::string part;
-    std::vector<std::string> parts;
-    while (std::getline(ss, part, '.')) parts.push_back(part);
-    for (std::size_t i = 0; i < parts.size(); ++i) {
-        if (parts[i].empty()) throw SpecError(file, path, "--set key '" + key + "' has an empty component");
-        path += "/" + parts[i];
-        if (!node->is_object()) throw SpecError(file, path, "--set: parent of '" + key + "' is not an object");
-        if (i + 1 == parts.size()) {
-            (*node)[parts[i]] = value;
-        } else {
-            if (!node->contains(parts[i])) throw SpecError(file, path, "--set: no such key in the case (from '" + key + "')");
-            node = &(*node)[parts[i]];
-        }
-    }
+    set_case_value(doc, key, value, file);
 }
 
 ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {

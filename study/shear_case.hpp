@@ -88,6 +88,13 @@ struct ShearCase {
     ShearProtocol protocol;
 };
 
+// Sets the dotted key "a.b.c" of a case document (the parents must exist; the
+// key itself may be new: the reader rejects unknown keys). Throws SpecError.
+void set_case_value(nlohmann::json& doc, const std::string& dotted_key, const nlohmann::json& value,
+                    const std::string& file);
+// The value at a dotted key, or nullptr.
+[[nodiscard]] const nlohmann::json* find_case_value(const nlohmann::json& doc, const std::string& dotted_key);
+
 // Applies "a.b.c=value" overrides to a JSON document (value parsed as JSON when
 // it parses, else taken as a string). Unknown paths are caught by the reader.
 void apply_override(nlohmann::json& doc, const std::string& assignment, const std::string& file);

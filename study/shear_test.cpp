@@ -53,14 +53,10 @@ nlohmann::json box_json(const ShearBoxSpec& b) {
             {"wall_thickness_m", b.wall_thickness}};
 }
 
-double area_of(const ShearBoxSpec& b) {
-    return b.shape == ShearBoxSpec::Shape::cylinder ? 0.25 * k_pi * b.width * b.width : b.width * b.width;
-}
-
 std::int64_t particle_count(const ShearCase& c) {
     if (c.sample.count) return *c.sample.count;
     const double v = c.sample.radius.mean_volume();
-    return static_cast<std::int64_t>(std::llround(*c.sample.height * area_of(c.box) * c.sample.solid_fraction_guess / v));
+    return static_cast<std::int64_t>(std::llround(*c.sample.height * sample_area(c.box) * c.sample.solid_fraction_guess / v));
 }
 
 // The packing is settled with the case's contact law and friction (they shape
@@ -142,14 +138,32 @@ double top_of(const Particles& p) {
 
 }  // namespace
 
-std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRunOptions& o, nlohmann::json& info) {
+namespace {
+// The case as it is settled: the protocol's reference elastic material.
+ShearCase settling_case(const ShearCase& run_case) {
     ShearCase c = run_case;
     c.material = run_case.protocol.settle_material;
     c.material.name = run_case.material.name;
-    const std::int64_t count = particle_count(c);
-    const nlohmann::json key = packing_key(c, count);
+    return c;
+}
+
+std::string hash_of(const nlohmann::json& key) {
     char hex[17];
     std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(key.dump())));
+    return hex;
+}
+}  // namespace
+
+std::string packing_hash(const ShearCase& run_case) {
+    const ShearCase c = settling_case(run_case);
+    return hash_of(packing_key(c, particle_count(c)));
+}
+
+std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRunOptions& o, nlohmann::json& info) {
+    const ShearCase c = settling_case(run_case);
+    const std::int64_t count = particle_count(c);
+    const nlohmann::json key = packing_key(c, count);
+    const std::string hex = hash_of(key);
     info["key"] = key;
     info["hash"] = hex;
     std::string cache_file;
@@ -165,7 +179,7 @@ std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRun
     // Generation region: tall enough for random sequential insertion at a
     // solid fraction of 0.3 (RSA jams near 0.38).
     const double v_solid = static_cast<double>(count) * c.sample.radius.mean_volume();
-    const double region_h = std::max(v_solid / (0.3 * area_of(c.box)), 4.0 * c.sample.radius.max);
+    const double region_h = std::max(v_solid / (0.3 * sample_area(c.box)), 4.0 * c.sample.radius.max);
     const double lid_h = region_h + 2.0 * c.sample.radius.max;
     ShearBox box;
     Simulation sim = make_box_simulation(c, box, lid_h);

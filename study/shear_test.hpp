@@ -53,6 +53,8 @@ struct ShearResult {
     nlohmann::json summary;
 };
 
+// The cache name of a case's packing (cases with the same hash share it).
+[[nodiscard]] std::string packing_hash(const ShearCase& c);
 // Settles (or loads from the cache) the packing of a case.
 [[nodiscard]] std::vector<SphereRow> settled_packing(const ShearCase& c, const ShearRunOptions& o,
                                                      nlohmann::json& info);

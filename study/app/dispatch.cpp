@@ -10,6 +10,9 @@ void usage(std::ostream& os) {
           "commands:\n"
           "  shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] [--cache DIR|--no-cache] [--vtk]\n"
           "                                                    the direct shear test\n"
+          "  study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N] [--cache DIR|--no-cache] [--quiet]\n"
+          "                                                    a sensitivity study (batch of shear tests)\n"
+          "  study collect DIR [SHARD_DIR...]                  merge shards, write the study tables\n"
           "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
           "  verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n"
           "                                                    verification suite: computed vs analytic\n"
@@ -33,6 +36,7 @@ int dispatch(const std::vector<std::string>& args) {
     if (cmd == "run") return cmd_run(rest);
     if (cmd == "shear") return cmd_shear(rest);
     if (cmd == "verify") return cmd_verify(rest);
+    if (cmd == "study") return cmd_study(rest);
     std::cerr << "shearlab: unknown command '" << cmd << "'\n";
     usage(std::cerr);
     return 2;

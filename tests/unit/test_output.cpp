@@ -141,11 +141,18 @@ Vtk read_vtk(const fs::path& p) {
     return v;
 }
 
+// A temporary of NAME (NAME.tmp.<pid>.<n>) exists in dir.
+bool has_temporary(const fs::path& dir, const std::string& name) {
+    for (const auto& e : fs::directory_iterator(dir))
+        if (e.path().filename().string().rfind(name + ".tmp.", 0) == 0) return true;
+    return false;
+}
+
 TEST(Output, VtkSnapshotParsesBackExactly) {
     const fs::path d = test_dir();
     const Simulation sim = small_sim();
     write_vtk_particles((d / "p.vtk").string(), sim.particles, 0.125);
-    EXPECT_FALSE(fs::exists(d / "p.vtk.tmp"));
+    EXPECT_FALSE(has_temporary(d, "p.vtk"));
     const Vtk v = read_vtk(d / "p.vtk");
     EXPECT_EQ(v.version, "# vtk DataFile Version 3.0");
     EXPECT_EQ(v.dataset, "POLYDATA");
@@ -206,10 +213,10 @@ TEST(Output, TimeSeriesAppearsOnlyWhenClosed) {
     ts.sample(sim);
     ts.sample(sim);
     EXPECT_FALSE(fs::exists(path));  // still being written
-    EXPECT_TRUE(fs::exists(path.string() + ".tmp"));
+    EXPECT_TRUE(has_temporary(d, "ts.csv"));
     ts.close();
     EXPECT_TRUE(fs::exists(path));
-    EXPECT_FALSE(fs::exists(path.string() + ".tmp"));
+    EXPECT_FALSE(has_temporary(d, "ts.csv"));
     const auto lines = read_lines(path);
     ASSERT_EQ(lines.size(), 3u);
     const auto head = split(lines[0], ',');
@@ -233,7 +240,7 @@ TEST(Output, AtomicFileWithoutCommitLeavesNothingAndErrorsNameTheFile) {
         f.stream() << "partial";
     }
     EXPECT_FALSE(fs::exists(d / "x.txt"));
-    EXPECT_FALSE(fs::exists(d / "x.txt.tmp"));
+    EXPECT_FALSE(has_temporary(d, "x.txt"));
     const std::string bad = (d / "missing_dir" / "y.txt").string();
     try {
         write_text_atomic(bad, "z");
