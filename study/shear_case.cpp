@@ -169,8 +169,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         c.sample.solid_fraction_guess = s.number_or("solid_fraction_guess", 0.58, Range::open(0.0, 0.74), "-");
         const double rmin = c.sample.radius.min;
         if (c.box.gap > 2.0 * rmin) {
-            const std::string msg = "the ring gap /box/gap = " + std::to_string(c.box.gap * 1e3) +
-                                    " mm is wider than the smallest particle (diameter " + std::to_string(2e3 * rmin) +
+            const std::string msg = "the ring gap /box/gap = " + format_number(c.box.gap * 1e3, 6) +
+                                    " mm is wider than the smallest particle (diameter " + format_number(2e3 * rmin, 6) +
                                     " mm): particles can escape through it";
             if (!c.allow_leaky_gap)
                 root.at("box").fail("gap", msg + "; use a smaller gap, or set /box/allow_leaky_gap to true to run anyway (lost particles are counted)");
@@ -179,14 +179,14 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         const double top_limit = c.box.ring_height + c.box.gap + c.box.upper_ring_height;
         if (c.sample.height && *c.sample.height <= c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max)
             s.fail("height", "expected a sample higher than the shear plane by at least one particle diameter (> " +
-                                 std::to_string((c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max) * 1e3) +
-                                 " mm), got " + std::to_string(*c.sample.height * 1e3) + " mm");
+                                 format_number((c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max) * 1e3, 6) +
+                                 " mm), got " + format_number(*c.sample.height * 1e3, 6) + " mm");
         if (c.sample.height && *c.sample.height >= top_limit)
-            s.fail("height", "expected a sample lower than the top of the upper ring (" + std::to_string(top_limit * 1e3) +
-                                 " mm), got " + std::to_string(*c.sample.height * 1e3) + " mm");
+            s.fail("height", "expected a sample lower than the top of the upper ring (" + format_number(top_limit * 1e3, 6) +
+                                 " mm), got " + format_number(*c.sample.height * 1e3, 6) + " mm");
         if (2.0 * c.sample.radius.max >= 0.5 * c.box.width)
             s.fail("radius", "expected particles smaller than a quarter of the box width, got diameter " +
-                                 std::to_string(2e3 * c.sample.radius.max) + " mm");
+                                 format_number(2e3 * c.sample.radius.max, 6) + " mm");
     }
     {
         const JsonReader p = root.at("protocol");
@@ -209,14 +209,14 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         q.record_every = p.number_or("record_every", q.record_every, Range::positive(), "m");
         q.reequilibrate_time = p.number_or("reequilibrate_time", q.reequilibrate_time, Range::non_negative(), "s");
         if (q.max_displacement >= 0.5 * c.box.width)
-            p.fail("max_displacement", "expected less than half the box width (" + std::to_string(500.0 * c.box.width) +
-                                           " mm), got " + std::to_string(q.max_displacement * 1e3) + " mm");
+            p.fail("max_displacement", "expected less than half the box width (" + format_number(500.0 * c.box.width, 6) +
+                                           " mm), got " + format_number(q.max_displacement * 1e3, 6) + " mm");
         if (c.box.wall_thickness < q.max_displacement)
-            c.warnings.push_back("/box/wall_thickness (" + std::to_string(c.box.wall_thickness * 1e3) +
+            c.warnings.push_back("/box/wall_thickness (" + format_number(c.box.wall_thickness * 1e3, 6) +
                                  " mm) is less than /protocol/max_displacement: the ring ends will not cover the "
                                  "openings the offset makes, and particles may escape (they are counted)");
         if (q.record_every > q.max_displacement)
-            p.fail("record_every", "expected at most max_displacement, got " + std::to_string(q.record_every) + " m");
+            p.fail("record_every", "expected at most max_displacement, got " + format_number(q.record_every, 6) + " m");
         if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");
         if (p.has("servo")) {
             const JsonReader s = p.at("servo");

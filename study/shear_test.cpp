@@ -18,6 +18,7 @@
 #include "core/simulation.hpp"
 #include "study/output.hpp"
 #include "study/progress.hpp"
+#include "study/spec_util.hpp"
 
 namespace shearlab {
 
@@ -327,11 +328,11 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
     }
     const double box_top = c.box.ring_height + c.box.gap + c.box.upper_ring_height;
     if (top > box_top)
-        throw std::runtime_error(c.file + ": /sample: the settled sample (top " + std::to_string(top * 1e3) +
-                                 " mm) does not fit in the box (top of the upper ring " + std::to_string(box_top * 1e3) +
+        throw std::runtime_error(c.file + ": /sample: the settled sample (top " + format_number(top * 1e3, 6) +
+                                 " mm) does not fit in the box (top of the upper ring " + format_number(box_top * 1e3, 6) +
                                  " mm); lower /sample/height or /sample/count");
     if (top < c.box.ring_height + c.box.gap + 2.0 * rmax)
-        throw std::runtime_error(c.file + ": /sample: the settled sample (top " + std::to_string(top * 1e3) +
+        throw std::runtime_error(c.file + ": /sample: the settled sample (top " + format_number(top * 1e3, 6) +
                                  " mm) does not reach one particle diameter above the shear plane; raise /sample/height or /sample/count");
     ShearBox box;
     Simulation sim = make_box_simulation(c, box, top + 2.0 * rmax);
@@ -350,7 +351,7 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
         if ((s & 1023) == 0)
             progress.update(sim.steps(), sim.time(), static_cast<double>(s) / static_cast<double>(n_eq), "");
     }
-    progress.finish_stage("max speed " + std::to_string(sim.particles.max_speed() * 1e3) + " mm/s");
+    progress.finish_stage("max speed " + format_number(sim.particles.max_speed() * 1e3, 6) + " mm/s");
 
     std::shared_ptr<BondModel> bonds;
     if (c.bonded) {
@@ -401,11 +402,11 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
     }
     if (!loaded)
         throw std::runtime_error(c.file + ": /protocol/load_max_time: the lid force did not settle within " +
-                                 std::to_string(c.protocol.load_tolerance * 100) + " % of " + std::to_string(F0) +
-                                 " N in " + std::to_string(c.protocol.load_max_time) + " s (last " +
-                                 std::to_string(box.normal_force(sim)) + " N); raise load_max_time or check the servo");
-    progress.finish_stage("lid force " + std::to_string(box.normal_force(sim)) + " N at height " +
-                          std::to_string(box.lid_height(sim) * 1e3) + " mm");
+                                 format_number(c.protocol.load_tolerance * 100, 6) + " % of " + format_number(F0, 6) +
+                                 " N in " + format_number(c.protocol.load_max_time, 6) + " s (last " +
+                                 format_number(box.normal_force(sim), 6) + " N); raise load_max_time or check the servo");
+    progress.finish_stage("lid force " + format_number(box.normal_force(sim), 6) + " N at height " +
+                          format_number(box.lid_height(sim) * 1e3, 6) + " mm");
 
     // --- shear ----------------------------------------------------------------
     const double lid_ref = box.lid_height(sim);
@@ -488,7 +489,21 @@ ShearResult run_shear_test(const ShearCase& c, const ShearRunOptions& o) {
     s["threads"] = o.threads;
     s["version"] = SHEARLAB_VERSION;
     s["packing"] = packing_info;
-    s["warnings"] = c.warnings;
+    // A sample squashed below the shear plane (very soft particles under a
+    // high load) leaves the upper ring empty: the curve then measures only
+    // lid friction, not the shear strength of the sample.
+    std::vector<std::string> warnings = c.warnings;
+    double lid_min = lid_ref;
+    for (const CurvePoint& p : res.curve) lid_min = std::min(lid_min, lid_ref + p.lid_displacement);
+    s["lowest_lid_height_mm"] = lid_min * 1e3;
+    if (lid_min <= box.shear_plane()) {
+        warnings.push_back("the lid came down to " + format_number(lid_min * 1e3, 4) + " mm, at or below the shear plane (" +
+                           format_number(box.shear_plane() * 1e3, 4) +
+                           " mm): the sample does not reach into the upper ring, so the shear force is not the "
+                           "sample's shear resistance");
+        if (!o.quiet) std::fprintf(stderr, "warning: %s\n", warnings.back().c_str());
+    }
+    s["warnings"] = warnings;
     s["input"] = c.resolved;
     s["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     res.summary = s;

@@ -57,8 +57,9 @@ void write_results_csv(const Study& s, const std::vector<nlohmann::json>& result
     for (const StudyParameter& p : s.parameters) head.push_back(p.column());
     for (const std::string& m : metrics) head.push_back(m);
     for (const char* h : {"curve_type", "peak_shear_stress_kPa", "normal_stress_kPa", "normal_force_max_deviation_pct",
-                          "particles", "particles_lost", "bonds_total", "bonds_broken_tension", "bonds_broken_shear",
-                          "wall_time_s", "error"})
+                          "lid_height_at_shear_start_mm", "lowest_lid_height_mm", "particles", "particles_lost",
+                          "bonds_total", "bonds_broken_tension", "bonds_broken_shear", "wall_time_s", "warnings",
+                          "error"})
         head.push_back(h);
     AtomicFile f(path.string());
     f.stream() << join(head);
@@ -78,6 +79,8 @@ void write_results_csv(const Study& s, const std::vector<nlohmann::json>& result
         row.push_back(pk.is_number() && area.is_number() ? number_field(pk.get<double>() / area.get<double>() * 1e-3) : "");
         row.push_back(fn.is_number() && area.is_number() ? number_field(fn.get<double>() / area.get<double>() * 1e-3) : "");
         row.push_back(json_field(at_or_null(sm, "normal_force_max_deviation_pct")));
+        row.push_back(json_field(at_or_null(sm, "lid_height_at_shear_start_mm")));
+        row.push_back(json_field(at_or_null(sm, "lowest_lid_height_mm")));
         row.push_back(json_field(at_or_null(sm, "particles")));
         row.push_back(json_field(at_or_null(sm, "particles_lost")));
         const nlohmann::json& b = at_or_null(sm, "bonds");
@@ -85,6 +88,10 @@ void write_results_csv(const Study& s, const std::vector<nlohmann::json>& result
         row.push_back(json_field(at_or_null(b, "broken_tension")));
         row.push_back(json_field(at_or_null(b, "broken_shear")));
         row.push_back(json_field(at_or_null(r, "wall_time_s")));
+        std::string warnings;
+        for (const auto& w : at_or_null(sm, "warnings"))
+            if (w.is_string()) warnings += (warnings.empty() ? "" : "; ") + w.get<std::string>();
+        row.push_back(csv_quote(warnings));
         row.push_back(json_field(at_or_null(r, "error")));
         f.stream() << join(row);
     }

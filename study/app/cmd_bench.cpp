@@ -2,6 +2,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/bench.hpp"
 
@@ -11,19 +12,15 @@ int cmd_bench(const std::vector<std::string>& args) {
     BenchOptions o;
     bool json = false;
     try {
-        for (std::size_t i = 0; i < args.size(); ++i) {
-            const std::string& a = args[i];
-            auto value = [&]() -> const std::string& {
-                if (i + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
-                return args[++i];
-            };
-            if (a == "--case") o.case_name = value();
-            else if (a == "--packing") o.packing = value();
-            else if (a == "--steps") o.steps = std::stoull(value());
-            else if (a == "--threads") o.threads = std::stoi(value());
-            else if (a == "--seed") o.seed = std::stoull(value());
-            else if (a == "--json") json = true;
-            else throw std::invalid_argument("unknown option '" + a + "'");
+        ArgReader a(args);
+        while (a.next()) {
+            if (a.is("--case")) o.case_name = a.value();
+            else if (a.is("--packing")) o.packing = a.value();
+            else if (a.is("--steps")) o.steps = static_cast<std::uint64_t>(a.integer(1));
+            else if (a.is("--threads")) o.threads = static_cast<int>(a.integer(1, 4096));
+            else if (a.is("--seed")) o.seed = static_cast<std::uint64_t>(a.integer(0));
+            else if (a.is("--json")) json = true;
+            else throw std::invalid_argument("unknown argument '" + a.current() + "'");
         }
         const BenchResult r = run_bench(o);
         if (json) {
@@ -41,6 +38,11 @@ int cmd_bench(const std::vector<std::string>& args) {
                         r.kinetic_energy_start, r.kinetic_energy_end);
         }
         return 0;
+    } catch (const std::invalid_argument& e) {
+        std::cerr << "shearlab bench: " << e.what()
+                  << "\nusage: shearlab bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--seed S] "
+                     "[--json]\n";
+        return 2;
     } catch (const std::exception& e) {
         std::cerr << "shearlab bench: " << e.what() << "\n";
         return 1;

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "core/parallel.hpp"
+#include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/scene.hpp"
 #include "study/scene_run.hpp"
@@ -27,50 +28,22 @@ int cmd_run(const std::vector<std::string>& args) {
     std::string scene_path, out_dir;
     int threads = 0;
     bool quiet = false;
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> const std::string* {
-            if (i + 1 >= args.size()) return nullptr;
-            return &args[++i];
-        };
-        if (a == "-h" || a == "--help") {
-            usage(std::cout);
-            return 0;
-        } else if (a == "--out") {
-            const std::string* v = value();
-            if (!v) {
-                std::cerr << "shearlab run: --out needs a directory\n";
-                usage(std::cerr);
-                return 2;
+    try {
+        ArgReader r(args);
+        while (r.next()) {
+            if (r.is("-h") || r.is("--help")) {
+                usage(std::cout);
+                return 0;
             }
-            out_dir = *v;
-        } else if (a == "--threads") {
-            const std::string* v = value();
-            std::size_t used = 0;
-            try {
-                threads = v ? std::stoi(*v, &used) : 0;
-            } catch (const std::exception&) {
-                threads = 0;
-            }
-            if (!v || used != v->size() || threads < 1) {
-                std::cerr << "shearlab run: --threads needs an integer >= 1\n";
-                return 2;
-            }
-        } else if (a == "--quiet") {
-            quiet = true;
-        } else if (!a.empty() && a[0] == '-') {
-            std::cerr << "shearlab run: unknown option '" << a << "'\n";
-            usage(std::cerr);
-            return 2;
-        } else if (scene_path.empty()) {
-            scene_path = a;
-        } else {
-            std::cerr << "shearlab run: more than one scene file given ('" << scene_path << "', '" << a << "')\n";
-            return 2;
+            if (r.is("--out")) out_dir = r.value();
+            else if (r.is("--threads")) threads = static_cast<int>(r.integer(1, 4096));
+            else if (r.is("--quiet")) quiet = true;
+            else if (scene_path.empty()) scene_path = r.positional();
+            else throw std::invalid_argument("more than one scene file given ('" + scene_path + "', '" + r.current() + "')");
         }
-    }
-    if (scene_path.empty() || out_dir.empty()) {
-        std::cerr << "shearlab run: needs a scene file and --out DIR\n";
+        if (scene_path.empty() || out_dir.empty()) throw std::invalid_argument("needs a scene file and --out DIR");
+    } catch (const std::invalid_argument& e) {
+        std::cerr << "shearlab run: " << e.what() << "\n";
         usage(std::cerr);
         return 2;
     }

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/shear_test.hpp"
 #include "study/spec_util.hpp"
@@ -24,26 +25,20 @@ int cmd_shear(const std::vector<std::string>& args) {
     ShearRunOptions o;
     o.cache_dir = default_cache_dir();
     try {
-        for (std::size_t i = 0; i < args.size(); ++i) {
-            const std::string& a = args[i];
-            auto value = [&]() -> const std::string& {
-                if (i + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
-                return args[++i];
-            };
-            if (a == "--out") o.out_dir = value();
-            else if (a == "--set") sets.push_back(value());
-            else if (a == "--threads") o.threads = std::stoi(value());
-            else if (a == "--quiet") o.quiet = true;
-            else if (a == "--cache") o.cache_dir = value();
-            else if (a == "--no-cache") o.cache_dir.clear();
-            else if (a == "--vtk") o.vtk = true;
-            else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
-            else if (case_file.empty()) case_file = a;
-            else throw std::invalid_argument("more than one case file given ('" + case_file + "', '" + a + "')");
+        ArgReader r(args);
+        while (r.next()) {
+            if (r.is("--out")) o.out_dir = r.value();
+            else if (r.is("--set")) sets.push_back(r.value());
+            else if (r.is("--threads")) o.threads = static_cast<int>(r.integer(1, 4096));
+            else if (r.is("--quiet")) o.quiet = true;
+            else if (r.is("--cache")) o.cache_dir = r.value();
+            else if (r.is("--no-cache")) o.cache_dir.clear();
+            else if (r.is("--vtk")) o.vtk = true;
+            else if (case_file.empty()) case_file = r.positional();
+            else throw std::invalid_argument("more than one case file given ('" + case_file + "', '" + r.current() + "')");
         }
         if (case_file.empty()) throw std::invalid_argument("no case file given");
         if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
-        if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
     } catch (const std::exception& e) {
         std::cerr << "shearlab shear: " << e.what()
                   << "\nusage: shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] "

@@ -1,11 +1,14 @@
 // shearlab study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N]
-//                [--cache DIR | --no-cache] [--quiet]
+//                [--cache DIR | --no-cache] [--quiet] [--progress-every S]
+// Exit codes: 0 every case of the share finished; 1 bad input, failed cases
+// or interrupted (finished cases are kept); 2 usage error.
 // shearlab study collect DIR [SHARD_DIR...] [--quiet]
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
 
+#include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/spec_util.hpp"
 #include "study/study_runner.hpp"
@@ -16,7 +19,7 @@ namespace {
 
 const char* k_usage =
     "usage: shearlab study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N] [--cache DIR | --no-cache] "
-    "[--quiet]\n"
+    "[--quiet] [--progress-every S]\n"
     "       shearlab study collect DIR [SHARD_DIR...] [--quiet]\n";
 
 extern "C" void on_stop_signal(int sig) {
@@ -42,12 +45,15 @@ void parse_shard(const std::string& s, int& k, int& n) {
 int cmd_collect(const std::vector<std::string>& args) {
     std::vector<std::string> dirs;
     bool quiet = false;
-    for (const std::string& a : args) {
-        if (a == "--quiet") quiet = true;
-        else if (!a.empty() && a[0] == '-') {
-            std::cerr << "shearlab study collect: unknown option '" << a << "'\n" << k_usage;
-            return 2;
-        } else dirs.push_back(a);
+    try {
+        ArgReader r(args);
+        while (r.next()) {
+            if (r.is("--quiet")) quiet = true;
+            else dirs.push_back(r.positional());
+        }
+    } catch (const std::invalid_argument& e) {
+        std::cerr << "shearlab study collect: " << e.what() << "\n" << k_usage;
+        return 2;
     }
     if (dirs.empty()) {
         std::cerr << "shearlab study collect: no output directory given\n" << k_usage;
@@ -73,33 +79,25 @@ int cmd_study(const std::vector<std::string>& args) {
     StudyRunOptions o;
     o.cache_dir = default_cache_dir();
     try {
-        for (std::size_t i = 0; i < args.size(); ++i) {
-            const std::string& a = args[i];
-            auto value = [&]() -> const std::string& {
-                if (i + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
-                return args[++i];
-            };
-            if (a == "--out") o.out_dir = value();
-            else if (a == "--jobs") o.jobs = std::stoi(value());
-            else if (a == "--threads") o.threads = std::stoi(value());
-            else if (a == "--shard") {
+        ArgReader r(args);
+        while (r.next()) {
+            if (r.is("--out")) o.out_dir = r.value();
+            else if (r.is("--jobs")) o.jobs = static_cast<int>(r.integer(1, 4096));
+            else if (r.is("--threads")) o.threads = static_cast<int>(r.integer(1, 4096));
+            else if (r.is("--shard")) {
                 int k = 1, n = 1;
-                parse_shard(value(), k, n);
+                parse_shard(r.value(), k, n);
                 o.shard = k - 1;
                 o.shards = n;
-            } else if (a == "--cache") o.cache_dir = value();
-            else if (a == "--no-cache") o.cache_dir.clear();
-            else if (a == "--quiet") o.quiet = true;
-            else if (a == "--progress-every") o.progress_interval_s = std::stod(value());
-            else if (!a.empty() && a[0] == '-') throw std::invalid_argument("unknown option '" + a + "'");
-            else if (study_file.empty()) study_file = a;
-            else throw std::invalid_argument("more than one study file given ('" + study_file + "', '" + a + "')");
+            } else if (r.is("--cache")) o.cache_dir = r.value();
+            else if (r.is("--no-cache")) o.cache_dir.clear();
+            else if (r.is("--quiet")) o.quiet = true;
+            else if (r.is("--progress-every")) o.progress_interval_s = r.number_positive();
+            else if (study_file.empty()) study_file = r.positional();
+            else throw std::invalid_argument("more than one study file given ('" + study_file + "', '" + r.current() + "')");
         }
         if (study_file.empty()) throw std::invalid_argument("no study file given");
         if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
-        if (o.jobs < 1) throw std::invalid_argument("--jobs must be >= 1");
-        if (o.threads < 1) throw std::invalid_argument("--threads must be >= 1");
-        if (!(o.progress_interval_s > 0.0)) throw std::invalid_argument("--progress-every must be > 0 (s)");
     } catch (const std::exception& e) {
         std::cerr << "shearlab study: " << e.what() << "\n" << k_usage;
         return 2;

@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "core/parallel.hpp"
+#include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/verify.hpp"
 
@@ -38,26 +39,19 @@ int cmd_verify(const std::vector<std::string>& args) {
     std::string csv_path;
     std::string only;
     int threads = 1;  // the cases have 1-6 particles: threads only add overhead
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> std::string {
-            if (i + 1 >= args.size()) throw std::invalid_argument("option " + a + " needs a value");
-            return args[++i];
-        };
-        try {
-            if (a == "--quiet") quiet = true;
-            else if (a == "--csv") csv_path = value();
-            else if (a == "--case") only = value();
-            else if (a == "--threads") {
-                threads = std::stoi(value());
-                if (threads < 1) throw std::invalid_argument("--threads must be >= 1");
-            }
-            else throw std::invalid_argument("unknown option '" + a + "'");
-        } catch (const std::exception& e) {
-            std::cerr << "shearlab verify: " << e.what()
-                      << "\nusage: shearlab verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n";
-            return 2;
+    try {
+        ArgReader r(args);
+        while (r.next()) {
+            if (r.is("--quiet")) quiet = true;
+            else if (r.is("--csv")) csv_path = r.value();
+            else if (r.is("--case")) only = r.value();
+            else if (r.is("--threads")) threads = static_cast<int>(r.integer(1, 4096));
+            else throw std::invalid_argument("unknown argument '" + r.current() + "'");
         }
+    } catch (const std::invalid_argument& e) {
+        std::cerr << "shearlab verify: " << e.what()
+                  << "\nusage: shearlab verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n";
+        return 2;
     }
     bool known = only.empty();
     for (const VerifyCase& c : verification_cases()) known = known || c.name == only;

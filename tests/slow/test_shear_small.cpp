@@ -167,3 +167,27 @@ TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// Particles so soft (G = 3e5 Pa) that 400 N squashes the bed of 9 mm spheres
+// from 25 mm to about 8 mm, below the shear plane (12.7 mm): the upper ring is
+// empty, the curve measures nothing, and the summary must say so.
+TEST(ShearSmall, SampleSquashedBelowTheShearPlaneIsFlagged) {
+    auto d = small_case();
+    d["material"]["shear_modulus"] = 3e5;
+    d["protocol"]["load_max_time"] = 3.0;
+    d["protocol"]["max_displacement"] = 0.001;
+    const ShearResult r = run(d);
+    EXPECT_LT(r.summary["lowest_lid_height_mm"].get<double>(), 12.7);
+    ASSERT_EQ(r.summary["warnings"].size(), 1u);
+    EXPECT_NE(r.summary["warnings"][0].get<std::string>().find("below the shear plane"), std::string::npos);
+    // the calibrated-stiffness sample stays above it and carries no warning
+    const ShearResult ok = run(small_case());
+    EXPECT_GT(ok.summary["lowest_lid_height_mm"].get<double>(), 12.7);
+    EXPECT_TRUE(ok.summary["warnings"].empty());
+}
+
+}  // namespace
+}  // namespace shearlab
