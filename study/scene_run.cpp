@@ -13,6 +13,7 @@
 
 #include "core/parallel.hpp"
 #include "study/output.hpp"
+#include "study/progress.hpp"
 
 namespace shearlab {
 
@@ -31,12 +32,6 @@ std::string step_tag(std::uint64_t step) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%09llu", static_cast<unsigned long long>(step));
     return buf;
-}
-
-std::string duration_text(double s) {
-    if (s < 60.0) return fmt(s, 2) + " s";
-    if (s < 3600.0) return fmt(s / 60.0, 2) + " min";
-    return fmt(s / 3600.0, 3) + " h";
 }
 
 void check_finite(const Simulation& sim) {
@@ -121,7 +116,8 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
     nlohmann::json stages_json = nlohmann::json::array();
     const std::uint64_t total = plan.total_steps();
     std::uint64_t done = 0;
-    auto last_report = Clock::now();
+    Progress progress(o.progress, o.progress_interval_s);
+    progress.start_stage("run");
     const auto ts_every = static_cast<std::uint64_t>(out.time_series_every);
     const auto snap_every = static_cast<std::uint64_t>(out.snapshot_every);
     try {
@@ -142,19 +138,11 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
                 check_finite(sim);
                 snapshot("snapshots/particles_" + step_tag(n), false);
             }
-            if (o.progress && (k & 63u) == 0) {
-                const auto now = Clock::now();
-                if (std::chrono::duration<double>(now - last_report).count() >= o.progress_interval_s) {
-                    last_report = now;
-                    const double el = std::chrono::duration<double>(now - t_start).count();
-                    const double eta = el / static_cast<double>(done) * static_cast<double>(total - done);
-                    *o.progress << "  stage '" << st.name << "' (" << stage_index + 1 << "/" << plan.stages.size()
-                                << "): step " << k + 1 << "/" << st.steps << ", t = " << fmt(sim.time()) << " s, "
-                                << 100 * done / std::max<std::uint64_t>(total, 1) << "% done, ETA "
-                                << duration_text(eta) << "\n"
-                                << std::flush;
-                }
-            }
+            if ((k & 63u) == 0 && progress.due())
+                progress.update(n, sim.time(), static_cast<double>(done) / static_cast<double>(std::max<std::uint64_t>(total, 1)),
+                                "stage '" + st.name + "' (" + std::to_string(stage_index + 1) + "/" +
+                                    std::to_string(plan.stages.size()) + "): step " + std::to_string(k + 1) + "/" +
+                                    std::to_string(st.steps));
         }
         check_finite(sim);
         const double wall = std::chrono::duration<double>(Clock::now() - w0).count();

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "study/output.hpp"
+#include "study/progress.hpp"
 #include "study/shear_test.hpp"
 #include "study/spec_util.hpp"
 #include "study/study_tables.hpp"
@@ -30,14 +31,6 @@ std::atomic<bool> g_stop{false};
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string duration_text(double s) {
-    char buf[32];
-    if (s < 120.0) std::snprintf(buf, sizeof buf, "%.0f s", s);
-    else if (s < 7200.0) std::snprintf(buf, sizeof buf, "%.1f min", s / 60.0);
-    else std::snprintf(buf, sizeof buf, "%.1f h", s / 3600.0);
-    return buf;
-}
 
 nlohmann::json read_json_or_null(const fs::path& p) {
     std::ifstream in(p);
