@@ -99,7 +99,10 @@ def plot_fit(fit, param, out_dir):
         return None
     unit, factor = display(param)
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    ax.plot(x * factor, y, "o", color="tab:blue", label="cases (all seeds)")
+    seeds = fit.get("seed", [None] * len(x))
+    for s in sorted(set(seeds), key=lambda v: (v is None, v)):
+        sel = np.array([t == s for t in seeds])
+        ax.plot(x[sel] * factor, y[sel], "o", label="cases" if s is None else f"seed {s}")
     f = fit.get("fit")
     if f:
         coef = f["coefficients"] if "coefficients" in f else f["coef"]

@@ -207,18 +207,21 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
         std::size_t p = 0;
         while (s.parameters[p].name != fit.parameter) ++p;
         std::vector<double> x, y;
+        std::vector<std::uint64_t> seeds;
         for (std::size_t i : cases_for(s, results, p)) {
             const double v = metric_of(results[i], fit.metric);
             if (!std::isfinite(v)) continue;
             x.push_back(s.cases[i].values[p]);
             y.push_back(v);
+            seeds.push_back(s.cases[i].seed);
         }
         nlohmann::json e = {{"parameter", fit.parameter},
                             {"parameter_unit", s.parameters[p].unit},
                             {"metric", fit.metric},
                             {"degree", fit.degree},
                             {"x", x},
-                            {"y", y}};
+                            {"y", y},
+                            {"seed", seeds}};
         try {
             e["fit"] = to_json(fit_polynomial(x, y, fit.degree));
         } catch (const std::invalid_argument& err) {
