@@ -104,6 +104,16 @@ TEST(Study, FullRunAndShardsPlusCollectGiveTheSameTables) {
         EXPECT_EQ(slurp(b1 / "curves" / (c.id + ".csv")), slurp(a / "curves" / (c.id + ".csv"))) << c.id;
     EXPECT_EQ(slurp(b1 / "sensitivity.csv"), sens);
 
+    // the figures script draws from the tables (skipped without Debian's matplotlib)
+    if (std::system("/usr/bin/python3 -c 'import matplotlib' 2>/dev/null") == 0) {
+        const fs::path figs = a / "figures";
+        const std::string cmd = "/usr/bin/python3 " + std::string(SHEARLAB_SOURCE_DIR) + "/scripts/plot_study.py " +
+                                a.string() + " --out " + figs.string() + " > /dev/null";
+        EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+        EXPECT_TRUE(fs::exists(figs / "curves_shear_modulus.png"));
+        EXPECT_TRUE(fs::exists(figs / "curves_bond_radius.png"));
+    }
+
     // a rerun finds everything done and redoes nothing
     const StudyRunReport again = run_study(s, options(a, cache));
     EXPECT_EQ(again.already_done, 4u);
@@ -156,6 +166,35 @@ TEST(Study, KilledInTheMiddleResumesWithoutRedoingFinishedCases) {
     for (const auto& [path, text] : kept) EXPECT_EQ(slurp(path), text) << path << " was rewritten";
     // no temporary left behind by the killed writer is mistaken for a result
     EXPECT_EQ(finished_cases(out), 4u);
+}
+
+// A case that fails at run time (here: a load stage far too short for the
+// servo) is reported with its error; the other cases still run and count.
+TEST(Study, AFailedCaseIsReportedAndTheOthersGoOn) {
+    nlohmann::json d = nlohmann::json::parse(slurp(k_tiny));
+    d["base_case"] = std::string(SHEARLAB_DATA_DIR) + "/cases/calibrated.json";
+    d["design"] = "grid";
+    d["parameters"] = {{{"name", "load_max_time"}, {"path", "protocol.load_max_time"}, {"unit", "s"},
+                        {"values", {1e-4, 1.0}}}};
+    const Study s = read_study(d, "fail.json", ".");
+    ASSERT_EQ(s.cases.size(), 2u);
+    const fs::path cache = fresh_dir("cache3"), out = fresh_dir("failing");
+    const StudyRunReport r = run_study(s, options(out, cache));
+    EXPECT_EQ(r.ran, 2u);
+    EXPECT_EQ(r.failed, 1u);
+    std::ifstream in(out / "results.csv");
+    std::string head, row1, row2;
+    std::getline(in, head);
+    std::getline(in, row1);
+    std::getline(in, row2);
+    EXPECT_NE(row1.find(",failed,"), std::string::npos) << row1;
+    EXPECT_NE(row1.find("did not settle"), std::string::npos) << row1;  // the error, in the row
+    EXPECT_NE(row2.find(",ok,"), std::string::npos) << row2;
+    // a rerun retries the failed case only
+    const StudyRunReport again = run_study(s, options(out, cache));
+    EXPECT_EQ(again.already_done, 1u);
+    EXPECT_EQ(again.ran, 1u);
+    EXPECT_EQ(again.failed, 1u);
 }
 
 TEST(Study, CommandLineRejectsBadInputBeforeAnyCaseRuns) {
