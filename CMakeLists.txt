@@ -20,8 +20,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 # Release flags: -O3 without -ffast-math (IEEE semantics keep runs reproducible
-# and let the thread-invariance tests compare bit for bit).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+# and let the thread-invariance tests compare bit for bit). -fno-math-errno
+# drops the errno branch around each sqrt (shearlab never reads errno): 3-4 %
+# fewer instructions. It also changes GCC's code generation enough to move
+# results by about one ulp (first forces of the golden case: 1e-16 relative).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
 # The engine is built for the machine it runs on (the README builds in place).
 # Use -DSHEARLAB_ARCH=x86-64-v3 for a binary valgrind can run, or "" for generic.
 set(SHEARLAB_ARCH "native" CACHE STRING "value of -march (empty: compiler default)")

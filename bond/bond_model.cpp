@@ -101,7 +101,7 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
     const BondTable& table = table_;
     double s_max = peak_sigma_, t_max = peak_tau_;
     long n_break = 0;
-#pragma omp parallel for schedule(static) reduction(max : s_max, t_max) reduction(+ : n_break)
+#pragma omp parallel for schedule(static) reduction(max : s_max, t_max) reduction(+ : n_break) if (!serial_)
     for (long b = 0; b < B; ++b) {
         if (!intact[b]) continue;
         const int i = bi[b], j = bj[b];
@@ -172,7 +172,7 @@ void BondModel::gather(Particles& p) const {
     const BondResult* res = bonds_.result.data();
     Vec3* f = p.f.data();
     Vec3* tq = p.torque.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (!serial_)
     for (long k = 0; k < N; ++k) {
         if (first[k] == first[k + 1]) continue;
         Vec3 fs = Vec3::Zero(), ts = Vec3::Zero();

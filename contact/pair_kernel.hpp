@@ -1,11 +1,19 @@
-// The force loop for one contact law (compute-then-gather, STYLE.md 2.4,
-// after MUSEN CalculateForcesPP):
-//   phase 1, parallel over the first index i of the half list: evaluate each
-//     pair, update its own history, write its own result slot;
-//   phase 2, parallel over particles: sum the particle's pair results in the
-//     fixed CSR order (+ as i, - as j), evaluate its wall contacts, and assign.
-// No atomics, no per-thread copies; the summation order does not depend on the
-// thread count, so 1 and N threads give bit-identical trajectories.
+// The force loop for one contact law (owner computes; STYLE.md 2.4 asks for
+// a fixed summation order, this keeps it without a gather). The particles are
+// split into contiguous index blocks, one per thread, balanced by pairs plus
+// particles. Every pair (i < j) is evaluated once, by the thread owning i:
+//   phase 1: each thread evaluates its pairs whose j lies in a later block
+//     (a thin layer, the particles being sorted spatially) and keeps their
+//     results; barrier;
+//   phase 2: each thread adds to each of its particles the kept results in
+//     which it is j (they precede all its other pairs), then sweeps its rows
+//     in order, adding each pair to both particles (a kept pair only to i);
+//     after its row a particle's pair sum is complete and its wall contacts
+//     follow, in wall order.
+// Every particle thus sums its pairs in ascending pair order (as j, then as
+// i), then its walls, whatever the number of threads or the block bounds: 1
+// and N threads give bit-identical trajectories. One thread is one block: no
+// kept results, no barrier. No atomics, no per-thread force copies.
 #pragma once
 
 #include <cstdint>
@@ -79,6 +87,7 @@ public:
                 }
         }
         res_.assign(new_list.size(), ContactForce{});
+        index_walls(new_list, new_list.particles());
     }
 
     void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
@@ -88,44 +97,19 @@ public:
             touch_.assign(list.size(), 0);
             res_.assign(list.size(), ContactForce{});
         }
-        const std::size_t n_chunks = (p.size() + k_reduce_chunk - 1) / k_reduce_chunk;
-        partial_.assign(n_chunks * walls.size(), WallSum{});
+        if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         long pair_count = 0, wall_count = 0;
-        if (serial_ || thread_count() == 1) {
-            // One thread: accumulate each pair straight into both particles, in
-            // ascending pair order. For every particle this is exactly the order
-            // of the gather below (its pairs as j all precede its pairs as i), so
-            // both paths give bit-identical forces.
-            if (d.any_periodic())
-                pairs<true, true>(p, list, d, dt, pair_count);
+        const bool periodic = d.any_periodic();
+#pragma omp parallel if (!serial_) reduction(+ : pair_count, wall_count)
+        {
+            if (periodic)
+                sweep<true>(p, list, walls, d, dt, pair_count, wall_count);
             else
-                pairs<false, true>(p, list, d, dt, pair_count);
-            add_walls(p, list, walls, dt, wall_count);
-            reduce_walls(p.size(), walls.size());
-        } else {
-            // One parallel region: the implicit barrier after each `omp for`
-            // orders the phases; fork/join is paid once.
-#pragma omp parallel
-            {
-                if (d.any_periodic())
-                    pairs<true, false>(p, list, d, dt, pair_count);
-                else
-                    pairs<false, false>(p, list, d, dt, pair_count);
-                gather(p, list);
-                add_walls(p, list, walls, dt, wall_count);
-                reduce_walls(p.size(), walls.size());
-            }
+                sweep<false>(p, list, walls, d, dt, pair_count, wall_count);
         }
         n_pair_contacts_ = static_cast<std::size_t>(pair_count);
         n_wall_contacts_ = static_cast<std::size_t>(wall_count);
-        for (std::size_t wi = 0; wi < walls.size(); ++wi) {
-            WallSum total;
-            for (std::size_t c = 0; c < n_chunks; ++c) total += partial_[c * walls.size() + wi];
-            walls[wi].force = -total.f;
-            walls[wi].torque = -total.t;
-            walls[wi].contacts = static_cast<int>(total.n);
-            walls[wi].stiffness = total.k;
-        }
+        reduce_walls(list, walls);
     }
 
     [[nodiscard]] std::size_t pair_contacts() const override { return n_pair_contacts_; }
@@ -170,22 +154,36 @@ private:
         }
     };
 
-    // Phase 1. Direct = false: inside the parallel region, each pair writes its
-    // own result slot (gathered in phase 2). Direct = true: called outside any
-    // parallel region (the orphaned `omp for` then runs on one thread), each
-    // pair's force also goes straight to both particles in ascending pair
-    // order, the gather's order, so both paths give bit-identical forces.
-    template <bool Periodic, bool Direct>
-    [[gnu::flatten]] void pairs(Particles& p, const PairList& list, const Domain& d, double dt, long& count) {
-        const int N = static_cast<int>(list.particles());
+    // Per particle, the walls (ascending) it is a candidate for: the walls are
+    // evaluated right after the particle's pairs, in wall index order.
+    void index_walls(const PairList& list, std::size_t n) {
+        wall_first_.assign(n + 1, 0);
+        for (const auto& cand : list.wall_candidates)
+            for (int i : cand) ++wall_first_[static_cast<std::size_t>(i) + 1];
+        for (std::size_t i = 0; i < n; ++i) wall_first_[i + 1] += wall_first_[i];
+        wall_ids_.assign(static_cast<std::size_t>(wall_first_.back()), 0);
+        std::vector<int> fill(wall_first_.begin(), wall_first_.end() - 1);
+        for (std::size_t w = 0; w < list.wall_candidates.size(); ++w)
+            for (int i : list.wall_candidates[w])
+                wall_ids_[static_cast<std::size_t>(fill[static_cast<std::size_t>(i)]++)] = static_cast<int>(w);
+    }
+
+    // The whole force pass of one thread (see the header). `count` and
+    // `wall_count` are the thread's contact counts.
+    template <bool Periodic>
+    [[gnu::flatten]] void sweep(Particles& p, const PairList& list, const std::vector<Wall>& walls, const Domain& d,
+                                double dt, long& count, long& wall_count) {
+        const int n_threads = team_size();
+        const RowBlock blk = row_block(list.first, team_index(), n_threads);
+        const int* first = list.first.data();
+        const int* partner = list.partner.data();
+        const std::uint8_t* image = list.image.data();
         const Vec3* x = p.x.data();
         const Vec3* v = p.v.data();
         const Vec3* w = p.omega.data();
         const double* rad = p.radius.data();
         const double* mass = p.mass.data();
         const int* mat = p.material.data();
-        const int* first = list.first.data();
-        const int* partner = list.partner.data();
         Vec3* f = p.f.data();
         Vec3* tq = p.torque.data();
         History* hist = hist_.data();
@@ -193,131 +191,133 @@ private:
         ContactForce* res = res_.data();
         const Params* table = table_.data();
         const std::size_t nm = n_mat_;
-#pragma omp for schedule(static) reduction(+ : count)
-        for (int i = 0; i < N; ++i) {
+        // Evaluates pair k = (i, j) into `out` if the spheres touch (history
+        // and touch flag updated); clears the history and returns false if not.
+        const auto evaluate_pair = [&](int i, int j, int k, ContactForce& out) {
+            Vec3 dx = x[i] - x[j];
+            if constexpr (Periodic)
+                if (image[k]) dx = apply_image(dx, image[k], d);
+            const double r2 = dx.squaredNorm();
+            const double rs = rad[i] + rad[j];
+            if (r2 >= rs * rs) {
+                if (touch[k]) {
+                    hist[k] = History{};
+                    touch[k] = 0;
+                }
+                return false;
+            }
+            const double dist = std::sqrt(r2);
+            const ContactGeometry g = pair_geometry(dx, dist, rad[i], rad[j], mass[i], mass[j], v[i], v[j], w[i], w[j]);
+            out = Law::evaluate(g, table[static_cast<std::size_t>(mat[i]) * nm + static_cast<std::size_t>(mat[j])],
+                                hist[k], dt);
+            touch[k] = 1;
+            return true;
+        };
+        if (n_threads > 1) {
+            // phase 1: the pairs reaching into a later block (a suffix of each row)
+            for (int i = blk.begin; i < blk.end; ++i) {
+                const int k_end = first[i + 1];
+                if (first[i] == k_end || partner[k_end - 1] < blk.end) continue;
+                int k = k_end;
+                while (k > first[i] && partner[k - 1] >= blk.end) --k;
+                for (; k < k_end; ++k)
+                    if (evaluate_pair(i, partner[k], k, res[k])) ++count;
+            }
+#pragma omp barrier
+            // their results on this block's particles come first in each sum
+            const int* jfirst = list.jfirst.data();
+            const int* jpair = list.jpair.data();
+            const int* owner = list.owner.data();
+            for (int j = blk.begin; j < blk.end; ++j)
+                for (int s = jfirst[j]; s < jfirst[j + 1] && owner[jpair[s]] < blk.begin; ++s) {
+                    const int k = jpair[s];
+                    if (touch[k]) {
+                        f[j] -= res[k].f;
+                        tq[j] += res[k].torque_j;
+                    }
+                }
+        }
+        // phase 2: the rows in order; a particle's pair sum is complete after its row
+        for (int i = blk.begin; i < blk.end; ++i) {
             const int k_end = first[i + 1];
-            if (first[i] == k_end) continue;
-            const Vec3 xi = x[i];
-            const double ri = rad[i];
-            const std::size_t row = static_cast<std::size_t>(mat[i]) * nm;
             for (int k = first[i]; k < k_end; ++k) {
                 const int j = partner[k];
-                Vec3 dx = xi - x[j];
-                if constexpr (Periodic) dx = d.min_image(dx);
-                const double r2 = dx.squaredNorm();
-                const double rs = ri + rad[j];
-                if (r2 >= rs * rs) {
+                if (j >= blk.end) {  // evaluated in phase 1
                     if (touch[k]) {
-                        hist[k] = History{};
-                        touch[k] = 0;
+                        f[i] += res[k].f;
+                        tq[i] += res[k].torque_i;
                     }
                     continue;
                 }
-                const double dist = std::sqrt(r2);
-                const ContactGeometry g = pair_geometry(dx, dist, ri, rad[j], mass[i], mass[j], v[i], v[j], w[i], w[j]);
-                res[k] = Law::evaluate(g, table[row + static_cast<std::size_t>(mat[j])], hist[k], dt);
-                if constexpr (Direct) {
-                    f[i] += res[k].f;
-                    tq[i] += res[k].torque_i;
-                    f[j] -= res[k].f;
-                    tq[j] += res[k].torque_j;
-                }
-                touch[k] = 1;
+                ContactForce c;
+                if (!evaluate_pair(i, j, k, c)) continue;
+                f[i] += c.f;
+                tq[i] += c.torque_i;
+                f[j] -= c.f;
+                tq[j] += c.torque_j;
+                res[k].f = c.f;  // kept for for_each_contact
+                res[k].fn = c.fn;
                 ++count;
             }
+            add_walls(p, walls, dt, i, wall_count);
         }
     }
 
-    // Phase 2 (inside the parallel region): per-particle sums in ascending pair
-    // order (pairs as j first: they all precede the particle's own segment).
-    void gather(Particles& p, const PairList& list) {
-        const int N = static_cast<int>(p.size());
-        const std::uint8_t* touch = touch_.data();
-        const ContactForce* res = res_.data();
-#pragma omp for schedule(static)
-        for (int i = 0; i < N; ++i) {
-            const auto ui = static_cast<std::size_t>(i);
-            Vec3 f = Vec3::Zero(), t = Vec3::Zero();
-            for (int s = list.jfirst[ui]; s < list.jfirst[ui + 1]; ++s) {
-                const int k = list.jpair[static_cast<std::size_t>(s)];
-                if (touch[k]) {
-                    f -= res[k].f;
-                    t += res[k].torque_j;
-                }
-            }
-            for (int k = list.first[ui]; k < list.first[ui + 1]; ++k)
-                if (touch[k]) {
-                    f += res[k].f;
-                    t += res[k].torque_i;
-                }
-            p.f[ui] += f;
-            p.torque[ui] += t;
-        }
-    }
-
-    // Wall contacts, added after the pair forces, wall by wall (so for every
-    // particle in wall index order, whatever the thread count). Only the
-    // candidates listed at the last neighbour build are tested.
-    [[gnu::flatten]] void add_walls(Particles& p, const PairList& list, const std::vector<Wall>& walls, double dt,
-                                    long& wall_count) {
-        const std::size_t nw = walls.size();
-        for (std::size_t wi = 0; wi < nw; ++wi) {
+    // The wall contacts of particle i, added after its pair forces, in wall
+    // index order. Only the candidates listed at the last neighbour build are tested.
+    void add_walls(Particles& p, const std::vector<Wall>& walls, double dt, int i, long& wall_count) {
+        const auto ui = static_cast<std::size_t>(i);
+        for (int s = wall_first_[ui]; s < wall_first_[ui + 1]; ++s) {
+            const auto wi = static_cast<std::size_t>(wall_ids_[static_cast<std::size_t>(s)]);
             const Wall& wall = walls[wi];
-            const std::vector<int>& cand = list.wall_candidates[wi];
-            const int nc = static_cast<int>(cand.size());
-            auto& hist = wall_hist_[wi];
-            auto& touch = wall_touch_[wi];
-            auto& wf = wall_f_[wi];
-            auto& wt = wall_t_[wi];
-            auto& wk = wall_k_[wi];
-#pragma omp for schedule(static) reduction(+ : wall_count)
-            for (int c = 0; c < nc; ++c) {
-                const auto ui = static_cast<std::size_t>(cand[static_cast<std::size_t>(c)]);
-                const double ri = p.radius[ui];
-                double dist = 0.0;
-                Vec3 n;
-                if (wall.closest(p.x[ui], ri, dist, n)) {
-                    const ContactGeometry g = wall_geometry(dist, n, ri, p.mass[ui], p.v[ui], p.omega[ui], wall.velocity);
-                    const std::size_t s = static_cast<std::size_t>(p.material[ui]) * n_mat_ + static_cast<std::size_t>(wall.material);
-                    const ContactForce cf = Law::evaluate(g, table_[s], hist[ui], dt);
-                    p.f[ui] += cf.f;
-                    p.torque[ui] += cf.torque_i;
-                    // the wall receives -( F, (x_i - o) x F + tau_i ) about its origin o
-                    wf[ui] = cf.f;
-                    wt[ui] = (p.x[ui] - wall.origin).cross(cf.f) + cf.torque_i;
-                    wk[ui] = cf.kn;
-                    touch[ui] = 1;
-                    ++wall_count;
-                } else if (touch[ui]) {
-                    hist[ui] = History{};
-                    touch[ui] = 0;
-                }
+            const double ri = p.radius[ui];
+            double dist = 0.0;
+            Vec3 nrm;
+            if (wall.closest(p.x[ui], ri, dist, nrm)) {
+                const ContactGeometry g = wall_geometry(dist, nrm, ri, p.mass[ui], p.v[ui], p.omega[ui], wall.velocity);
+                const std::size_t s_mat = static_cast<std::size_t>(p.material[ui]) * n_mat_ + static_cast<std::size_t>(wall.material);
+                const ContactForce cf = Law::evaluate(g, table_[s_mat], wall_hist_[wi][ui], dt);
+                p.f[ui] += cf.f;
+                p.torque[ui] += cf.torque_i;
+                // the wall receives -( F, (x_i - o) x F + tau_i ) about its origin o
+                wall_f_[wi][ui] = cf.f;
+                wall_t_[wi][ui] = (p.x[ui] - wall.origin).cross(cf.f) + cf.torque_i;
+                wall_k_[wi][ui] = cf.kn;
+                wall_touch_[wi][ui] = 1;
+                ++wall_count;
+            } else if (wall_touch_[wi][ui]) {
+                wall_hist_[wi][ui] = History{};
+                wall_touch_[wi][ui] = 0;
             }
         }
     }
 
-    // Phase 3 (inside the parallel region): wall reactions summed per fixed
-    // chunk of particles; the chunks are added in order by the caller, so the
-    // total does not depend on the thread count.
-    void reduce_walls(std::size_t n, std::size_t nw) {
-        if (nw == 0) return;
-        const long n_chunks = static_cast<long>((n + k_reduce_chunk - 1) / k_reduce_chunk);
-#pragma omp for schedule(static)
-        for (long c = 0; c < n_chunks; ++c) {
-            const std::size_t b = static_cast<std::size_t>(c) * k_reduce_chunk;
-            const std::size_t e = std::min(n, b + k_reduce_chunk);
-            for (std::size_t wi = 0; wi < nw; ++wi) {
-                WallSum s;
-                const auto& touch = wall_touch_[wi];
-                for (std::size_t i = b; i < e; ++i)
-                    if (touch[i]) {
-                        s.f += wall_f_[wi][i];
-                        s.t += wall_t_[wi][i];
-                        s.k += wall_k_[wi][i];
-                        ++s.n;
-                    }
-                partial_[static_cast<std::size_t>(c) * nw + wi] = s;
+    // Wall reactions: summed in particle order within fixed chunks of
+    // k_reduce_chunk particles, then chunk by chunk (the order the reactions
+    // have always been summed in; it does not depend on the thread count).
+    void reduce_walls(const PairList& list, std::vector<Wall>& walls) {
+        for (std::size_t wi = 0; wi < walls.size(); ++wi) {
+            const auto& touch = wall_touch_[wi];
+            WallSum total, chunk;
+            std::size_t chunk_id = 0;
+            for (int i : list.wall_candidates[wi]) {
+                const auto ui = static_cast<std::size_t>(i);
+                if (!touch[ui]) continue;
+                if (ui / k_reduce_chunk != chunk_id) {
+                    total += chunk;
+                    chunk = WallSum{};
+                    chunk_id = ui / k_reduce_chunk;
+                }
+                chunk.f += wall_f_[wi][ui];
+                chunk.t += wall_t_[wi][ui];
+                chunk.k += wall_k_[wi][ui];
+                ++chunk.n;
             }
+            total += chunk;
+            walls[wi].force = -total.f;
+            walls[wi].torque = -total.t;
+            walls[wi].contacts = static_cast<int>(total.n);
+            walls[wi].stiffness = total.k;
         }
     }
 
@@ -334,7 +334,8 @@ private:
     std::vector<std::vector<Vec3>> wall_f_;
     std::vector<std::vector<Vec3>> wall_t_;
     std::vector<std::vector<double>> wall_k_;
-    std::vector<WallSum> partial_;
+    std::vector<int> wall_first_;  // per particle CSR into wall_ids_
+    std::vector<int> wall_ids_;
     std::size_t n_pair_contacts_ = 0;
     std::size_t n_wall_contacts_ = 0;
 };

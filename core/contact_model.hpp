@@ -56,6 +56,13 @@ public:
     virtual void on_rebuild(const PairList&) {}
     // Adds into p.f and p.torque; must be deterministic for any thread count.
     virtual void add_forces(Particles& p, const Domain& d, double dt) = 0;
+    // As ContactModel::set_serial: the simulation says when its system is too
+    // small for threads to pay; a source then runs its loops on one thread.
+    void set_serial(bool serial) { serial_ = serial; }
+    [[nodiscard]] bool serial() const { return serial_; }
+
+protected:
+    bool serial_ = true;
 };
 
 }  // namespace shearlab

@@ -25,6 +25,7 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
     out.partner.clear();
     out.owner.clear();
     out.jpair.clear();
+    out.image.clear();
     if (N == 0) return;
 
     // Bounds: the periodic box along periodic axes, the particles' extent elsewhere.
@@ -115,10 +116,15 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
                         const int j = cell_items_[static_cast<std::size_t>(s)];
                         if (j <= i) continue;
                         const auto uj = static_cast<std::size_t>(j);
-                        Vec3 dx = xi - p.x[uj];
-                        if (d.any_periodic()) dx = d.min_image(dx);
+                        const Vec3 raw = xi - p.x[uj];
+                        const Vec3 dx = d.any_periodic() ? d.min_image(raw) : raw;
                         const double cut = ri + p.radius[uj] + skin;
-                        if (dx.squaredNorm() < cut * cut) emit(j);
+                        if (dx.squaredNorm() < cut * cut) {
+                            std::uint8_t image = 0;
+                            for (int a = 0; a < 3; ++a)
+                                if (dx[a] != raw[a]) image |= static_cast<std::uint8_t>((dx[a] < raw[a] ? 1 : 2) << (2 * a));
+                            emit(j, image);
+                        }
                     }
                 }
     };
@@ -128,23 +134,30 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
 #pragma omp parallel for schedule(dynamic, 256) if (!serial)
     for (int i = 0; i < N; ++i) {
         int count = 0;
-        visit(i, [&](int) { ++count; });
+        visit(i, [&](int, std::uint8_t) { ++count; });
         out.first[static_cast<std::size_t>(i) + 1] = count;
     }
     for (int i = 0; i < N; ++i) out.first[static_cast<std::size_t>(i) + 1] += out.first[static_cast<std::size_t>(i)];
     const auto P = static_cast<std::size_t>(out.first.back());
     out.partner.assign(P, 0);
     out.owner.assign(P, 0);
-#pragma omp parallel for schedule(dynamic, 256) if (!serial)
-    for (int i = 0; i < N; ++i) {
-        int k = out.first[static_cast<std::size_t>(i)];
-        const int begin = k;
-        visit(i, [&](int j) {
-            out.partner[static_cast<std::size_t>(k)] = j;
-            out.owner[static_cast<std::size_t>(k)] = i;
-            ++k;
-        });
-        std::sort(out.partner.begin() + begin, out.partner.begin() + k);
+    out.image.assign(P, 0);
+#pragma omp parallel if (!serial)
+    {
+        std::vector<long> found;  // (j, image) packed, so that sorting by j carries the image
+#pragma omp for schedule(dynamic, 256)
+        for (int i = 0; i < N; ++i) {
+            found.clear();
+            visit(i, [&](int j, std::uint8_t image) { found.push_back(static_cast<long>(j) << 8 | image); });
+            std::sort(found.begin(), found.end());
+            int k = out.first[static_cast<std::size_t>(i)];
+            for (long e : found) {
+                out.partner[static_cast<std::size_t>(k)] = static_cast<int>(e >> 8);
+                out.image[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(e & 0xff);
+                out.owner[static_cast<std::size_t>(k)] = i;
+                ++k;
+            }
+        }
     }
 
     // Reverse incidence, ascending pair index per particle.

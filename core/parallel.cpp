@@ -13,4 +13,26 @@ void set_thread_count(int n) {
     omp_set_num_threads(n);
 }
 
+int team_size() { return omp_get_num_threads(); }
+int team_index() { return omp_get_thread_num(); }
+
+RowBlock row_block(const std::vector<int>& first, int t, int team) {
+    const int n = first.empty() ? 0 : static_cast<int>(first.size()) - 1;
+    if (n == 0) return {};
+    const long total = static_cast<long>(first.back()) + n;
+    // first row whose weight prefix (entries + rows before it) reaches m/team of the total
+    const auto bound = [&](int m) {
+        if (m >= team) return n;
+        const long target = total * m / team;
+        int lo = 0, hi = n;
+        while (lo < hi) {
+            const int mid = lo + (hi - lo) / 2;
+            if (static_cast<long>(first[static_cast<std::size_t>(mid)]) + mid < target) lo = mid + 1;
+            else hi = mid;
+        }
+        return lo;
+    };
+    return {bound(t), bound(t + 1)};
+}
+
 }  // namespace shearlab

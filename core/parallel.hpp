@@ -44,5 +44,15 @@ template <class Term>
 
 int thread_count();          // threads the parallel loops will use
 void set_thread_count(int n);  // n >= 1
+int team_size();             // threads in the current parallel region (1 outside)
+int team_index();            // the calling thread's index in it
+
+// Contiguous rows [begin, end) of a CSR array `first` (size n + 1) for member
+// t of a team of T, balanced by entries plus rows.
+struct RowBlock {
+    int begin = 0;
+    int end = 0;
+};
+[[nodiscard]] RowBlock row_block(const std::vector<int>& first, int t, int team);
 
 }  // namespace shearlab

@@ -124,7 +124,10 @@ bool Simulation::serial() const {
 void Simulation::compute_forces() {
     contact_->set_serial(serial());
     contact_->compute(particles, list_, walls, domain, dt_);
-    for (auto& s : sources_) s->add_forces(particles, domain, dt_);
+    for (auto& s : sources_) {
+        s->set_serial(serial());
+        s->add_forces(particles, domain, dt_);
+    }
 }
 
 void Simulation::half_kick() {

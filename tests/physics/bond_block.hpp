@@ -29,6 +29,7 @@ inline Snapshot block_run(int threads, int steps) {
     p.shear_strength = 2e6;
     Rig rig(p, k_block_dt, {0.0, 1.1});
     const ThreadGuard guard(threads);
+    rig.sim.parallel_threshold = 0;  // 64 spheres: force the threaded contact and bond paths
     rig.sim.gravity = Vec3(0, 0, -9.81);
     rig.sim.walls.push_back(make_plane("floor", 0, Vec3::Zero(), Vec3::UnitZ()));
     int k = 0;
