@@ -52,7 +52,7 @@ int cmd_shear(const std::vector<std::string>& args) {
         std::printf("peak shear force %.2f N at %.2f mm; force at 10 mm %s N; %d particles, %d of %d bonds broken; "
                     "wall time %.1f s -> %s\n",
                     s["peak_shear_force_N"].get<double>(), s["displacement_at_peak_mm"].get<double>(),
-                    s["force_at_10mm_N"].is_null() ? "n/a" : std::to_string(s["force_at_10mm_N"].get<double>()).c_str(),
+                    s["force_at_10mm_N"].is_null() ? "n/a" : format_number(s["force_at_10mm_N"].get<double>(), 5).c_str(),
                     s["particles"].get<int>(), s["bonds"]["broken"].get<int>(), s["bonds"]["total"].get<int>(),
                     s["wall_time_s"].get<double>(), o.out_dir.c_str());
         return 0;
