@@ -168,6 +168,31 @@ TEST(Study, KilledInTheMiddleResumesWithoutRedoingFinishedCases) {
     EXPECT_EQ(finished_cases(out), 4u);
 }
 
+// SIGTERM (a cluster's time limit, Ctrl-C) stops the dispatch of new cases:
+// the running case finishes and is kept, the process says it was interrupted
+// and exits non-zero, and a rerun does the rest.
+TEST(Study, TerminatedStopsCleanlyAndResumes) {
+    const fs::path cache = fresh_dir("cache4"), out = fresh_dir("terminated");
+    const pid_t pid = spawn_study(out, cache);
+    ASSERT_GT(pid, 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    while (finished_cases(out) < 1 && std::chrono::steady_clock::now() - t0 < std::chrono::minutes(3))
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    kill(pid, SIGTERM);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of stopping";
+    EXPECT_EQ(WEXITSTATUS(status), 1);
+    const std::size_t kept = finished_cases(out);
+    EXPECT_GE(kept, 2u);  // the first case and the one running when the signal came
+    ASSERT_LT(kept, 4u) << "the study finished before it could be stopped";
+    EXPECT_TRUE(fs::exists(out / "results.csv"));  // the tables of what finished
+    const StudyRunReport r = run_study(load_study(k_tiny), options(out, cache));
+    EXPECT_EQ(r.already_done, kept);
+    EXPECT_EQ(r.ran, 4u - kept);
+    EXPECT_TRUE(r.aggregated);
+}
+
 // A case that fails at run time (here: a load stage far too short for the
 // servo) is reported with its error; the other cases still run and count.
 TEST(Study, AFailedCaseIsReportedAndTheOthersGoOn) {
