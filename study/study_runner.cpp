@@ -113,22 +113,26 @@ void write_study_curve(const fs::path& path, const std::vector<CurvePoint>& curv
     f.commit();
 }
 
+// What every result record of a case starts with.
+nlohmann::json record_head(const Study& s, const StudyCase& c) {
+    return {{"id", c.id}, {"seed", c.seed}, {"parameters", parameters_json(s, c)}, {"sweeps", c.sweeps}, {"key", c.key}};
+}
+
+ShearRunOptions case_options(const StudyRunOptions& o) {
+    ShearRunOptions ro;
+    ro.cache_dir = o.cache_dir;
+    ro.threads = o.threads;
+    ro.quiet = true;
+    return ro;
+}
+
 // Runs one case; returns its result record (status ok or failed).
 nlohmann::json run_case(const Study& s, const StudyCase& c, const StudyRunOptions& o, const fs::path& dir) {
     const auto t0 = Clock::now();
-    nlohmann::json r;
-    r["id"] = c.id;
-    r["seed"] = c.seed;
-    r["parameters"] = parameters_json(s, c);
-    r["sweeps"] = c.sweeps;
-    r["key"] = c.key;
+    nlohmann::json r = record_head(s, c);
     try {
-        const ShearCase sc = read_shear_case(c.doc, s.file + " [case " + c.id + "]");
-        ShearRunOptions ro;
-        ro.cache_dir = o.cache_dir;
-        ro.threads = o.threads;
-        ro.quiet = true;
-        const ShearResult res = run_shear_test(sc, ro);
+        const ShearCase& sc = c.parsed;
+        const ShearResult res = run_shear_test(sc, case_options(o));
         if (res.curve.size() < 2) throw std::runtime_error("the shear stage recorded fewer than 2 points");
         std::vector<double> d, f, lid, broken;
         for (const CurvePoint& p : res.curve) {
@@ -235,13 +239,9 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
         std::map<std::string, std::size_t> first;  // hash -> case index
         std::map<std::size_t, std::string> hash_of_case;
         for (std::size_t i : todo) {
-            try {
-                const std::string h = packing_hash(read_shear_case(s.cases[i].doc, s.file));
-                first.emplace(h, i);
-                hash_of_case[i] = h;
-            } catch (const std::exception&) {
-                // reported when the case runs
-            }
+            const std::string h = packing_hash(s.cases[i].parsed);
+            first.emplace(h, i);
+            hash_of_case[i] = h;
         }
         std::vector<std::pair<std::string, std::size_t>> groups(first.begin(), first.end());
         std::mutex m;
@@ -253,12 +253,8 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
                 const StudyCase& c = s.cases[groups[g].second];
                 std::string err;
                 try {
-                    ShearRunOptions ro;
-                    ro.cache_dir = o.cache_dir;
-                    ro.threads = o.threads;
-                    ro.quiet = true;
                     nlohmann::json info;
-                    (void)settled_packing(read_shear_case(c.doc, s.file), ro, info);
+                    (void)settled_packing(c.parsed, case_options(o), info);
                 } catch (const std::exception& e) {
                     err = e.what();
                 }
@@ -276,18 +272,16 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
         for (auto& [i, h] : hash_of_case)
             if (auto it = settle_error.find(h); it != settle_error.end()) {
                 const StudyCase& c = s.cases[i];
-                nlohmann::json r = {{"id", c.id}, {"seed", c.seed}, {"parameters", parameters_json(s, c)},
-                                    {"sweeps", c.sweeps}, {"key", c.key}, {"status", "failed"},
-                                    {"error", "settling the packing failed: " + it->second}, {"wall_time_s", 0.0}};
+                nlohmann::json r = record_head(s, c);
+                r["status"] = "failed";
+                r["error"] = "settling the packing failed: " + it->second;
+                r["wall_time_s"] = 0.0;
                 write_text_atomic((dir / "cases" / (c.id + ".json")).string(), r.dump(1) + "\n");
                 ++rep.ran;
                 ++rep.failed;
             }
         todo.erase(std::remove_if(todo.begin(), todo.end(),
-                                  [&](std::size_t i) {
-                                      auto h = hash_of_case.find(i);
-                                      return h != hash_of_case.end() && settle_error.count(h->second);
-                                  }),
+                                  [&](std::size_t i) { return settle_error.count(hash_of_case[i]) > 0; }),
                    todo.end());
     }
 

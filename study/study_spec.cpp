@@ -269,7 +269,7 @@ void expand_cases(Study& s) {
                 for (std::size_t i = 0; i < np; ++i)
                     for (const std::string& path : s.parameters[i].paths) set_case_value(c.doc, path, p.values[i], s.file);
                 set_case_value(c.doc, "sample.seed", seed, s.file);
-                (void)read_shear_case(c.doc, s.file + " [case " + c.id + "]");
+                c.parsed = read_shear_case(c.doc, s.file + " [case " + c.id + "]");
             } catch (const SpecError& e) {
                 fail_case(s, e, c, p.level);
             }
@@ -298,11 +298,13 @@ MetricOptions read_metric_options(const JsonReader& r) {
 
 std::string StudyParameter::column() const { return name + unit_suffix(unit); }
 
-const StudyParameter& Study::parameter(const std::string& name) const {
-    for (const StudyParameter& p : parameters)
-        if (p.name == name) return p;
+std::size_t Study::parameter_index(const std::string& name) const {
+    for (std::size_t i = 0; i < parameters.size(); ++i)
+        if (parameters[i].name == name) return i;
     throw std::out_of_range("no study parameter named '" + name + "'");
 }
+
+const StudyParameter& Study::parameter(const std::string& name) const { return parameters[parameter_index(name)]; }
 
 std::vector<std::string> study_metric_names(const MetricOptions& m) {
     CurveMetrics c{};

@@ -75,6 +75,7 @@ struct StudyCase {
     std::vector<std::string> sweeps; // parameters whose one-at-a-time sweep holds it ("" in grid/lhs)
     nlohmann::json doc;              // the case JSON (base + set + values + seed)
     nlohmann::json key;              // what identifies the result: the resolved case input
+    ShearCase parsed;                // doc, read and validated when the study was read
 };
 
 struct Study {
@@ -94,6 +95,7 @@ struct Study {
     nlohmann::json source;           // the study JSON as read
 
     [[nodiscard]] const StudyParameter& parameter(const std::string& name) const;
+    [[nodiscard]] std::size_t parameter_index(const std::string& name) const;
     // The resolved study (self-contained: base case embedded, cases listed),
     // written to DIR/study.json and read back by `study collect`.
     [[nodiscard]] nlohmann::json resolved() const;

@@ -204,8 +204,7 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
     nlohmann::json out;
     out["fits"] = nlohmann::json::array();
     for (const StudyFit& fit : s.fits) {
-        std::size_t p = 0;
-        while (s.parameters[p].name != fit.parameter) ++p;
+        const std::size_t p = s.parameter_index(fit.parameter);
         std::vector<double> x, y;
         std::vector<std::uint64_t> seeds;
         for (std::size_t i : cases_for(s, results, p)) {
@@ -231,8 +230,7 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
         out["fits"].push_back(e);
     }
     if (!s.mohr_coulomb_parameter.empty()) {
-        std::size_t p = 0;
-        while (s.parameters[p].name != s.mohr_coulomb_parameter) ++p;
+        const std::size_t p = s.parameter_index(s.mohr_coulomb_parameter);
         std::vector<double> sn, tau;
         for (std::size_t i : cases_for(s, results, p)) {
             const double pk = metric_of(results[i], "peak_shear_force_N");

@@ -9,27 +9,17 @@
 
 #include <sys/wait.h>
 
+#include "verify_cli_util.hpp"
+
 namespace shearlab {
 namespace {
 
 TEST(VerifyCli, RunsOneCaseAndWritesCsv) {
-    const std::string csv = ::testing::TempDir() + "shearlab_verify_case_test.csv";
-    const std::string cmd = std::string(SHEARLAB_BINARY) + " verify --quiet --case test1_glass --csv " + csv + " > /dev/null";
-    const int rc = std::system(cmd.c_str());
-    ASSERT_EQ(rc, 0) << cmd;
-    std::ifstream in(csv);
-    ASSERT_TRUE(in.good()) << csv;
-    std::string header;
-    std::getline(in, header);
-    EXPECT_EQ(header, "case,quantity,computed,analytic,unit,error_percent,tolerance_percent,result");
-    std::size_t rows = 0, fails = 0;
-    for (std::string line; std::getline(in, line);) {
-        ++rows;
-        if (line.size() >= 4 && line.substr(line.size() - 4) == "FAIL") ++fails;
-    }
-    EXPECT_EQ(rows, 4u);
-    EXPECT_EQ(fails, 0u);
-    std::remove(csv.c_str());
+    const verifytest::VerifyTable t = verifytest::run_verify_cli("--case test1_glass", "shearlab_verify_case_test.csv");
+    ASSERT_EQ(t.exit_code, 0);
+    EXPECT_EQ(t.header, "case,quantity,computed,analytic,unit,error_percent,tolerance_percent,result");
+    EXPECT_EQ(t.rows, 4u);
+    EXPECT_EQ(t.fails, 0u);
 }
 
 TEST(VerifyCli, UnknownOptionIsUsageError) {

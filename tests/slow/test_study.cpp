@@ -140,17 +140,24 @@ std::size_t finished_cases(const fs::path& out) {
     return n;
 }
 
-TEST(Study, KilledInTheMiddleResumesWithoutRedoingFinishedCases) {
-    const fs::path cache = fresh_dir("cache2"), out = fresh_dir("killed");
+// Starts `shearlab study` on tiny.json, sends `sig` as soon as its first case
+// has finished, and returns the child's wait status.
+int signal_after_first_case(const fs::path& out, const fs::path& cache, int sig) {
     const pid_t pid = spawn_study(out, cache);
-    ASSERT_GT(pid, 0);
-    // wait for the first finished case, then kill hard (no chance to tidy up)
+    EXPECT_GT(pid, 0);
     const auto t0 = std::chrono::steady_clock::now();
     while (finished_cases(out) < 1 && std::chrono::steady_clock::now() - t0 < std::chrono::minutes(3))
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    kill(pid, SIGKILL);
+    kill(pid, sig);
     int status = 0;
     waitpid(pid, &status, 0);
+    return status;
+}
+
+TEST(Study, KilledInTheMiddleResumesWithoutRedoingFinishedCases) {
+    const fs::path cache = fresh_dir("cache2"), out = fresh_dir("killed");
+    // killed hard after the first finished case: no chance to tidy up
+    (void)signal_after_first_case(out, cache, SIGKILL);
     const std::size_t before = finished_cases(out);
     ASSERT_GE(before, 1u);
     ASSERT_LT(before, 4u) << "the study finished before it could be killed";
@@ -173,14 +180,7 @@ TEST(Study, KilledInTheMiddleResumesWithoutRedoingFinishedCases) {
 // and exits non-zero, and a rerun does the rest.
 TEST(Study, TerminatedStopsCleanlyAndResumes) {
     const fs::path cache = fresh_dir("cache4"), out = fresh_dir("terminated");
-    const pid_t pid = spawn_study(out, cache);
-    ASSERT_GT(pid, 0);
-    const auto t0 = std::chrono::steady_clock::now();
-    while (finished_cases(out) < 1 && std::chrono::steady_clock::now() - t0 < std::chrono::minutes(3))
-        std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    kill(pid, SIGTERM);
-    int status = 0;
-    waitpid(pid, &status, 0);
+    const int status = signal_after_first_case(out, cache, SIGTERM);
     ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of stopping";
     EXPECT_EQ(WEXITSTATUS(status), 1);
     const std::size_t kept = finished_cases(out);
