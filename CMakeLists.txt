@@ -24,7 +24,11 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 # drops the errno branch around each sqrt (shearlab never reads errno): 3-4 %
 # fewer instructions. It also changes GCC's code generation enough to move
 # results by about one ulp (first forces of the golden case: 1e-16 relative).
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno")
+# -fno-trapping-math (shearlab installs no floating-point trap handlers) lets
+# GCC compute both sides of a select without masks, which the batched contact
+# kernel (contact/batch_laws.hpp) needs to vectorise with AVX2; values are
+# unchanged (it is not one of the value-changing -ffast-math parts).
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG -fno-math-errno -fno-trapping-math")
 # The engine is built for the machine it runs on (the README builds in place).
 # Use -DSHEARLAB_ARCH=x86-64-v3 for a binary valgrind can run, or "" for generic.
 set(SHEARLAB_ARCH "native" CACHE STRING "value of -march (empty: compiler default)")

@@ -14,6 +14,10 @@
 // i), then its walls, whatever the number of threads or the block bounds: 1
 // and N threads give bit-identical trajectories. One thread is one block: no
 // kept results, no barrier. No atomics, no per-thread force copies.
+// Evaluation is batched: the touching pairs of a run of rows (~64 contacts)
+// are gathered into lane groups and evaluated together (pair_batch.hpp; 4 or
+// 8 contacts per SIMD instruction for the laws with a lane form,
+// batch_laws.hpp), then summed in the order above. Walls stay scalar.
 #pragma once
 
 #include <cstdint>
@@ -21,6 +25,7 @@
 #include <vector>
 
 #include "contact/contact_geometry.hpp"
+#include "contact/pair_batch.hpp"
 #include "contact/pair_input.hpp"
 #include "core/contact_model.hpp"
 #include "core/parallel.hpp"
@@ -55,6 +60,7 @@ public:
         hist_.clear();
         touch_.clear();
         res_.clear();
+        pf_.clear();
     }
 
     [[nodiscard]] bool defined(int a, int b) const {
@@ -87,6 +93,7 @@ public:
                 }
         }
         res_.assign(new_list.size(), ContactForce{});
+        pf_.assign(new_list.size(), PairForce{});
         index_walls(new_list, new_list.particles());
     }
 
@@ -96,8 +103,11 @@ public:
             hist_.assign(list.size(), History{});
             touch_.assign(list.size(), 0);
             res_.assign(list.size(), ContactForce{});
+            pf_.assign(list.size(), PairForce{});
         }
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
+        batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
+        uniform_param_ = single_material_pair(p);
         long pair_count = 0, wall_count = 0;
         const bool periodic = d.any_periodic();
 #pragma omp parallel if (!serial_) reduction(+ : pair_count, wall_count)
@@ -121,8 +131,8 @@ public:
             ContactRecord r;
             r.i = list.owner[k];
             r.j = list.partner[k];
-            r.force_on_i = res_[k].f;
-            r.fn = res_[k].fn;
+            r.force_on_i = pf_[k].f;
+            r.fn = pf_[k].fn;
             r.tangential_spring = hist_[k].tangential.spring;
             fn(r);
         }
@@ -169,31 +179,32 @@ private:
     }
 
     // The whole force pass of one thread (see the header). `count` and
-    // `wall_count` are the thread's contact counts.
+    // `wall_count` are the thread's contact counts. The touching pairs of a
+    // run of rows are gathered into the thread's batch and evaluated together
+    // (pair_batch.hpp); the results are then summed in pair order.
     template <bool Periodic>
     [[gnu::flatten]] void sweep(Particles& p, const PairList& list, const std::vector<Wall>& walls, const Domain& d,
                                 double dt, long& count, long& wall_count) {
         const int n_threads = team_size();
         const RowBlock blk = row_block(list.first, team_index(), n_threads);
+        PairBatch<Law>& batch = batches_[static_cast<std::size_t>(team_index())];
         const int* first = list.first.data();
         const int* partner = list.partner.data();
         const std::uint8_t* image = list.image.data();
         const Vec3* x = p.x.data();
-        const Vec3* v = p.v.data();
-        const Vec3* w = p.omega.data();
         const double* rad = p.radius.data();
-        const double* mass = p.mass.data();
         const int* mat = p.material.data();
         Vec3* f = p.f.data();
         Vec3* tq = p.torque.data();
         History* hist = hist_.data();
         std::uint8_t* touch = touch_.data();
         ContactForce* res = res_.data();
+        PairForce* pf = pf_.data();
         const Params* table = table_.data();
         const std::size_t nm = n_mat_;
-        // Evaluates pair k = (i, j) into `out` if the spheres touch (history
-        // and touch flag updated); clears the history and returns false if not.
-        const auto evaluate_pair = [&](int i, int j, int k, ContactForce& out) {
+        // Tests pair k = (i, j): if the spheres touch it joins the batch (touch
+        // flag set); if not, a stale history is cleared.
+        const auto gather = [&](int i, int j, int k) {
             Vec3 dx = x[i] - x[j];
             if constexpr (Periodic)
                 if (image[k]) dx = apply_image(dx, image[k], d);
@@ -204,25 +215,31 @@ private:
                     hist[k] = History{};
                     touch[k] = 0;
                 }
-                return false;
+                return;
             }
-            const double dist = std::sqrt(r2);
-            const ContactGeometry g = pair_geometry(dx, dist, rad[i], rad[j], mass[i], mass[j], v[i], v[j], w[i], w[j]);
-            out = Law::evaluate(g, table[static_cast<std::size_t>(mat[i]) * nm + static_cast<std::size_t>(mat[j])],
-                                hist[k], dt);
+            batch.push(k, i, j, static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j], dx, r2, hist[k]);
             touch[k] = 1;
-            return true;
+        };
+        // first pair of row i reaching into a later block (rows are sorted by j)
+        const auto cross_begin = [&](int i) {
+            int k = first[i + 1];
+            while (k > first[i] && partner[k - 1] >= blk.end) --k;
+            return k;
         };
         if (n_threads > 1) {
             // phase 1: the pairs reaching into a later block (a suffix of each row)
-            for (int i = blk.begin; i < blk.end; ++i) {
-                const int k_end = first[i + 1];
-                if (first[i] == k_end || partner[k_end - 1] < blk.end) continue;
-                int k = k_end;
-                while (k > first[i] && partner[k - 1] >= blk.end) --k;
-                for (; k < k_end; ++k)
-                    if (evaluate_pair(i, partner[k], k, res[k])) ++count;
+            batch.clear();
+            for (int i = blk.begin; i < blk.end; ++i)
+                for (int k = cross_begin(i); k < first[i + 1]; ++k) gather(i, partner[k], k);
+            batch.evaluate(p, table, uniform_param_, dt);
+            for (int l = 0; l < batch.size(); ++l) {
+                const int k = batch.pair(l);
+                const auto out = batch.lane(l);
+                res[k] = out.result();
+                pf[k] = {res[k].f, res[k].fn};
+                out.history(hist[k]);
             }
+            count += batch.size();
 #pragma omp barrier
             // their results on this block's particles come first in each sum
             const int* jfirst = list.jfirst.data();
@@ -237,29 +254,43 @@ private:
                     }
                 }
         }
-        // phase 2: the rows in order; a particle's pair sum is complete after its row
-        for (int i = blk.begin; i < blk.end; ++i) {
-            const int k_end = first[i + 1];
-            for (int k = first[i]; k < k_end; ++k) {
-                const int j = partner[k];
-                if (j >= blk.end) {  // evaluated in phase 1
-                    if (touch[k]) {
-                        f[i] += res[k].f;
-                        tq[i] += res[k].torque_i;
-                    }
-                    continue;
-                }
-                ContactForce c;
-                if (!evaluate_pair(i, j, k, c)) continue;
-                f[i] += c.f;
-                tq[i] += c.torque_i;
-                f[j] -= c.f;
-                tq[j] += c.torque_j;
-                res[k].f = c.f;  // kept for for_each_contact
-                res[k].fn = c.fn;
-                ++count;
+        // phase 2: runs of rows; each run is gathered, evaluated, then summed
+        // row by row in pair order: the row's own pairs (lanes, in order), the
+        // row's pairs evaluated in phase 1 (its suffix), then its walls; a
+        // particle's sum is complete after its row
+        for (int r0 = blk.begin; r0 < blk.end;) {
+            batch.clear();
+            int r1 = r0;
+            for (; r1 < blk.end && batch.size() < k_batch_rows_target; ++r1) {
+                const int k_end = n_threads > 1 ? cross_begin(r1) : first[r1 + 1];
+                for (int k = first[r1]; k < k_end; ++k) gather(r1, partner[k], k);
             }
-            add_walls(p, walls, dt, i, wall_count);
+            batch.evaluate(p, table, uniform_param_, dt);
+            count += batch.size();
+            const int n_lanes = batch.size();
+            int l = 0;
+            for (int i = r0; i < r1; ++i) {
+                for (; l < n_lanes && batch.owner(l) == i; ++l) {
+                    const int j = batch.partner(l);
+                    const int k = batch.pair(l);
+                    const auto out = batch.lane(l);
+                    const Vec3 fc = out.force();
+                    f[i] += fc;
+                    tq[i] += out.torque_i();
+                    f[j] -= fc;
+                    tq[j] += out.torque_j();
+                    pf[k] = {fc, out.fn()};  // kept for for_each_contact
+                    out.history(hist[k]);
+                }
+                if (n_threads > 1)
+                    for (int k = cross_begin(i); k < first[i + 1]; ++k)
+                        if (touch[k]) {
+                            f[i] += res[k].f;
+                            tq[i] += res[k].torque_i;
+                        }
+                add_walls(p, walls, dt, i, wall_count);
+            }
+            r0 = r1;
         }
     }
 
@@ -321,13 +352,34 @@ private:
         }
     }
 
+    // The table index every pair uses when all particles are of one material
+    // (the lanes then read one parameter set), else -1.
+    [[nodiscard]] int single_material_pair(const Particles& p) const {
+        if (p.material.empty()) return -1;
+        const int m = p.material[0];
+        for (int q : p.material)
+            if (q != m) return -1;
+        return static_cast<int>(static_cast<std::size_t>(m) * n_mat_ + static_cast<std::size_t>(m));
+    }
+
+    // touching pairs gathered per run of rows before they are evaluated:
+    // enough to fill the SIMD groups, few enough to stay in the L1 cache
+    static constexpr int k_batch_rows_target = 64;
+
     std::string label_;
+    std::vector<PairBatch<Law>> batches_;  // one per thread
+    int uniform_param_ = -1;
     std::size_t n_mat_ = 0;
     std::vector<Params> table_;
     std::vector<std::uint8_t> defined_;
     std::vector<History> hist_;
     std::vector<std::uint8_t> touch_;
-    std::vector<ContactForce> res_;
+    std::vector<ContactForce> res_;  // pairs evaluated in phase 1 (reaching into a later block)
+    struct PairForce {
+        Vec3 f = Vec3::Zero();
+        double fn = 0.0;
+    };
+    std::vector<PairForce> pf_;  // every touching pair, for for_each_contact
     std::vector<int> map_;
     std::vector<std::vector<History>> wall_hist_;
     std::vector<std::vector<std::uint8_t>> wall_touch_;

@@ -1,0 +1,200 @@
+// Lane-parallel forms of contact laws for PairBatch (pair_batch.hpp).
+//
+// A law's sub-models (contact/*.hpp) are written for one contact with Eigen
+// vectors and early exits; GCC does not vectorise that across contacts. For
+// the laws the engine spends its time on, BatchLaw<Law> restates the same
+// arithmetic on plain doubles over structure-of-arrays columns, with every
+// branch turned into a select, so that one `omp simd` loop evaluates 4 or 8
+// contacts per instruction. Each statement mirrors the scalar sub-model, in
+// the same order (tests/unit/test_batch_laws.cpp compares the two on random
+// contacts, sticking and sliding). A law without a BatchLaw specialisation is
+// evaluated lane by lane with its scalar code: new laws plug in unchanged.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+
+#include "contact/contact_law.hpp"
+
+namespace shearlab {
+
+inline constexpr int k_simd_lanes = 8;  // lanes per group (a multiple of any SIMD width used)
+
+// Fields of a lane (field f of lane l at f * k_simd_lanes + l in its group):
+// the pair's separation, the results, then the law's History as plain doubles.
+enum BatchField : int {
+    BF_DX = 0,  // x_i - x_j (3)
+    BF_R2 = 3,  // |dx|^2
+    BF_F = 4,   // force on i (3)
+    BF_TI = 7,  // torque on i (3)
+    BF_TJ = 10, // torque on j (3)
+    BF_FN = 13,
+    BF_KN = 14,
+    BF_HIST = 15
+};
+
+// What the lanes read by particle index (owner i, partner j of each lane) and
+// by material-pair index: the particle arrays, 3 doubles per vector, and the
+// law's Params table as doubles, `table_stride` per material pair.
+struct BatchSource {
+    const double* v = nullptr;
+    const double* w = nullptr;
+    const double* radius = nullptr;
+    const double* mass = nullptr;
+    const double* table = nullptr;
+    int table_stride = 0;
+    bool uniform = false;  // one material pair: every lane uses table entry 0
+};
+
+// Where the lanes of one group are: their fields and their indices.
+struct LaneGroup {
+    double* b;         // field f of lane l at b[f * k_simd_lanes + l]
+    const int* owner;  // i of each lane
+    const int* partner;
+    const int* param;  // material-pair index of each lane
+};
+
+template <class Law>
+struct BatchLaw {
+    static constexpr bool available = false;
+};
+
+// Hertz normal + restitution damping + Mindlin tangential with the Coulomb cap,
+// no rolling resistance: HertzMindlin::evaluate, statement by statement.
+template <>
+struct BatchLaw<HertzMindlin> {
+    static constexpr bool available = true;
+    using Params = HertzMindlin::Params;
+    using History = HertzMindlin::History;
+    static constexpr int o_e = static_cast<int>(offsetof(Params, normal.e_star) / sizeof(double));
+    static constexpr int o_gamma = static_cast<int>(offsetof(Params, damping.gamma) / sizeof(double));
+    static constexpr int o_g = static_cast<int>(offsetof(Params, tangential.g_star) / sizeof(double));
+    static constexpr int o_mu = static_cast<int>(offsetof(Params, tangential.mu) / sizeof(double));
+
+    static void evaluate(const LaneGroup& grp, const BatchSource& src, double dt) {
+        if (src.uniform)
+            lanes<true>(grp, src, dt);
+        else
+            lanes<false>(grp, src, dt);
+    }
+
+    template <bool Uniform>
+    static inline void lanes(const LaneGroup& grp, const BatchSource& src, double dt) {
+        double* __restrict b = grp.b;
+        const int* __restrict oi = grp.owner;
+        const int* __restrict pj = grp.partner;
+        const int* __restrict pk = grp.param;
+        const double* __restrict v = src.v;
+        const double* __restrict w = src.w;
+        const double* __restrict rad = src.radius;
+        const double* __restrict mass = src.mass;
+        const double* __restrict tab = src.table;
+        const int ts = src.table_stride;
+        const auto col = [&](int f) { return b + f * k_simd_lanes; };
+        const double *dxx = col(BF_DX), *dxy = col(BF_DX + 1), *dxz = col(BF_DX + 2), *r2 = col(BF_R2);
+        double *sx = col(BF_HIST), *sy = col(BF_HIST + 1), *sz = col(BF_HIST + 2);
+        double *fx = col(BF_F), *fy = col(BF_F + 1), *fz = col(BF_F + 2);
+        double *tix = col(BF_TI), *tiy = col(BF_TI + 1), *tiz = col(BF_TI + 2);
+        double *tjx = col(BF_TJ), *tjy = col(BF_TJ + 1), *tjz = col(BF_TJ + 2);
+        double *fno = col(BF_FN), *kno = col(BF_KN);
+#pragma omp simd
+        for (int l = 0; l < k_simd_lanes; ++l) {
+            const int i = oi[l], j = pj[l];
+            const double* prm = Uniform ? tab : tab + pk[l] * ts;
+            const double e_star = prm[o_e], gamma = prm[o_gamma], g_star = prm[o_g], mu = prm[o_mu];
+            const double ri = rad[i], rj = rad[j], mi = mass[i], mj = mass[j];
+            const double vix = v[3 * i], viy = v[3 * i + 1], viz = v[3 * i + 2];
+            const double vjx = v[3 * j], vjy = v[3 * j + 1], vjz = v[3 * j + 2];
+            const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
+            const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
+            // pair_geometry
+            const double dist = std::sqrt(r2[l]);
+            const double delta = ri + rj - dist;
+            const double nx = dxx[l] / dist, ny = dxy[l] / dist, nz = dxz[l] / dist;
+            const double r_eff = ri * rj / (ri + rj);
+            const double m_eff = mi * mj / (mi + mj);
+            const double li = ri - 0.5 * delta;
+            const double lj = rj - 0.5 * delta;
+            // w x n
+            const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz,
+                         ciz = wix * ny - wiy * nx;
+            const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz,
+                         cjz = wjx * ny - wjy * nx;
+            const double vrx = (vix - li * cix) - (vjx + lj * cjx);
+            const double vry = (viy - li * ciy) - (vjy + lj * cjy);
+            const double vrz = (viz - li * ciz) - (vjz + lj * cjz);
+            const double vn = vrx * nx + vry * ny + vrz * nz;
+            const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
+            const double spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
+            // HertzNormal + RestitutionDamping
+            const double a = std::sqrt(r_eff * delta);
+            const double force_e = 4.0 / 3.0 * e_star * a * delta;
+            const double kn = 2.0 * e_star * a;
+            const double c_n = gamma * std::sqrt(kn * m_eff);
+            const double fn = force_e - c_n * vn;
+            const double fn_crit = std::max(fn, 0.0);
+            // MindlinTangential (a > 0 here: the spheres overlap)
+            const double k_t = 8.0 * g_star * a;
+            const double c_t = gamma * std::sqrt(k_t * m_eff);
+            // rotate_rescale_into_plane(xi, n, spin_n dt)
+            const double s0x = sx[l], s0y = sy[l], s0z = sz[l];
+            double xx = s0x, xy = s0y, xz = s0z;
+            const double len2 = xx * xx + xy * xy + xz * xz;
+            const double twist = spin_n * dt;
+            xx += twist * (ny * s0z - nz * s0y);
+            xy += twist * (nz * s0x - nx * s0z);
+            xz += twist * (nx * s0y - ny * s0x);
+            const double xdn = xx * nx + xy * ny + xz * nz;
+            xx -= xdn * nx;
+            xy -= xdn * ny;
+            xz -= xdn * nz;
+            const double new2 = xx * xx + xy * xy + xz * xz;
+            const double keep = std::sqrt(len2 / (new2 > 0.0 ? new2 : 1.0));
+            // (selects only: every value is computed unconditionally, so the
+            // loop vectorises without masked arithmetic)
+            const bool rescale = (len2 != 0.0) & (new2 > 0.0);
+            const bool empty = len2 == 0.0;
+            const double kx = xx * keep, ky = xy * keep, kz = xz * keep;
+            xx = rescale ? kx : (empty ? s0x : xx);
+            xy = rescale ? ky : (empty ? s0y : xy);
+            xz = rescale ? kz : (empty ? s0z : xz);
+            // coulomb_spring_update
+            xx += vtx * dt;
+            xy += vty * dt;
+            xz += vtz * dt;
+            const double f_max = mu * fn_crit;
+            const double fe2 = k_t * k_t * (xx * xx + xy * xy + xz * xz);
+            const bool slide = fe2 > f_max * f_max;
+            const double shrink = f_max / std::sqrt(slide ? fe2 : 1.0);
+            const double sxs = xx * shrink, sys = xy * shrink, szs = xz * shrink;
+            const double fsx = -k_t * sxs, fsy = -k_t * sys, fsz = -k_t * szs;
+            const double ftx = -k_t * xx - c_t * vtx, fty = -k_t * xy - c_t * vty, ftz = -k_t * xz - c_t * vtz;
+            const double f2 = ftx * ftx + fty * fty + ftz * ftz;
+            const bool cap = f2 > f_max * f_max;
+            const double cut = f_max / std::sqrt(cap ? f2 : 1.0);
+            const double fcx = ftx * cut, fcy = fty * cut, fcz = ftz * cut;
+            const double tx = slide ? fsx : (cap ? fcx : ftx);
+            const double ty = slide ? fsy : (cap ? fcy : fty);
+            const double tz = slide ? fsz : (cap ? fcz : ftz);
+            sx[l] = slide ? sxs : xx;
+            sy[l] = slide ? sys : xy;
+            sz[l] = slide ? szs : xz;
+            // ContactLaw::evaluate
+            fx[l] = fn * nx + tx;
+            fy[l] = fn * ny + ty;
+            fz[l] = fn * nz + tz;
+            const double qx = ny * tz - nz * ty, qy = nz * tx - nx * tz, qz = nx * ty - ny * tx;
+            tix[l] = -li * qx;
+            tiy[l] = -li * qy;
+            tiz[l] = -li * qz;
+            tjx[l] = -lj * qx;
+            tjy[l] = -lj * qy;
+            tjz[l] = -lj * qz;
+            fno[l] = fn;
+            kno[l] = kn;
+        }
+    }
+};
+
+}  // namespace shearlab

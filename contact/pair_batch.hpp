@@ -1,0 +1,191 @@
+// Batched evaluation of particle-particle contacts (the SIMD half of the force
+// loop; pair_kernel.hpp decides the order in which the results are summed).
+//
+// The touching pairs of a run of rows are gathered into lanes. Lanes come in
+// groups of k_simd_lanes; inside a group each field is a contiguous column of
+// k_simd_lanes doubles (field f of lane l at f * k_simd_lanes + l), so one
+// `omp simd` loop over the lanes of a group evaluates 4 or 8 contacts per
+// instruction (BatchLaw<Law>, batch_laws.hpp). A law without a lane form is
+// evaluated lane by lane with its own scalar code. The law's Params and
+// History are plain structs of doubles; they move in and out field by field.
+//
+// Reproducibility: every pair contact is evaluated by this one path, in whole
+// lane groups (unused lanes of the last group hold an earlier, valid contact
+// whose result is ignored), so a contact's result never depends on where it
+// falls in a batch, how many contacts share it, or the thread count.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <vector>
+
+#include "contact/batch_laws.hpp"
+#include "contact/contact_geometry.hpp"
+#include "core/particles.hpp"
+
+namespace shearlab {
+
+template <class T>
+inline constexpr int doubles_in = static_cast<int>(sizeof(T) / sizeof(double));
+
+template <class Law>
+class PairBatch {
+public:
+    using Params = typename Law::Params;
+    using History = typename Law::History;
+    static constexpr int NP = doubles_in<Params>;
+    static constexpr int NH = doubles_in<History>;
+    static_assert(sizeof(Params) == sizeof(double) * NP && alignof(Params) <= alignof(double),
+                  "a contact law's Params must be a plain struct of doubles");
+    static_assert(sizeof(History) == sizeof(double) * NH && alignof(History) <= alignof(double),
+                  "a contact law's History must be a plain struct of doubles");
+
+    // Fields (batch_laws.hpp): separation, results, history (in and out).
+    enum Field : int {
+        DX = BF_DX, R2 = BF_R2, FO = BF_F, TI = BF_TI, TJ = BF_TJ, FN = BF_FN, KN = BF_KN,
+        HIST = BF_HIST,
+        N_FIELDS = HIST + NH
+    };
+
+    // The results of one lane.
+    class Lane {
+    public:
+        explicit Lane(const double* b) : b_(b) {}
+        [[nodiscard]] Vec3 force() const { return get3(FO); }
+        [[nodiscard]] Vec3 torque_i() const { return get3(TI); }
+        [[nodiscard]] Vec3 torque_j() const { return get3(TJ); }
+        [[nodiscard]] double fn() const { return b_[FN * k_simd_lanes]; }
+        [[nodiscard]] double kn() const { return b_[KN * k_simd_lanes]; }
+        void history(History& h) const {
+            auto* hp = reinterpret_cast<double*>(&h);
+            for (int q = 0; q < NH; ++q) hp[q] = b_[(HIST + q) * k_simd_lanes];
+        }
+        [[nodiscard]] ContactForce result() const {
+            ContactForce r;
+            r.f = force();
+            r.torque_i = torque_i();
+            r.torque_j = torque_j();
+            r.fn = fn();
+            r.kn = kn();
+            return r;
+        }
+
+    private:
+        [[nodiscard]] Vec3 get3(int f) const {
+            return Vec3(b_[f * k_simd_lanes], b_[(f + 1) * k_simd_lanes], b_[(f + 2) * k_simd_lanes]);
+        }
+        const double* b_;
+    };
+
+    void clear() { n_ = 0; }
+    [[nodiscard]] int size() const { return n_; }
+
+    // Appends pair k = (i, j) that touches (dx = x_i - x_j, r2 = |dx|^2 <
+    // (r_i + r_j)^2); `param` indexes the material-pair table of evaluate().
+    void push(int k, int i, int j, int param, const Vec3& dx, double r2, const History& h) {
+        if (n_ == cap_) grow();
+        const int l = n_++;
+        pair_[static_cast<std::size_t>(l)] = k;
+        owner_[static_cast<std::size_t>(l)] = i;
+        partner_[static_cast<std::size_t>(l)] = j;
+        param_[static_cast<std::size_t>(l)] = param;
+        double* b = at(l);
+        b[DX * k_simd_lanes] = dx[0];
+        b[(DX + 1) * k_simd_lanes] = dx[1];
+        b[(DX + 2) * k_simd_lanes] = dx[2];
+        b[R2 * k_simd_lanes] = r2;
+        const auto* hp = reinterpret_cast<const double*>(&h);
+        for (int q = 0; q < NH; ++q) b[(HIST + q) * k_simd_lanes] = hp[q];
+    }
+
+    // Evaluates every lane; the particles' v, w, radius and mass and the
+    // material-pair parameters are read by index (history updated in place).
+    // `uniform` >= 0: every lane uses table[uniform].
+    void evaluate(const Particles& p, const Params* table, int uniform, double dt) {
+        if (n_ == 0) return;
+        BatchSource src;
+        src.v = p.v.empty() ? nullptr : p.v[0].data();
+        src.w = p.omega.empty() ? nullptr : p.omega[0].data();
+        src.radius = p.radius.data();
+        src.mass = p.mass.data();
+        src.table = reinterpret_cast<const double*>(uniform >= 0 ? table + uniform : table);
+        src.table_stride = NP;
+        src.uniform = uniform >= 0;
+        const int groups = (n_ + k_simd_lanes - 1) / k_simd_lanes;
+        for (int g = 0; g < groups; ++g) {
+            const std::size_t l0 = static_cast<std::size_t>(g) * k_simd_lanes;
+            const LaneGroup grp{buf_.data() + static_cast<std::size_t>(g) * k_group, owner_.data() + l0,
+                                partner_.data() + l0, param_.data() + l0};
+            if constexpr (BatchLaw<Law>::available) {
+                BatchLaw<Law>::evaluate(grp, src, dt);
+            } else {
+                for (int l = 0; l < k_simd_lanes; ++l) scalar_lane(grp, l, src, dt);
+            }
+        }
+    }
+
+    [[nodiscard]] Lane lane(int l) const { return Lane(at(l)); }
+    [[nodiscard]] int pair(int l) const { return pair_[static_cast<std::size_t>(l)]; }
+    [[nodiscard]] int owner(int l) const { return owner_[static_cast<std::size_t>(l)]; }
+    [[nodiscard]] int partner(int l) const { return partner_[static_cast<std::size_t>(l)]; }
+
+private:
+    // doubles per lane group: N_FIELDS columns of k_simd_lanes lanes
+    static constexpr std::size_t k_group = static_cast<std::size_t>(N_FIELDS) * k_simd_lanes;
+
+    // Lane l of a group with the law's scalar code (laws without a BatchLaw form).
+    static void scalar_lane(const LaneGroup& grp, int l, const BatchSource& src, double dt) {
+        double* b = grp.b + l;
+        const auto at = [&](int f) -> double& { return b[f * k_simd_lanes]; };
+        const auto vec = [](const double* a, int i) { return Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]); };
+        const int i = grp.owner[l], j = grp.partner[l];
+        const Vec3 dx(at(DX), at(DX + 1), at(DX + 2));
+        const double dist = std::sqrt(at(R2));
+        const ContactGeometry g = pair_geometry(dx, dist, src.radius[i], src.radius[j], src.mass[i], src.mass[j],
+                                                vec(src.v, i), vec(src.v, j), vec(src.w, i), vec(src.w, j));
+        const Params& prm = reinterpret_cast<const Params*>(src.table)[src.uniform ? 0 : grp.param[l]];
+        History h;
+        auto* hp = reinterpret_cast<double*>(&h);
+        for (int q = 0; q < NH; ++q) hp[q] = at(HIST + q);
+        const ContactForce out = Law::evaluate(g, prm, h, dt);
+        for (int q = 0; q < NH; ++q) at(HIST + q) = hp[q];
+        for (int a = 0; a < 3; ++a) {
+            at(FO + a) = out.f[a];
+            at(TI + a) = out.torque_i[a];
+            at(TJ + a) = out.torque_j[a];
+        }
+        at(FN) = out.fn;
+        at(KN) = out.kn;
+    }
+
+    // Adds lane groups. The unused lanes of the last group are evaluated
+    // too (results ignored): they hold an earlier contact of the batch, or
+    // at first a stand-in (pair 0-0 at unit separation, zero history).
+    void grow() {
+        const int add = std::max(cap_, 8 * k_simd_lanes);
+        buf_.resize(buf_.size() + static_cast<std::size_t>(add / k_simd_lanes) * k_group, 0.0);
+        for (int l = cap_; l < cap_ + add; ++l) {
+            at(l)[DX * k_simd_lanes] = 1.0;
+            at(l)[R2 * k_simd_lanes] = 1.0;
+        }
+        cap_ += add;
+        for (auto* v : {&pair_, &owner_, &partner_, &param_}) v->resize(static_cast<std::size_t>(cap_), 0);
+    }
+
+    // lane l's first field; field f is at [f * k_simd_lanes]
+    double* at(int l) {
+        return buf_.data() + static_cast<std::size_t>(l / k_simd_lanes) * k_group +
+               static_cast<std::size_t>(l % k_simd_lanes);
+    }
+    [[nodiscard]] const double* at(int l) const {
+        return buf_.data() + static_cast<std::size_t>(l / k_simd_lanes) * k_group +
+               static_cast<std::size_t>(l % k_simd_lanes);
+    }
+
+    std::vector<double> buf_;  // lane groups, one after the other
+    std::vector<int> pair_, owner_, partner_, param_;  // per lane: pair index, i, j, material pair
+    int cap_ = 0;
+    int n_ = 0;
+};
+
+}  // namespace shearlab

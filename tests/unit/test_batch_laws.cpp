@@ -1,0 +1,186 @@
+// The batched (SIMD) contact evaluation against the scalar law it restates.
+//
+// BatchLaw<HertzMindlin> (contact/batch_laws.hpp) repeats HertzMindlin's
+// arithmetic statement by statement on plain doubles; the only freedom the
+// compiler keeps is where it fuses a multiply and an add (FMA), which moves a
+// result by at most a few ulp. Tolerance: 1e-12 relative to the contact's force
+// scale (or to the history length), i.e. ~5000 ulp, far below any physical
+// effect and far above contraction noise; a wrong sign, a missing term or a
+// swapped branch gives O(1) errors. The contacts are random and cover
+// sticking, the viscous cap and sliding, zero and non-zero histories, spin
+// about the normal, and several material pairs.
+//
+// Reproducibility: a contact's result must not depend on its lane, on the
+// batch size (unused lanes of the last group) or on its neighbours in the
+// batch: compared bit for bit.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "contact/contact_law.hpp"
+#include "contact/pair_batch.hpp"
+#include "core/particles.hpp"
+
+namespace shearlab {
+namespace {
+
+struct Contact {
+    int i = 0, j = 0, param = 0;
+    Vec3 dx;
+    TangentialHistory spring;
+};
+
+struct Scene {
+    Particles p;
+    std::vector<HertzMindlin::Params> table;
+    std::vector<Contact> contacts;
+};
+
+// 2n particles, contact c between particles 2c and 2c+1.
+Scene random_scene(int n, unsigned seed, int n_params) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    const auto uvec = [&](double s) { return Vec3(s * (2 * u(rng) - 1), s * (2 * u(rng) - 1), s * (2 * u(rng) - 1)); };
+    Scene s;
+    for (int q = 0; q < n_params; ++q) {
+        InteractionProps ip;
+        ip.restitution = q == 0 ? 1.0 : 0.2 + 0.7 * u(rng);  // e = 1: no damping
+        ip.friction = q == 1 ? 0.0 : 0.1 + 0.8 * u(rng);
+        const Material a{"a", 1e6 + 1e8 * u(rng), 0.1 + 0.35 * u(rng), 1000.0 + 2000.0 * u(rng)};
+        const Material b{"b", 1e6 + 1e8 * u(rng), 0.1 + 0.35 * u(rng), 1000.0 + 2000.0 * u(rng)};
+        s.table.push_back(HertzMindlin::mix(PairInput{a, b, ip}));
+    }
+    for (int c = 0; c < n; ++c) {
+        const double ri = 1e-3 * (1.0 + 2.0 * u(rng)), rj = 1e-3 * (1.0 + 2.0 * u(rng));
+        const double rho = 1500.0 + 1500.0 * u(rng);
+        const Vec3 nrm = uvec(1.0).normalized();
+        const double overlap = (ri + rj) * std::pow(10.0, -6.0 + 4.5 * u(rng));  // 1e-6 .. 3e-2 of the sum
+        Contact k;
+        k.i = 2 * c;
+        k.j = 2 * c + 1;
+        k.param = static_cast<int>(rng() % static_cast<unsigned>(n_params));
+        k.dx = (ri + rj - overlap) * nrm;
+        // history: zero, small (sticks), or long (slides); partly off the tangent plane
+        const int kind = c % 3;
+        if (kind == 1) k.spring.spring = uvec(1e-7);
+        if (kind == 2) k.spring.spring = uvec(1e-3);
+        const Vec3 w_common = (c % 4 == 0) ? Vec3(40.0 * nrm) : Vec3::Zero();  // spin about n
+        s.p.add(k.i, 0, ri, rho, Vec3::Zero(), uvec(0.2), uvec(50.0) + w_common);
+        s.p.add(k.j, 0, rj, rho, -k.dx, uvec(0.2), uvec(50.0) + w_common);
+        s.contacts.push_back(k);
+    }
+    return s;
+}
+
+ContactForce scalar_result(const Scene& s, const Contact& k, TangentialHistory& h, double dt) {
+    const auto i = static_cast<std::size_t>(k.i), j = static_cast<std::size_t>(k.j);
+    const ContactGeometry g = pair_geometry(k.dx, k.dx.norm(), s.p.radius[i], s.p.radius[j], s.p.mass[i],
+                                            s.p.mass[j], s.p.v[i], s.p.v[j], s.p.omega[i], s.p.omega[j]);
+    HertzMindlin::History hist{h, {}};
+    const ContactForce out = HertzMindlin::evaluate(g, s.table[static_cast<std::size_t>(k.param)], hist, dt);
+    h = hist.tangential;
+    return out;
+}
+
+template <class Law>
+void fill(PairBatch<Law>& b, const Scene& s, const std::vector<int>& order) {
+    b.clear();
+    for (int c : order) {
+        const Contact& k = s.contacts[static_cast<std::size_t>(c)];
+        typename Law::History h{};
+        h.tangential = k.spring;
+        b.push(c, k.i, k.j, k.param, k.dx, k.dx.squaredNorm(), h);
+    }
+}
+
+double rel(const Vec3& a, const Vec3& b, double scale) { return (a - b).norm() / scale; }
+
+TEST(BatchLaw, HertzMindlinMatchesTheScalarLawOnRandomContacts) {
+    constexpr double tol = 1e-12;
+    constexpr double dt = 2e-6;
+    for (int n_params : {1, 3}) {
+        const Scene s = random_scene(301, 7u + static_cast<unsigned>(n_params), n_params);
+        std::vector<int> order(s.contacts.size());
+        for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
+        PairBatch<HertzMindlin> b;
+        fill(b, s, order);
+        b.evaluate(s.p, s.table.data(), n_params == 1 ? 0 : -1, dt);
+        int sliding = 0, sticking = 0;
+        for (int c : order) {
+            const Contact& k = s.contacts[static_cast<std::size_t>(c)];
+            TangentialHistory h = k.spring;
+            const ContactForce want = scalar_result(s, k, h, dt);
+            const auto got = b.lane(c);
+            const double scale = std::max(want.f.norm(), 1e-300);
+            EXPECT_LE(rel(got.force(), want.f, scale), tol) << "contact " << c;
+            EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << "contact " << c;
+            EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << "contact " << c;
+            const double lever = s.p.radius[static_cast<std::size_t>(k.i)] + s.p.radius[static_cast<std::size_t>(k.j)];
+            EXPECT_LE(rel(got.torque_i(), want.torque_i, scale * lever), tol) << "contact " << c;
+            EXPECT_LE(rel(got.torque_j(), want.torque_j, scale * lever), tol) << "contact " << c;
+            HertzMindlin::History gh;
+            got.history(gh);
+            EXPECT_LE(rel(gh.tangential.spring, h.spring, std::max(h.spring.norm(), 1e-300)), tol) << "contact " << c;
+            // regime of the scalar law: sliding iff the tangential force sits on the Coulomb limit
+            const double mu = s.table[static_cast<std::size_t>(k.param)].tangential.mu;
+            const Vec3 ft = want.f - want.fn * k.dx.normalized();
+            if (mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale) ++sliding;
+            else ++sticking;
+        }
+        EXPECT_GT(sliding, 30);   // both regimes are exercised
+        EXPECT_GT(sticking, 30);
+    }
+}
+
+TEST(BatchLaw, LawWithoutALaneFormIsEvaluatedWithItsScalarCode) {
+    using Law = ContactLaw<HertzNormal, MindlinTangential, EpsdRolling>;
+    static_assert(!BatchLaw<Law>::available);
+    const Scene s = random_scene(37, 11u, 1);
+    std::vector<Law::Params> table;
+    for (const auto& t : s.table) table.push_back({t.normal, t.damping, t.tangential, {0.3}});
+    std::vector<int> order(s.contacts.size());
+    for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
+    PairBatch<Law> b;
+    fill(b, s, order);
+    b.evaluate(s.p, table.data(), 0, 2e-6);
+    for (int c : order) {
+        const Contact& k = s.contacts[static_cast<std::size_t>(c)];
+        const auto i = static_cast<std::size_t>(k.i), j = static_cast<std::size_t>(k.j);
+        const ContactGeometry g = pair_geometry(k.dx, k.dx.norm(), s.p.radius[i], s.p.radius[j], s.p.mass[i],
+                                                s.p.mass[j], s.p.v[i], s.p.v[j], s.p.omega[i], s.p.omega[j]);
+        Law::History h{};
+        h.tangential = k.spring;
+        const ContactForce want = Law::evaluate(g, table[0], h, 2e-6);
+        const auto got = b.lane(c);
+        const double scale = want.f.norm();
+        EXPECT_LE(rel(got.force(), want.f, scale), 1e-14) << c;
+        EXPECT_LE(rel(got.torque_i(), want.torque_i, std::max(want.torque_i.norm(), 1e-300)), 1e-14) << c;
+    }
+}
+
+TEST(BatchLaw, AResultDoesNotDependOnItsLaneOrTheBatchSize) {
+    const Scene s = random_scene(40, 5u, 2);
+    PairBatch<HertzMindlin> alone, crowd;
+    for (int c = 0; c < 40; c += 7) {
+        fill(alone, s, {c});
+        alone.evaluate(s.p, s.table.data(), -1, 1e-6);
+        // the same contact at lane 10 of 13 (last group partly unused), others around it
+        std::vector<int> order;
+        for (int q = 0; q < 13; ++q) order.push_back(q == 10 ? c : (c + 1 + q) % 40);
+        fill(crowd, s, order);
+        crowd.evaluate(s.p, s.table.data(), -1, 1e-6);
+        const auto a = alone.lane(0), z = crowd.lane(10);
+        for (int d = 0; d < 3; ++d) {
+            EXPECT_EQ(a.force()[d], z.force()[d]) << c;
+            EXPECT_EQ(a.torque_i()[d], z.torque_i()[d]) << c;
+            EXPECT_EQ(a.torque_j()[d], z.torque_j()[d]) << c;
+        }
+        EXPECT_EQ(a.fn(), z.fn());
+    }
+}
+
+}  // namespace
+}  // namespace shearlab
