@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 
 #include "contact/contact_law.hpp"
 
@@ -60,17 +61,50 @@ struct BatchLaw {
     static constexpr bool available = false;
 };
 
-// Hertz normal + restitution damping + Mindlin tangential with the Coulomb cap,
-// no rolling resistance: HertzMindlin::evaluate, statement by statement.
-template <>
-struct BatchLaw<HertzMindlin> {
+// rotate_rescale_into_plane (contact_geometry.hpp) on plain doubles: (x, y, z)
+// turned by `twist` about n, projected into the tangent plane, its length
+// restored; a zero vector stays as it is. Selects only, no branches.
+inline void rotate_rescale_lane(double& x, double& y, double& z, double nx, double ny, double nz, double twist) {
+    const double s0x = x, s0y = y, s0z = z;
+    const double len2 = s0x * s0x + s0y * s0y + s0z * s0z;
+    double xx = s0x + twist * (ny * s0z - nz * s0y);
+    double xy = s0y + twist * (nz * s0x - nx * s0z);
+    double xz = s0z + twist * (nx * s0y - ny * s0x);
+    const double xdn = xx * nx + xy * ny + xz * nz;
+    xx -= xdn * nx;
+    xy -= xdn * ny;
+    xz -= xdn * nz;
+    const double new2 = xx * xx + xy * xy + xz * xz;
+    const double keep = std::sqrt(len2 / (new2 > 0.0 ? new2 : 1.0));
+    const bool rescale = (len2 != 0.0) & (new2 > 0.0);
+    const bool empty = len2 == 0.0;
+    const double kx = xx * keep, ky = xy * keep, kz = xz * keep;
+    x = rescale ? kx : (empty ? s0x : xx);
+    y = rescale ? ky : (empty ? s0y : xy);
+    z = rescale ? kz : (empty ? s0z : xz);
+}
+
+// Hertz normal + restitution damping + Mindlin tangential with the Coulomb
+// cap, with no rolling resistance or with the EPSD rolling spring:
+// ContactLaw<HertzNormal, MindlinTangential, Rolling>::evaluate, statement by
+// statement (every value is computed unconditionally and branches become
+// selects, so the loop vectorises without masked arithmetic).
+template <class Rolling>
+struct HertzMindlinLanes {
+    static_assert(std::is_same_v<Rolling, NoRolling> || std::is_same_v<Rolling, EpsdRolling>);
     static constexpr bool available = true;
-    using Params = HertzMindlin::Params;
-    using History = HertzMindlin::History;
-    static constexpr int o_e = static_cast<int>(offsetof(Params, normal.e_star) / sizeof(double));
-    static constexpr int o_gamma = static_cast<int>(offsetof(Params, damping.gamma) / sizeof(double));
-    static constexpr int o_g = static_cast<int>(offsetof(Params, tangential.g_star) / sizeof(double));
-    static constexpr int o_mu = static_cast<int>(offsetof(Params, tangential.mu) / sizeof(double));
+    static constexpr bool epsd = std::is_same_v<Rolling, EpsdRolling>;
+    using Law = ContactLaw<HertzNormal, MindlinTangential, Rolling>;
+    using Params = typename Law::Params;
+    using History = typename Law::History;
+    static constexpr int at_offset(std::size_t bytes) { return static_cast<int>(bytes / sizeof(double)); }
+    static constexpr int o_e = at_offset(offsetof(Params, normal.e_star));
+    static constexpr int o_gamma = at_offset(offsetof(Params, damping.gamma));
+    static constexpr int o_g = at_offset(offsetof(Params, tangential.g_star));
+    static constexpr int o_mu = at_offset(offsetof(Params, tangential.mu));
+    static constexpr int o_mur = epsd ? at_offset(sizeof(Params)) - 1 : 0;  // rolling.mu_r, the last member
+    static constexpr int h_t = at_offset(offsetof(History, tangential.spring));
+    static constexpr int h_r = epsd ? at_offset(sizeof(History)) - 3 : 0;  // rolling.spring, the last member
 
     static void evaluate(const LaneGroup& grp, const BatchSource& src, double dt) {
         if (src.uniform)
@@ -93,16 +127,23 @@ struct BatchLaw<HertzMindlin> {
         const int ts = src.table_stride;
         const auto col = [&](int f) { return b + f * k_simd_lanes; };
         const double *dxx = col(BF_DX), *dxy = col(BF_DX + 1), *dxz = col(BF_DX + 2), *r2 = col(BF_R2);
-        double *sx = col(BF_HIST), *sy = col(BF_HIST + 1), *sz = col(BF_HIST + 2);
+        double *sx = col(BF_HIST + h_t), *sy = col(BF_HIST + h_t + 1), *sz = col(BF_HIST + h_t + 2);
+        double *rx = col(BF_HIST + h_r), *ry = col(BF_HIST + h_r + 1), *rz = col(BF_HIST + h_r + 2);
         double *fx = col(BF_F), *fy = col(BF_F + 1), *fz = col(BF_F + 2);
         double *tix = col(BF_TI), *tiy = col(BF_TI + 1), *tiz = col(BF_TI + 2);
         double *tjx = col(BF_TJ), *tjy = col(BF_TJ + 1), *tjz = col(BF_TJ + 2);
         double *fno = col(BF_FN), *kno = col(BF_KN);
+        // one material pair: the parameters are loop constants
+        const double u_e = tab[o_e], u_gamma = tab[o_gamma], u_g = tab[o_g], u_mu = tab[o_mu];
+        const double u_mur = tab[o_mur];
 #pragma omp simd
         for (int l = 0; l < k_simd_lanes; ++l) {
             const int i = oi[l], j = pj[l];
-            const double* prm = Uniform ? tab : tab + pk[l] * ts;
-            const double e_star = prm[o_e], gamma = prm[o_gamma], g_star = prm[o_g], mu = prm[o_mu];
+            const int pb = Uniform ? 0 : pk[l] * ts;
+            const double e_star = Uniform ? u_e : tab[pb + o_e];
+            const double gamma = Uniform ? u_gamma : tab[pb + o_gamma];
+            const double g_star = Uniform ? u_g : tab[pb + o_g];
+            const double mu = Uniform ? u_mu : tab[pb + o_mu];
             const double ri = rad[i], rj = rad[j], mi = mass[i], mj = mass[j];
             const double vix = v[3 * i], viy = v[3 * i + 1], viz = v[3 * i + 2];
             const double vjx = v[3 * j], vjy = v[3 * j + 1], vjz = v[3 * j + 2];
@@ -117,16 +158,15 @@ struct BatchLaw<HertzMindlin> {
             const double li = ri - 0.5 * delta;
             const double lj = rj - 0.5 * delta;
             // w x n
-            const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz,
-                         ciz = wix * ny - wiy * nx;
-            const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz,
-                         cjz = wjx * ny - wjy * nx;
+            const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
+            const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz, cjz = wjx * ny - wjy * nx;
             const double vrx = (vix - li * cix) - (vjx + lj * cjx);
             const double vry = (viy - li * ciy) - (vjy + lj * cjy);
             const double vrz = (viz - li * ciz) - (vjz + lj * cjz);
             const double vn = vrx * nx + vry * ny + vrz * nz;
             const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
             const double spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
+            const double twist = spin_n * dt;
             // HertzNormal + RestitutionDamping
             const double a = std::sqrt(r_eff * delta);
             const double force_e = 4.0 / 3.0 * e_star * a * delta;
@@ -137,28 +177,8 @@ struct BatchLaw<HertzMindlin> {
             // MindlinTangential (a > 0 here: the spheres overlap)
             const double k_t = 8.0 * g_star * a;
             const double c_t = gamma * std::sqrt(k_t * m_eff);
-            // rotate_rescale_into_plane(xi, n, spin_n dt)
-            const double s0x = sx[l], s0y = sy[l], s0z = sz[l];
-            double xx = s0x, xy = s0y, xz = s0z;
-            const double len2 = xx * xx + xy * xy + xz * xz;
-            const double twist = spin_n * dt;
-            xx += twist * (ny * s0z - nz * s0y);
-            xy += twist * (nz * s0x - nx * s0z);
-            xz += twist * (nx * s0y - ny * s0x);
-            const double xdn = xx * nx + xy * ny + xz * nz;
-            xx -= xdn * nx;
-            xy -= xdn * ny;
-            xz -= xdn * nz;
-            const double new2 = xx * xx + xy * xy + xz * xz;
-            const double keep = std::sqrt(len2 / (new2 > 0.0 ? new2 : 1.0));
-            // (selects only: every value is computed unconditionally, so the
-            // loop vectorises without masked arithmetic)
-            const bool rescale = (len2 != 0.0) & (new2 > 0.0);
-            const bool empty = len2 == 0.0;
-            const double kx = xx * keep, ky = xy * keep, kz = xz * keep;
-            xx = rescale ? kx : (empty ? s0x : xx);
-            xy = rescale ? ky : (empty ? s0y : xy);
-            xz = rescale ? kz : (empty ? s0z : xz);
+            double xx = sx[l], xy = sy[l], xz = sz[l];
+            rotate_rescale_lane(xx, xy, xz, nx, ny, nz, twist);
             // coulomb_spring_update
             xx += vtx * dt;
             xy += vty * dt;
@@ -185,16 +205,52 @@ struct BatchLaw<HertzMindlin> {
             fy[l] = fn * ny + ty;
             fz[l] = fn * nz + tz;
             const double qx = ny * tz - nz * ty, qy = nz * tx - nx * tz, qz = nx * ty - ny * tx;
-            tix[l] = -li * qx;
-            tiy[l] = -li * qy;
-            tiz[l] = -li * qz;
-            tjx[l] = -lj * qx;
-            tjy[l] = -lj * qy;
-            tjz[l] = -lj * qz;
+            if constexpr (epsd) {
+                // EpsdRolling: rolling spring M, capped at mu_r R* Fn; tau_i = M, tau_j = -M
+                const double mu_r = Uniform ? u_mur : tab[pb + o_mur];
+                const double k_r = 2.25 * kn * mu_r * mu_r * r_eff * r_eff;
+                double mx = rx[l], my = ry[l], mz = rz[l];
+                rotate_rescale_lane(mx, my, mz, nx, ny, nz, twist);
+                const double orx = wix - wjx, ory = wiy - wjy, orz = wiz - wjz;
+                const double odn = orx * nx + ory * ny + orz * nz;
+                const double wrx = orx - odn * nx, wry = ory - odn * ny, wrz = orz - odn * nz;
+                mx -= k_r * wrx * dt;
+                my -= k_r * wry * dt;
+                mz -= k_r * wrz * dt;
+                const double m_max = mu_r * r_eff * fn_crit;
+                const double m2 = mx * mx + my * my + mz * mz;
+                const bool mcap = m2 > m_max * m_max;
+                const double mcut = m_max / std::sqrt(mcap ? m2 : 1.0);
+                const double cmx = mx * mcut, cmy = my * mcut, cmz = mz * mcut;
+                mx = mcap ? cmx : mx;
+                my = mcap ? cmy : my;
+                mz = mcap ? cmz : mz;
+                rx[l] = mx;
+                ry[l] = my;
+                rz[l] = mz;
+                tix[l] = -li * qx + mx;
+                tiy[l] = -li * qy + my;
+                tiz[l] = -li * qz + mz;
+                tjx[l] = -lj * qx + -mx;
+                tjy[l] = -lj * qy + -my;
+                tjz[l] = -lj * qz + -mz;
+            } else {
+                tix[l] = -li * qx;
+                tiy[l] = -li * qy;
+                tiz[l] = -li * qz;
+                tjx[l] = -lj * qx;
+                tjy[l] = -lj * qy;
+                tjz[l] = -lj * qz;
+            }
             fno[l] = fn;
             kno[l] = kn;
         }
     }
 };
+
+template <>
+struct BatchLaw<HertzMindlin> : HertzMindlinLanes<NoRolling> {};
+template <>
+struct BatchLaw<ContactLaw<HertzNormal, MindlinTangential, EpsdRolling>> : HertzMindlinLanes<EpsdRolling> {};
 
 }  // namespace shearlab

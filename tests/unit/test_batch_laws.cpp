@@ -18,6 +18,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "contact/contact_law.hpp"
@@ -75,16 +77,6 @@ Scene random_scene(int n, unsigned seed, int n_params) {
     return s;
 }
 
-ContactForce scalar_result(const Scene& s, const Contact& k, TangentialHistory& h, double dt) {
-    const auto i = static_cast<std::size_t>(k.i), j = static_cast<std::size_t>(k.j);
-    const ContactGeometry g = pair_geometry(k.dx, k.dx.norm(), s.p.radius[i], s.p.radius[j], s.p.mass[i],
-                                            s.p.mass[j], s.p.v[i], s.p.v[j], s.p.omega[i], s.p.omega[j]);
-    HertzMindlin::History hist{h, {}};
-    const ContactForce out = HertzMindlin::evaluate(g, s.table[static_cast<std::size_t>(k.param)], hist, dt);
-    h = hist.tangential;
-    return out;
-}
-
 template <class Law>
 void fill(PairBatch<Law>& b, const Scene& s, const std::vector<int>& order) {
     b.clear();
@@ -92,73 +84,98 @@ void fill(PairBatch<Law>& b, const Scene& s, const std::vector<int>& order) {
         const Contact& k = s.contacts[static_cast<std::size_t>(c)];
         typename Law::History h{};
         h.tangential = k.spring;
+        if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>)  // a rolling spring too
+            h.rolling.spring = (c % 2 ? 1e-9 : 1e-5) * k.spring.spring.cross(k.dx).normalized();
         b.push(c, k.i, k.j, k.param, k.dx, k.dx.squaredNorm(), h);
     }
 }
 
-double rel(const Vec3& a, const Vec3& b, double scale) { return (a - b).norm() / scale; }
+double rel(const Vec3& a, const Vec3& b, double scale) { return (a - b).norm() / std::max(scale, 1e-300); }
 
-TEST(BatchLaw, HertzMindlinMatchesTheScalarLawOnRandomContacts) {
-    constexpr double tol = 1e-12;
-    constexpr double dt = 2e-6;
-    for (int n_params : {1, 3}) {
-        const Scene s = random_scene(301, 7u + static_cast<unsigned>(n_params), n_params);
-        std::vector<int> order(s.contacts.size());
-        for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
-        PairBatch<HertzMindlin> b;
-        fill(b, s, order);
-        b.evaluate(s.p, s.table.data(), n_params == 1 ? 0 : -1, dt);
-        int sliding = 0, sticking = 0;
-        for (int c : order) {
-            const Contact& k = s.contacts[static_cast<std::size_t>(c)];
-            TangentialHistory h = k.spring;
-            const ContactForce want = scalar_result(s, k, h, dt);
-            const auto got = b.lane(c);
-            const double scale = std::max(want.f.norm(), 1e-300);
-            EXPECT_LE(rel(got.force(), want.f, scale), tol) << "contact " << c;
-            EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << "contact " << c;
-            EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << "contact " << c;
-            const double lever = s.p.radius[static_cast<std::size_t>(k.i)] + s.p.radius[static_cast<std::size_t>(k.j)];
-            EXPECT_LE(rel(got.torque_i(), want.torque_i, scale * lever), tol) << "contact " << c;
-            EXPECT_LE(rel(got.torque_j(), want.torque_j, scale * lever), tol) << "contact " << c;
-            HertzMindlin::History gh;
-            got.history(gh);
-            EXPECT_LE(rel(gh.tangential.spring, h.spring, std::max(h.spring.norm(), 1e-300)), tol) << "contact " << c;
-            // regime of the scalar law: sliding iff the tangential force sits on the Coulomb limit
-            const double mu = s.table[static_cast<std::size_t>(k.param)].tangential.mu;
-            const Vec3 ft = want.f - want.fn * k.dx.normalized();
-            if (mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale) ++sliding;
-            else ++sticking;
-        }
-        EXPECT_GT(sliding, 30);   // both regimes are exercised
-        EXPECT_GT(sticking, 30);
+// The law's Params from the scene's Hertz-Mindlin table, with rolling friction mu_r.
+template <class Law>
+std::vector<typename Law::Params> law_table(const Scene& s, double mu_r) {
+    std::vector<typename Law::Params> t;
+    for (const auto& h : s.table) {
+        typename Law::Params p{};
+        p.normal = h.normal;
+        p.damping = h.damping;
+        p.tangential = h.tangential;
+        if constexpr (!std::is_same_v<typename Law::RollingT, NoRolling>) p.rolling.mu_r = mu_r;
+        t.push_back(p);
     }
+    return t;
 }
 
-TEST(BatchLaw, LawWithoutALaneFormIsEvaluatedWithItsScalarCode) {
-    using Law = ContactLaw<HertzNormal, MindlinTangential, EpsdRolling>;
-    static_assert(!BatchLaw<Law>::available);
-    const Scene s = random_scene(37, 11u, 1);
-    std::vector<Law::Params> table;
-    for (const auto& t : s.table) table.push_back({t.normal, t.damping, t.tangential, {0.3}});
+// Every lane of a batch of random contacts against Law::evaluate on the same
+// contact; returns {sliding, sticking} counts of the scalar law.
+template <class Law>
+std::pair<int, int> compare_with_scalar(int n_params, double tol) {
+    constexpr double dt = 2e-6;
+    const Scene s = random_scene(301, 7u + static_cast<unsigned>(n_params), n_params);
+    const auto table = law_table<Law>(s, 0.3);
     std::vector<int> order(s.contacts.size());
     for (std::size_t c = 0; c < order.size(); ++c) order[c] = static_cast<int>(c);
     PairBatch<Law> b;
     fill(b, s, order);
-    b.evaluate(s.p, table.data(), 0, 2e-6);
+    b.evaluate(s.p, table.data(), n_params == 1 ? 0 : -1, dt);
+    PairBatch<Law> ref_in;  // the same inputs, to read the initial histories back
+    fill(ref_in, s, order);
+    int sliding = 0, sticking = 0;
     for (int c : order) {
         const Contact& k = s.contacts[static_cast<std::size_t>(c)];
         const auto i = static_cast<std::size_t>(k.i), j = static_cast<std::size_t>(k.j);
         const ContactGeometry g = pair_geometry(k.dx, k.dx.norm(), s.p.radius[i], s.p.radius[j], s.p.mass[i],
                                                 s.p.mass[j], s.p.v[i], s.p.v[j], s.p.omega[i], s.p.omega[j]);
-        Law::History h{};
-        h.tangential = k.spring;
-        const ContactForce want = Law::evaluate(g, table[0], h, 2e-6);
+        typename Law::History h{};
+        ref_in.lane(c).history(h);
+        const ContactForce want = Law::evaluate(g, table[static_cast<std::size_t>(k.param)], h, dt);
         const auto got = b.lane(c);
         const double scale = want.f.norm();
-        EXPECT_LE(rel(got.force(), want.f, scale), 1e-14) << c;
-        EXPECT_LE(rel(got.torque_i(), want.torque_i, std::max(want.torque_i.norm(), 1e-300)), 1e-14) << c;
+        const double lever = s.p.radius[i] + s.p.radius[j];
+        const double tscale = scale * lever + want.torque_i.norm();
+        EXPECT_LE(rel(got.force(), want.f, scale), tol) << "contact " << c;
+        EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << "contact " << c;
+        EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << "contact " << c;
+        EXPECT_LE(rel(got.torque_i(), want.torque_i, tscale), tol) << "contact " << c;
+        EXPECT_LE(rel(got.torque_j(), want.torque_j, tscale), tol) << "contact " << c;
+        typename Law::History gh{};
+        got.history(gh);
+        EXPECT_LE(rel(gh.tangential.spring, h.tangential.spring, h.tangential.spring.norm()), tol) << "contact " << c;
+        if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>) {
+            EXPECT_LE(rel(gh.rolling.spring, h.rolling.spring, h.rolling.spring.norm()), tol) << "contact " << c;
+        }
+        // regime of the scalar law: sliding iff the tangential force sits on the Coulomb limit
+        const double mu = table[static_cast<std::size_t>(k.param)].tangential.mu;
+        const Vec3 ft = want.f - want.fn * k.dx.normalized();
+        if (mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale) ++sliding;
+        else ++sticking;
     }
+    return {sliding, sticking};
+}
+
+TEST(BatchLaw, HertzMindlinMatchesTheScalarLawOnRandomContacts) {
+    for (int n_params : {1, 3}) {
+        const auto [sliding, sticking] = compare_with_scalar<HertzMindlin>(n_params, 1e-12);
+        EXPECT_GT(sliding, 30);  // both regimes are exercised
+        EXPECT_GT(sticking, 30);
+    }
+}
+
+TEST(BatchLaw, HertzMindlinWithEpsdRollingMatchesTheScalarLaw) {
+    using Law = ContactLaw<HertzNormal, MindlinTangential, EpsdRolling>;
+    static_assert(BatchLaw<Law>::available);
+    for (int n_params : {1, 3}) {
+        const auto [sliding, sticking] = compare_with_scalar<Law>(n_params, 1e-12);
+        EXPECT_GT(sliding, 30);
+        EXPECT_GT(sticking, 30);
+    }
+}
+
+TEST(BatchLaw, LawWithoutALaneFormIsEvaluatedWithItsScalarCode) {
+    using Law = ContactLaw<HertzNormal, MindlinTangential, ConstantTorqueRolling>;
+    static_assert(!BatchLaw<Law>::available);
+    compare_with_scalar<Law>(3, 1e-14);
 }
 
 TEST(BatchLaw, AResultDoesNotDependOnItsLaneOrTheBatchSize) {
