@@ -28,8 +28,9 @@ namespace shearlab {
 template <class T>
 inline constexpr int doubles_in = static_cast<int>(sizeof(T) / sizeof(double));
 
+// One per thread (alignas: two threads' batches never share a cache line).
 template <class Law>
-class PairBatch {
+class alignas(64) PairBatch {
 public:
     using Params = typename Law::Params;
     using History = typename Law::History;
