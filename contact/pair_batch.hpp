@@ -174,14 +174,13 @@ private:
     }
 
     // lane l's first field; field f is at [f * k_simd_lanes]
-    double* at(int l) {
-        return buf_.data() + static_cast<std::size_t>(l / k_simd_lanes) * k_group +
-               static_cast<std::size_t>(l % k_simd_lanes);
+    static_assert((k_simd_lanes & (k_simd_lanes - 1)) == 0, "lanes per group must be a power of two");
+    [[nodiscard]] static std::size_t offset(int l) {
+        const auto u = static_cast<std::size_t>(l);
+        return u / k_simd_lanes * k_group + u % k_simd_lanes;
     }
-    [[nodiscard]] const double* at(int l) const {
-        return buf_.data() + static_cast<std::size_t>(l / k_simd_lanes) * k_group +
-               static_cast<std::size_t>(l % k_simd_lanes);
-    }
+    double* at(int l) { return buf_.data() + offset(l); }
+    [[nodiscard]] const double* at(int l) const { return buf_.data() + offset(l); }
 
     std::vector<double> buf_;  // lane groups, one after the other
     std::vector<int> pair_, owner_, partner_, param_;  // per lane: pair index, i, j, material pair

@@ -57,6 +57,7 @@ public:
         wall_f_.assign(n_walls, std::vector<Vec3>(n_particles, Vec3::Zero()));
         wall_t_.assign(n_walls, std::vector<Vec3>(n_particles, Vec3::Zero()));
         wall_k_.assign(n_walls, std::vector<double>(n_particles, 0.0));
+        uniform_particles_ = 0;
         hist_.clear();
         touch_.clear();
         res_.clear();
@@ -68,6 +69,7 @@ public:
     }
 
     void remap(const PairList& old_list, const PairList& new_list) override {
+        uniform_particles_ = 0;  // look at the materials again after every rebuild
         match_pairs(old_list, new_list, map_, serial_);
         std::vector<History> h(new_list.size());
         std::vector<std::uint8_t> t(new_list.size(), 0);
@@ -107,7 +109,10 @@ public:
         }
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
-        uniform_param_ = single_material_pair(p);
+        if (uniform_particles_ != p.size()) {  // once per neighbour build
+            uniform_param_ = single_material_pair(p);
+            uniform_particles_ = p.size();
+        }
         long pair_count = 0, wall_count = 0;
         const bool periodic = d.any_periodic();
 #pragma omp parallel if (!serial_) reduction(+ : pair_count, wall_count)
@@ -369,6 +374,7 @@ private:
     std::string label_;
     std::vector<PairBatch<Law>> batches_;  // one per thread
     int uniform_param_ = -1;
+    std::size_t uniform_particles_ = 0;  // particle count uniform_param_ was found for (0: not yet)
     std::size_t n_mat_ = 0;
     std::vector<Params> table_;
     std::vector<std::uint8_t> defined_;
