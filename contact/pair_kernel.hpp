@@ -2,9 +2,10 @@
 // a fixed summation order, this keeps it without a gather). The particles are
 // split into contiguous index blocks, one per thread, balanced by pairs plus
 // particles. Every pair (i < j) is evaluated once, by the thread owning i:
-//   phase 1: each thread evaluates its pairs whose j lies in a later block
-//     (a thin layer, the particles being sorted spatially) and keeps their
-//     results; barrier;
+//   phase 1: the pairs whose j lies in a later block (a thin layer, the
+//     particles being sorted spatially) are evaluated and their results
+//     kept; each thread takes half of its own block's and half of the
+//     previous block's (the last block has none); barrier;
 //   phase 2: each thread adds to each of its particles the kept results in
 //     which it is j (they precede all its other pairs), then sweeps its rows
 //     in order, adding each pair to both particles (a kept pair only to i);
@@ -109,6 +110,7 @@ public:
         }
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
+        cross_.resize(batches_.size());
         if (uniform_particles_ != p.size()) {  // once per neighbour build
             uniform_param_ = single_material_pair(p);
             uniform_particles_ = p.size();
@@ -232,10 +234,30 @@ private:
             return k;
         };
         if (n_threads > 1) {
-            // phase 1: the pairs reaching into a later block (a suffix of each row)
+            // phase 1: the pairs reaching into a later block (a suffix of each
+            // row). The last block has none, so the work is shared: thread t
+            // evaluates the first half of its own block's cross pairs and the
+            // second half of block t-1's (which thread, or which batch, does a
+            // pair does not change its result).
             batch.clear();
-            for (int i = blk.begin; i < blk.end; ++i)
-                for (int k = cross_begin(i); k < first[i + 1]; ++k) gather(i, partner[k], k);
+            const int t = team_index();
+            const auto share = [&](const RowBlock& b, bool first_half) {
+                std::vector<int>& ks = cross_[static_cast<std::size_t>(t)];
+                ks.clear();
+                for (int i = b.begin; i < b.end; ++i) {
+                    int k = first[i + 1];
+                    while (k > first[i] && partner[k - 1] >= b.end) --k;
+                    for (; k < first[i + 1]; ++k) {
+                        ks.push_back(i);
+                        ks.push_back(k);
+                    }
+                }
+                const std::size_t n = ks.size() / 2, half = n / 2;
+                for (std::size_t q = first_half ? 0 : half; q < (first_half ? half : n); ++q)
+                    gather(ks[2 * q], partner[ks[2 * q + 1]], ks[2 * q + 1]);
+            };
+            share(blk, true);
+            if (t > 0) share(row_block(list.first, t - 1, n_threads), false);
             batch.evaluate(p, table, uniform_param_, dt);
             for (int l = 0; l < batch.size(); ++l) {
                 const int k = batch.pair(l);
@@ -373,6 +395,8 @@ private:
 
     std::string label_;
     std::vector<PairBatch<Law>> batches_;  // one per thread
+    struct alignas(64) CrossList : std::vector<int> {};  // per thread: (i, k) of a block's cross pairs
+    std::vector<CrossList> cross_;
     int uniform_param_ = -1;
     std::size_t uniform_particles_ = 0;  // particle count uniform_param_ was found for (0: not yet)
     std::size_t n_mat_ = 0;
