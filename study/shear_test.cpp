@@ -35,6 +35,31 @@ std::uint64_t fnv1a(const std::string& s) {
     return h;
 }
 
+// The build that settles: a hash of the running executable (Linux
+// /proc/self/exe), so a packing settled by another build of the engine, whose
+// arithmetic may differ in the last bits (and a settled packing is chaotic in
+// them), is never taken for this build's. Where the executable cannot be
+// read, the version string stands in.
+const std::string& engine_build_id() {
+    static const std::string id = [] {
+        std::ifstream in("/proc/self/exe", std::ios::binary);
+        if (!in) return std::string(SHEARLAB_VERSION);
+        std::uint64_t h = 1469598103934665603ULL;
+        std::vector<char> buf(1 << 16);
+        while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
+            const auto n = static_cast<std::size_t>(in.gcount());
+            for (std::size_t q = 0; q < n; ++q) {
+                h ^= static_cast<unsigned char>(buf[q]);
+                h *= 1099511628211ULL;
+            }
+        }
+        char hex[17];
+        std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+        return std::string(hex);
+    }();
+    return id;
+}
+
 nlohmann::json radius_json(const RadiusSpec& r) {
     nlohmann::json j;
     j["kind"] = r.kind == RadiusSpec::Kind::constant ? "constant" : r.kind == RadiusSpec::Kind::uniform ? "uniform" : "discrete";
@@ -63,10 +88,11 @@ std::int64_t particle_count(const ShearCase& c) {
 // The packing is settled with the case's contact law and friction (they shape
 // the packing) but with the protocol's reference elastic material, so sweeps
 // of shear modulus, Poisson ratio, density, bonds and load share one packing.
-// The key holds everything the settling used. `c.material` must already be
-// the settling material.
+// The key holds everything the settling used, and the build of the engine.
+// `c.material` must already be the settling material.
 nlohmann::json packing_key(const ShearCase& c, std::int64_t count) {
-    return {{"format", 1},
+    return {{"format", 2},
+            {"engine_build", engine_build_id()},
             {"box", box_json(c.box)},
             {"radius", radius_json(c.sample.radius)},
             {"count", count},

@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <fstream>
 #include <string>
 
 #include "study/shear_test.hpp"
@@ -163,6 +166,26 @@ TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
     const ShearResult resettled = run_shear_test(read_shear_case(rougher, "small_case.json"), o);
     EXPECT_EQ(resettled.summary["packing"]["source"], "settled");
     std::filesystem::remove_all(dir);
+}
+
+// The cache key names the build that settled (FNV-1a of the running
+// executable), so a packing settled by another build is never reused: a
+// settled packing is chaotic in the last bits of the arithmetic.
+TEST(ShearSmall, PackingCacheKeyNamesTheBuild) {
+    std::ifstream in("/proc/self/exe", std::ios::binary);
+    ASSERT_TRUE(in.good());
+    std::uint64_t h = 1469598103934665603ULL;
+    for (char ch; in.get(ch);) {
+        h ^= static_cast<unsigned char>(ch);
+        h *= 1099511628211ULL;
+    }
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    d["protocol"]["max_displacement"] = 0.0005;
+    const ShearResult r = run(d);
+    EXPECT_EQ(r.summary["packing"]["key"]["engine_build"].get<std::string>(), std::string(hex));
 }
 
 }  // namespace
