@@ -60,16 +60,29 @@ std::vector<std::size_t> Particles::spatial_order(double cell) const {
     std::vector<std::size_t> order(size());
     for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
     if (size() == 0 || !(cell > 0.0)) return order;
-    Vec3 lo = x.front();
-    for (const Vec3& p : x) lo = lo.cwiseMin(p);
+    Vec3 lo = x.front(), hi = x.front();
+    for (const Vec3& p : x) {
+        lo = lo.cwiseMin(p);
+        hi = hi.cwiseMax(p);
+    }
     std::vector<std::array<long, 3>> key(size());
     for (std::size_t i = 0; i < size(); ++i)
         for (int a = 0; a < 3; ++a)
             key[i][static_cast<std::size_t>(a)] = static_cast<long>(std::floor((x[i][a] - lo[a]) / cell));
+    // The axis with the most cells varies slowest and the one with the fewest
+    // fastest: neighbours across the slow axis are then the fewest particles
+    // apart in memory (a flat bed sorted z-slowest puts its vertical
+    // neighbours a whole layer, ~10,000 particles at 100k, away). Ties keep z,
+    // y, x.
+    std::array<int, 3> axes{2, 1, 0};
+    const auto cells = [&](int a) { return std::floor((hi[a] - lo[a]) / cell); };
+    std::stable_sort(axes.begin(), axes.end(), [&](int a, int b) { return cells(a) > cells(b); });
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        if (key[a][2] != key[b][2]) return key[a][2] < key[b][2];
-        if (key[a][1] != key[b][1]) return key[a][1] < key[b][1];
-        return key[a][0] < key[b][0];
+        for (int ax : axes) {
+            const auto u = static_cast<std::size_t>(ax);
+            if (key[a][u] != key[b][u]) return key[a][u] < key[b][u];
+        }
+        return false;
     });
     return order;
 }

@@ -43,8 +43,9 @@ struct Particles {
     void reserve(std::size_t n);
     // Reorders every field: new index k holds the particle that was at order[k].
     void permute(const std::vector<std::size_t>& order);
-    // The order that groups particles by cells of size `cell` (z, then y, then x),
-    // stable inside a cell: neighbours end up close in memory (cf. LAMMPS atom sort).
+    // The order that groups particles by cells of size `cell`, the axis with
+    // the most cells slowest and the one with the fewest fastest, stable inside
+    // a cell: neighbours end up close in memory (cf. LAMMPS atom sort).
     [[nodiscard]] std::vector<std::size_t> spatial_order(double cell) const;
     [[nodiscard]] double max_radius() const;
     [[nodiscard]] double min_radius() const;
