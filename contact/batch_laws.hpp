@@ -206,6 +206,8 @@ struct HertzMindlinLanes {
             fz[l] = fn * nz + tz;
             const double qx = ny * tz - nz * ty, qy = nz * tx - nx * tz, qz = nx * ty - ny * tx;
             if constexpr (epsd) {
+                static_assert(o_mur == at_offset(offsetof(Params, rolling.mu_r)) &&
+                              h_r == at_offset(offsetof(History, rolling.spring)));
                 // EpsdRolling: rolling spring M, capped at mu_r R* Fn; tau_i = M, tau_j = -M
                 const double mu_r = Uniform ? u_mur : tab[pb + o_mur];
                 const double k_r = 2.25 * kn * mu_r * mu_r * r_eff * r_eff;

@@ -41,25 +41,21 @@ public:
     static_assert(sizeof(History) == sizeof(double) * NH && alignof(History) <= alignof(double),
                   "a contact law's History must be a plain struct of doubles");
 
-    // Fields (batch_laws.hpp): separation, results, history (in and out).
-    enum Field : int {
-        DX = BF_DX, R2 = BF_R2, FO = BF_F, TI = BF_TI, TJ = BF_TJ, FN = BF_FN, KN = BF_KN,
-        HIST = BF_HIST,
-        N_FIELDS = HIST + NH
-    };
+    // fields per lane (BatchField, batch_laws.hpp): separation, results, history
+    static constexpr int N_FIELDS = BF_HIST + NH;
 
     // The results of one lane.
     class Lane {
     public:
         explicit Lane(const double* b) : b_(b) {}
-        [[nodiscard]] Vec3 force() const { return get3(FO); }
-        [[nodiscard]] Vec3 torque_i() const { return get3(TI); }
-        [[nodiscard]] Vec3 torque_j() const { return get3(TJ); }
-        [[nodiscard]] double fn() const { return b_[FN * k_simd_lanes]; }
-        [[nodiscard]] double kn() const { return b_[KN * k_simd_lanes]; }
+        [[nodiscard]] Vec3 force() const { return get3(BF_F); }
+        [[nodiscard]] Vec3 torque_i() const { return get3(BF_TI); }
+        [[nodiscard]] Vec3 torque_j() const { return get3(BF_TJ); }
+        [[nodiscard]] double fn() const { return b_[BF_FN * k_simd_lanes]; }
+        [[nodiscard]] double kn() const { return b_[BF_KN * k_simd_lanes]; }
         void history(History& h) const {
             auto* hp = reinterpret_cast<double*>(&h);
-            for (int q = 0; q < NH; ++q) hp[q] = b_[(HIST + q) * k_simd_lanes];
+            for (int q = 0; q < NH; ++q) hp[q] = b_[(BF_HIST + q) * k_simd_lanes];
         }
         [[nodiscard]] ContactForce result() const {
             ContactForce r;
@@ -91,12 +87,12 @@ public:
         partner_[static_cast<std::size_t>(l)] = j;
         param_[static_cast<std::size_t>(l)] = param;
         double* b = at(l);
-        b[DX * k_simd_lanes] = dx[0];
-        b[(DX + 1) * k_simd_lanes] = dx[1];
-        b[(DX + 2) * k_simd_lanes] = dx[2];
-        b[R2 * k_simd_lanes] = r2;
+        b[BF_DX * k_simd_lanes] = dx[0];
+        b[(BF_DX + 1) * k_simd_lanes] = dx[1];
+        b[(BF_DX + 2) * k_simd_lanes] = dx[2];
+        b[BF_R2 * k_simd_lanes] = r2;
         const auto* hp = reinterpret_cast<const double*>(&h);
-        for (int q = 0; q < NH; ++q) b[(HIST + q) * k_simd_lanes] = hp[q];
+        for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
     }
 
     // Evaluates every lane; the particles' v, w, radius and mass and the
@@ -140,23 +136,23 @@ private:
         const auto at = [&](int f) -> double& { return b[f * k_simd_lanes]; };
         const auto vec = [](const double* a, int i) { return Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]); };
         const int i = grp.owner[l], j = grp.partner[l];
-        const Vec3 dx(at(DX), at(DX + 1), at(DX + 2));
-        const double dist = std::sqrt(at(R2));
+        const Vec3 dx(at(BF_DX), at(BF_DX + 1), at(BF_DX + 2));
+        const double dist = std::sqrt(at(BF_R2));
         const ContactGeometry g = pair_geometry(dx, dist, src.radius[i], src.radius[j], src.mass[i], src.mass[j],
                                                 vec(src.v, i), vec(src.v, j), vec(src.w, i), vec(src.w, j));
         const Params& prm = reinterpret_cast<const Params*>(src.table)[src.uniform ? 0 : grp.param[l]];
         History h;
         auto* hp = reinterpret_cast<double*>(&h);
-        for (int q = 0; q < NH; ++q) hp[q] = at(HIST + q);
+        for (int q = 0; q < NH; ++q) hp[q] = at(BF_HIST + q);
         const ContactForce out = Law::evaluate(g, prm, h, dt);
-        for (int q = 0; q < NH; ++q) at(HIST + q) = hp[q];
+        for (int q = 0; q < NH; ++q) at(BF_HIST + q) = hp[q];
         for (int a = 0; a < 3; ++a) {
-            at(FO + a) = out.f[a];
-            at(TI + a) = out.torque_i[a];
-            at(TJ + a) = out.torque_j[a];
+            at(BF_F + a) = out.f[a];
+            at(BF_TI + a) = out.torque_i[a];
+            at(BF_TJ + a) = out.torque_j[a];
         }
-        at(FN) = out.fn;
-        at(KN) = out.kn;
+        at(BF_FN) = out.fn;
+        at(BF_KN) = out.kn;
     }
 
     // Adds lane groups. The unused lanes of the last group are evaluated
@@ -166,8 +162,8 @@ private:
         const int add = std::max(cap_, 8 * k_simd_lanes);
         buf_.resize(buf_.size() + static_cast<std::size_t>(add / k_simd_lanes) * k_group, 0.0);
         for (int l = cap_; l < cap_ + add; ++l) {
-            at(l)[DX * k_simd_lanes] = 1.0;
-            at(l)[R2 * k_simd_lanes] = 1.0;
+            at(l)[BF_DX * k_simd_lanes] = 1.0;
+            at(l)[BF_R2 * k_simd_lanes] = 1.0;
         }
         cap_ += add;
         for (auto* v : {&pair_, &owner_, &partner_, &param_}) v->resize(static_cast<std::size_t>(cap_), 0);

@@ -227,10 +227,10 @@ private:
             batch.push(k, i, j, static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j], dx, r2, hist[k]);
             touch[k] = 1;
         };
-        // first pair of row i reaching into a later block (rows are sorted by j)
-        const auto cross_begin = [&](int i) {
+        // first pair of row i reaching past `end` (rows are sorted by j)
+        const auto cross_begin = [&](int i, int end) {
             int k = first[i + 1];
-            while (k > first[i] && partner[k - 1] >= blk.end) --k;
+            while (k > first[i] && partner[k - 1] >= end) --k;
             return k;
         };
         if (n_threads > 1) {
@@ -244,14 +244,11 @@ private:
             const auto share = [&](const RowBlock& b, bool first_half) {
                 std::vector<int>& ks = cross_[static_cast<std::size_t>(t)];
                 ks.clear();
-                for (int i = b.begin; i < b.end; ++i) {
-                    int k = first[i + 1];
-                    while (k > first[i] && partner[k - 1] >= b.end) --k;
-                    for (; k < first[i + 1]; ++k) {
+                for (int i = b.begin; i < b.end; ++i)
+                    for (int k = cross_begin(i, b.end); k < first[i + 1]; ++k) {
                         ks.push_back(i);
                         ks.push_back(k);
                     }
-                }
                 const std::size_t n = ks.size() / 2, half = n / 2;
                 for (std::size_t q = first_half ? 0 : half; q < (first_half ? half : n); ++q)
                     gather(ks[2 * q], partner[ks[2 * q + 1]], ks[2 * q + 1]);
@@ -289,7 +286,7 @@ private:
             batch.clear();
             int r1 = r0;
             for (; r1 < blk.end && batch.size() < k_batch_rows_target; ++r1) {
-                const int k_end = n_threads > 1 ? cross_begin(r1) : first[r1 + 1];
+                const int k_end = n_threads > 1 ? cross_begin(r1, blk.end) : first[r1 + 1];
                 for (int k = first[r1]; k < k_end; ++k) gather(r1, partner[k], k);
             }
             batch.evaluate(p, table, uniform_param_, dt);
@@ -310,7 +307,7 @@ private:
                     out.history(hist[k]);
                 }
                 if (n_threads > 1)
-                    for (int k = cross_begin(i); k < first[i + 1]; ++k)
+                    for (int k = cross_begin(i, blk.end); k < first[i + 1]; ++k)
                         if (touch[k]) {
                             f[i] += res[k].f;
                             tq[i] += res[k].torque_i;

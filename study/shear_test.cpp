@@ -26,14 +26,17 @@ namespace {
 
 constexpr double k_g = 9.81;  // m/s^2
 
-std::uint64_t fnv1a(const std::string& s) {
-    std::uint64_t h = 1469598103934665603ULL;
-    for (unsigned char ch : s) {
-        h ^= ch;
+constexpr std::uint64_t k_fnv_basis = 1469598103934665603ULL;
+
+// FNV-1a over bytes, continuing from `h`.
+std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = k_fnv_basis) {
+    for (std::size_t q = 0; q < n; ++q) {
+        h ^= static_cast<unsigned char>(data[q]);
         h *= 1099511628211ULL;
     }
     return h;
 }
+std::uint64_t fnv1a(const std::string& s) { return fnv1a(s.data(), s.size()); }
 
 // The build that settles: a hash of the running executable (Linux
 // /proc/self/exe), so a packing settled by another build of the engine, whose
@@ -44,15 +47,10 @@ const std::string& engine_build_id() {
     static const std::string id = [] {
         std::ifstream in("/proc/self/exe", std::ios::binary);
         if (!in) return std::string(SHEARLAB_VERSION);
-        std::uint64_t h = 1469598103934665603ULL;
+        std::uint64_t h = k_fnv_basis;
         std::vector<char> buf(1 << 16);
-        while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
-            const auto n = static_cast<std::size_t>(in.gcount());
-            for (std::size_t q = 0; q < n; ++q) {
-                h ^= static_cast<unsigned char>(buf[q]);
-                h *= 1099511628211ULL;
-            }
-        }
+        while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0)
+            h = fnv1a(buf.data(), static_cast<std::size_t>(in.gcount()), h);
         char hex[17];
         std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
         return std::string(hex);

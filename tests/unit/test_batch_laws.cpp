@@ -77,16 +77,23 @@ Scene random_scene(int n, unsigned seed, int n_params) {
     return s;
 }
 
+// The history contact c starts with.
+template <class Law>
+typename Law::History initial_history(const Scene& s, int c) {
+    const Contact& k = s.contacts[static_cast<std::size_t>(c)];
+    typename Law::History h{};
+    h.tangential = k.spring;
+    if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>)  // a rolling spring too
+        h.rolling.spring = (c % 2 ? 1e-9 : 1e-5) * k.spring.spring.cross(k.dx).normalized();
+    return h;
+}
+
 template <class Law>
 void fill(PairBatch<Law>& b, const Scene& s, const std::vector<int>& order) {
     b.clear();
     for (int c : order) {
         const Contact& k = s.contacts[static_cast<std::size_t>(c)];
-        typename Law::History h{};
-        h.tangential = k.spring;
-        if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>)  // a rolling spring too
-            h.rolling.spring = (c % 2 ? 1e-9 : 1e-5) * k.spring.spring.cross(k.dx).normalized();
-        b.push(c, k.i, k.j, k.param, k.dx, k.dx.squaredNorm(), h);
+        b.push(c, k.i, k.j, k.param, k.dx, k.dx.squaredNorm(), initial_history<Law>(s, c));
     }
 }
 
@@ -119,16 +126,13 @@ std::pair<int, int> compare_with_scalar(int n_params, double tol) {
     PairBatch<Law> b;
     fill(b, s, order);
     b.evaluate(s.p, table.data(), n_params == 1 ? 0 : -1, dt);
-    PairBatch<Law> ref_in;  // the same inputs, to read the initial histories back
-    fill(ref_in, s, order);
     int sliding = 0, sticking = 0;
     for (int c : order) {
         const Contact& k = s.contacts[static_cast<std::size_t>(c)];
         const auto i = static_cast<std::size_t>(k.i), j = static_cast<std::size_t>(k.j);
         const ContactGeometry g = pair_geometry(k.dx, k.dx.norm(), s.p.radius[i], s.p.radius[j], s.p.mass[i],
                                                 s.p.mass[j], s.p.v[i], s.p.v[j], s.p.omega[i], s.p.omega[j]);
-        typename Law::History h{};
-        ref_in.lane(c).history(h);
+        typename Law::History h = initial_history<Law>(s, c);
         const ContactForce want = Law::evaluate(g, table[static_cast<std::size_t>(k.param)], h, dt);
         const auto got = b.lane(c);
         const double scale = want.f.norm();
