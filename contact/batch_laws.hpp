@@ -24,6 +24,8 @@ inline constexpr int k_simd_lanes = 8;  // lanes per group (a multiple of any SI
 
 // Fields of a lane (field f of lane l at f * k_simd_lanes + l in its group):
 // the pair's separation, the results, then the law's History as plain doubles.
+// A sphere-wall lane holds the unit normal (wall to sphere) in BF_DX and the
+// centre's distance to the wall in BF_R2.
 enum BatchField : int {
     BF_DX = 0,  // x_i - x_j (3)
     BF_R2 = 3,  // |dx|^2
@@ -32,7 +34,10 @@ enum BatchField : int {
     BF_TJ = 10, // torque on j (3)
     BF_FN = 13,
     BF_KN = 14,
-    BF_HIST = 15
+    BF_HIST = 15,
+    // a sphere-wall lane reads the wall's velocity where a pair writes torque_j
+    // (a wall receives no torque from the law; pair_kernel.hpp sums its moment)
+    BF_VW = BF_TJ
 };
 
 // What the lanes read by particle index (owner i, partner j of each lane) and
@@ -108,12 +113,20 @@ struct HertzMindlinLanes {
 
     static void evaluate(const LaneGroup& grp, const BatchSource& src, double dt) {
         if (src.uniform)
-            lanes<true>(grp, src, dt);
+            lanes<true, false>(grp, src, dt);
         else
-            lanes<false>(grp, src, dt);
+            lanes<false, false>(grp, src, dt);
+    }
+    // Sphere-wall lanes (BF_DX: unit normal, BF_R2: distance, BF_VW: wall velocity).
+    static void evaluate_walls(const LaneGroup& grp, const BatchSource& src, double dt) {
+        if (src.uniform)
+            lanes<true, true>(grp, src, dt);
+        else
+            lanes<false, true>(grp, src, dt);
     }
 
-    template <bool Uniform>
+    // Wall: j is a wall, wall_geometry (R* = R_i, m* = m_i, l_j = 0, w_j = 0).
+    template <bool Uniform, bool Wall>
     static inline void lanes(const LaneGroup& grp, const BatchSource& src, double dt) {
         double* __restrict b = grp.b;
         const int* __restrict oi = grp.owner;
@@ -132,13 +145,16 @@ struct HertzMindlinLanes {
         double *fx = col(BF_F), *fy = col(BF_F + 1), *fz = col(BF_F + 2);
         double *tix = col(BF_TI), *tiy = col(BF_TI + 1), *tiz = col(BF_TI + 2);
         double *tjx = col(BF_TJ), *tjy = col(BF_TJ + 1), *tjz = col(BF_TJ + 2);
+        const double *vwx = col(BF_VW), *vwy = col(BF_VW + 1), *vwz = col(BF_VW + 2);
         double *fno = col(BF_FN), *kno = col(BF_KN);
         // one material pair: the parameters are loop constants
         const double u_e = tab[o_e], u_gamma = tab[o_gamma], u_g = tab[o_g], u_mu = tab[o_mu];
         const double u_mur = tab[o_mur];
+        // c_t / c_n = sqrt(St / Sn) = sqrt(4 G* / E*): a loop constant too
+        const double u_ct_cn = std::sqrt(4.0 * u_g / (u_e > 0.0 ? u_e : 1.0));
 #pragma omp simd
         for (int l = 0; l < k_simd_lanes; ++l) {
-            const int i = oi[l], j = pj[l];
+            const int i = oi[l], j = Wall ? oi[l] : pj[l];  // a wall lane has no particle j
             const int pb = Uniform ? 0 : pk[l] * ts;
             const double e_star = Uniform ? u_e : tab[pb + o_e];
             const double gamma = Uniform ? u_gamma : tab[pb + o_gamma];
@@ -149,23 +165,42 @@ struct HertzMindlinLanes {
             const double vjx = v[3 * j], vjy = v[3 * j + 1], vjz = v[3 * j + 2];
             const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
             const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
-            // pair_geometry
-            const double dist = std::sqrt(r2[l]);
-            const double delta = ri + rj - dist;
-            const double nx = dxx[l] / dist, ny = dxy[l] / dist, nz = dxz[l] / dist;
-            const double r_eff = ri * rj / (ri + rj);
-            const double m_eff = mi * mj / (mi + mj);
-            const double li = ri - 0.5 * delta;
-            const double lj = rj - 0.5 * delta;
-            // w x n
-            const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
-            const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz, cjz = wjx * ny - wjy * nx;
-            const double vrx = (vix - li * cix) - (vjx + lj * cjx);
-            const double vry = (viy - li * ciy) - (vjy + lj * cjy);
-            const double vrz = (viz - li * ciz) - (vjz + lj * cjz);
+            double delta, nx, ny, nz, r_eff, m_eff, li, lj, vrx, vry, vrz, spin_n;
+            if constexpr (Wall) {  // wall_geometry
+                delta = ri - r2[l];
+                nx = dxx[l];
+                ny = dxy[l];
+                nz = dxz[l];
+                r_eff = ri;
+                m_eff = mi;
+                li = ri - 0.5 * delta;
+                lj = 0.0;
+                const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
+                vrx = (vix - li * cix) - vwx[l];
+                vry = (viy - li * ciy) - vwy[l];
+                vrz = (viz - li * ciz) - vwz[l];
+                spin_n = 0.5 * (wix * nx + wiy * ny + wiz * nz);
+            } else {  // pair_geometry
+                const double dist = std::sqrt(r2[l]);
+                delta = ri + rj - dist;
+                const double inv_dist = 1.0 / dist;
+                nx = dxx[l] * inv_dist;
+                ny = dxy[l] * inv_dist;
+                nz = dxz[l] * inv_dist;
+                r_eff = ri * rj / (ri + rj);
+                m_eff = mi * mj / (mi + mj);
+                li = ri - 0.5 * delta;
+                lj = rj - 0.5 * delta;
+                // w x n
+                const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
+                const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz, cjz = wjx * ny - wjy * nx;
+                vrx = (vix - li * cix) - (vjx + lj * cjx);
+                vry = (viy - li * ciy) - (vjy + lj * cjy);
+                vrz = (viz - li * ciz) - (vjz + lj * cjz);
+                spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
+            }
             const double vn = vrx * nx + vry * ny + vrz * nz;
             const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-            const double spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
             const double twist = spin_n * dt;
             // HertzNormal + RestitutionDamping
             const double a = std::sqrt(r_eff * delta);
@@ -176,7 +211,8 @@ struct HertzMindlinLanes {
             const double fn_crit = std::max(fn, 0.0);
             // MindlinTangential (a > 0 here: the spheres overlap)
             const double k_t = 8.0 * g_star * a;
-            const double c_t = gamma * std::sqrt(k_t * m_eff);
+            // gamma sqrt(St m*) (one sqrt fewer when the ratio is a loop constant)
+            const double c_t = Uniform ? c_n * u_ct_cn : gamma * std::sqrt(k_t * m_eff);
             double xx = sx[l], xy = sy[l], xz = sz[l];
             rotate_rescale_lane(xx, xy, xz, nx, ny, nz, twist);
             // coulomb_spring_update
@@ -186,20 +222,22 @@ struct HertzMindlinLanes {
             const double f_max = mu * fn_crit;
             const double fe2 = k_t * k_t * (xx * xx + xy * xy + xz * xz);
             const bool slide = fe2 > f_max * f_max;
-            const double shrink = f_max / std::sqrt(slide ? fe2 : 1.0);
-            const double sxs = xx * shrink, sys = xy * shrink, szs = xz * shrink;
-            const double fsx = -k_t * sxs, fsy = -k_t * sys, fsz = -k_t * szs;
-            const double ftx = -k_t * xx - c_t * vtx, fty = -k_t * xy - c_t * vty, ftz = -k_t * xz - c_t * vtz;
+            // sliding: the spring force -St xi is brought to f_max (and xi
+            // with it); sticking: -St xi - ct vt, scaled onto f_max if the
+            // viscous part takes it over. One scale factor serves either case.
+            const double ftx = slide ? -k_t * xx : -k_t * xx - c_t * vtx;
+            const double fty = slide ? -k_t * xy : -k_t * xy - c_t * vty;
+            const double ftz = slide ? -k_t * xz : -k_t * xz - c_t * vtz;
             const double f2 = ftx * ftx + fty * fty + ftz * ftz;
-            const bool cap = f2 > f_max * f_max;
-            const double cut = f_max / std::sqrt(cap ? f2 : 1.0);
-            const double fcx = ftx * cut, fcy = fty * cut, fcz = ftz * cut;
-            const double tx = slide ? fsx : (cap ? fcx : ftx);
-            const double ty = slide ? fsy : (cap ? fcy : fty);
-            const double tz = slide ? fsz : (cap ? fcz : ftz);
-            sx[l] = slide ? sxs : xx;
-            sy[l] = slide ? sys : xy;
-            sz[l] = slide ? szs : xz;
+            const double u2 = slide ? fe2 : f2;
+            const bool cap = slide | (f2 > f_max * f_max);
+            const double cut = f_max / std::sqrt(cap ? u2 : 1.0);
+            const double tx = cap ? ftx * cut : ftx;
+            const double ty = cap ? fty * cut : fty;
+            const double tz = cap ? ftz * cut : ftz;
+            sx[l] = slide ? xx * cut : xx;
+            sy[l] = slide ? xy * cut : xy;
+            sz[l] = slide ? xz * cut : xz;
             // ContactLaw::evaluate
             fx[l] = fn * nx + tx;
             fy[l] = fn * ny + ty;
@@ -213,7 +251,7 @@ struct HertzMindlinLanes {
                 const double k_r = 2.25 * kn * mu_r * mu_r * r_eff * r_eff;
                 double mx = rx[l], my = ry[l], mz = rz[l];
                 rotate_rescale_lane(mx, my, mz, nx, ny, nz, twist);
-                const double orx = wix - wjx, ory = wiy - wjy, orz = wiz - wjz;
+                const double orx = Wall ? wix : wix - wjx, ory = Wall ? wiy : wiy - wjy, orz = Wall ? wiz : wiz - wjz;
                 const double odn = orx * nx + ory * ny + orz * nz;
                 const double wrx = orx - odn * nx, wry = ory - odn * ny, wrz = orz - odn * nz;
                 mx -= k_r * wrx * dt;
@@ -233,16 +271,20 @@ struct HertzMindlinLanes {
                 tix[l] = -li * qx + mx;
                 tiy[l] = -li * qy + my;
                 tiz[l] = -li * qz + mz;
-                tjx[l] = -lj * qx + -mx;
-                tjy[l] = -lj * qy + -my;
-                tjz[l] = -lj * qz + -mz;
+                if constexpr (!Wall) {
+                    tjx[l] = -lj * qx + -mx;
+                    tjy[l] = -lj * qy + -my;
+                    tjz[l] = -lj * qz + -mz;
+                }
             } else {
                 tix[l] = -li * qx;
                 tiy[l] = -li * qy;
                 tiz[l] = -li * qz;
-                tjx[l] = -lj * qx;
-                tjy[l] = -lj * qy;
-                tjz[l] = -lj * qz;
+                if constexpr (!Wall) {
+                    tjx[l] = -lj * qx;
+                    tjy[l] = -lj * qy;
+                    tjz[l] = -lj * qz;
+                }
             }
             fno[l] = fn;
             kno[l] = kn;

@@ -10,9 +10,10 @@
 // History are plain structs of doubles; they move in and out field by field.
 //
 // Reproducibility: every pair contact is evaluated by this one path, in whole
-// lane groups (unused lanes of the last group hold an earlier, valid contact
-// whose result is ignored), so a contact's result never depends on where it
-// falls in a batch, how many contacts share it, or the thread count.
+// lane groups (the unused lanes of the last group hold an earlier contact or a
+// stand-in; their results, possibly NaN, are ignored, and lanes never mix), so
+// a contact's result never depends on where it falls in a batch, how many
+// contacts share it, or the thread count.
 #pragma once
 
 #include <algorithm>
@@ -95,10 +96,46 @@ public:
         for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
     }
 
+    // Appends the contact of sphere i with wall `wall` (slot: the caller's
+    // index of the pair): `dist` from the centre to the closest wall point,
+    // `n` the unit normal from the wall to the centre, `v_wall` the wall's
+    // velocity there (wall_geometry). A batch holds pairs or wall contacts,
+    // never both.
+    void push_wall(int slot, int i, int wall, int param, double dist, const Vec3& n, const Vec3& v_wall,
+                   const History& h) {
+        if (n_ == cap_) grow();
+        const int l = n_++;
+        pair_[static_cast<std::size_t>(l)] = slot;
+        owner_[static_cast<std::size_t>(l)] = i;
+        partner_[static_cast<std::size_t>(l)] = wall;
+        param_[static_cast<std::size_t>(l)] = param;
+        double* b = at(l);
+        for (int a = 0; a < 3; ++a) {
+            b[(BF_DX + a) * k_simd_lanes] = n[a];
+            b[(BF_VW + a) * k_simd_lanes] = v_wall[a];
+        }
+        b[BF_R2 * k_simd_lanes] = dist;
+        const auto* hp = reinterpret_cast<const double*>(&h);
+        for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
+    }
+
     // Evaluates every lane; the particles' v, w, radius and mass and the
     // material-pair parameters are read by index (history updated in place).
     // `uniform` >= 0: every lane uses table[uniform].
-    void evaluate(const Particles& p, const Params* table, int uniform, double dt) {
+    void evaluate(const Particles& p, const Params* table, int uniform, double dt) { run<false>(p, table, uniform, dt); }
+    // The same for a batch of sphere-wall contacts (push_wall).
+    void evaluate_walls(const Particles& p, const Params* table, int uniform, double dt) {
+        run<true>(p, table, uniform, dt);
+    }
+
+    [[nodiscard]] Lane lane(int l) const { return Lane(at(l)); }
+    [[nodiscard]] int pair(int l) const { return pair_[static_cast<std::size_t>(l)]; }
+    [[nodiscard]] int owner(int l) const { return owner_[static_cast<std::size_t>(l)]; }
+    [[nodiscard]] int partner(int l) const { return partner_[static_cast<std::size_t>(l)]; }
+
+private:
+    template <bool Walls>
+    void run(const Particles& p, const Params* table, int uniform, double dt) {
         if (n_ == 0) return;
         BatchSource src;
         src.v = p.v.empty() ? nullptr : p.v[0].data();
@@ -114,32 +151,36 @@ public:
             const LaneGroup grp{buf_.data() + static_cast<std::size_t>(g) * k_group, owner_.data() + l0,
                                 partner_.data() + l0, param_.data() + l0};
             if constexpr (BatchLaw<Law>::available) {
-                BatchLaw<Law>::evaluate(grp, src, dt);
+                if constexpr (Walls)
+                    BatchLaw<Law>::evaluate_walls(grp, src, dt);
+                else
+                    BatchLaw<Law>::evaluate(grp, src, dt);
             } else {
-                for (int l = 0; l < k_simd_lanes; ++l) scalar_lane(grp, l, src, dt);
+                const int used = std::min(k_simd_lanes, n_ - static_cast<int>(l0));
+                for (int l = 0; l < used; ++l) scalar_lane<Walls>(grp, l, src, dt);
             }
         }
     }
 
-    [[nodiscard]] Lane lane(int l) const { return Lane(at(l)); }
-    [[nodiscard]] int pair(int l) const { return pair_[static_cast<std::size_t>(l)]; }
-    [[nodiscard]] int owner(int l) const { return owner_[static_cast<std::size_t>(l)]; }
-    [[nodiscard]] int partner(int l) const { return partner_[static_cast<std::size_t>(l)]; }
-
-private:
     // doubles per lane group: N_FIELDS columns of k_simd_lanes lanes
     static constexpr std::size_t k_group = static_cast<std::size_t>(N_FIELDS) * k_simd_lanes;
 
     // Lane l of a group with the law's scalar code (laws without a BatchLaw form).
+    template <bool Walls>
     static void scalar_lane(const LaneGroup& grp, int l, const BatchSource& src, double dt) {
         double* b = grp.b + l;
         const auto at = [&](int f) -> double& { return b[f * k_simd_lanes]; };
         const auto vec = [](const double* a, int i) { return Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]); };
         const int i = grp.owner[l], j = grp.partner[l];
         const Vec3 dx(at(BF_DX), at(BF_DX + 1), at(BF_DX + 2));
-        const double dist = std::sqrt(at(BF_R2));
-        const ContactGeometry g = pair_geometry(dx, dist, src.radius[i], src.radius[j], src.mass[i], src.mass[j],
-                                                vec(src.v, i), vec(src.v, j), vec(src.w, i), vec(src.w, j));
+        ContactGeometry g;
+        if constexpr (Walls) {
+            g = wall_geometry(at(BF_R2), dx, src.radius[i], src.mass[i], vec(src.v, i), vec(src.w, i),
+                              Vec3(at(BF_VW), at(BF_VW + 1), at(BF_VW + 2)));
+        } else {
+            g = pair_geometry(dx, std::sqrt(at(BF_R2)), src.radius[i], src.radius[j], src.mass[i], src.mass[j],
+                              vec(src.v, i), vec(src.v, j), vec(src.w, i), vec(src.w, j));
+        }
         const Params& prm = reinterpret_cast<const Params*>(src.table)[src.uniform ? 0 : grp.param[l]];
         History h;
         auto* hp = reinterpret_cast<double*>(&h);
@@ -149,15 +190,15 @@ private:
         for (int a = 0; a < 3; ++a) {
             at(BF_F + a) = out.f[a];
             at(BF_TI + a) = out.torque_i[a];
-            at(BF_TJ + a) = out.torque_j[a];
+            if constexpr (!Walls) at(BF_TJ + a) = out.torque_j[a];
         }
         at(BF_FN) = out.fn;
         at(BF_KN) = out.kn;
     }
 
     // Adds lane groups. The unused lanes of the last group are evaluated
-    // too (results ignored): they hold an earlier contact of the batch, or
-    // at first a stand-in (pair 0-0 at unit separation, zero history).
+    // too by a lane form (results ignored): at first they hold a stand-in
+    // (pair 0-0 at unit separation, zero history).
     void grow() {
         const int add = std::max(cap_, 8 * k_simd_lanes);
         buf_.resize(buf_.size() + static_cast<std::size_t>(add / k_simd_lanes) * k_group, 0.0);

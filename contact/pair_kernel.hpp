@@ -18,7 +18,8 @@
 // Evaluation is batched: the touching pairs of a run of rows (~64 contacts)
 // are gathered into lane groups and evaluated together (pair_batch.hpp; 4 or
 // 8 contacts per SIMD instruction for the laws with a lane form,
-// batch_laws.hpp), then summed in the order above. Walls stay scalar.
+// batch_laws.hpp), then summed in the order above. Wall contacts are
+// batched the same way (sphere-wall lanes).
 #pragma once
 
 #include <cstdint>
@@ -110,11 +111,13 @@ public:
         }
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
+        wall_batches_.resize(batches_.size());
         cross_.resize(batches_.size());
         if (uniform_particles_ != p.size()) {  // once per neighbour build
             uniform_param_ = single_material_pair(p);
             uniform_particles_ = p.size();
         }
+        uniform_wall_param_ = single_wall_pair(walls);
         long pair_count = 0, wall_count = 0;
         const bool periodic = d.any_periodic();
 #pragma omp parallel if (!serial_) reduction(+ : pair_count, wall_count)
@@ -195,6 +198,7 @@ private:
         const int n_threads = team_size();
         const RowBlock blk = row_block(list.first, team_index(), n_threads);
         PairBatch<Law>& batch = batches_[static_cast<std::size_t>(team_index())];
+        PairBatch<Law>& wbatch = wall_batches_[static_cast<std::size_t>(team_index())];
         const int* first = list.first.data();
         const int* partner = list.partner.data();
         const std::uint8_t* image = list.image.data();
@@ -278,21 +282,26 @@ private:
                     }
                 }
         }
-        // phase 2: runs of rows; each run is gathered, evaluated, then summed
-        // row by row in pair order: the row's own pairs (lanes, in order), the
-        // row's pairs evaluated in phase 1 (its suffix), then its walls; a
-        // particle's sum is complete after its row
+        // phase 2: runs of rows; each run's pairs and wall contacts are
+        // gathered, evaluated, then summed row by row in pair order: the row's
+        // own pairs (lanes, in order), the row's pairs evaluated in phase 1
+        // (its suffix), then its walls (in wall order); a particle's sum is
+        // complete after its row
         for (int r0 = blk.begin; r0 < blk.end;) {
             batch.clear();
+            wbatch.clear();
             int r1 = r0;
             for (; r1 < blk.end && batch.size() < k_batch_rows_target; ++r1) {
                 const int k_end = n_threads > 1 ? cross_begin(r1, blk.end) : first[r1 + 1];
                 for (int k = first[r1]; k < k_end; ++k) gather(r1, partner[k], k);
+                gather_walls(p, walls, r1, wbatch);
             }
             batch.evaluate(p, table, uniform_param_, dt);
+            wbatch.evaluate_walls(p, table, uniform_wall_param_, dt);
             count += batch.size();
-            const int n_lanes = batch.size();
-            int l = 0;
+            wall_count += wbatch.size();
+            const int n_lanes = batch.size(), n_wall_lanes = wbatch.size();
+            int l = 0, wl = 0;
             for (int i = r0; i < r1; ++i) {
                 for (; l < n_lanes && batch.owner(l) == i; ++l) {
                     const int j = batch.partner(l);
@@ -312,39 +321,47 @@ private:
                             f[i] += res[k].f;
                             tq[i] += res[k].torque_i;
                         }
-                add_walls(p, walls, dt, i, wall_count);
+                for (; wl < n_wall_lanes && wbatch.owner(wl) == i; ++wl) add_wall(p, walls, wbatch, wl);
             }
             r0 = r1;
         }
     }
 
-    // The wall contacts of particle i, added after its pair forces, in wall
-    // index order. Only the candidates listed at the last neighbour build are tested.
-    void add_walls(Particles& p, const std::vector<Wall>& walls, double dt, int i, long& wall_count) {
+    // The wall contacts of particle i into the batch, in wall index order;
+    // only the candidates listed at the last neighbour build are tested. A
+    // wall no longer touched loses its history.
+    void gather_walls(const Particles& p, const std::vector<Wall>& walls, int i, PairBatch<Law>& wbatch) {
         const auto ui = static_cast<std::size_t>(i);
         for (int s = wall_first_[ui]; s < wall_first_[ui + 1]; ++s) {
             const auto wi = static_cast<std::size_t>(wall_ids_[static_cast<std::size_t>(s)]);
             const Wall& wall = walls[wi];
-            const double ri = p.radius[ui];
             double dist = 0.0;
             Vec3 nrm;
-            if (wall.closest(p.x[ui], ri, dist, nrm)) {
-                const ContactGeometry g = wall_geometry(dist, nrm, ri, p.mass[ui], p.v[ui], p.omega[ui], wall.velocity);
-                const std::size_t s_mat = static_cast<std::size_t>(p.material[ui]) * n_mat_ + static_cast<std::size_t>(wall.material);
-                const ContactForce cf = Law::evaluate(g, table_[s_mat], wall_hist_[wi][ui], dt);
-                p.f[ui] += cf.f;
-                p.torque[ui] += cf.torque_i;
-                // the wall receives -( F, (x_i - o) x F + tau_i ) about its origin o
-                wall_f_[wi][ui] = cf.f;
-                wall_t_[wi][ui] = (p.x[ui] - wall.origin).cross(cf.f) + cf.torque_i;
-                wall_k_[wi][ui] = cf.kn;
-                wall_touch_[wi][ui] = 1;
-                ++wall_count;
+            if (wall.closest(p.x[ui], p.radius[ui], dist, nrm)) {
+                const auto s_mat = static_cast<int>(static_cast<std::size_t>(p.material[ui]) * n_mat_) + wall.material;
+                wbatch.push_wall(s, i, static_cast<int>(wi), s_mat, dist, nrm, wall.velocity, wall_hist_[wi][ui]);
             } else if (wall_touch_[wi][ui]) {
                 wall_hist_[wi][ui] = History{};
                 wall_touch_[wi][ui] = 0;
             }
         }
+    }
+
+    // Wall lane l (a contact of its owner i) added to i; the wall receives
+    // -( F, (x_i - o) x F + tau_i ) about its origin o (reduce_walls).
+    void add_wall(Particles& p, const std::vector<Wall>& walls, const PairBatch<Law>& wbatch, int l) {
+        const auto ui = static_cast<std::size_t>(wbatch.owner(l));
+        const auto wi = static_cast<std::size_t>(wbatch.partner(l));
+        const auto out = wbatch.lane(l);
+        const Vec3 fc = out.force();
+        const Vec3 ti = out.torque_i();
+        p.f[ui] += fc;
+        p.torque[ui] += ti;
+        wall_f_[wi][ui] = fc;
+        wall_t_[wi][ui] = (p.x[ui] - walls[wi].origin).cross(fc) + ti;
+        wall_k_[wi][ui] = out.kn();
+        wall_touch_[wi][ui] = 1;
+        out.history(wall_hist_[wi][ui]);
     }
 
     // Wall reactions: summed in particle order within fixed chunks of
@@ -386,15 +403,27 @@ private:
         return static_cast<int>(static_cast<std::size_t>(m) * n_mat_ + static_cast<std::size_t>(m));
     }
 
+    // The table index every sphere-wall contact uses when the particles are
+    // of one material and the walls of one, else -1.
+    [[nodiscard]] int single_wall_pair(const std::vector<Wall>& walls) const {
+        if (uniform_param_ < 0 || walls.empty()) return -1;
+        const int m = walls[0].material;
+        for (const Wall& w : walls)
+            if (w.material != m) return -1;
+        return uniform_param_ / static_cast<int>(n_mat_) * static_cast<int>(n_mat_) + m;
+    }
+
     // touching pairs gathered per run of rows before they are evaluated:
     // enough to fill the SIMD groups, few enough to stay in the L1 cache
     static constexpr int k_batch_rows_target = 64;
 
     std::string label_;
     std::vector<PairBatch<Law>> batches_;  // one per thread
+    std::vector<PairBatch<Law>> wall_batches_;  // one per thread: sphere-wall contacts
     struct alignas(64) CrossList : std::vector<int> {};  // per thread: (i, k) of a block's cross pairs
     std::vector<CrossList> cross_;
     int uniform_param_ = -1;
+    int uniform_wall_param_ = -1;
     std::size_t uniform_particles_ = 0;  // particle count uniform_param_ was found for (0: not yet)
     std::size_t n_mat_ = 0;
     std::vector<Params> table_;

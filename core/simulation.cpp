@@ -195,7 +195,12 @@ void Simulation::step() {
             const double nx = qx + ax * qw + ay * qz - az * qy;
             const double ny = qy - ax * qz + ay * qw + az * qx;
             const double nz = qz + ax * qy - ay * qx + az * qw;
-            const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+            // |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
+            // 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term
+            // 5|e|^3/16 < 1e-15) and costs no sqrt or division
+            const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
+            const double e = n2 - 1.0;
+            const double inv = std::abs(e) < 1e-5 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(n2);
             q.w() = nw * inv;
             q.x() = nx * inv;
             q.y() = ny * inv;

@@ -4,6 +4,10 @@
 //                             a batch of 4096 random contacts (geometry included),
 //                             reported as contacts per second;
 //   BM_HertzMindlinEpsd       the same law with the EPSD rolling spring;
+//   BM_BatchLanes/W/F         the same law through PairBatch (the engine's path:
+//                             64 contacts gathered, lane form evaluated), W = 1
+//                             for sphere-wall lanes, F = 0: evaluation only (the
+//                             batch filled once), contacts per second;
 //   BM_NeighborBuild/N        NeighborGrid::build of a random packing of N spheres
 //                             (radius 1.33-3 mm, 30 % solid fraction, skin 0.665 mm:
 //                             ~1.7 list pairs per particle), particles per second.
@@ -16,6 +20,7 @@
 
 #include "contact/contact_geometry.hpp"
 #include "contact/contact_law.hpp"
+#include "contact/pair_batch.hpp"
 #include "contact/pair_input.hpp"
 #include "core/neighbor_grid.hpp"
 #include "core/particles.hpp"
@@ -77,6 +82,44 @@ void BM_HertzMindlinEpsd(benchmark::State& state) {
 }
 BENCHMARK(BM_HertzMindlinEvaluate);
 BENCHMARK(BM_HertzMindlinEpsd);
+
+void BM_BatchLanes(benchmark::State& state) {
+    const bool walls = state.range(0) != 0;
+    InteractionProps ip;
+    ip.restitution = 0.5;
+    ip.friction = 0.5;
+    const Material soil{"soil", 1.488e7, 0.25, 1800.0};
+    const auto prm = HertzMindlin::mix(PairInput{soil, soil, ip});
+    constexpr int n = 64;
+    const auto pairs = random_pairs(n);
+    Particles p;
+    for (int c = 0; c < n; ++c) {
+        const PairState& s = pairs[static_cast<std::size_t>(c)];
+        p.add(2 * c, 0, s.ri, 1800.0, s.dx, s.vi, s.wi);
+        p.add(2 * c + 1, 0, s.rj, 1800.0, Vec3::Zero(), s.vj, s.wj);
+    }
+    const bool refill = state.range(1) != 0;
+    PairBatch<HertzMindlin> b;
+    for (auto _ : state) {
+        if (refill || b.size() == 0) b.clear();
+        for (int c = 0; c < n && b.size() < n; ++c) {
+            const PairState& s = pairs[static_cast<std::size_t>(c)];
+            if (walls)
+                b.push_wall(c, 2 * c, 0, 0, s.dist - s.rj, s.dx / s.dist, Vec3::Zero(), {});
+            else
+                b.push(c, 2 * c, 2 * c + 1, 0, s.dx, s.dist * s.dist, {});
+        }
+        if (walls)
+            b.evaluate_walls(p, &prm, 0, 5e-6);
+        else
+            b.evaluate(p, &prm, 0, 5e-6);
+        double sum = 0.0;
+        for (int l = 0; l < n; ++l) sum += b.lane(l).fn();
+        benchmark::DoNotOptimize(sum);
+    }
+    state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * n);
+}
+BENCHMARK(BM_BatchLanes)->Args({0, 1})->Args({1, 1})->Args({0, 0});
 
 void BM_NeighborBuild(benchmark::State& state) {
     const auto n = static_cast<int>(state.range(0));

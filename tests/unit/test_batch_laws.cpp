@@ -10,6 +10,9 @@
 // sticking, the viscous cap and sliding, zero and non-zero histories, spin
 // about the normal, and several material pairs.
 //
+// Sphere-wall lanes (PairBatch::push_wall / evaluate_walls) are compared with
+// wall_geometry + Law::evaluate the same way.
+//
 // Reproducibility: a contact's result must not depend on its lane, on the
 // batch size (unused lanes of the last group) or on its neighbours in the
 // batch: compared bit for bit.
@@ -158,6 +161,56 @@ std::pair<int, int> compare_with_scalar(int n_params, double tol) {
     return {sliding, sticking};
 }
 
+// The scene's contacts turned into sphere-wall contacts: particle i against a
+// wall along -dx at distance |dx| - r_j from its centre (the same overlap),
+// moving with a random velocity. Returns {sliding, sticking} as above.
+template <class Law>
+std::pair<int, int> compare_walls_with_scalar(int n_params, double tol) {
+    constexpr double dt = 2e-6;
+    const Scene s = random_scene(203, 11u + static_cast<unsigned>(n_params), n_params);
+    const auto table = law_table<Law>(s, 0.3);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<Vec3> v_wall;
+    PairBatch<Law> b;
+    for (std::size_t c = 0; c < s.contacts.size(); ++c) {
+        const Contact& k = s.contacts[c];
+        const double dist = k.dx.norm() - s.p.radius[static_cast<std::size_t>(k.j)];
+        v_wall.push_back(c % 5 == 0 ? Vec3::Zero() : Vec3(0.3 * u(rng), 0.3 * u(rng), 0.3 * u(rng)));
+        b.push_wall(static_cast<int>(c), k.i, 0, k.param, dist, k.dx.normalized(), v_wall.back(),
+                    initial_history<Law>(s, static_cast<int>(c)));
+    }
+    b.evaluate_walls(s.p, table.data(), n_params == 1 ? 0 : -1, dt);
+    int sliding = 0, sticking = 0;
+    for (std::size_t c = 0; c < s.contacts.size(); ++c) {
+        const Contact& k = s.contacts[c];
+        const auto i = static_cast<std::size_t>(k.i);
+        const double dist = k.dx.norm() - s.p.radius[static_cast<std::size_t>(k.j)];
+        const Vec3 n = k.dx.normalized();
+        const ContactGeometry g = wall_geometry(dist, n, s.p.radius[i], s.p.mass[i], s.p.v[i], s.p.omega[i], v_wall[c]);
+        typename Law::History h = initial_history<Law>(s, static_cast<int>(c));
+        const ContactForce want = Law::evaluate(g, table[static_cast<std::size_t>(k.param)], h, dt);
+        const auto got = b.lane(static_cast<int>(c));
+        const double scale = want.f.norm();
+        const double tscale = scale * s.p.radius[i] + want.torque_i.norm();
+        EXPECT_LE(rel(got.force(), want.f, scale), tol) << "wall contact " << c;
+        EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << "wall contact " << c;
+        EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << "wall contact " << c;
+        EXPECT_LE(rel(got.torque_i(), want.torque_i, tscale), tol) << "wall contact " << c;
+        typename Law::History gh{};
+        got.history(gh);
+        EXPECT_LE(rel(gh.tangential.spring, h.tangential.spring, h.tangential.spring.norm()), tol) << "wall contact " << c;
+        if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>) {
+            EXPECT_LE(rel(gh.rolling.spring, h.rolling.spring, h.rolling.spring.norm()), tol) << "wall contact " << c;
+        }
+        const double mu = table[static_cast<std::size_t>(k.param)].tangential.mu;
+        const Vec3 ft = want.f - want.fn * n;
+        if (mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale) ++sliding;
+        else ++sticking;
+    }
+    return {sliding, sticking};
+}
+
 TEST(BatchLaw, HertzMindlinMatchesTheScalarLawOnRandomContacts) {
     for (int n_params : {1, 3}) {
         const auto [sliding, sticking] = compare_with_scalar<HertzMindlin>(n_params, 1e-12);
@@ -180,6 +233,17 @@ TEST(BatchLaw, LawWithoutALaneFormIsEvaluatedWithItsScalarCode) {
     using Law = ContactLaw<HertzNormal, MindlinTangential, ConstantTorqueRolling>;
     static_assert(!BatchLaw<Law>::available);
     compare_with_scalar<Law>(3, 1e-14);
+}
+
+TEST(BatchLaw, WallLanesMatchTheScalarLawWithWallGeometry) {
+    for (int n_params : {1, 3}) {
+        const auto [sliding, sticking] = compare_walls_with_scalar<HertzMindlin>(n_params, 1e-12);
+        EXPECT_GT(sliding, 20);
+        EXPECT_GT(sticking, 20);
+        compare_walls_with_scalar<ContactLaw<HertzNormal, MindlinTangential, EpsdRolling>>(n_params, 1e-12);
+    }
+    // a law without a lane form: its own scalar code with wall_geometry
+    compare_walls_with_scalar<ContactLaw<HertzNormal, MindlinTangential, ConstantTorqueRolling>>(3, 1e-14);
 }
 
 TEST(BatchLaw, AResultDoesNotDependOnItsLaneOrTheBatchSize) {
