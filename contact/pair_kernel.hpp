@@ -1,20 +1,20 @@
 // The force loop for one contact law (owner computes; STYLE.md 2.4 asks for
 // a fixed summation order, this keeps it without a gather). The particles are
 // split into contiguous index blocks, one per thread, balanced by pairs plus
-// particles. Every pair (i < j) is evaluated once, by the thread owning i:
-//   phase 1: the pairs whose j lies in a later block (a thin layer, the
-//     particles being sorted spatially) are evaluated and their results
-//     kept; each thread takes half of its own block's and half of the
-//     previous block's (the last block has none); barrier;
-//   phase 2: each thread adds to each of its particles the kept results in
-//     which it is j (they precede all its other pairs), then sweeps its rows
-//     in order, adding each pair to both particles (a kept pair only to i);
-//     after its row a particle's pair sum is complete and its wall contacts
-//     follow, in wall order.
+// particles (the integration loops use the same blocks, so a particle's data
+// stays with one core). Every pair (i < j) is evaluated by the thread owning
+// i, in row order, and added to i, and to j if j is in the same block.
+// A pair whose j lies in a later block (a cross pair: a thin layer, the
+// particles being sorted spatially) is evaluated a second time by the thread
+// owning j, from the same inputs, before that thread starts its rows: it adds
+// the force to j only and never writes the pair's history. It reads the
+// history the owner published at the end of the previous step (two buffers,
+// alternating), so the two evaluations are bit-identical. No barrier, no
+// kept results, no cache line written by two threads.
 // Every particle thus sums its pairs in ascending pair order (as j, then as
 // i), then its walls, whatever the number of threads or the block bounds: 1
-// and N threads give bit-identical trajectories. One thread is one block: no
-// kept results, no barrier. No atomics, no per-thread force copies.
+// and N threads give bit-identical trajectories. No atomics, no per-thread
+// force copies.
 // Evaluation is batched: the touching pairs of a run of rows (~64 contacts)
 // are gathered into lane groups and evaluated together (pair_batch.hpp; 4 or
 // 8 contacts per SIMD instruction for the laws with a lane form,
@@ -22,7 +22,9 @@
 // batched the same way (sphere-wall lanes).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -62,8 +64,8 @@ public:
         uniform_particles_ = 0;
         hist_.clear();
         touch_.clear();
-        res_.clear();
         pf_.clear();
+        plan_team_ = 0;
     }
 
     [[nodiscard]] bool defined(int a, int b) const {
@@ -96,8 +98,8 @@ public:
                     wall_hist_[w][i] = History{};
                 }
         }
-        res_.assign(new_list.size(), ContactForce{});
         pf_.assign(new_list.size(), PairForce{});
+        plan_team_ = 0;  // cross pairs are found again for the new list
         index_walls(new_list, new_list.particles());
     }
 
@@ -106,30 +108,38 @@ public:
         if (hist_.size() != list.size()) {  // first call after setup
             hist_.assign(list.size(), History{});
             touch_.assign(list.size(), 0);
-            res_.assign(list.size(), ContactForce{});
             pf_.assign(list.size(), PairForce{});
+            plan_team_ = 0;
         }
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
         wall_batches_.resize(batches_.size());
-        cross_.resize(batches_.size());
         if (uniform_particles_ != p.size()) {  // once per neighbour build
             uniform_param_ = single_material_pair(p);
             uniform_particles_ = p.size();
         }
         uniform_wall_param_ = single_wall_pair(walls);
+        wall_chunk_.resize(walls.size());
+        for (auto& wc : wall_chunk_) wc.resize((p.size() + k_wall_chunk - 1) / k_wall_chunk);
+        const int team = static_cast<int>(batches_.size());
+        if (plan_team_ != team) plan_cross_pairs(list, team);  // after a rebuild
         long pair_count = 0, wall_count = 0;
         const bool periodic = d.any_periodic();
-#pragma omp parallel if (!serial_) reduction(+ : pair_count, wall_count)
+#pragma omp parallel num_threads(team) if (!serial_) reduction(+ : pair_count, wall_count)
         {
             if (periodic)
                 sweep<true>(p, list, walls, d, dt, pair_count, wall_count);
             else
                 sweep<false>(p, list, walls, d, dt, pair_count, wall_count);
         }
+        ++sweeps_;
+        // the blocks and cross pairs were made for `team` threads
+        if (sweep_team_ != team)
+            throw std::runtime_error("contact kernel: OpenMP ran " + std::to_string(sweep_team_) + " threads, " +
+                                     std::to_string(team) + " were requested (is OMP_DYNAMIC set?)");
         n_pair_contacts_ = static_cast<std::size_t>(pair_count);
         n_wall_contacts_ = static_cast<std::size_t>(wall_count);
-        reduce_walls(list, walls);
+        reduce_walls(list, walls, static_cast<int>(p.size()));
     }
 
     [[nodiscard]] std::size_t pair_contacts() const override { return n_pair_contacts_; }
@@ -209,7 +219,6 @@ private:
         Vec3* tq = p.torque.data();
         History* hist = hist_.data();
         std::uint8_t* touch = touch_.data();
-        ContactForce* res = res_.data();
         PairForce* pf = pf_.data();
         const Params* table = table_.data();
         const std::size_t nm = n_mat_;
@@ -231,69 +240,50 @@ private:
             batch.push(k, i, j, static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j], dx, r2, hist[k]);
             touch[k] = 1;
         };
-        // first pair of row i reaching past `end` (rows are sorted by j)
-        const auto cross_begin = [&](int i, int end) {
-            int k = first[i + 1];
-            while (k > first[i] && partner[k - 1] >= end) --k;
-            return k;
-        };
-        if (n_threads > 1) {
-            // phase 1: the pairs reaching into a later block (a suffix of each
-            // row). The last block has none, so the work is shared: thread t
-            // evaluates the first half of its own block's cross pairs and the
-            // second half of block t-1's (which thread, or which batch, does a
-            // pair does not change its result).
-            batch.clear();
-            const int t = team_index();
-            const auto share = [&](const RowBlock& b, bool first_half) {
-                std::vector<int>& ks = cross_[static_cast<std::size_t>(t)];
-                ks.clear();
-                for (int i = b.begin; i < b.end; ++i)
-                    for (int k = cross_begin(i, b.end); k < first[i + 1]; ++k) {
-                        ks.push_back(i);
-                        ks.push_back(k);
-                    }
-                const std::size_t n = ks.size() / 2, half = n / 2;
-                for (std::size_t q = first_half ? 0 : half; q < (first_half ? half : n); ++q)
-                    gather(ks[2 * q], partner[ks[2 * q + 1]], ks[2 * q + 1]);
-            };
-            share(blk, true);
-            if (t > 0) share(row_block(list.first, t - 1, n_threads), false);
-            batch.evaluate(p, table, uniform_param_, dt);
-            for (int l = 0; l < batch.size(); ++l) {
-                const int k = batch.pair(l);
-                const auto out = batch.lane(l);
-                res[k] = out.result();
-                pf[k] = {res[k].f, res[k].fn};
-                out.history(hist[k]);
-            }
-            count += batch.size();
-#pragma omp barrier
-            // their results on this block's particles come first in each sum
+        const int* cross_slot = cross_slot_.data();
+        const History* pub_old = pub_[(sweeps_ + 1) & 1].data();  // published at the previous step
+        if (n_threads > 1 && blk.begin > 0) {
+            // The cross pairs reaching into this block, j by j in ascending
+            // pair order: they come first in each of these particles' sums.
             const int* jfirst = list.jfirst.data();
             const int* jpair = list.jpair.data();
             const int* owner = list.owner.data();
-            for (int j = blk.begin; j < blk.end; ++j)
-                for (int s = jfirst[j]; s < jfirst[j + 1] && owner[jpair[s]] < blk.begin; ++s) {
-                    const int k = jpair[s];
-                    if (touch[k]) {
-                        f[j] -= res[k].f;
-                        tq[j] += res[k].torque_j;
+            for (int j0 = blk.begin; j0 < blk.end;) {
+                batch.clear();
+                int j1 = j0;
+                for (; j1 < blk.end && batch.size() < k_batch_rows_target; ++j1)
+                    for (int s = jfirst[j1]; s < jfirst[j1 + 1] && owner[jpair[s]] < blk.begin; ++s) {
+                        const int k = jpair[s], i = owner[k];
+                        Vec3 dx = x[i] - x[j1];
+                        if constexpr (Periodic)
+                            if (image[k]) dx = apply_image(dx, image[k], d);
+                        const double r2 = dx.squaredNorm();
+                        const double rs = rad[i] + rad[j1];
+                        if (r2 < rs * rs)
+                            batch.push(k, i, j1, static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j1], dx,
+                                       r2, pub_old[cross_slot[k]]);
                     }
+                batch.evaluate(p, table, uniform_param_, dt);
+                for (int l = 0; l < batch.size(); ++l) {
+                    const auto out = batch.lane(l);
+                    const int j = batch.partner(l);
+                    f[j] -= out.force();
+                    tq[j] += out.torque_j();
                 }
+                j0 = j1;
+            }
         }
-        // phase 2: runs of rows; each run's pairs and wall contacts are
-        // gathered, evaluated, then summed row by row in pair order: the row's
-        // own pairs (lanes, in order), the row's pairs evaluated in phase 1
-        // (its suffix), then its walls (in wall order); a particle's sum is
-        // complete after its row
+        // Runs of rows; each run's pairs and wall contacts are gathered,
+        // evaluated, then summed row by row in pair order: the row's pairs
+        // (lanes, in order; j receives its share if it is in this block),
+        // then its walls (in wall order); a particle's sum is complete after
+        // its row
         for (int r0 = blk.begin; r0 < blk.end;) {
             batch.clear();
             wbatch.clear();
             int r1 = r0;
             for (; r1 < blk.end && batch.size() < k_batch_rows_target; ++r1) {
-                const int k_end = n_threads > 1 ? cross_begin(r1, blk.end) : first[r1 + 1];
-                for (int k = first[r1]; k < k_end; ++k) gather(r1, partner[k], k);
+                for (int k = first[r1]; k < first[r1 + 1]; ++k) gather(r1, partner[k], k);
                 gather_walls(p, walls, r1, wbatch);
             }
             batch.evaluate(p, table, uniform_param_, dt);
@@ -310,21 +300,42 @@ private:
                     const Vec3 fc = out.force();
                     f[i] += fc;
                     tq[i] += out.torque_i();
-                    f[j] -= fc;
-                    tq[j] += out.torque_j();
+                    if (j < blk.end) {  // else j's thread adds it (a cross pair)
+                        f[j] -= fc;
+                        tq[j] += out.torque_j();
+                    }
                     pf[k] = {fc, out.fn()};  // kept for for_each_contact
                     out.history(hist[k]);
                 }
-                if (n_threads > 1)
-                    for (int k = cross_begin(i, blk.end); k < first[i + 1]; ++k)
-                        if (touch[k]) {
-                            f[i] += res[k].f;
-                            tq[i] += res[k].torque_i;
-                        }
                 for (; wl < n_wall_lanes && wbatch.owner(wl) == i; ++wl) add_wall(p, walls, wbatch, wl);
             }
             r0 = r1;
         }
+        // publish this block's cross-pair histories for the next step
+        History* pub_new = pub_[sweeps_ & 1].data();
+        for (int i = blk.begin; i < blk.end; ++i)
+            for (int k = first[i + 1] - 1; k >= first[i] && partner[k] >= blk.end; --k) pub_new[cross_slot[k]] = hist[k];
+        sum_wall_chunks(list, blk, static_cast<int>(p.size()));
+        if (team_index() == 0) sweep_team_ = n_threads;
+    }
+
+    // The cross pairs of a team of `team` threads (i and j in different
+    // blocks): their slots in the published-history buffers, which are filled
+    // with the current histories (the previous step's, for the readers).
+    void plan_cross_pairs(const PairList& list, int team) {
+        cross_slot_.assign(list.size(), -1);
+        int n = 0;
+        for (int t = 0; t < team; ++t) {
+            const RowBlock b = row_block(list.first, t, team);
+            for (int i = b.begin; i < b.end; ++i)
+                for (int k = list.first[static_cast<std::size_t>(i)]; k < list.first[static_cast<std::size_t>(i) + 1]; ++k)
+                    if (list.partner[static_cast<std::size_t>(k)] >= b.end) cross_slot_[static_cast<std::size_t>(k)] = n++;
+        }
+        for (auto& pb : pub_) pb.assign(static_cast<std::size_t>(n), History{});
+        auto& old = pub_[(sweeps_ + 1) & 1];
+        for (std::size_t k = 0; k < cross_slot_.size(); ++k)
+            if (cross_slot_[k] >= 0) old[static_cast<std::size_t>(cross_slot_[k])] = hist_[k];
+        plan_team_ = team;
     }
 
     // The wall contacts of particle i into the batch, in wall index order;
@@ -365,27 +376,58 @@ private:
     }
 
     // Wall reactions: summed in particle order within fixed chunks of
-    // k_reduce_chunk particles, then chunk by chunk (the order the reactions
-    // have always been summed in; it does not depend on the thread count).
-    void reduce_walls(const PairList& list, std::vector<Wall>& walls) {
+    // k_wall_chunk particles, then chunk by chunk, whatever the number of
+    // threads. A chunk that lies inside one thread's block is summed by that
+    // thread at the end of its sweep (its particles' wall results are still
+    // in its cache); the few chunks across a block boundary are summed here.
+    static constexpr int k_wall_chunk = 64;
+    struct ChunkRange {
+        int lo = 0, hi = 0;  // chunks [lo, hi)
+    };
+    // The chunks wholly inside [b.begin, b.end) of n particles (the last,
+    // shorter chunk ends at n).
+    [[nodiscard]] static ChunkRange inner_chunks(const RowBlock& b, int n) {
+        const int lo = (b.begin + k_wall_chunk - 1) / k_wall_chunk;
+        const int hi = b.end == n ? (n + k_wall_chunk - 1) / k_wall_chunk : b.end / k_wall_chunk;
+        return {lo, std::max(lo, hi)};
+    }
+    // Sum of wall wi's touching candidates with index in [lo, hi), ascending.
+    [[nodiscard]] WallSum wall_sum(const std::vector<int>& cand, std::size_t wi, int lo, int hi) const {
+        WallSum s;
+        const auto& touch = wall_touch_[wi];
+        for (auto it = std::lower_bound(cand.begin(), cand.end(), lo); it != cand.end() && *it < hi; ++it) {
+            const auto ui = static_cast<std::size_t>(*it);
+            if (!touch[ui]) continue;
+            s.f += wall_f_[wi][ui];
+            s.t += wall_t_[wi][ui];
+            s.k += wall_k_[wi][ui];
+            ++s.n;
+        }
+        return s;
+    }
+    // In the sweep: this thread's chunk sums.
+    void sum_wall_chunks(const PairList& list, const RowBlock& blk, int n) {
+        const ChunkRange cr = inner_chunks(blk, n);
+        for (std::size_t wi = 0; wi < wall_chunk_.size() && wi < list.wall_candidates.size(); ++wi)
+            for (int c = cr.lo; c < cr.hi; ++c)
+                wall_chunk_[wi][static_cast<std::size_t>(c)] =
+                    wall_sum(list.wall_candidates[wi], wi, c * k_wall_chunk, std::min(n, (c + 1) * k_wall_chunk));
+    }
+    void reduce_walls(const PairList& list, std::vector<Wall>& walls, int n) {
+        const int n_chunks = (n + k_wall_chunk - 1) / k_wall_chunk;
+        // which chunks the threads summed
+        chunk_done_.assign(static_cast<std::size_t>(n_chunks), 0);
+        for (int t = 0; t < sweep_team_; ++t) {
+            const ChunkRange cr = inner_chunks(row_block(list.first, t, sweep_team_), n);
+            for (int c = cr.lo; c < cr.hi; ++c) chunk_done_[static_cast<std::size_t>(c)] = 1;
+        }
         for (std::size_t wi = 0; wi < walls.size(); ++wi) {
-            const auto& touch = wall_touch_[wi];
-            WallSum total, chunk;
-            std::size_t chunk_id = 0;
-            for (int i : list.wall_candidates[wi]) {
-                const auto ui = static_cast<std::size_t>(i);
-                if (!touch[ui]) continue;
-                if (ui / k_reduce_chunk != chunk_id) {
-                    total += chunk;
-                    chunk = WallSum{};
-                    chunk_id = ui / k_reduce_chunk;
-                }
-                chunk.f += wall_f_[wi][ui];
-                chunk.t += wall_t_[wi][ui];
-                chunk.k += wall_k_[wi][ui];
-                ++chunk.n;
-            }
-            total += chunk;
+            WallSum total;
+            for (int c = 0; c < n_chunks; ++c)
+                total += chunk_done_[static_cast<std::size_t>(c)]
+                             ? wall_chunk_[wi][static_cast<std::size_t>(c)]
+                             : wall_sum(list.wall_candidates[wi], wi, c * k_wall_chunk,
+                                        std::min(n, (c + 1) * k_wall_chunk));
             walls[wi].force = -total.f;
             walls[wi].torque = -total.t;
             walls[wi].contacts = static_cast<int>(total.n);
@@ -420,8 +462,6 @@ private:
     std::string label_;
     std::vector<PairBatch<Law>> batches_;  // one per thread
     std::vector<PairBatch<Law>> wall_batches_;  // one per thread: sphere-wall contacts
-    struct alignas(64) CrossList : std::vector<int> {};  // per thread: (i, k) of a block's cross pairs
-    std::vector<CrossList> cross_;
     int uniform_param_ = -1;
     int uniform_wall_param_ = -1;
     std::size_t uniform_particles_ = 0;  // particle count uniform_param_ was found for (0: not yet)
@@ -430,7 +470,12 @@ private:
     std::vector<std::uint8_t> defined_;
     std::vector<History> hist_;
     std::vector<std::uint8_t> touch_;
-    std::vector<ContactForce> res_;  // pairs evaluated in phase 1 (reaching into a later block)
+    // cross pairs (i and j in different blocks): slot per pair (-1: none) in
+    // the published histories, two buffers used alternately (sweeps_ parity)
+    std::vector<int> cross_slot_;
+    std::vector<History> pub_[2];
+    int plan_team_ = 0;  // team size cross_slot_ was made for (0: stale)
+    std::uint64_t sweeps_ = 0;
     struct PairForce {
         Vec3 f = Vec3::Zero();
         double fn = 0.0;
@@ -442,6 +487,9 @@ private:
     std::vector<std::vector<Vec3>> wall_f_;
     std::vector<std::vector<Vec3>> wall_t_;
     std::vector<std::vector<double>> wall_k_;
+    std::vector<std::vector<WallSum>> wall_chunk_;  // [wall][chunk]: sums of k_wall_chunk particles
+    std::vector<std::uint8_t> chunk_done_;           // chunks summed by the threads this step
+    int sweep_team_ = 1;                             // threads of the last sweep
     std::vector<int> wall_first_;  // per particle CSR into wall_ids_
     std::vector<int> wall_ids_;
     std::size_t n_pair_contacts_ = 0;

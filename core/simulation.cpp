@@ -130,6 +130,14 @@ void Simulation::compute_forces() {
     }
 }
 
+RowBlock Simulation::own_particles(int n) const {
+    const int t = team_index(), team = team_size();
+    if (team == 1) return {0, n};
+    if (list_.first.size() == static_cast<std::size_t>(n) + 1) return row_block(list_.first, t, team);
+    const long nl = n;  // no list yet: an even split
+    return {static_cast<int>(nl * t / team), static_cast<int>(nl * (t + 1) / team)};
+}
+
 void Simulation::half_kick() {
     const double h = 0.5 * dt_;
     const int N = static_cast<int>(particles.size());
@@ -137,16 +145,19 @@ void Simulation::half_kick() {
     const Vec3 g = gravity;
     const bool ser = serial();
     const double alpha = local_damping;
-#pragma omp parallel for schedule(static) if (!ser)
-    for (int i = 0; i < N; ++i) {
-        const auto u = static_cast<std::size_t>(i);
-        if (p.fixed[u] || !p.active[u]) continue;
-        if (alpha > 0.0) {
-            p.v[u] += h * (local_damped(p.f[u] + p.mass[u] * g, p.v[u], alpha) * p.inv_mass[u]);
-            p.omega[u] += h * p.inv_inertia[u] * local_damped(p.torque[u], p.omega[u], alpha);
-        } else {
-            p.v[u] += h * (p.f[u] * p.inv_mass[u] + g);
-            p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
+#pragma omp parallel if (!ser)
+    {
+        const RowBlock b = own_particles(N);
+        for (int i = b.begin; i < b.end; ++i) {
+            const auto u = static_cast<std::size_t>(i);
+            if (p.fixed[u] || !p.active[u]) continue;
+            if (alpha > 0.0) {
+                p.v[u] += h * (local_damped(p.f[u] + p.mass[u] * g, p.v[u], alpha) * p.inv_mass[u]);
+                p.omega[u] += h * p.inv_inertia[u] * local_damped(p.torque[u], p.omega[u], alpha);
+            } else {
+                p.v[u] += h * (p.f[u] * p.inv_mass[u] + g);
+                p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
+            }
         }
     }
 }
@@ -165,55 +176,58 @@ void Simulation::step() {
     const double alpha = local_damping;
     double max_d2 = 0.0;
     const bool ser = serial();
-#pragma omp parallel for schedule(static) reduction(max : max_d2) if (!ser)
-    for (int i = 0; i < N; ++i) {
-        const auto u = static_cast<std::size_t>(i);
-        if (!p.active[u]) continue;
-        Vec3& v = p.v[u];
-        Vec3& x = p.x[u];
-        if (!p.fixed[u]) {
-            const double im = p.inv_mass[u], ii = h * p.inv_inertia[u];
-            if (alpha > 0.0) {  // Cundall local damping: fold it into the force and torque
-                p.f[u] = local_damped(p.f[u] + p.mass[u] * g, v, alpha) - p.mass[u] * g;
-                p.torque[u] = local_damped(p.torque[u], p.omega[u], alpha);
+#pragma omp parallel reduction(max : max_d2) if (!ser)
+    {
+        const RowBlock blk = own_particles(N);
+        for (int i = blk.begin; i < blk.end; ++i) {
+            const auto u = static_cast<std::size_t>(i);
+            if (!p.active[u]) continue;
+            Vec3& v = p.v[u];
+            Vec3& x = p.x[u];
+            if (!p.fixed[u]) {
+                const double im = p.inv_mass[u], ii = h * p.inv_inertia[u];
+                if (alpha > 0.0) {  // Cundall local damping: fold it into the force and torque
+                    p.f[u] = local_damped(p.f[u] + p.mass[u] * g, v, alpha) - p.mass[u] * g;
+                    p.torque[u] = local_damped(p.torque[u], p.omega[u], alpha);
+                }
+                const Vec3& f = p.f[u];
+                const Vec3& t = p.torque[u];
+                v[0] += h * (f[0] * im + g[0]);
+                v[1] += h * (f[1] * im + g[1]);
+                v[2] += h * (f[2] * im + g[2]);
+                Vec3& w = p.omega[u];
+                w[0] += ii * t[0];
+                w[1] += ii * t[1];
+                w[2] += ii * t[2];
+                // q += dt/2 (0, w) q, then renormalise (first order; the orientation
+                // is a diagnostic and a frame for bonds, not an input to the forces)
+                Quat& q = p.q[u];
+                const double qw = q.w(), qx = q.x(), qy = q.y(), qz = q.z();
+                const double ax = h * w[0], ay = h * w[1], az = h * w[2];
+                const double nw = qw - ax * qx - ay * qy - az * qz;
+                const double nx = qx + ax * qw + ay * qz - az * qy;
+                const double ny = qy - ax * qz + ay * qw + az * qx;
+                const double nz = qz + ax * qy - ay * qx + az * qw;
+                // |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
+                // 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term
+                // 5|e|^3/16 < 1e-15) and costs no sqrt or division
+                const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
+                const double e = n2 - 1.0;
+                const double inv = std::abs(e) < 1e-5 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(n2);
+                q.w() = nw * inv;
+                q.x() = nx * inv;
+                q.y() = ny * inv;
+                q.z() = nz * inv;
             }
-            const Vec3& f = p.f[u];
-            const Vec3& t = p.torque[u];
-            v[0] += h * (f[0] * im + g[0]);
-            v[1] += h * (f[1] * im + g[1]);
-            v[2] += h * (f[2] * im + g[2]);
-            Vec3& w = p.omega[u];
-            w[0] += ii * t[0];
-            w[1] += ii * t[1];
-            w[2] += ii * t[2];
-            // q += dt/2 (0, w) q, then renormalise (first order; the orientation
-            // is a diagnostic and a frame for bonds, not an input to the forces)
-            Quat& q = p.q[u];
-            const double qw = q.w(), qx = q.x(), qy = q.y(), qz = q.z();
-            const double ax = h * w[0], ay = h * w[1], az = h * w[2];
-            const double nw = qw - ax * qx - ay * qy - az * qz;
-            const double nx = qx + ax * qw + ay * qz - az * qy;
-            const double ny = qy - ax * qz + ay * qw + az * qx;
-            const double nz = qz + ax * qy - ay * qx + az * qw;
-            // |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
-            // 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term
-            // 5|e|^3/16 < 1e-15) and costs no sqrt or division
-            const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
-            const double e = n2 - 1.0;
-            const double inv = std::abs(e) < 1e-5 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(n2);
-            q.w() = nw * inv;
-            q.x() = nx * inv;
-            q.y() = ny * inv;
-            q.z() = nz * inv;
+            x[0] += dt * v[0];
+            x[1] += dt * v[1];
+            x[2] += dt * v[2];
+            const double d0 = x[0] - x0[u][0], d1 = x[1] - x0[u][1], d2 = x[2] - x0[u][2];
+            max_d2 = std::max(max_d2, d0 * d0 + d1 * d1 + d2 * d2);
+            // the contact model accumulates into zeroed arrays (ContactModel::compute)
+            p.f[u].setZero();
+            p.torque[u].setZero();
         }
-        x[0] += dt * v[0];
-        x[1] += dt * v[1];
-        x[2] += dt * v[2];
-        const double d0 = x[0] - x0[u][0], d1 = x[1] - x0[u][1], d2 = x[2] - x0[u][2];
-        max_d2 = std::max(max_d2, d0 * d0 + d1 * d1 + d2 * d2);
-        // the contact model accumulates into zeroed arrays (ContactModel::compute)
-        p.f[u].setZero();
-        p.torque[u].setZero();
     }
     // A particle and a wall approach by at most the sum of their displacements.
     double wall_d2 = 0.0;

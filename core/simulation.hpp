@@ -19,6 +19,7 @@
 #include "core/domain.hpp"
 #include "core/material.hpp"
 #include "core/neighbor_grid.hpp"
+#include "core/parallel.hpp"
 #include "core/particles.hpp"
 #include "geometry/wall.hpp"
 
@@ -86,6 +87,12 @@ private:
     void compute_forces();
     [[nodiscard]] bool serial() const;
     void half_kick();
+    // Inside a parallel region: the particles this thread integrates, the
+    // same contiguous block the contact kernel sweeps for it (row_block of the
+    // pair list), so that each particle's data stays with one core all step
+    // (a particle integrated on one core and swept on the other costs cache
+    // line transfers every step).
+    [[nodiscard]] RowBlock own_particles(int n) const;
 
     std::unique_ptr<ContactModel> contact_;
     std::vector<std::shared_ptr<ForceSource>> sources_;

@@ -89,6 +89,7 @@ Simulation make_bench_simulation(const BenchOptions& o) {
 BenchResult run_bench(const BenchOptions& o) {
     set_thread_count(o.threads);
     Simulation sim = make_bench_simulation(o);
+    if (o.parallel_threshold >= 0) sim.parallel_threshold = static_cast<std::size_t>(o.parallel_threshold);
     BenchResult r;
     r.case_name = o.case_name;
     r.threads = o.threads;

@@ -20,6 +20,7 @@ struct BenchOptions {
     std::uint64_t steps = 0;  // 0: the case default (20000, 5000, 1000)
     int threads = 1;
     std::uint64_t seed = 12345;
+    long parallel_threshold = -1;  // Simulation::parallel_threshold; -1: its default
 };
 
 struct BenchResult {

@@ -16,7 +16,7 @@ void usage(std::ostream& os) {
           "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
           "  verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n"
           "                                                    verification suite: computed vs analytic\n"
-          "  bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--json]\n"
+          "  bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--parallel-threshold N] [--json]\n"
           "  --version\n";
 }
 }  // namespace
