@@ -65,6 +65,7 @@ public:
         hist_.clear();
         touch_.clear();
         pf_.clear();
+        recorded_ = false;
         plan_team_ = 0;
     }
 
@@ -98,7 +99,8 @@ public:
                     wall_hist_[w][i] = History{};
                 }
         }
-        pf_.assign(new_list.size(), PairForce{});
+        pf_.assign(record_ ? new_list.size() : 0, PairForce{});
+        recorded_ = false;
         plan_team_ = 0;  // cross pairs are found again for the new list
         index_walls(new_list, new_list.particles());
     }
@@ -108,9 +110,10 @@ public:
         if (hist_.size() != list.size()) {  // first call after setup
             hist_.assign(list.size(), History{});
             touch_.assign(list.size(), 0);
-            pf_.assign(list.size(), PairForce{});
             plan_team_ = 0;
         }
+        if (record_ && pf_.size() != list.size()) pf_.assign(list.size(), PairForce{});
+        recorded_ = record_;
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
         wall_batches_.resize(batches_.size());
@@ -146,6 +149,8 @@ public:
     [[nodiscard]] std::size_t wall_contacts() const override { return n_wall_contacts_; }
 
     void for_each_contact(const PairList& list, const std::function<void(const ContactRecord&)>& fn) const override {
+        if (!recorded_)
+            throw std::logic_error("for_each_contact: call record_contacts(true) before the step whose contacts are wanted");
         for (std::size_t k = 0; k < list.size() && k < touch_.size(); ++k) {
             if (!touch_[k]) continue;
             ContactRecord r;
@@ -220,6 +225,7 @@ private:
         History* hist = hist_.data();
         std::uint8_t* touch = touch_.data();
         PairForce* pf = pf_.data();
+        const bool record = recorded_;
         const Params* table = table_.data();
         const std::size_t nm = n_mat_;
         // Tests pair k = (i, j): if the spheres touch it joins the batch (touch
@@ -304,7 +310,7 @@ private:
                         f[j] -= fc;
                         tq[j] += out.torque_j();
                     }
-                    pf[k] = {fc, out.fn()};  // kept for for_each_contact
+                    if (record) pf[k] = {fc, out.fn()};  // for for_each_contact
                     out.history(hist[k]);
                 }
                 for (; wl < n_wall_lanes && wbatch.owner(wl) == i; ++wl) add_wall(p, walls, wbatch, wl);
@@ -480,7 +486,8 @@ private:
         Vec3 f = Vec3::Zero();
         double fn = 0.0;
     };
-    std::vector<PairForce> pf_;  // every touching pair, for for_each_contact
+    std::vector<PairForce> pf_;  // every touching pair, for for_each_contact (when recording)
+    bool recorded_ = false;      // pf_ holds the last step's forces
     std::vector<int> map_;
     std::vector<std::vector<History>> wall_hist_;
     std::vector<std::vector<std::uint8_t>> wall_touch_;

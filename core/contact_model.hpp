@@ -43,10 +43,18 @@ public:
     [[nodiscard]] bool serial() const { return serial_; }
     [[nodiscard]] virtual std::size_t pair_contacts() const = 0;
     [[nodiscard]] virtual std::size_t wall_contacts() const = 0;
+    // Keep every contact's force of the last step for for_each_contact. Off
+    // by default: storing it costs a write per contact per step (at 20,000
+    // particles 2 MB of memory traffic a step) that only outputs and tests use.
+    void record_contacts(bool on) { record_ = on; }
+    [[nodiscard]] bool recording_contacts() const { return record_; }
+    // The contacts of the last step; std::logic_error unless record_contacts(true)
+    // was set before that step.
     virtual void for_each_contact(const PairList& list, const std::function<void(const ContactRecord&)>& fn) const = 0;
 
 protected:
     bool serial_ = true;
+    bool record_ = false;
 };
 
 // Extra forces added after the contacts (bonds, body forces, ...).

@@ -14,6 +14,8 @@
 # For every repetition, case and worker count T (1, 2) it runs LIGGGHTS on T MPI ranks
 # and shearlab on T threads, interleaved (the order of the two codes alternates between
 # repetitions), so slow drifts of the machine speed hit both alike.
+# Placement: LIGGGHTS ranks are bound to cores 0, 1 (mpirun --bind-to core); shearlab on
+# 1 thread is pinned to core 0 (taskset) and on 2 threads binds its threads the same way.
 # Figure of merit: particle-steps/s = N * steps / time; for LIGGGHTS the time is the
 # "Loop time" of the timed run (set-up and the final coordination-number pass excluded).
 #
@@ -43,7 +45,7 @@ MPIRUN="${MPIRUN:-mpirun --allow-run-as-root --oversubscribe --bind-to core}"
 LIGGGHTS_NRELAX="${LIGGGHTS_NRELAX:-0}"
 RUN_TIMEOUT_S="${RUN_TIMEOUT_S:-7200}"
 
-usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
+usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; exit "${1:-0}"; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --cases)    CASES="$2"; shift 2 ;;
@@ -176,6 +178,14 @@ PY
 }
 
 now() { date -u +%FT%TZ; }
+# The same placement for both codes: mpirun --bind-to core puts rank r on core r, so
+# shearlab on 1 thread runs on core 0 and on T threads binds thread t to core t (the
+# two cores of the machines this ran on differ in speed by up to 20 % at times, so an
+# unpinned run would be a coin toss against a pinned one).
+pin_for() {
+  if [ "$1" -eq 1 ]; then command -v taskset >/dev/null && echo "taskset -c 0"
+  else echo "env OMP_PROC_BIND=true OMP_PLACES=cores"; fi
+}
 load() { cut -d' ' -f1-3 /proc/loadavg; }
 
 echo "rep,case,code,workers,particles,steps,loop_time_s,wall_time_s,particle_steps_per_s,contacts_per_particle,ke_start_J,ke_end_J,ke_rot_end_J,atoms_start,atoms_end,status,log" > "$CSV"
@@ -209,8 +219,8 @@ run_shearlab() {  # rep case threads steps
   tag="shearlab_${c}_t${th}_r${r}"; out="$LOGS/$tag.json"; err="$LOGS/$tag.log"
   echo "$(now) $tag steps=$s load=$(load)" | tee -a "$BENCHLOG"
   t0=$(date +%s.%N)
-  $TIMEOUT "$SHEARLAB" bench --case "$c" --packing "$(packing_for "$c")" --steps "$s" --threads "$th" --json \
-      > "$out" 2> "$err"
+  $TIMEOUT $(pin_for "$th") "$SHEARLAB" bench --case "$c" --packing "$(packing_for "$c")" --steps "$s" --threads "$th" \
+      --json > "$out" 2> "$err"
   rc=$?; t1=$(date +%s.%N)
   vals=$(parse_shearlab "$out" "$JSONL" "$r" "$c")
   IFS=, read -r n ss psps z tj secs ke0 ke1 <<< "$vals"

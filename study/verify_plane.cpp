@@ -51,6 +51,7 @@ Simulation sphere_on_plane(const InteractionProps& ip, const std::string& rollin
     LawSpec law;
     law.rolling = rolling;
     sim.set_contact_model(make_contact_model(law));
+    sim.contact_model().record_contacts(true);  // the rolling torque is read from the wall contact
     sim.walls.push_back(make_plane("plane", mw, Vec3::Zero(), Vec3::UnitZ()));
     sim.particles.add(1, ms, k_r, benchmark_material("soil").density, Vec3(0, 0, k_r));
     sim.gravity = Vec3(0, 0, -k_g);

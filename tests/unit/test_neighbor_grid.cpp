@@ -271,6 +271,7 @@ Trace run_chain(double skin, bool periodic) {
         s.particles.omega[2] = Vec3(0.0, -w0 * std::sin(2.0 * k_pi * t / (0.7 * period)), 0.0);
         s.particles.omega[3] = Vec3(w0, 0.0, 0.0);
     });
+    sim.contact_model().record_contacts(true);
     sim.initialize();
     Trace tr;
     for (int s = 0; s < 2000; ++s) {

@@ -37,6 +37,7 @@ Simulation box_with_particles(ShearBoxSpec::Shape shape, ShearBox& box) {
     sim.set_time_step(5e-6);
     box.set_shear_velocity(sim, 0.05);
     sim.initialize();
+    sim.contact_model().record_contacts(true);
     sim.run(20);
     return sim;
 }

@@ -7,6 +7,8 @@
 // rebuilds, and the same in a box periodic in x and y.
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+
 #include <algorithm>
 #include <cstring>
 #include <random>
@@ -181,6 +183,33 @@ TEST_P(ThreadInvariance, OneAndTwoThreadsAreBitIdentical) {
     // the serial fast path (below parallel_threshold) on 2 threads must agree too
     SCOPED_TRACE("2 threads, serial path");
     expect_bit_identical(one, run_case(c, 2, steps, false));
+}
+
+// Contact records are kept only on request; keeping them changes nothing, and
+// what they hold adds up to the wall reactions.
+TEST(ContactRecords, AreKeptOnRequestAndDoNotChangeTheRun) {
+    const Case c{"cylinder_epsd", LawSpec{"hertz", "mindlin", "epsd"}, false};
+    Simulation plain = make_case(c), recorded = make_case(c);
+    recorded.contact_model().record_contacts(true);
+    plain.initialize();
+    recorded.initialize();
+    for (int s = 0; s < 100; ++s) {
+        plain.step();
+        recorded.step();
+    }
+    EXPECT_TRUE(same_bits(plain.particles.x, recorded.particles.x));
+    EXPECT_TRUE(same_bits(plain.particles.f, recorded.particles.f));
+    EXPECT_THROW(plain.contact_model().for_each_contact(plain.pair_list(), [](const ContactRecord&) {}),
+                 std::logic_error);
+    std::size_t n = 0;
+    std::vector<Vec3> on_wall(recorded.walls.size(), Vec3::Zero());
+    recorded.contact_model().for_each_contact(recorded.pair_list(), [&](const ContactRecord& r) {
+        ++n;
+        if (r.j < 0) on_wall[static_cast<std::size_t>(-1 - r.j)] -= r.force_on_i;
+    });
+    EXPECT_EQ(n, recorded.contacts());
+    for (std::size_t w = 0; w < recorded.walls.size(); ++w)
+        EXPECT_NEAR((on_wall[w] - recorded.walls[w].force).norm(), 0.0, 1e-12 * (1.0 + on_wall[w].norm())) << w;
 }
 
 INSTANTIATE_TEST_SUITE_P(
