@@ -174,7 +174,7 @@ TEST_P(ThreadInvariance, OneAndTwoThreadsAreBitIdentical) {
     RecordProperty("max_contacts", static_cast<int>(one.contacts));
     RecordProperty("rebuilds", static_cast<int>(one.rebuilds));
     EXPECT_GT(one.wall_f.back().norm(), 0.0) << "the moving lid never touched a particle";
-    for (int threads : {2}) {
+    for (int threads : {2, 3}) {  // 3: a middle block has cross pairs on both sides
         SCOPED_TRACE(std::to_string(threads) + " threads");
         const Snapshot many = run_case(c, threads, steps);
         EXPECT_EQ(many.threads, threads);
