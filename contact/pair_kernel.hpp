@@ -23,6 +23,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -125,7 +126,8 @@ public:
         wall_chunk_.resize(walls.size());
         for (auto& wc : wall_chunk_) wc.resize((p.size() + k_wall_chunk - 1) / k_wall_chunk);
         const int team = static_cast<int>(batches_.size());
-        if (plan_team_ != team) plan_cross_pairs(list, team);  // after a rebuild
+        balance(team);
+        if (plan_team_ != team) plan_cross_pairs(list, team);  // after a rebuild or a re-balance
         long pair_count = 0, wall_count = 0;
         const bool periodic = d.any_periodic();
 #pragma omp parallel num_threads(team) if (!serial_) reduction(+ : pair_count, wall_count)
@@ -143,6 +145,17 @@ public:
         n_pair_contacts_ = static_cast<std::size_t>(pair_count);
         n_wall_contacts_ = static_cast<std::size_t>(wall_count);
         reduce_walls(list, walls, static_cast<int>(p.size()));
+    }
+
+    [[nodiscard]] RowBlock particle_block(const PairList& list, int t, int team) const override {
+        if (team == 1) return {0, static_cast<int>(list.particles())};
+        if (static_cast<int>(share_.size()) != team) return row_block(list.first, t, team);
+        return row_block(list.first, t, share_);
+    }
+    void set_thread_shares(const std::vector<double>& shares) override {
+        fixed_shares_ = !shares.empty();
+        share_ = shares;
+        plan_team_ = 0;
     }
 
     [[nodiscard]] std::size_t pair_contacts() const override { return n_pair_contacts_; }
@@ -211,7 +224,8 @@ private:
     [[gnu::flatten]] void sweep(Particles& p, const PairList& list, const std::vector<Wall>& walls, const Domain& d,
                                 double dt, long& count, long& wall_count) {
         const int n_threads = team_size();
-        const RowBlock blk = row_block(list.first, team_index(), n_threads);
+        const double t_start = n_threads > 1 ? thread_clock() : 0.0;
+        const RowBlock blk = particle_block(list, team_index(), n_threads);
         PairBatch<Law>& batch = batches_[static_cast<std::size_t>(team_index())];
         PairBatch<Law>& wbatch = wall_batches_[static_cast<std::size_t>(team_index())];
         const int* first = list.first.data();
@@ -323,6 +337,43 @@ private:
             for (int k = first[i + 1] - 1; k >= first[i] && partner[k] >= blk.end; --k) pub_new[cross_slot[k]] = hist[k];
         sum_wall_chunks(list, blk, static_cast<int>(p.size()));
         if (team_index() == 0) sweep_team_ = n_threads;
+        if (n_threads > 1) busy_[static_cast<std::size_t>(team_index())].seconds += thread_clock() - t_start;
+    }
+
+    // Every k_balance_sweeps sweeps on several threads, the shares follow the
+    // threads' measured speeds (share / busy time), half-way, so that they
+    // finish together: the cores of a shared machine need not be equally
+    // fast, and the first block has no incoming cross pairs. Any partition
+    // gives the same results, so this only moves time, never a digit.
+    void balance(int team) {
+        if (busy_.size() != static_cast<std::size_t>(team)) busy_.assign(static_cast<std::size_t>(team), Busy{});
+        if (team == 1 || fixed_shares_) return;
+        if (static_cast<int>(share_.size()) != team) {
+            share_.assign(static_cast<std::size_t>(team), 1.0 / team);
+            plan_team_ = 0;
+            balance_sweeps_ = 0;
+            for (auto& b : busy_) b.seconds = 0.0;
+            return;
+        }
+        if (++balance_sweeps_ < k_balance_sweeps) return;
+        balance_sweeps_ = 0;
+        std::vector<double> speed(static_cast<std::size_t>(team));
+        double sum = 0.0;
+        for (std::size_t t = 0; t < speed.size(); ++t) {
+            speed[t] = busy_[t].seconds > 0.0 ? share_[t] / busy_[t].seconds : 0.0;
+            sum += speed[t];
+            busy_[t].seconds = 0.0;
+        }
+        if (!(sum > 0.0)) return;
+        double change = 0.0;
+        std::vector<double> next(share_.size());
+        for (std::size_t t = 0; t < next.size(); ++t) {
+            next[t] = 0.5 * share_[t] + 0.5 * speed[t] / sum;
+            change = std::max(change, std::abs(next[t] - share_[t]));
+        }
+        if (change < 0.005) return;  // within half a percent: keep the cross-pair plan
+        share_ = next;
+        plan_team_ = 0;
     }
 
     // The cross pairs of a team of `team` threads (i and j in different
@@ -332,7 +383,7 @@ private:
         cross_slot_.assign(list.size(), -1);
         int n = 0;
         for (int t = 0; t < team; ++t) {
-            const RowBlock b = row_block(list.first, t, team);
+            const RowBlock b = particle_block(list, t, team);
             for (int i = b.begin; i < b.end; ++i)
                 for (int k = list.first[static_cast<std::size_t>(i)]; k < list.first[static_cast<std::size_t>(i) + 1]; ++k)
                     if (list.partner[static_cast<std::size_t>(k)] >= b.end) cross_slot_[static_cast<std::size_t>(k)] = n++;
@@ -424,7 +475,7 @@ private:
         // which chunks the threads summed
         chunk_done_.assign(static_cast<std::size_t>(n_chunks), 0);
         for (int t = 0; t < sweep_team_; ++t) {
-            const ChunkRange cr = inner_chunks(row_block(list.first, t, sweep_team_), n);
+            const ChunkRange cr = inner_chunks(particle_block(list, t, sweep_team_), n);
             for (int c = cr.lo; c < cr.hi; ++c) chunk_done_[static_cast<std::size_t>(c)] = 1;
         }
         for (std::size_t wi = 0; wi < walls.size(); ++wi) {
@@ -481,6 +532,14 @@ private:
     std::vector<int> cross_slot_;
     std::vector<History> pub_[2];
     int plan_team_ = 0;  // team size cross_slot_ was made for (0: stale)
+    std::vector<double> share_;   // work fraction per thread (particle_block)
+    bool fixed_shares_ = false;   // set_thread_shares: no re-balancing
+    struct alignas(64) Busy {
+        double seconds = 0.0;  // time in sweep since the last re-balance
+    };
+    std::vector<Busy> busy_;
+    int balance_sweeps_ = 0;
+    static constexpr int k_balance_sweeps = 100;
     std::uint64_t sweeps_ = 0;
     struct PairForce {
         Vec3 f = Vec3::Zero();

@@ -11,6 +11,7 @@
 #include "core/domain.hpp"
 #include "core/material.hpp"
 #include "core/neighbor_grid.hpp"
+#include "core/parallel.hpp"
 #include "core/particles.hpp"
 #include "geometry/wall.hpp"
 
@@ -41,6 +42,14 @@ public:
     // Both paths give bit-identical forces; this only chooses the faster one.
     void set_serial(bool serial) { serial_ = serial; }
     [[nodiscard]] bool serial() const { return serial_; }
+    // The particles member t of a team of `team` threads handles in compute();
+    // the step loop integrates the same ones on the same thread.
+    [[nodiscard]] virtual RowBlock particle_block(const PairList& list, int t, int team) const {
+        return row_block(list.first, t, team);
+    }
+    // Fractions of the work given to each thread (sum 1; empty: equal, and
+    // re-balanced from the measured times). Results never depend on them.
+    virtual void set_thread_shares(const std::vector<double>& shares) { (void)shares; }
     [[nodiscard]] virtual std::size_t pair_contacts() const = 0;
     [[nodiscard]] virtual std::size_t wall_contacts() const = 0;
     // Keep every contact's force of the last step for for_each_contact. Off

@@ -15,6 +15,33 @@ void set_thread_count(int n) {
 
 int team_size() { return omp_get_num_threads(); }
 int team_index() { return omp_get_thread_num(); }
+double thread_clock() { return omp_get_wtime(); }
+
+namespace {
+// first row whose weight prefix (entries + rows before it) reaches `target`
+int weight_bound(const std::vector<int>& first, long target) {
+    const int n = static_cast<int>(first.size()) - 1;
+    int lo = 0, hi = n;
+    while (lo < hi) {
+        const int mid = lo + (hi - lo) / 2;
+        if (static_cast<long>(first[static_cast<std::size_t>(mid)]) + mid < target) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+}  // namespace
+
+RowBlock row_block(const std::vector<int>& first, int t, const std::vector<double>& share) {
+    const int n = first.empty() ? 0 : static_cast<int>(first.size()) - 1;
+    const int team = static_cast<int>(share.size());
+    if (n == 0 || team == 0) return {};
+    const long total = static_cast<long>(first.back()) + n;
+    double before = 0.0;
+    for (int s = 0; s < t; ++s) before += share[static_cast<std::size_t>(s)];
+    const double upto = before + share[static_cast<std::size_t>(t)];
+    const auto at = [&](double f) { return weight_bound(first, static_cast<long>(f * static_cast<double>(total))); };
+    return {t == 0 ? 0 : at(before), t + 1 >= team ? n : at(upto)};
+}
 
 RowBlock row_block(const std::vector<int>& first, int t, int team) {
     const int n = first.empty() ? 0 : static_cast<int>(first.size()) - 1;

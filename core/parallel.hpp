@@ -46,6 +46,7 @@ int thread_count();          // threads the parallel loops will use
 void set_thread_count(int n);  // n >= 1
 int team_size();             // threads in the current parallel region (1 outside)
 int team_index();            // the calling thread's index in it
+double thread_clock();       // wall-clock seconds (omp_get_wtime), for load balancing
 
 // Contiguous rows [begin, end) of a CSR array `first` (size n + 1) for member
 // t of a team of T, balanced by entries plus rows.
@@ -54,5 +55,8 @@ struct RowBlock {
     int end = 0;
 };
 [[nodiscard]] RowBlock row_block(const std::vector<int>& first, int t, int team);
+// The same with member t taking the fraction share[t] of the weight (shares
+// positive, summing to ~1; the last block always ends at the last row).
+[[nodiscard]] RowBlock row_block(const std::vector<int>& first, int t, const std::vector<double>& share);
 
 }  // namespace shearlab

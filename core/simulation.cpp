@@ -133,7 +133,8 @@ void Simulation::compute_forces() {
 RowBlock Simulation::own_particles(int n) const {
     const int t = team_index(), team = team_size();
     if (team == 1) return {0, n};
-    if (list_.first.size() == static_cast<std::size_t>(n) + 1) return row_block(list_.first, t, team);
+    if (list_.first.size() == static_cast<std::size_t>(n) + 1)
+        return contact_ ? contact_->particle_block(list_, t, team) : row_block(list_.first, t, team);
     const long nl = n;  // no list yet: an even split
     return {static_cast<int>(nl * t / team), static_cast<int>(nl * (t + 1) / team)};
 }

@@ -91,8 +91,8 @@ private:
     [[nodiscard]] bool serial() const;
     void half_kick();
     // Inside a parallel region: the particles this thread integrates, the
-    // same contiguous block the contact kernel sweeps for it (row_block of the
-    // pair list), so that each particle's data stays with one core all step
+    // same contiguous block the contact kernel sweeps for it
+    // (ContactModel::particle_block), so that each particle's data stays with one core all step
     // (a particle integrated on one core and swept on the other costs cache
     // line transfers every step).
     [[nodiscard]] RowBlock own_particles(int n) const;

@@ -103,11 +103,15 @@ Simulation make_case(const Case& c) {
 
 // `force_parallel` sets Simulation::parallel_threshold to 0 so that a system
 // this small really runs the parallel force loop instead of the serial one.
-Snapshot run_case(const Case& c, int threads, int steps, bool force_parallel = true) {
+// `shares`: fixed work fractions per thread (empty: the kernel balances them
+// from measured times every 100 sweeps, which this run is long enough to see).
+Snapshot run_case(const Case& c, int threads, int steps, bool force_parallel = true,
+                  const std::vector<double>& shares = {}) {
     const int saved = thread_count();
     set_thread_count(threads);
     Simulation sim = make_case(c);
     if (force_parallel) sim.parallel_threshold = 0;
+    if (!shares.empty()) sim.contact_model().set_thread_shares(shares);
     sim.initialize();
     std::size_t max_contacts = 0;
     for (int s = 0; s < steps; ++s) {
@@ -179,6 +183,11 @@ TEST_P(ThreadInvariance, OneAndTwoThreadsAreBitIdentical) {
         const Snapshot many = run_case(c, threads, steps);
         EXPECT_EQ(many.threads, threads);
         expect_bit_identical(one, many);
+    }
+    // any partition of the particles gives the same bits (the balancer may move it)
+    for (const std::vector<double>& shares : {std::vector<double>{0.2, 0.8}, std::vector<double>{0.85, 0.15}}) {
+        SCOPED_TRACE("2 threads, shares " + std::to_string(shares[0]));
+        expect_bit_identical(one, run_case(c, 2, steps, true, shares));
     }
     // the serial fast path (below parallel_threshold) on 2 threads must agree too
     SCOPED_TRACE("2 threads, serial path");
