@@ -47,18 +47,8 @@ RowBlock row_block(const std::vector<int>& first, int t, int team) {
     const int n = first.empty() ? 0 : static_cast<int>(first.size()) - 1;
     if (n == 0) return {};
     const long total = static_cast<long>(first.back()) + n;
-    // first row whose weight prefix (entries + rows before it) reaches m/team of the total
-    const auto bound = [&](int m) {
-        if (m >= team) return n;
-        const long target = total * m / team;
-        int lo = 0, hi = n;
-        while (lo < hi) {
-            const int mid = lo + (hi - lo) / 2;
-            if (static_cast<long>(first[static_cast<std::size_t>(mid)]) + mid < target) lo = mid + 1;
-            else hi = mid;
-        }
-        return lo;
-    };
+    // first row whose weight prefix reaches m/team of the total
+    const auto bound = [&](int m) { return m >= team ? n : weight_bound(first, total * m / team); };
     return {bound(t), bound(t + 1)};
 }
 

@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -117,6 +118,33 @@ std::vector<typename Law::Params> law_table(const Scene& s, double mu_r) {
     return t;
 }
 
+// One lane against the scalar law's result for the same contact (`n` its
+// normal, `lever` its length scale for torques; torque_j is not compared for
+// a wall). Returns whether the scalar contact slides (its tangential force
+// sits on the Coulomb limit).
+template <class Law, class LaneView>
+bool expect_lane_matches(const LaneView& got, const ContactForce& want, const typename Law::History& h,
+                         const Vec3& n, double lever, double mu, double tol, bool with_torque_j,
+                         const std::string& what) {
+    const double scale = want.f.norm();
+    const double tscale = scale * lever + want.torque_i.norm();
+    EXPECT_LE(rel(got.force(), want.f, scale), tol) << what;
+    EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << what;
+    EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << what;
+    EXPECT_LE(rel(got.torque_i(), want.torque_i, tscale), tol) << what;
+    if (with_torque_j) {
+        EXPECT_LE(rel(got.torque_j(), want.torque_j, tscale), tol) << what;
+    }
+    typename Law::History gh{};
+    got.history(gh);
+    EXPECT_LE(rel(gh.tangential.spring, h.tangential.spring, h.tangential.spring.norm()), tol) << what;
+    if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>) {
+        EXPECT_LE(rel(gh.rolling.spring, h.rolling.spring, h.rolling.spring.norm()), tol) << what;
+    }
+    const Vec3 ft = want.f - want.fn * n;
+    return mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale;
+}
+
 // Every lane of a batch of random contacts against Law::evaluate on the same
 // contact; returns {sliding, sticking} counts of the scalar law.
 template <class Law>
@@ -137,25 +165,11 @@ std::pair<int, int> compare_with_scalar(int n_params, double tol) {
                                                 s.p.mass[j], s.p.v[i], s.p.v[j], s.p.omega[i], s.p.omega[j]);
         typename Law::History h = initial_history<Law>(s, c);
         const ContactForce want = Law::evaluate(g, table[static_cast<std::size_t>(k.param)], h, dt);
-        const auto got = b.lane(c);
-        const double scale = want.f.norm();
         const double lever = s.p.radius[i] + s.p.radius[j];
-        const double tscale = scale * lever + want.torque_i.norm();
-        EXPECT_LE(rel(got.force(), want.f, scale), tol) << "contact " << c;
-        EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << "contact " << c;
-        EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << "contact " << c;
-        EXPECT_LE(rel(got.torque_i(), want.torque_i, tscale), tol) << "contact " << c;
-        EXPECT_LE(rel(got.torque_j(), want.torque_j, tscale), tol) << "contact " << c;
-        typename Law::History gh{};
-        got.history(gh);
-        EXPECT_LE(rel(gh.tangential.spring, h.tangential.spring, h.tangential.spring.norm()), tol) << "contact " << c;
-        if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>) {
-            EXPECT_LE(rel(gh.rolling.spring, h.rolling.spring, h.rolling.spring.norm()), tol) << "contact " << c;
-        }
-        // regime of the scalar law: sliding iff the tangential force sits on the Coulomb limit
         const double mu = table[static_cast<std::size_t>(k.param)].tangential.mu;
-        const Vec3 ft = want.f - want.fn * k.dx.normalized();
-        if (mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale) ++sliding;
+        if (expect_lane_matches<Law>(b.lane(c), want, h, k.dx.normalized(), lever, mu, tol, true,
+                                     "contact " + std::to_string(c)))
+            ++sliding;
         else ++sticking;
     }
     return {sliding, sticking};
@@ -190,22 +204,10 @@ std::pair<int, int> compare_walls_with_scalar(int n_params, double tol) {
         const ContactGeometry g = wall_geometry(dist, n, s.p.radius[i], s.p.mass[i], s.p.v[i], s.p.omega[i], v_wall[c]);
         typename Law::History h = initial_history<Law>(s, static_cast<int>(c));
         const ContactForce want = Law::evaluate(g, table[static_cast<std::size_t>(k.param)], h, dt);
-        const auto got = b.lane(static_cast<int>(c));
-        const double scale = want.f.norm();
-        const double tscale = scale * s.p.radius[i] + want.torque_i.norm();
-        EXPECT_LE(rel(got.force(), want.f, scale), tol) << "wall contact " << c;
-        EXPECT_LE(std::abs(got.fn() - want.fn), tol * scale) << "wall contact " << c;
-        EXPECT_LE(std::abs(got.kn() - want.kn), tol * want.kn) << "wall contact " << c;
-        EXPECT_LE(rel(got.torque_i(), want.torque_i, tscale), tol) << "wall contact " << c;
-        typename Law::History gh{};
-        got.history(gh);
-        EXPECT_LE(rel(gh.tangential.spring, h.tangential.spring, h.tangential.spring.norm()), tol) << "wall contact " << c;
-        if constexpr (std::is_same_v<typename Law::RollingT, EpsdRolling>) {
-            EXPECT_LE(rel(gh.rolling.spring, h.rolling.spring, h.rolling.spring.norm()), tol) << "wall contact " << c;
-        }
         const double mu = table[static_cast<std::size_t>(k.param)].tangential.mu;
-        const Vec3 ft = want.f - want.fn * n;
-        if (mu > 0.0 && std::abs(ft.norm() - mu * std::max(want.fn, 0.0)) <= 1e-9 * scale) ++sliding;
+        if (expect_lane_matches<Law>(b.lane(static_cast<int>(c)), want, h, n, s.p.radius[i], mu, tol, false,
+                                     "wall contact " + std::to_string(c)))
+            ++sliding;
         else ++sticking;
     }
     return {sliding, sticking};
