@@ -152,6 +152,9 @@ public:
         if (static_cast<int>(share_.size()) != team) return row_block(list.first, t, team);
         return row_block(list.first, t, share_);
     }
+    void add_thread_time(int t, double seconds) override {
+        if (static_cast<std::size_t>(t) < busy_.size()) busy_[static_cast<std::size_t>(t)].seconds += seconds;
+    }
     void set_thread_shares(const std::vector<double>& shares) override {
         fixed_shares_ = !shares.empty();
         share_ = shares;
@@ -535,7 +538,7 @@ private:
     std::vector<double> share_;   // work fraction per thread (particle_block)
     bool fixed_shares_ = false;   // set_thread_shares: no re-balancing
     struct alignas(64) Busy {
-        double seconds = 0.0;  // time in sweep since the last re-balance
+        double seconds = 0.0;  // time in sweep and integration since the last re-balance
     };
     std::vector<Busy> busy_;
     int balance_sweeps_ = 0;

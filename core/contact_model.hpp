@@ -50,6 +50,13 @@ public:
     // Fractions of the work given to each thread (sum 1; empty: equal, and
     // re-balanced from the measured times). Results never depend on them.
     virtual void set_thread_shares(const std::vector<double>& shares) { (void)shares; }
+    // Time thread t of a team spent on its particles outside compute() (the
+    // integration loops), so that the shares balance the whole step. Called
+    // from inside the parallel region by that thread.
+    virtual void add_thread_time(int t, double seconds) {
+        (void)t;
+        (void)seconds;
+    }
     [[nodiscard]] virtual std::size_t pair_contacts() const = 0;
     [[nodiscard]] virtual std::size_t wall_contacts() const = 0;
     // Keep every contact's force of the last step for for_each_contact. Off

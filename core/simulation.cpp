@@ -148,6 +148,7 @@ void Simulation::half_kick() {
     const double alpha = local_damping;
 #pragma omp parallel if (!ser)
     {
+        const double t0 = ser ? 0.0 : thread_clock();
         const RowBlock b = own_particles(N);
         for (int i = b.begin; i < b.end; ++i) {
             const auto u = static_cast<std::size_t>(i);
@@ -160,6 +161,7 @@ void Simulation::half_kick() {
                 p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
             }
         }
+        if (!ser && contact_) contact_->add_thread_time(team_index(), thread_clock() - t0);
     }
 }
 
@@ -179,6 +181,7 @@ void Simulation::step() {
     const bool ser = serial();
 #pragma omp parallel reduction(max : max_d2) if (!ser)
     {
+        const double t0 = ser ? 0.0 : thread_clock();
         const RowBlock blk = own_particles(N);
         for (int i = blk.begin; i < blk.end; ++i) {
             const auto u = static_cast<std::size_t>(i);
@@ -229,6 +232,7 @@ void Simulation::step() {
             p.f[u].setZero();
             p.torque[u].setZero();
         }
+        if (!ser && contact_) contact_->add_thread_time(team_index(), thread_clock() - t0);
     }
     // A particle and a wall approach by at most the sum of their displacements.
     double wall_d2 = 0.0;
