@@ -26,7 +26,19 @@ struct ContactRecord {
     Vec3 tangential_spring = Vec3::Zero();
 };
 
-class ContactModel {
+// Whether a model's loops run on one thread: the simulation says when its
+// system is too small for threads to pay. Both paths give bit-identical
+// results; this only chooses the faster one.
+class SerialSwitch {
+public:
+    void set_serial(bool serial) { serial_ = serial; }
+    [[nodiscard]] bool serial() const { return serial_; }
+
+protected:
+    bool serial_ = true;
+};
+
+class ContactModel : public SerialSwitch {
 public:
     virtual ~ContactModel() = default;
     [[nodiscard]] virtual std::string name() const = 0;
@@ -38,10 +50,6 @@ public:
     // has zeroed, and assigns every wall's reaction.
     virtual void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
                          double dt) = 0;
-    // Serial evaluation (one thread, or a system too small to gain from more).
-    // Both paths give bit-identical forces; this only chooses the faster one.
-    void set_serial(bool serial) { serial_ = serial; }
-    [[nodiscard]] bool serial() const { return serial_; }
     // The particles member t of a team of `team` threads handles in compute();
     // the step loop integrates the same ones on the same thread.
     [[nodiscard]] virtual RowBlock particle_block(const PairList& list, int t, int team) const {
@@ -69,24 +77,16 @@ public:
     virtual void for_each_contact(const PairList& list, const std::function<void(const ContactRecord&)>& fn) const = 0;
 
 protected:
-    bool serial_ = true;
     bool record_ = false;
 };
 
 // Extra forces added after the contacts (bonds, body forces, ...).
-class ForceSource {
+class ForceSource : public SerialSwitch {
 public:
     virtual ~ForceSource() = default;
     virtual void on_rebuild(const PairList&) {}
     // Adds into p.f and p.torque; must be deterministic for any thread count.
     virtual void add_forces(Particles& p, const Domain& d, double dt) = 0;
-    // As ContactModel::set_serial: the simulation says when its system is too
-    // small for threads to pay; a source then runs its loops on one thread.
-    void set_serial(bool serial) { serial_ = serial; }
-    [[nodiscard]] bool serial() const { return serial_; }
-
-protected:
-    bool serial_ = true;
 };
 
 }  // namespace shearlab
