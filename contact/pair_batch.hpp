@@ -58,15 +58,6 @@ public:
             auto* hp = reinterpret_cast<double*>(&h);
             for (int q = 0; q < NH; ++q) hp[q] = b_[(BF_HIST + q) * k_simd_lanes];
         }
-        [[nodiscard]] ContactForce result() const {
-            ContactForce r;
-            r.f = force();
-            r.torque_i = torque_i();
-            r.torque_j = torque_j();
-            r.fn = fn();
-            r.kn = kn();
-            return r;
-        }
 
     private:
         [[nodiscard]] Vec3 get3(int f) const {
@@ -81,19 +72,9 @@ public:
     // Appends pair k = (i, j) that touches (dx = x_i - x_j, r2 = |dx|^2 <
     // (r_i + r_j)^2); `param` indexes the material-pair table of evaluate().
     void push(int k, int i, int j, int param, const Vec3& dx, double r2, const History& h) {
-        if (n_ == cap_) grow();
-        const int l = n_++;
-        pair_[static_cast<std::size_t>(l)] = k;
-        owner_[static_cast<std::size_t>(l)] = i;
-        partner_[static_cast<std::size_t>(l)] = j;
-        param_[static_cast<std::size_t>(l)] = param;
-        double* b = at(l);
-        b[BF_DX * k_simd_lanes] = dx[0];
-        b[(BF_DX + 1) * k_simd_lanes] = dx[1];
-        b[(BF_DX + 2) * k_simd_lanes] = dx[2];
+        double* b = append(k, i, j, param, h);
+        for (int a = 0; a < 3; ++a) b[(BF_DX + a) * k_simd_lanes] = dx[a];
         b[BF_R2 * k_simd_lanes] = r2;
-        const auto* hp = reinterpret_cast<const double*>(&h);
-        for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
     }
 
     // Appends the contact of sphere i with wall `wall` (slot: the caller's
@@ -103,20 +84,12 @@ public:
     // never both.
     void push_wall(int slot, int i, int wall, int param, double dist, const Vec3& n, const Vec3& v_wall,
                    const History& h) {
-        if (n_ == cap_) grow();
-        const int l = n_++;
-        pair_[static_cast<std::size_t>(l)] = slot;
-        owner_[static_cast<std::size_t>(l)] = i;
-        partner_[static_cast<std::size_t>(l)] = wall;
-        param_[static_cast<std::size_t>(l)] = param;
-        double* b = at(l);
+        double* b = append(slot, i, wall, param, h);
         for (int a = 0; a < 3; ++a) {
             b[(BF_DX + a) * k_simd_lanes] = n[a];
             b[(BF_VW + a) * k_simd_lanes] = v_wall[a];
         }
         b[BF_R2 * k_simd_lanes] = dist;
-        const auto* hp = reinterpret_cast<const double*>(&h);
-        for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
     }
 
     // Evaluates every lane; the particles' v, w, radius and mass and the
@@ -134,6 +107,20 @@ public:
     [[nodiscard]] int partner(int l) const { return partner_[static_cast<std::size_t>(l)]; }
 
 private:
+    // A new lane with its indices and history; returns its first field.
+    double* append(int k, int i, int j, int param, const History& h) {
+        if (n_ == cap_) grow();
+        const int l = n_++;
+        pair_[static_cast<std::size_t>(l)] = k;
+        owner_[static_cast<std::size_t>(l)] = i;
+        partner_[static_cast<std::size_t>(l)] = j;
+        param_[static_cast<std::size_t>(l)] = param;
+        double* b = at(l);
+        const auto* hp = reinterpret_cast<const double*>(&h);
+        for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
+        return b;
+    }
+
     template <bool Walls>
     void run(const Particles& p, const Params* table, int uniform, double dt) {
         if (n_ == 0) return;

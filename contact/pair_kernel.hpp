@@ -245,22 +245,30 @@ private:
         const bool record = recorded_;
         const Params* table = table_.data();
         const std::size_t nm = n_mat_;
+        // Separation dx = x_i - x_j (minimum image) and r2 = |dx|^2 of pair k;
+        // true if the spheres touch.
+        const auto separation = [&](int i, int j, int k, Vec3& dx, double& r2) {
+            dx = x[i] - x[j];
+            if constexpr (Periodic)
+                if (image[k]) dx = apply_image(dx, image[k], d);
+            r2 = dx.squaredNorm();
+            const double rs = rad[i] + rad[j];
+            return r2 < rs * rs;
+        };
+        const auto param = [&](int i, int j) { return static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j]; };
         // Tests pair k = (i, j): if the spheres touch it joins the batch (touch
         // flag set); if not, a stale history is cleared.
         const auto gather = [&](int i, int j, int k) {
-            Vec3 dx = x[i] - x[j];
-            if constexpr (Periodic)
-                if (image[k]) dx = apply_image(dx, image[k], d);
-            const double r2 = dx.squaredNorm();
-            const double rs = rad[i] + rad[j];
-            if (r2 >= rs * rs) {
+            Vec3 dx;
+            double r2 = 0.0;
+            if (!separation(i, j, k, dx, r2)) {
                 if (touch[k]) {
                     hist[k] = History{};
                     touch[k] = 0;
                 }
                 return;
             }
-            batch.push(k, i, j, static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j], dx, r2, hist[k]);
+            batch.push(k, i, j, param(i, j), dx, r2, hist[k]);
             touch[k] = 1;
         };
         const int* cross_slot = cross_slot_.data();
@@ -277,14 +285,9 @@ private:
                 for (; j1 < blk.end && batch.size() < k_batch_rows_target; ++j1)
                     for (int s = jfirst[j1]; s < jfirst[j1 + 1] && owner[jpair[s]] < blk.begin; ++s) {
                         const int k = jpair[s], i = owner[k];
-                        Vec3 dx = x[i] - x[j1];
-                        if constexpr (Periodic)
-                            if (image[k]) dx = apply_image(dx, image[k], d);
-                        const double r2 = dx.squaredNorm();
-                        const double rs = rad[i] + rad[j1];
-                        if (r2 < rs * rs)
-                            batch.push(k, i, j1, static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j1], dx,
-                                       r2, pub_old[cross_slot[k]]);
+                        Vec3 dx;
+                        double r2 = 0.0;
+                        if (separation(i, j1, k, dx, r2)) batch.push(k, i, j1, param(i, j1), dx, r2, pub_old[cross_slot[k]]);
                     }
                 batch.evaluate(p, table, uniform_param_, dt);
                 for (int l = 0; l < batch.size(); ++l) {
@@ -335,9 +338,12 @@ private:
             r0 = r1;
         }
         // publish this block's cross-pair histories for the next step
-        History* pub_new = pub_[sweeps_ & 1].data();
-        for (int i = blk.begin; i < blk.end; ++i)
-            for (int k = first[i + 1] - 1; k >= first[i] && partner[k] >= blk.end; --k) pub_new[cross_slot[k]] = hist[k];
+        if (n_threads > 1) {
+            History* pub_new = pub_[sweeps_ & 1].data();
+            for (int i = blk.begin; i < blk.end; ++i)
+                for (int k = first[i + 1] - 1; k >= first[i] && partner[k] >= blk.end; --k)
+                    pub_new[cross_slot[k]] = hist[k];
+        }
         sum_wall_chunks(list, blk, static_cast<int>(p.size()));
         if (team_index() == 0) sweep_team_ = n_threads;
         if (n_threads > 1) busy_[static_cast<std::size_t>(team_index())].seconds += thread_clock() - t_start;
