@@ -162,10 +162,13 @@ struct HertzMindlinLanes {
             const double mu = Uniform ? u_mu : tab[pb + o_mu];
             const double ri = rad[i], rj = rad[j], mi = mass[i], mj = mass[j];
             const double vix = v[3 * i], viy = v[3 * i + 1], viz = v[3 * i + 2];
-            const double vjx = v[3 * j], vjy = v[3 * j + 1], vjz = v[3 * j + 2];
+            // a wall is a body j of infinite radius and mass that moves with
+            // the wall's velocity and does not spin (contact_geometry.hpp)
+            const double vjx = Wall ? vwx[l] : v[3 * j], vjy = Wall ? vwy[l] : v[3 * j + 1],
+                         vjz = Wall ? vwz[l] : v[3 * j + 2];
             const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
-            const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
-            double delta, nx, ny, nz, r_eff, m_eff, li, lj, vrx, vry, vrz, spin_n;
+            const double wjx = Wall ? 0.0 : w[3 * j], wjy = Wall ? 0.0 : w[3 * j + 1], wjz = Wall ? 0.0 : w[3 * j + 2];
+            double delta, nx, ny, nz, r_eff, m_eff, li, lj;
             if constexpr (Wall) {  // wall_geometry
                 delta = ri - r2[l];
                 nx = dxx[l];
@@ -175,11 +178,6 @@ struct HertzMindlinLanes {
                 m_eff = mi;
                 li = ri - 0.5 * delta;
                 lj = 0.0;
-                const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
-                vrx = (vix - li * cix) - vwx[l];
-                vry = (viy - li * ciy) - vwy[l];
-                vrz = (viz - li * ciz) - vwz[l];
-                spin_n = 0.5 * (wix * nx + wiy * ny + wiz * nz);
             } else {  // pair_geometry
                 const double dist = std::sqrt(r2[l]);
                 delta = ri + rj - dist;
@@ -191,14 +189,14 @@ struct HertzMindlinLanes {
                 m_eff = mi * mj / (mi + mj);
                 li = ri - 0.5 * delta;
                 lj = rj - 0.5 * delta;
-                // w x n
-                const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
-                const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz, cjz = wjx * ny - wjy * nx;
-                vrx = (vix - li * cix) - (vjx + lj * cjx);
-                vry = (viy - li * ciy) - (vjy + lj * cjy);
-                vrz = (viz - li * ciz) - (vjz + lj * cjz);
-                spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
             }
+            // w x n
+            const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
+            const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz, cjz = wjx * ny - wjy * nx;
+            const double vrx = (vix - li * cix) - (vjx + lj * cjx);
+            const double vry = (viy - li * ciy) - (vjy + lj * cjy);
+            const double vrz = (viz - li * ciz) - (vjz + lj * cjz);
+            const double spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
             const double vn = vrx * nx + vry * ny + vrz * nz;
             const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
             const double twist = spin_n * dt;
@@ -251,7 +249,7 @@ struct HertzMindlinLanes {
                 const double k_r = 2.25 * kn * mu_r * mu_r * r_eff * r_eff;
                 double mx = rx[l], my = ry[l], mz = rz[l];
                 rotate_rescale_lane(mx, my, mz, nx, ny, nz, twist);
-                const double orx = Wall ? wix : wix - wjx, ory = Wall ? wiy : wiy - wjy, orz = Wall ? wiz : wiz - wjz;
+                const double orx = wix - wjx, ory = wiy - wjy, orz = wiz - wjz;
                 const double odn = orx * nx + ory * ny + orz * nz;
                 const double wrx = orx - odn * nx, wry = ory - odn * ny, wrz = orz - odn * nz;
                 mx -= k_r * wrx * dt;
