@@ -118,6 +118,7 @@ public:
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
         batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
         wall_batches_.resize(batches_.size());
+        select_.resize(batches_.size());
         if (uniform_particles_ != p.size()) {  // once per neighbour build
             uniform_param_ = single_material_pair(p);
             uniform_particles_ = p.size();
@@ -256,20 +257,39 @@ private:
             return r2 < rs * rs;
         };
         const auto param = [&](int i, int j) { return static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j]; };
-        // Tests pair k = (i, j): if the spheres touch it joins the batch (touch
-        // flag set); if not, a stale history is cleared.
-        const auto gather = [&](int i, int j, int k) {
-            Vec3 dx;
-            double r2 = 0.0;
-            if (!separation(i, j, k, dx, r2)) {
-                if (touch[k]) {
-                    hist[k] = History{};
-                    touch[k] = 0;
-                }
-                return;
+        const int* owner = list.owner.data();
+        // Tests the pairs k0 <= k < k1: those whose spheres touch join the
+        // batch (touch flag set); a pair that stopped touching loses its
+        // history. Branch-free: whether two spheres touch is close to a coin
+        // toss in a dense bed, which no branch predictor learns over a list
+        // of 10^5 pairs. Every pair's index is written to the next free slot,
+        // which advances only if the spheres touch; the few ended contacts
+        // are listed the same way. The touching pairs then join the batch.
+        std::vector<int>& sel = select_[static_cast<std::size_t>(team_index())];
+        const auto gather = [&](int k0, int k1) {
+            const auto span = static_cast<std::size_t>(2 * (k1 - k0));
+            if (sel.size() < span) sel.resize(span);
+            int* touching = sel.data();
+            int* ended = touching + (k1 - k0);
+            int n_touching = 0, n_ended = 0;
+            for (int k = k0; k < k1; ++k) {
+                Vec3 dx;
+                double r2 = 0.0;
+                const bool t = separation(owner[k], partner[k], k, dx, r2);
+                touching[n_touching] = k;
+                n_touching += t ? 1 : 0;
+                ended[n_ended] = k;
+                n_ended += (touch[k] != 0) & !t;
+                touch[k] = t ? 1 : 0;
             }
-            batch.push(k, i, j, param(i, j), dx, r2, hist[k]);
-            touch[k] = 1;
+            for (int e = 0; e < n_ended; ++e) hist[ended[e]] = History{};
+            for (int c = 0; c < n_touching; ++c) {
+                const int k = touching[c], i = owner[k], j = partner[k];
+                Vec3 dx;
+                double r2 = 0.0;
+                separation(i, j, k, dx, r2);
+                batch.push(k, i, j, param(i, j), dx, r2, hist[k]);
+            }
         };
         const int* cross_slot = cross_slot_.data();
         const History* pub_old = pub_[(sweeps_ + 1) & 1].data();  // published at the previous step
@@ -278,7 +298,6 @@ private:
             // pair order: they come first in each of these particles' sums.
             const int* jfirst = list.jfirst.data();
             const int* jpair = list.jpair.data();
-            const int* owner = list.owner.data();
             for (int j0 = blk.begin; j0 < blk.end;) {
                 batch.clear();
                 int j1 = j0;
@@ -300,41 +319,38 @@ private:
             }
         }
         // Runs of rows; each run's pairs and wall contacts are gathered,
-        // evaluated, then summed row by row in pair order: the row's pairs
-        // (lanes, in order; j receives its share if it is in this block),
-        // then its walls (in wall order); a particle's sum is complete after
-        // its row
+        // evaluated, then summed: the pairs in pair order (j receives its
+        // share if it is in this block), then the wall contacts (by row, in
+        // wall order). No later row adds to a particle of the run except as
+        // its i, so each particle still sums its pairs before its walls, in
+        // the order the header gives.
         for (int r0 = blk.begin; r0 < blk.end;) {
             batch.clear();
             wbatch.clear();
             int r1 = r0;
-            for (; r1 < blk.end && batch.size() < k_batch_rows_target; ++r1) {
-                for (int k = first[r1]; k < first[r1 + 1]; ++k) gather(r1, partner[k], k);
-                gather_walls(p, walls, r1, wbatch);
-            }
+            while (r1 < blk.end && first[r1] - first[r0] < k_batch_pairs_target) ++r1;
+            gather(first[r0], first[r1]);
+            for (int r = r0; r < r1; ++r) gather_walls(p, walls, r, wbatch);
             batch.evaluate(p, table, uniform_param_, dt);
             wbatch.evaluate_walls(p, table, uniform_wall_param_, dt);
             count += batch.size();
             wall_count += wbatch.size();
             const int n_lanes = batch.size(), n_wall_lanes = wbatch.size();
-            int l = 0, wl = 0;
-            for (int i = r0; i < r1; ++i) {
-                for (; l < n_lanes && batch.owner(l) == i; ++l) {
-                    const int j = batch.partner(l);
-                    const int k = batch.pair(l);
-                    const auto out = batch.lane(l);
-                    const Vec3 fc = out.force();
-                    f[i] += fc;
-                    tq[i] += out.torque_i();
-                    if (j < blk.end) {  // else j's thread adds it (a cross pair)
-                        f[j] -= fc;
-                        tq[j] += out.torque_j();
-                    }
-                    if (record) pf[k] = {fc, out.fn()};  // for for_each_contact
-                    out.history(hist[k]);
+            for (int l = 0; l < n_lanes; ++l) {
+                const int i = batch.owner(l), j = batch.partner(l);
+                const int k = batch.pair(l);
+                const auto out = batch.lane(l);
+                const Vec3 fc = out.force();
+                f[i] += fc;
+                tq[i] += out.torque_i();
+                if (j < blk.end) {  // else j's thread adds it (a cross pair)
+                    f[j] -= fc;
+                    tq[j] += out.torque_j();
                 }
-                for (; wl < n_wall_lanes && wbatch.owner(wl) == i; ++wl) add_wall(p, walls, wbatch, wl);
+                if (record) pf[k] = {fc, out.fn()};  // for for_each_contact
+                out.history(hist[k]);
             }
+            for (int wl = 0; wl < n_wall_lanes; ++wl) add_wall(p, walls, wbatch, wl);
             r0 = r1;
         }
         // publish this block's cross-pair histories for the next step
@@ -524,10 +540,13 @@ private:
     // touching pairs gathered per run of rows before they are evaluated:
     // enough to fill the SIMD groups, few enough to stay in the L1 cache
     static constexpr int k_batch_rows_target = 64;
+    // listed pairs tested per run of rows (about half of them touch)
+    static constexpr int k_batch_pairs_target = 128;
 
     std::string label_;
     std::vector<PairBatch<Law>> batches_;  // one per thread
     std::vector<PairBatch<Law>> wall_batches_;  // one per thread: sphere-wall contacts
+    std::vector<std::vector<int>> select_;      // one per thread: touching / ended pairs of a run of rows
     int uniform_param_ = -1;
     int uniform_wall_param_ = -1;
     std::size_t uniform_particles_ = 0;  // particle count uniform_param_ was found for (0: not yet)
