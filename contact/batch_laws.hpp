@@ -181,12 +181,16 @@ struct HertzMindlinLanes {
             } else {  // pair_geometry
                 const double dist = std::sqrt(r2[l]);
                 delta = ri + rj - dist;
-                const double inv_dist = 1.0 / dist;
+                // 1 / dist, R* = ri rj / (ri + rj) and m* = mi mj / (mi + mj)
+                // from one division (a few ulp from three)
+                const double rs = ri + rj, ms = mi + mj;
+                const double inv = 1.0 / (dist * rs * ms);
+                const double inv_dist = rs * ms * inv;
                 nx = dxx[l] * inv_dist;
                 ny = dxy[l] * inv_dist;
                 nz = dxz[l] * inv_dist;
-                r_eff = ri * rj / (ri + rj);
-                m_eff = mi * mj / (mi + mj);
+                r_eff = ri * rj * (dist * ms * inv);
+                m_eff = mi * mj * (dist * rs * inv);
                 li = ri - 0.5 * delta;
                 lj = rj - 0.5 * delta;
             }

@@ -256,7 +256,10 @@ private:
             const double rs = rad[i] + rad[j];
             return r2 < rs * rs;
         };
-        const auto param = [&](int i, int j) { return static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j]; };
+        const bool uniform = uniform_param_ >= 0;  // one material pair: the lanes ignore param
+        const auto param = [&](int i, int j) {
+            return uniform ? 0 : static_cast<int>(static_cast<std::size_t>(mat[i]) * nm) + mat[j];
+        };
         const int* owner = list.owner.data();
         // Tests the pairs k0 <= k < k1: those whose spheres touch join the
         // batch (touch flag set); a pair that stopped touching loses its
