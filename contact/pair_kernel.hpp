@@ -15,10 +15,10 @@
 // i), then its walls, whatever the number of threads or the block bounds: 1
 // and N threads give bit-identical trajectories. No atomics, no per-thread
 // force copies.
-// Evaluation is batched: the touching pairs of a run of rows (~64 contacts)
-// are gathered into lane groups and evaluated together (pair_batch.hpp; 4 or
-// 8 contacts per SIMD instruction for the laws with a lane form,
-// batch_laws.hpp), then summed in the order above. Wall contacts are
+// Evaluation is batched: the touching pairs of a run of rows (128 listed
+// pairs, ~64 contacts) are gathered into lane groups and evaluated together
+// (pair_batch.hpp; 4 or 8 contacts per SIMD instruction for the laws with a
+// lane form, batch_laws.hpp), then summed in the order above. Wall contacts are
 // batched the same way (sphere-wall lanes).
 #pragma once
 
@@ -298,19 +298,31 @@ private:
         const History* pub_old = pub_[(sweeps_ + 1) & 1].data();  // published at the previous step
         if (n_threads > 1 && blk.begin > 0) {
             // The cross pairs reaching into this block, j by j in ascending
-            // pair order: they come first in each of these particles' sums.
-            const int* jfirst = list.jfirst.data();
-            const int* jpair = list.jpair.data();
-            for (int j0 = blk.begin; j0 < blk.end;) {
+            // pair order (listed by plan_cross_pairs): they come first in
+            // each of these particles' sums. Tested branch-free like the rows.
+            const std::vector<int>& inc = incoming_[static_cast<std::size_t>(team_index())];
+            const int n_inc = static_cast<int>(inc.size());
+            for (int c0 = 0; c0 < n_inc; c0 += k_batch_pairs_target) {
+                const int n = std::min(k_batch_pairs_target, n_inc - c0);
+                const int* ks = inc.data() + c0;
+                if (sel.size() < static_cast<std::size_t>(n)) sel.resize(static_cast<std::size_t>(n));
+                int* touching = sel.data();
+                int n_touching = 0;
+                for (int c = 0; c < n; ++c) {
+                    const int k = ks[c];
+                    Vec3 dx;
+                    double r2 = 0.0;
+                    touching[n_touching] = k;
+                    n_touching += separation(owner[k], partner[k], k, dx, r2) ? 1 : 0;
+                }
                 batch.clear();
-                int j1 = j0;
-                for (; j1 < blk.end && batch.size() < k_batch_rows_target; ++j1)
-                    for (int s = jfirst[j1]; s < jfirst[j1 + 1] && owner[jpair[s]] < blk.begin; ++s) {
-                        const int k = jpair[s], i = owner[k];
-                        Vec3 dx;
-                        double r2 = 0.0;
-                        if (separation(i, j1, k, dx, r2)) batch.push(k, i, j1, param(i, j1), dx, r2, pub_old[cross_slot[k]]);
-                    }
+                for (int q = 0; q < n_touching; ++q) {
+                    const int k = touching[q], i = owner[k], j = partner[k];
+                    Vec3 dx;
+                    double r2 = 0.0;
+                    separation(i, j, k, dx, r2);
+                    batch.push(k, i, j, param(i, j), dx, r2, pub_old[cross_slot[k]]);
+                }
                 batch.evaluate(p, table, uniform_param_, dt);
                 for (int l = 0; l < batch.size(); ++l) {
                     const auto out = batch.lane(l);
@@ -318,7 +330,6 @@ private:
                     f[j] -= out.force();
                     tq[j] += out.torque_j();
                 }
-                j0 = j1;
             }
         }
         // Runs of rows; each run's pairs and wall contacts are gathered,
@@ -415,6 +426,19 @@ private:
             for (int i = b.begin; i < b.end; ++i)
                 for (int k = list.first[static_cast<std::size_t>(i)]; k < list.first[static_cast<std::size_t>(i) + 1]; ++k)
                     if (list.partner[static_cast<std::size_t>(k)] >= b.end) cross_slot_[static_cast<std::size_t>(k)] = n++;
+        }
+        // per thread, the cross pairs reaching into its block: j ascending,
+        // then pair order (jpair is ascending, so owners ascend too)
+        incoming_.assign(static_cast<std::size_t>(team), {});
+        for (int t = 1; t < team; ++t) {
+            const RowBlock b = particle_block(list, t, team);
+            auto& inc = incoming_[static_cast<std::size_t>(t)];
+            for (int j = b.begin; j < b.end; ++j)
+                for (int s = list.jfirst[static_cast<std::size_t>(j)];
+                     s < list.jfirst[static_cast<std::size_t>(j) + 1] &&
+                     list.owner[static_cast<std::size_t>(list.jpair[static_cast<std::size_t>(s)])] < b.begin;
+                     ++s)
+                    inc.push_back(list.jpair[static_cast<std::size_t>(s)]);
         }
         for (auto& pb : pub_) pb.assign(static_cast<std::size_t>(n), History{});
         auto& old = pub_[(sweeps_ + 1) & 1];
@@ -540,10 +564,8 @@ private:
         return uniform_param_ / static_cast<int>(n_mat_) * static_cast<int>(n_mat_) + m;
     }
 
-    // touching pairs gathered per run of rows before they are evaluated:
-    // enough to fill the SIMD groups, few enough to stay in the L1 cache
-    static constexpr int k_batch_rows_target = 64;
-    // listed pairs tested per run of rows (about half of them touch)
+    // listed pairs tested per run of rows (about half of them touch): enough
+    // to fill the SIMD groups, few enough for the batch to stay in L1 cache
     static constexpr int k_batch_pairs_target = 128;
 
     std::string label_;
@@ -561,6 +583,7 @@ private:
     // cross pairs (i and j in different blocks): slot per pair (-1: none) in
     // the published histories, two buffers used alternately (sweeps_ parity)
     std::vector<int> cross_slot_;
+    std::vector<std::vector<int>> incoming_;  // per thread: the cross pairs into its block, in summation order
     std::vector<History> pub_[2];
     int plan_team_ = 0;  // team size cross_slot_ was made for (0: stale)
     std::vector<double> share_;   // work fraction per thread (particle_block)
