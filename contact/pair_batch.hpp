@@ -77,33 +77,6 @@ public:
         b[BF_R2 * k_simd_lanes] = r2;
     }
 
-    // Room for `more` lanes after size(), for stage().
-    void reserve_more(int more) {
-        while (n_ + more > cap_) grow();
-    }
-    // Writes pair k = (i, j) into the next lane and keeps it there only if
-    // `keep` (a branch-free filter: the next stage() overwrites a lane not
-    // kept). Needs reserve_more(); the history is filled by load_history().
-    void stage(int k, int i, int j, int param, const Vec3& dx, double r2, bool keep) {
-        const auto u = static_cast<std::size_t>(n_);
-        pair_[u] = k;
-        owner_[u] = i;
-        partner_[u] = j;
-        param_[u] = param;
-        double* b = at(n_);
-        for (int a = 0; a < 3; ++a) b[(BF_DX + a) * k_simd_lanes] = dx[a];
-        b[BF_R2 * k_simd_lanes] = r2;
-        n_ += keep ? 1 : 0;
-    }
-    // The history of lanes [from, size()) from hist[pair(l)].
-    void load_history(int from, const History* hist) {
-        for (int l = from; l < n_; ++l) {
-            const auto* hp = reinterpret_cast<const double*>(&hist[pair_[static_cast<std::size_t>(l)]]);
-            double* b = at(l);
-            for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
-        }
-    }
-
     // Appends the contact of sphere i with wall `wall` (slot: the caller's
     // index of the pair): `dist` from the centre to the closest wall point,
     // `n` the unit normal from the wall to the centre, `v_wall` the wall's
