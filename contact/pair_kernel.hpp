@@ -127,6 +127,9 @@ public:
         wall_chunk_.resize(walls.size());
         for (auto& wc : wall_chunk_) wc.resize((p.size() + k_wall_chunk - 1) / k_wall_chunk);
         const int team = static_cast<int>(batches_.size());
+        if (fixed_shares_ && static_cast<int>(share_.size()) != team)
+            throw std::invalid_argument("contact kernel: " + std::to_string(share_.size()) +
+                                        " thread shares were set for a team of " + std::to_string(team) + " threads");
         balance(team);
         if (plan_team_ != team) plan_cross_pairs(list, team);  // after a rebuild or a re-balance
         long pair_count = 0, wall_count = 0;
@@ -157,6 +160,14 @@ public:
         if (static_cast<std::size_t>(t) < busy_.size()) busy_[static_cast<std::size_t>(t)].seconds += seconds;
     }
     void set_thread_shares(const std::vector<double>& shares) override {
+        double sum = 0.0;
+        for (double x : shares) {
+            if (!(x > 0.0) || !std::isfinite(x))
+                throw std::invalid_argument("thread shares must be positive fractions (got " + std::to_string(x) + ")");
+            sum += x;
+        }
+        if (!shares.empty() && std::abs(sum - 1.0) > 1e-9)
+            throw std::invalid_argument("thread shares must sum to 1 (got " + std::to_string(sum) + ")");
         fixed_shares_ = !shares.empty();
         share_ = shares;
         plan_team_ = 0;

@@ -221,6 +221,19 @@ TEST(ContactRecords, AreKeptOnRequestAndDoNotChangeTheRun) {
         EXPECT_NEAR((on_wall[w] - recorded.walls[w].force).norm(), 0.0, 1e-12 * (1.0 + on_wall[w].norm())) << w;
 }
 
+TEST(ThreadShares, BadSharesAreRefused) {
+    const Case c{"cylinder_epsd", LawSpec{"hertz", "mindlin", "epsd"}, false};
+    Simulation sim = make_case(c);
+    EXPECT_THROW(sim.contact_model().set_thread_shares({0.5, -0.5}), std::invalid_argument);
+    EXPECT_THROW(sim.contact_model().set_thread_shares({0.3, 0.3}), std::invalid_argument);
+    const int saved = thread_count();
+    set_thread_count(2);
+    sim.parallel_threshold = 0;
+    sim.contact_model().set_thread_shares({0.2, 0.3, 0.5});  // valid, but for 3 threads
+    EXPECT_THROW(sim.initialize(), std::invalid_argument);
+    set_thread_count(saved);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Cases, ThreadInvariance,
     ::testing::Values(Case{"cylinder_epsd", LawSpec{"hertz", "mindlin", "epsd"}, false},
