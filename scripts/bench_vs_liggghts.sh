@@ -253,7 +253,7 @@ for r in $(seq 1 "$REPS"); do
 done
 echo "$(now) done" | tee -a "$BENCHLOG"
 
-# ---- summary table (medians over repetitions) ---------------------------------------
+# ---- summary table (medians over repetitions; ratios of paired runs) ------------------
 python3 - "$CSV" "$CASES" "$WORKERS" "$STEPS_SCALE" <<'PY' | tee "$OUT/summary.md"
 import csv, statistics, sys
 path, cases, workers, scale = sys.argv[1], sys.argv[2].split(), sys.argv[3].split(), sys.argv[4]
@@ -266,13 +266,23 @@ fmt = lambda x: "n/a" if x is None else f"{x:.3g}"
 print()
 print(f"Median particle-steps/s (STEPS_SCALE={scale}; n = successful repetitions)")
 print()
-print("| case | threads/ranks | LIGGGHTS particle-steps/s (median) | shearlab particle-steps/s (median) | ratio shearlab/LIGGGHTS |")
-print("|---|---|---|---|---|")
+# paired: the two codes' runs of one repetition follow each other, so their
+# ratio cancels most of a slow drift of the machine's speed
+def paired(c, w):
+    by = {}
+    for r in rows:
+        if r["case"] == c and r["workers"] == w and r["status"] == "ok" and r["particle_steps_per_s"] not in ("", "nan"):
+            by.setdefault(r["rep"], {})[r["code"]] = float(r["particle_steps_per_s"])
+    return sorted(v["shearlab"] / v["liggghts"] for v in by.values() if "shearlab" in v and "liggghts" in v)
+print("| case | threads/ranks | LIGGGHTS particle-steps/s (median) | shearlab particle-steps/s (median) | ratio shearlab/LIGGGHTS | paired ratios per repetition (median; min-max) |")
+print("|---|---|---|---|---|---|")
 for c in cases:
     for w in workers:
         (l, nl), (s, ns) = med("liggghts", c, w), med("shearlab", c, w)
         ratio = f"{s / l:.3g}" if (l and s) else "n/a"
-        print(f"| {c} | {w} | {fmt(l)} (n={nl}) | {fmt(s)} (n={ns}) | {ratio} |")
+        pr = paired(c, w)
+        pcol = f"{statistics.median(pr):.3g}; {pr[0]:.3g}-{pr[-1]:.3g}" if pr else "n/a"
+        print(f"| {c} | {w} | {fmt(l)} (n={nl}) | {fmt(s)} (n={ns}) | {ratio} | {pcol} |")
 print()
 print("| case | LIGGGHTS contacts/particle (median) | shearlab contacts/particle (median) |")
 print("|---|---|---|")
