@@ -297,6 +297,8 @@ private:
                 touch[k] = t ? 1 : 0;
             }
             for (int e = 0; e < n_ended; ++e) hist[ended[e]] = History{};
+            // the separation again: cheaper than keeping it for every listed
+            // pair (staging every pair into a lane cost the small bed 8 %)
             for (int c = 0; c < n_touching; ++c) {
                 const int k = touching[c], i = owner[k], j = partner[k];
                 Vec3 dx;
