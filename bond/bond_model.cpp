@@ -101,37 +101,47 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
     const BondTable& table = table_;
     double s_max = peak_sigma_, t_max = peak_tau_;
     long n_break = 0;
-#pragma omp parallel for schedule(static) reduction(max : s_max, t_max) reduction(+ : n_break) if (!serial_)
-    for (long b = 0; b < B; ++b) {
-        if (!intact[b]) continue;
-        const int i = bi[b], j = bj[b];
-        if (!active[i] || !active[j]) {
-            res[b] = BondResult{};
-            continue;
+    team_region(serial_, 0, [&] {
+        const IndexRange range = static_range(B, team_index(), team_size());
+        double my_s = s_max, my_t = t_max;
+        long my_breaks = 0;
+        for (long b = range.begin; b < range.end; ++b) {
+            if (!intact[b]) continue;
+            const int i = bi[b], j = bj[b];
+            if (!active[i] || !active[j]) {
+                res[b] = BondResult{};
+                continue;
+            }
+            BondInput in;
+            in.dx = x[i] - x[j];
+            if constexpr (Periodic) in.dx = d.min_image(in.dx);
+            in.r_i = rad[i];
+            in.r_j = rad[j];
+            in.v_i = v[i];
+            in.v_j = v[j];
+            in.w_i = w[i];
+            in.w_j = w[j];
+            const BondParams& prm = table.at_slot(slot[b]);
+            const BondResult r = ParallelBond::evaluate(prm, sec[b], state[b], in, dt);
+            const BondStress st = bond_stress(state[b], sec[b]);
+            my_s = std::max(my_s, st.tensile);
+            my_t = std::max(my_t, st.shear);
+            const BondBreak br = broken(st, prm);
+            if (br != BondBreak::none) {
+                breaking[b] = static_cast<std::uint8_t>(br);
+                res[b] = BondResult{};  // a bond that breaks carries nothing from now on
+                ++my_breaks;
+            } else {
+                res[b] = r;
+            }
         }
-        BondInput in;
-        in.dx = x[i] - x[j];
-        if constexpr (Periodic) in.dx = d.min_image(in.dx);
-        in.r_i = rad[i];
-        in.r_j = rad[j];
-        in.v_i = v[i];
-        in.v_j = v[j];
-        in.w_i = w[i];
-        in.w_j = w[j];
-        const BondParams& prm = table.at_slot(slot[b]);
-        const BondResult r = ParallelBond::evaluate(prm, sec[b], state[b], in, dt);
-        const BondStress st = bond_stress(state[b], sec[b]);
-        s_max = std::max(s_max, st.tensile);
-        t_max = std::max(t_max, st.shear);
-        const BondBreak br = broken(st, prm);
-        if (br != BondBreak::none) {
-            breaking[b] = static_cast<std::uint8_t>(br);
-            res[b] = BondResult{};  // a bond that breaks carries nothing from now on
-            ++n_break;
-        } else {
-            res[b] = r;
+#pragma omp critical(shearlab_bond_peaks)
+        {
+            s_max = std::max(s_max, my_s);
+            t_max = std::max(t_max, my_t);
+            n_break += my_breaks;
         }
-    }
+    });
     peak_sigma_ = s_max;
     peak_tau_ = t_max;
     if (n_break > 0) apply_breaks(p);
@@ -172,24 +182,26 @@ void BondModel::gather(Particles& p) const {
     const BondResult* res = bonds_.result.data();
     Vec3* f = p.f.data();
     Vec3* tq = p.torque.data();
-#pragma omp parallel for schedule(static) if (!serial_)
-    for (long k = 0; k < N; ++k) {
-        if (first[k] == first[k + 1]) continue;
-        Vec3 fs = Vec3::Zero(), ts = Vec3::Zero();
-        for (int s = first[k]; s < first[k + 1]; ++s) {
-            const int b = bond_of[s];
-            if (!intact[b]) continue;
-            if (bi[b] == k) {
-                fs += res[b].force_i;
-                ts += res[b].torque_i;
-            } else {
-                fs -= res[b].force_i;
-                ts += res[b].torque_j;
+    team_region(serial_, 0, [&] {
+        const IndexRange range = static_range(N, team_index(), team_size());
+        for (long k = range.begin; k < range.end; ++k) {
+            if (first[k] == first[k + 1]) continue;
+            Vec3 fs = Vec3::Zero(), ts = Vec3::Zero();
+            for (int s = first[k]; s < first[k + 1]; ++s) {
+                const int b = bond_of[s];
+                if (!intact[b]) continue;
+                if (bi[b] == k) {
+                    fs += res[b].force_i;
+                    ts += res[b].torque_i;
+                } else {
+                    fs -= res[b].force_i;
+                    ts += res[b].torque_j;
+                }
             }
+            f[k] += fs;
+            tq[k] += ts;
         }
-        f[k] += fs;
-        tq[k] += ts;
-    }
+    });
 }
 
 void BondModel::recount() {

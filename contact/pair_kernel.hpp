@@ -108,6 +108,16 @@ public:
 
     void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
                  double dt) override {
+        const int team = prepare(p, list, walls, d);
+        team_region(serial_, team, [&] { sweep_member(p, list, walls, d, dt); });
+        // the blocks and cross pairs were made for `team` threads
+        if (sweep_team_ != team)
+            throw std::runtime_error("contact kernel: OpenMP ran " + std::to_string(sweep_team_) + " threads, " +
+                                     std::to_string(team) + " were requested (is OMP_DYNAMIC set?)");
+        finish(list, walls, static_cast<int>(p.size()));
+    }
+
+    int prepare(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d) override {
         if (hist_.size() != list.size()) {  // first call after setup
             hist_.assign(list.size(), History{});
             touch_.assign(list.size(), 0);
@@ -116,9 +126,11 @@ public:
         if (record_ && pf_.size() != list.size()) pf_.assign(list.size(), PairForce{});
         recorded_ = record_;
         if (wall_first_.size() != p.size() + 1) index_walls(list, p.size());
-        batches_.resize(static_cast<std::size_t>(serial_ ? 1 : thread_count()));
+        const int team = serial_ ? 1 : thread_count();
+        batches_.resize(static_cast<std::size_t>(team));
         wall_batches_.resize(batches_.size());
         select_.resize(batches_.size());
+        counts_.resize(batches_.size());
         if (uniform_particles_ != p.size()) {  // once per neighbour build
             uniform_param_ = single_material_pair(p);
             uniform_particles_ = p.size();
@@ -126,29 +138,37 @@ public:
         uniform_wall_param_ = single_wall_pair(walls);
         wall_chunk_.resize(walls.size());
         for (auto& wc : wall_chunk_) wc.resize((p.size() + k_wall_chunk - 1) / k_wall_chunk);
-        const int team = static_cast<int>(batches_.size());
         if (fixed_shares_ && static_cast<int>(share_.size()) != team)
             throw std::invalid_argument("contact kernel: " + std::to_string(share_.size()) +
                                         " thread shares were set for a team of " + std::to_string(team) + " threads");
         balance(team);
         if (plan_team_ != team) plan_cross_pairs(list, team);  // after a rebuild or a re-balance
-        long pair_count = 0, wall_count = 0;
-        const bool periodic = d.any_periodic();
-#pragma omp parallel num_threads(team) if (!serial_) reduction(+ : pair_count, wall_count)
-        {
-            if (periodic)
-                sweep<true>(p, list, walls, d, dt, pair_count, wall_count);
-            else
-                sweep<false>(p, list, walls, d, dt, pair_count, wall_count);
-        }
+        periodic_ = d.any_periodic();
+        return team;
+    }
+
+    void sweep_member(Particles& p, const PairList& list, const std::vector<Wall>& walls, const Domain& d,
+                      double dt) override {
+        Counts& c = counts_[static_cast<std::size_t>(team_index())];
+        c.pairs = 0;
+        c.walls = 0;
+        if (periodic_)
+            sweep<true>(p, list, walls, d, dt, c.pairs, c.walls);
+        else
+            sweep<false>(p, list, walls, d, dt, c.pairs, c.walls);
+    }
+
+    void finish(const PairList& list, std::vector<Wall>& walls, int n) override {
         ++sweeps_;
-        // the blocks and cross pairs were made for `team` threads
-        if (sweep_team_ != team)
-            throw std::runtime_error("contact kernel: OpenMP ran " + std::to_string(sweep_team_) + " threads, " +
-                                     std::to_string(team) + " were requested (is OMP_DYNAMIC set?)");
-        n_pair_contacts_ = static_cast<std::size_t>(pair_count);
-        n_wall_contacts_ = static_cast<std::size_t>(wall_count);
-        reduce_walls(list, walls, static_cast<int>(p.size()));
+        ++balance_sweeps_;
+        long pairs = 0, wall_pairs = 0;
+        for (int t = 0; t < sweep_team_; ++t) {
+            pairs += counts_[static_cast<std::size_t>(t)].pairs;
+            wall_pairs += counts_[static_cast<std::size_t>(t)].walls;
+        }
+        n_pair_contacts_ = static_cast<std::size_t>(pairs);
+        n_wall_contacts_ = static_cast<std::size_t>(wall_pairs);
+        reduce_walls(list, walls, n);
     }
 
     [[nodiscard]] RowBlock particle_block(const PairList& list, int t, int team) const override {
@@ -407,7 +427,7 @@ private:
             for (auto& b : busy_) b.seconds = 0.0;
             return;
         }
-        if (++balance_sweeps_ < k_balance_sweeps) return;
+        if (balance_sweeps_ < k_balance_sweeps) return;  // counted by finish()
         balance_sweeps_ = 0;
         std::vector<double> speed(static_cast<std::size_t>(team));
         double sum = 0.0;
@@ -605,7 +625,13 @@ private:
         double seconds = 0.0;  // time in sweep and integration since the last re-balance
     };
     std::vector<Busy> busy_;
-    int balance_sweeps_ = 0;
+    int balance_sweeps_ = 0;  // sweeps since the last re-balance
+    struct alignas(64) Counts {
+        long pairs = 0;  // contacts of the thread's last sweep
+        long walls = 0;
+    };
+    std::vector<Counts> counts_;  // one per thread
+    bool periodic_ = false;       // the domain of the last prepare()
     static constexpr int k_balance_sweeps = 100;
     std::uint64_t sweeps_ = 0;
     struct PairForce {

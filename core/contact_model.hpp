@@ -50,6 +50,36 @@ public:
     // has zeroed, and assigns every wall's reaction.
     virtual void compute(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d,
                          double dt) = 0;
+
+    // compute() in three parts, for a step loop that keeps one team of
+    // threads for many steps (Simulation::run): prepare() once, serially,
+    // before the team starts and again after every neighbour build (it may
+    // move the thread blocks: the re-balancing happens only here);
+    // sweep_member() by every member of the team, every step; finish() by one
+    // member after all of them have swept (wall reactions, counts). compute()
+    // must equal prepare + sweep_member on every thread + finish. A model
+    // without the split returns 0 from prepare() and the loop calls compute().
+    // prepare() returns the team size the blocks were made for.
+    virtual int prepare(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d) {
+        (void)p;
+        (void)list;
+        (void)walls;
+        (void)d;
+        return 0;
+    }
+    virtual void sweep_member(Particles& p, const PairList& list, const std::vector<Wall>& walls, const Domain& d,
+                              double dt) {
+        (void)p;
+        (void)list;
+        (void)walls;
+        (void)d;
+        (void)dt;
+    }
+    virtual void finish(const PairList& list, std::vector<Wall>& walls, int n_particles) {
+        (void)list;
+        (void)walls;
+        (void)n_particles;
+    }
     // The particles member t of a team of `team` threads handles in compute();
     // the step loop integrates the same ones on the same thread.
     [[nodiscard]] virtual RowBlock particle_block(const PairList& list, int t, int team) const {

@@ -13,8 +13,14 @@ void set_thread_count(int n) {
     omp_set_num_threads(n);
 }
 
-int team_size() { return omp_get_num_threads(); }
-int team_index() { return omp_get_thread_num(); }
+namespace {
+thread_local int t_serial_scopes = 0;
+}
+SerialScope::SerialScope() : saved_(t_serial_scopes) { ++t_serial_scopes; }
+SerialScope::~SerialScope() { t_serial_scopes = saved_; }
+
+int team_size() { return t_serial_scopes > 0 ? 1 : omp_get_num_threads(); }
+int team_index() { return t_serial_scopes > 0 ? 0 : omp_get_thread_num(); }
 double thread_clock() { return omp_get_wtime(); }
 
 namespace {

@@ -7,7 +7,9 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
+#include <thread>
 #include <vector>
 
 namespace shearlab {
@@ -44,9 +46,92 @@ template <class Term>
 
 int thread_count();          // threads the parallel loops will use
 void set_thread_count(int n);  // n >= 1
-int team_size();             // threads in the current parallel region (1 outside)
+int team_size();             // threads in the current parallel region (1 outside, or in team_region(true, ...))
 int team_index();            // the calling thread's index in it
 double thread_clock();       // wall-clock seconds (omp_get_wtime), for load balancing
+
+// While alive, team_size() is 1 and team_index() 0 on this thread, as in a
+// team of one (team_region's serial path, also when called from inside
+// another parallel region).
+class SerialScope {
+public:
+    SerialScope();
+    ~SerialScope();
+    SerialScope(const SerialScope&) = delete;
+    SerialScope& operator=(const SerialScope&) = delete;
+
+private:
+    int saved_;
+};
+
+// body() run by every thread of a team of `threads` (0: the default count),
+// or by the calling thread alone, as a team of one, when `serial`. An OpenMP
+// region with if(false) still builds a team of one, which costs ~1.5 us a
+// region on the 2-vCPU machines here (measured: 1.45-1.53 us, against 3.4 us
+// for a two-thread region) -- ~5 % of a step of a 1,000-particle bed on one
+// thread, which runs three or more such regions a step.
+template <class Body>
+void team_region(bool serial, int threads, Body&& body) {
+    if (serial) {
+        const SerialScope one;
+        body();
+        return;
+    }
+    if (threads > 0) {
+#pragma omp parallel num_threads(threads)
+        body();
+    } else {
+#pragma omp parallel
+        body();
+    }
+}
+
+// A barrier for a team that stays together for many steps: each member
+// publishes its arrival count in a cache line of its own and spins (with a
+// pause, then yielding) until every other member has arrived as often. On
+// the 2-vCPU machines here a wait costs 0.25-0.28 us against 1.6 us for
+// `#pragma omp barrier` (measured, bare loops, 2 threads); the release store
+// and acquire loads make every write before a wait visible after it.
+class SpinBarrier {
+public:
+    explicit SpinBarrier(int members) : slots_(static_cast<std::size_t>(members)) {}
+    void wait(int member) {
+        std::atomic<long>& mine = slots_[static_cast<std::size_t>(member)].arrived;
+        const long n = mine.load(std::memory_order_relaxed) + 1;
+        mine.store(n, std::memory_order_release);
+        for (std::size_t o = 0; o < slots_.size(); ++o) {
+            if (o == static_cast<std::size_t>(member)) continue;
+            long spins = 0;
+            while (slots_[o].arrived.load(std::memory_order_acquire) < n) {
+                if (++spins < k_spins_before_yield)
+                    cpu_relax();
+                else
+                    std::this_thread::yield();  // more threads than cores: let the others run
+            }
+        }
+    }
+
+private:
+    static constexpr long k_spins_before_yield = 1L << 12;  // ~40-150 us of pauses
+    static void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+    }
+    struct alignas(64) Slot {
+        std::atomic<long> arrived{0};
+    };
+    std::vector<Slot> slots_;
+};
+
+// [begin, end) of n items for member t of a team of T (static schedule).
+struct IndexRange {
+    long begin = 0;
+    long end = 0;
+};
+[[nodiscard]] inline IndexRange static_range(long n, int t, int team) {
+    return {n * t / team, n * (t + 1) / team};
+}
 
 // Contiguous rows [begin, end) of a CSR array `first` (size n + 1) for member
 // t of a team of T, balanced by entries plus rows.

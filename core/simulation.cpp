@@ -139,6 +139,73 @@ RowBlock Simulation::own_particles(int n) const {
     return {static_cast<int>(nl * t / team), static_cast<int>(nl * (t + 1) / team)};
 }
 
+namespace {
+// One particle's closing half kick: v += dt/2 (F/m + g), w += dt/2 T/I.
+inline void kick_particle(Particles& p, std::size_t u, double h, const Vec3& g, double alpha) {
+    if (p.fixed[u] || !p.active[u]) return;
+    if (alpha > 0.0) {
+        p.v[u] += h * (local_damped(p.f[u] + p.mass[u] * g, p.v[u], alpha) * p.inv_mass[u]);
+        p.omega[u] += h * p.inv_inertia[u] * local_damped(p.torque[u], p.omega[u], alpha);
+    } else {
+        p.v[u] += h * (p.f[u] * p.inv_mass[u] + g);
+        p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
+    }
+}
+
+// One particle's opening half kick, drift and orientation update; zeroes its
+// force and torque for the next sweep. Returns its squared displacement since
+// the last neighbour build (x0), 0 if inactive.
+inline double drift_particle(Particles& p, std::size_t u, double dt, double h, const Vec3& g, double alpha,
+                             const Vec3* x0) {
+    if (!p.active[u]) return 0.0;
+    Vec3& v = p.v[u];
+    Vec3& x = p.x[u];
+    if (!p.fixed[u]) {
+        const double im = p.inv_mass[u], ii = h * p.inv_inertia[u];
+        if (alpha > 0.0) {  // Cundall local damping: fold it into the force and torque
+            p.f[u] = local_damped(p.f[u] + p.mass[u] * g, v, alpha) - p.mass[u] * g;
+            p.torque[u] = local_damped(p.torque[u], p.omega[u], alpha);
+        }
+        const Vec3& f = p.f[u];
+        const Vec3& t = p.torque[u];
+        v[0] += h * (f[0] * im + g[0]);
+        v[1] += h * (f[1] * im + g[1]);
+        v[2] += h * (f[2] * im + g[2]);
+        Vec3& w = p.omega[u];
+        w[0] += ii * t[0];
+        w[1] += ii * t[1];
+        w[2] += ii * t[2];
+        // q += dt/2 (0, w) q, then renormalise (first order; the orientation
+        // is a diagnostic and a frame for bonds, not an input to the forces)
+        Quat& q = p.q[u];
+        const double qw = q.w(), qx = q.x(), qy = q.y(), qz = q.z();
+        const double ax = h * w[0], ay = h * w[1], az = h * w[2];
+        const double nw = qw - ax * qx - ay * qy - az * qz;
+        const double nx = qx + ax * qw + ay * qz - az * qy;
+        const double ny = qy - ax * qz + ay * qw + az * qx;
+        const double nz = qz + ax * qy - ay * qx + az * qw;
+        // |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
+        // 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term
+        // 5|e|^3/16 < 1e-15) and costs no sqrt or division
+        const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
+        const double e = n2 - 1.0;
+        const double inv = std::abs(e) < 1e-5 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(n2);
+        q.w() = nw * inv;
+        q.x() = nx * inv;
+        q.y() = ny * inv;
+        q.z() = nz * inv;
+    }
+    x[0] += dt * v[0];
+    x[1] += dt * v[1];
+    x[2] += dt * v[2];
+    const double d0 = x[0] - x0[u][0], d1 = x[1] - x0[u][1], d2 = x[2] - x0[u][2];
+    // the contact model accumulates into zeroed arrays (ContactModel::compute)
+    p.f[u].setZero();
+    p.torque[u].setZero();
+    return d0 * d0 + d1 * d1 + d2 * d2;
+}
+}  // namespace
+
 void Simulation::half_kick() {
     const double h = 0.5 * dt_;
     const int N = static_cast<int>(particles.size());
@@ -146,23 +213,27 @@ void Simulation::half_kick() {
     const Vec3 g = gravity;
     const bool ser = serial();
     const double alpha = local_damping;
-#pragma omp parallel if (!ser)
-    {
+    team_region(ser, 0, [&] {
         const double t0 = ser ? 0.0 : thread_clock();
         const RowBlock b = own_particles(N);
-        for (int i = b.begin; i < b.end; ++i) {
-            const auto u = static_cast<std::size_t>(i);
-            if (p.fixed[u] || !p.active[u]) continue;
-            if (alpha > 0.0) {
-                p.v[u] += h * (local_damped(p.f[u] + p.mass[u] * g, p.v[u], alpha) * p.inv_mass[u]);
-                p.omega[u] += h * p.inv_inertia[u] * local_damped(p.torque[u], p.omega[u], alpha);
-            } else {
-                p.v[u] += h * (p.f[u] * p.inv_mass[u] + g);
-                p.omega[u] += h * p.inv_inertia[u] * p.torque[u];
-            }
-        }
+        for (int i = b.begin; i < b.end; ++i) kick_particle(p, static_cast<std::size_t>(i), h, g, alpha);
         if (!ser && contact_) contact_->add_thread_time(team_index(), thread_clock() - t0);
+    });
+}
+
+double Simulation::advance_walls() {
+    double wall_d2 = 0.0;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+        walls[w].advance(dt_);
+        wall_d2 = std::max(wall_d2, (walls[w].origin - wall_origin_at_build_[w]).squaredNorm());
     }
+    return wall_d2;
+}
+
+bool Simulation::needs_rebuild(double max_d2, double wall_d2) const {
+    // a particle and a wall approach by at most the sum of their displacements
+    const double reach = std::sqrt(max_d2) + std::sqrt(wall_d2);
+    return reach > 0.5 * skin || walls.size() != wall_origin_at_build_.size();
 }
 
 void Simulation::step() {
@@ -179,78 +250,145 @@ void Simulation::step() {
     const double alpha = local_damping;
     double max_d2 = 0.0;
     const bool ser = serial();
-#pragma omp parallel reduction(max : max_d2) if (!ser)
-    {
+    team_region(ser, 0, [&] {
         const double t0 = ser ? 0.0 : thread_clock();
         const RowBlock blk = own_particles(N);
-        for (int i = blk.begin; i < blk.end; ++i) {
-            const auto u = static_cast<std::size_t>(i);
-            if (!p.active[u]) continue;
-            Vec3& v = p.v[u];
-            Vec3& x = p.x[u];
-            if (!p.fixed[u]) {
-                const double im = p.inv_mass[u], ii = h * p.inv_inertia[u];
-                if (alpha > 0.0) {  // Cundall local damping: fold it into the force and torque
-                    p.f[u] = local_damped(p.f[u] + p.mass[u] * g, v, alpha) - p.mass[u] * g;
-                    p.torque[u] = local_damped(p.torque[u], p.omega[u], alpha);
-                }
-                const Vec3& f = p.f[u];
-                const Vec3& t = p.torque[u];
-                v[0] += h * (f[0] * im + g[0]);
-                v[1] += h * (f[1] * im + g[1]);
-                v[2] += h * (f[2] * im + g[2]);
-                Vec3& w = p.omega[u];
-                w[0] += ii * t[0];
-                w[1] += ii * t[1];
-                w[2] += ii * t[2];
-                // q += dt/2 (0, w) q, then renormalise (first order; the orientation
-                // is a diagnostic and a frame for bonds, not an input to the forces)
-                Quat& q = p.q[u];
-                const double qw = q.w(), qx = q.x(), qy = q.y(), qz = q.z();
-                const double ax = h * w[0], ay = h * w[1], az = h * w[2];
-                const double nw = qw - ax * qx - ay * qy - az * qz;
-                const double nx = qx + ax * qw + ay * qz - az * qy;
-                const double ny = qy - ax * qz + ay * qw + az * qx;
-                const double nz = qz + ax * qy - ay * qx + az * qw;
-                // |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
-                // 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term
-                // 5|e|^3/16 < 1e-15) and costs no sqrt or division
-                const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
-                const double e = n2 - 1.0;
-                const double inv = std::abs(e) < 1e-5 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(n2);
-                q.w() = nw * inv;
-                q.x() = nx * inv;
-                q.y() = ny * inv;
-                q.z() = nz * inv;
-            }
-            x[0] += dt * v[0];
-            x[1] += dt * v[1];
-            x[2] += dt * v[2];
-            const double d0 = x[0] - x0[u][0], d1 = x[1] - x0[u][1], d2 = x[2] - x0[u][2];
-            max_d2 = std::max(max_d2, d0 * d0 + d1 * d1 + d2 * d2);
-            // the contact model accumulates into zeroed arrays (ContactModel::compute)
-            p.f[u].setZero();
-            p.torque[u].setZero();
-        }
+        double my_d2 = 0.0;
+        for (int i = blk.begin; i < blk.end; ++i)
+            my_d2 = std::max(my_d2, drift_particle(p, static_cast<std::size_t>(i), dt, h, g, alpha, x0));
+#pragma omp critical(shearlab_drift_max)
+        max_d2 = std::max(max_d2, my_d2);
         if (!ser && contact_) contact_->add_thread_time(team_index(), thread_clock() - t0);
-    }
-    // A particle and a wall approach by at most the sum of their displacements.
-    double wall_d2 = 0.0;
-    for (std::size_t w = 0; w < walls.size(); ++w) {
-        walls[w].advance(dt);
-        wall_d2 = std::max(wall_d2, (walls[w].origin - wall_origin_at_build_[w]).squaredNorm());
-    }
-    const double half_skin = 0.5 * skin;
-    const double reach = std::sqrt(max_d2) + std::sqrt(wall_d2);
-    if (reach > half_skin || walls.size() != wall_origin_at_build_.size()) rebuild();
+    });
+    if (needs_rebuild(max_d2, advance_walls())) rebuild();
     compute_forces();
     half_kick();
     ++steps_;
     time_ += dt_;
 }
 
+bool Simulation::team_loop() const {
+    return !serial() && controllers_.empty() && sources_.empty();
+}
+
 void Simulation::run(std::uint64_t n_steps) {
-    for (std::uint64_t s = 0; s < n_steps; ++s) step();
+    if (!initialized_) initialize();
+    if (n_steps == 0) return;
+    if (!team_loop()) {
+        for (std::uint64_t s = 0; s < n_steps; ++s) step();
+        return;
+    }
+    run_team(n_steps);
+}
+
+// The steps of run() on several threads, one parallel region for many steps
+// (a fork and join costs 3.4 us on the 2-vCPU machines here, a spin barrier
+// 0.3 us; a 1,000-particle step is ~70 us on two threads). Each step is
+//   [A] closing half kick of the previous step, opening half kick and drift
+//       of the thread's own particles (one pass); member 0 also moves the walls
+//   barrier; every member takes the same rebuild decision from the
+//       published displacements
+//   [B] the contact sweep of the thread's block (ContactModel::sweep_member)
+//   barrier; member 0 then sums the wall reactions (ContactModel::finish)
+//       while the others go on to the next step's [A]
+// which is the same arithmetic as step() (the closing kick is only moved into
+// the next pass), so run(n) and n calls of step() give the same bits. The
+// region ends for a neighbour build (done serially, with all threads, then
+// the step goes on at [B]) and every k_team_steps steps, where
+// ContactModel::prepare may move the thread blocks to re-balance.
+void Simulation::run_team(std::uint64_t n_steps) {
+    const int team = thread_count();
+    const int N = static_cast<int>(particles.size());
+    Particles& p = particles;
+    const double dt = dt_, h = 0.5 * dt_;
+    const Vec3 g = gravity;
+    const double alpha = local_damping;
+    struct alignas(64) Slot {
+        double d2 = 0.0;
+    };
+    std::vector<Slot> d2(static_cast<std::size_t>(team));
+    double wall_d2 = 0.0;
+    std::uint64_t done = 0;
+    bool kick_pending = false;  // the last swept step still lacks its closing half kick
+    bool sweep_first = false;   // the region starts at [B] (after a neighbour build)
+    while (done < n_steps) {
+        contact_->set_serial(false);
+        if (contact_->prepare(p, list_, walls, domain) != team) {  // no team split: the plain steps
+            if (kick_pending) half_kick();
+            if (sweep_first) {
+                compute_forces();
+                half_kick();
+                ++steps_;
+                time_ += dt_;
+                ++done;
+            }
+            for (; done < n_steps; ++done) step();
+            return;
+        }
+        const std::uint64_t chunk_end = std::min(n_steps, done + k_team_steps);
+        const Vec3* x0 = x_at_build_.data();
+        SpinBarrier barrier(team);
+        bool rebuild_now = false, wrong_team = false;
+        std::uint64_t reached = done;
+#pragma omp parallel num_threads(team)
+        {
+            const int t = team_index();
+            if (team_size() != team) {
+#pragma omp single
+                wrong_team = true;
+            } else {
+                std::uint64_t s = done;
+                bool kick = kick_pending, sweep_now = sweep_first, rebuild_here = false;
+                while (s < chunk_end) {
+                    if (!sweep_now) {
+                        const double t0 = thread_clock();
+                        if (t == 0) wall_d2 = advance_walls();
+                        const RowBlock blk = own_particles(N);
+                        double my_d2 = 0.0;
+                        for (int i = blk.begin; i < blk.end; ++i) {
+                            const auto u = static_cast<std::size_t>(i);
+                            if (kick) kick_particle(p, u, h, g, alpha);
+                            my_d2 = std::max(my_d2, drift_particle(p, u, dt, h, g, alpha, x0));
+                        }
+                        d2[static_cast<std::size_t>(t)].d2 = my_d2;
+                        contact_->add_thread_time(t, thread_clock() - t0);
+                        barrier.wait(t);
+                        double max_d2 = 0.0;
+                        for (const Slot& sl : d2) max_d2 = std::max(max_d2, sl.d2);
+                        if (needs_rebuild(max_d2, wall_d2)) {
+                            rebuild_here = true;
+                            break;
+                        }
+                    }
+                    sweep_now = false;
+                    contact_->sweep_member(p, list_, walls, domain, dt);
+                    barrier.wait(t);
+                    if (t == 0) {
+                        contact_->finish(list_, walls, N);
+                        ++steps_;
+                        time_ += dt_;
+                    }
+                    kick = true;
+                    ++s;
+                }
+                if (t == 0) {
+                    reached = s;
+                    rebuild_now = rebuild_here;
+                }
+            }
+        }
+        if (wrong_team)
+            throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
+                                     " threads requested (is OMP_DYNAMIC set?)");
+        // a region ends after a sweep (its closing kick pending) or, for a
+        // neighbour build, after a drift pass (which applied any pending kick)
+        kick_pending = !rebuild_now;
+        team_steps_ += reached - done;
+        done = reached;
+        sweep_first = rebuild_now;
+        if (rebuild_now) rebuild();
+    }
+    if (kick_pending) half_kick();
 }
 
 }  // namespace shearlab

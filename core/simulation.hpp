@@ -77,6 +77,9 @@ public:
     [[nodiscard]] double time() const { return time_; }
     [[nodiscard]] std::uint64_t steps() const { return steps_; }
     [[nodiscard]] std::size_t rebuilds() const { return grid_.builds(); }
+    // Steps run() ran in a team region (several threads, one region for many
+    // steps; see run_team) rather than as step() calls.
+    [[nodiscard]] std::uint64_t team_steps() const { return team_steps_; }
     [[nodiscard]] const PairList& pair_list() const { return list_; }
     // Active contacts (pairs + walls) at the last force evaluation; 0 before a
     // contact model is set.
@@ -90,6 +93,11 @@ private:
     void compute_forces();
     [[nodiscard]] bool serial() const;
     void half_kick();
+    double advance_walls();  // moves every wall by one step; returns the largest squared wall displacement since the last build
+    [[nodiscard]] bool needs_rebuild(double max_d2, double wall_d2) const;
+    [[nodiscard]] bool team_loop() const;  // run() may keep one team of threads for many steps
+    void run_team(std::uint64_t n_steps);
+    static constexpr std::uint64_t k_team_steps = 100;  // steps per team region at most (re-balancing between)
     // Inside a parallel region: the particles this thread integrates, the
     // same contiguous block the contact kernel sweeps for it
     // (ContactModel::particle_block), so that each particle's data stays with one core all step
@@ -107,6 +115,7 @@ private:
     double dt_ = 0.0;
     double time_ = 0.0;
     std::uint64_t steps_ = 0;
+    std::uint64_t team_steps_ = 0;
     bool initialized_ = false;
 };
 

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <random>
 #include <string>
@@ -34,6 +35,8 @@ struct Snapshot {
     std::vector<Vec3> wall_f, wall_t;
     std::vector<int> wall_n;
     std::size_t contacts = 0, rebuilds = 0;
+    std::size_t last_contacts = 0;  // at the last step
+    std::uint64_t team_steps = 0;
     int threads = 0;
 };
 
@@ -105,8 +108,11 @@ Simulation make_case(const Case& c) {
 // this small really runs the parallel force loop instead of the serial one.
 // `shares`: fixed work fractions per thread (empty: the kernel balances them
 // from measured times every 100 sweeps, which this run is long enough to see).
+// `runs`: if not empty, the steps are taken by Simulation::run in calls of
+// these lengths instead of one step() at a time (then `contacts` is the last
+// step's count).
 Snapshot run_case(const Case& c, int threads, int steps, bool force_parallel = true,
-                  const std::vector<double>& shares = {}) {
+                  const std::vector<double>& shares = {}, const std::vector<int>& runs = {}) {
     const int saved = thread_count();
     set_thread_count(threads);
     Simulation sim = make_case(c);
@@ -114,11 +120,18 @@ Snapshot run_case(const Case& c, int threads, int steps, bool force_parallel = t
     if (!shares.empty()) sim.contact_model().set_thread_shares(shares);
     sim.initialize();
     std::size_t max_contacts = 0;
-    for (int s = 0; s < steps; ++s) {
-        sim.step();
-        max_contacts = std::max(max_contacts, sim.contacts());
+    if (runs.empty()) {
+        for (int s = 0; s < steps; ++s) {
+            sim.step();
+            max_contacts = std::max(max_contacts, sim.contacts());
+        }
+    } else {
+        for (int n : runs) sim.run(static_cast<std::uint64_t>(n));
+        max_contacts = sim.contacts();
     }
     Snapshot out;
+    out.last_contacts = sim.contacts();
+    out.team_steps = sim.team_steps();
     out.threads = thread_count();
     set_thread_count(saved);
     const Particles& p = sim.particles;
@@ -151,7 +164,7 @@ std::string first_difference(const std::vector<T>& a, const std::vector<T>& b) {
     return "sizes " + std::to_string(a.size()) + " vs " + std::to_string(b.size());
 }
 
-void expect_bit_identical(const Snapshot& a, const Snapshot& b) {
+void expect_bit_identical(const Snapshot& a, const Snapshot& b, bool max_contacts = true) {
     EXPECT_TRUE(same_bits(a.x, b.x)) << "positions: " << first_difference(a.x, b.x);
     EXPECT_TRUE(same_bits(a.v, b.v)) << "velocities: " << first_difference(a.v, b.v);
     EXPECT_TRUE(same_bits(a.w, b.w)) << "angular velocities: " << first_difference(a.w, b.w);
@@ -161,7 +174,10 @@ void expect_bit_identical(const Snapshot& a, const Snapshot& b) {
     EXPECT_TRUE(same_bits(a.wall_f, b.wall_f)) << "wall forces: " << first_difference(a.wall_f, b.wall_f);
     EXPECT_TRUE(same_bits(a.wall_t, b.wall_t)) << "wall torques: " << first_difference(a.wall_t, b.wall_t);
     EXPECT_EQ(a.wall_n, b.wall_n);
-    EXPECT_EQ(a.contacts, b.contacts);
+    if (max_contacts) {
+        EXPECT_EQ(a.contacts, b.contacts);
+    }
+    EXPECT_EQ(a.last_contacts, b.last_contacts);
     EXPECT_EQ(a.rebuilds, b.rebuilds);
 }
 
@@ -192,6 +208,34 @@ TEST_P(ThreadInvariance, OneAndTwoThreadsAreBitIdentical) {
     // the serial fast path (below parallel_threshold) on 2 threads must agree too
     SCOPED_TRACE("2 threads, serial path");
     expect_bit_identical(one, run_case(c, 2, steps, false));
+}
+
+// Simulation::run on several threads keeps one team for up to 100 steps
+// (spin barriers, the closing half kick moved into the next drift pass) and
+// leaves it for every neighbour build: the same bits as one step() at a time
+// on one thread, whatever the lengths of the run() calls (a call may end in
+// the middle of a team region's 100 steps or right after a rebuild).
+TEST_P(ThreadInvariance, RunOnATeamGivesTheSameBitsAsSteps) {
+    const Case& c = GetParam();
+    const int steps = 250;
+    const Snapshot one = run_case(c, 1, steps);
+    EXPECT_EQ(one.team_steps, 0u);
+    ASSERT_GE(one.rebuilds, 3u);  // the team must leave and re-enter for neighbour builds
+    for (const std::vector<int>& runs : {std::vector<int>{250}, std::vector<int>{1, 96, 3, 150}}) {
+        for (int threads : {2, 3}) {
+            SCOPED_TRACE(std::to_string(threads) + " threads, " + std::to_string(runs.size()) + " run() calls");
+            const Snapshot many = run_case(c, threads, steps, true, {}, runs);
+            EXPECT_EQ(many.team_steps, 250u) << "run() did not take the team path";
+            expect_bit_identical(one, many, false);
+        }
+    }
+    SCOPED_TRACE("2 threads, shares 0.3/0.7, run()");
+    expect_bit_identical(one, run_case(c, 2, steps, true, {0.3, 0.7}, {250}), false);
+    // one thread: run() is step() repeated
+    SCOPED_TRACE("1 thread, run()");
+    const Snapshot serial_run = run_case(c, 1, steps, true, {}, {250});
+    EXPECT_EQ(serial_run.team_steps, 0u);
+    expect_bit_identical(one, serial_run, false);
 }
 
 // Contact records are kept only on request; keeping them changes nothing, and
