@@ -141,7 +141,7 @@ RowBlock Simulation::own_particles(int n) const {
 
 namespace {
 // One particle's closing half kick: v += dt/2 (F/m + g), w += dt/2 T/I.
-inline void kick_particle(Particles& p, std::size_t u, double h, const Vec3& g, double alpha) {
+[[gnu::always_inline]] inline void kick_particle(Particles& p, std::size_t u, double h, const Vec3& g, double alpha) {
     if (p.fixed[u] || !p.active[u]) return;
     if (alpha > 0.0) {
         p.v[u] += h * (local_damped(p.f[u] + p.mass[u] * g, p.v[u], alpha) * p.inv_mass[u]);
@@ -155,7 +155,7 @@ inline void kick_particle(Particles& p, std::size_t u, double h, const Vec3& g, 
 // One particle's opening half kick, drift and orientation update; zeroes its
 // force and torque for the next sweep. Returns its squared displacement since
 // the last neighbour build (x0), 0 if inactive.
-inline double drift_particle(Particles& p, std::size_t u, double dt, double h, const Vec3& g, double alpha,
+[[gnu::always_inline]] inline double drift_particle(Particles& p, std::size_t u, double dt, double h, const Vec3& g, double alpha,
                              const Vec3* x0) {
     if (!p.active[u]) return 0.0;
     Vec3& v = p.v[u];
