@@ -14,6 +14,7 @@
 
 #include "contact/pair_input.hpp"
 #include "contact/registry.hpp"
+#include "core/parallel.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab {
@@ -139,6 +140,48 @@ TEST(ContactHistory, AContactThatEndsLosesItsTangentialHistory) {
     EXPECT_EQ(sim.rebuilds(), builds) << "the pair must stay listed: the ended contact, not a rebuild, clears it";
     // a fresh contact at rest: no spring (kept, the old one would still be 2e-7 m)
     EXPECT_LE(spring(), 1e-6 * loaded);
+}
+
+// The same on two threads (in run(), the team loop) with the two spheres in
+// different blocks: the pair is a cross pair, evaluated by the owner of sphere
+// 0 for sphere 0 and again by the other thread, from the history the owner
+// published the step before, for sphere 1. The two forces must stay equal and
+// opposite while the spring loads (evaluating the second time with no history
+// fails here), and the second evaluation must see the cleared history after the
+// contact ends (else sphere 1 keeps the old spring's ~2e-4 N).
+TEST(ContactHistory, ACrossPairThatEndsLosesTheOtherThreadsHistoryToo) {
+    const int saved = thread_count();
+    set_thread_count(2);
+    Simulation sim = one_material_free_space(false);
+    sim.parallel_threshold = 0;
+    const double r = 1e-3, dt = 1e-6, vt = 0.01, delta0 = 2e-6;
+    sim.particles.add(0, 0, r, k_soil.density, Vec3::Zero());
+    sim.particles.add(1, 0, r, k_soil.density, Vec3(0, 0, 2 * r - delta0), Vec3(vt, 0, 0));
+    for (auto& fx : sim.particles.fixed) fx = 1;
+    sim.set_time_step(dt);
+    sim.contact_model().set_thread_shares({0.5, 0.5});
+    sim.initialize();
+    ASSERT_EQ(sim.contact_model().particle_block(sim.pair_list(), 1, 2).begin, 1) << "the spheres must be in two blocks";
+    const auto opposite = [&] { return (sim.particles.f[0] + sim.particles.f[1]).norm(); };
+    const auto tangential = [&](int i) {  // the part of f_i across the line of centres
+        const Vec3 n = (sim.particles.x[1] - sim.particles.x[0]).normalized();
+        const Vec3& f = sim.particles.f[static_cast<std::size_t>(i)];
+        return (f - f.dot(n) * n).norm();
+    };
+    sim.run(20);
+    const double loaded = tangential(0);  // the loaded spring
+    EXPECT_GT(loaded, 1e-5);
+    EXPECT_EQ(opposite(), 0.0);
+    sim.particles.v[1] = Vec3::Zero();
+    sim.particles.x[1].z() += 2 * delta0;
+    sim.run(1);
+    EXPECT_EQ(sim.contacts(), 0u);
+    sim.particles.x[1].z() -= 2 * delta0;
+    sim.run(1);
+    ASSERT_EQ(sim.contacts(), 1u);
+    EXPECT_LE(tangential(1), 1e-6 * loaded) << "sphere 1 still feels the old spring";
+    EXPECT_EQ(opposite(), 0.0);
+    set_thread_count(saved);
 }
 
 }  // namespace
