@@ -36,6 +36,34 @@ if(SHEARLAB_ARCH)
   add_compile_options(-march=${SHEARLAB_ARCH})
 endif()
 
+# Contacts per lane group of the batched contact kernel (contact/batch_laws.hpp):
+# 8 fills 256-bit vectors, 16 lets GCC use 512-bit ones (it needs the 16 lanes:
+# with 8 its vectorisation factor stays at 256-bit even when told to prefer 512).
+# Measured (interleaved paired runs, small bed / 20k bed): on an AMD EPYC with
+# AVX-512 (2026-12-17) 16 lanes were 9 % / 14 % faster on one thread and 7.5 %
+# on two; on an Intel Xeon with AVX-512 (2026-12-15) 5.5 % slower. "auto": 16
+# when building for this machine (-march=native) on an AMD CPU with AVX-512, else 8.
+set(SHEARLAB_SIMD_LANES "auto" CACHE STRING "contacts per SIMD lane group: 8, 16 or auto")
+set(_lanes "${SHEARLAB_SIMD_LANES}")
+if(_lanes STREQUAL "auto")
+  set(_lanes 8)
+  if(SHEARLAB_ARCH STREQUAL "native" AND EXISTS "/proc/cpuinfo")
+    file(STRINGS "/proc/cpuinfo" _vendor LIMIT_COUNT 1 REGEX "^vendor_id")
+    file(STRINGS "/proc/cpuinfo" _flags LIMIT_COUNT 1 REGEX "^flags")
+    if(_vendor MATCHES "AuthenticAMD" AND _flags MATCHES " avx512f ")
+      set(_lanes 16)
+    endif()
+  endif()
+endif()
+if(NOT _lanes STREQUAL "8" AND NOT _lanes STREQUAL "16")
+  message(FATAL_ERROR "SHEARLAB_SIMD_LANES must be 8, 16 or auto (got '${SHEARLAB_SIMD_LANES}')")
+endif()
+add_compile_definitions(SHEARLAB_SIMD_LANES=${_lanes})
+if(_lanes STREQUAL "16")
+  add_compile_options(-mprefer-vector-width=512)
+endif()
+message(STATUS "shearlab: ${_lanes} contacts per SIMD lane group")
+
 add_library(shearlab_warnings INTERFACE)
 target_compile_options(shearlab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wconversion -Wno-sign-conversion $<$<BOOL:${SHEARLAB_WERROR}>:-Werror>)

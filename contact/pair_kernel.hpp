@@ -599,7 +599,8 @@ private:
 
     // listed pairs tested per run of rows (about half of them touch): enough
     // to fill the SIMD groups, few enough for the batch to stay in L1 cache
-    static constexpr int k_batch_pairs_target = 128;
+    // (128 with 8 lanes per group, 256 with 16)
+    static constexpr int k_batch_pairs_target = 16 * k_simd_lanes;
 
     std::string label_;
     std::vector<PairBatch<Law>> batches_;  // one per thread
