@@ -135,8 +135,8 @@ RowBlock Simulation::own_particles(int n) const {
     if (team == 1) return {0, n};
     if (list_.first.size() == static_cast<std::size_t>(n) + 1)
         return contact_ ? contact_->particle_block(list_, t, team) : row_block(list_.first, t, team);
-    const long nl = n;  // no list yet: an even split
-    return {static_cast<int>(nl * t / team), static_cast<int>(nl * (t + 1) / team)};
+    const IndexRange r = static_range(n, t, team);  // no list yet: an even split
+    return {static_cast<int>(r.begin), static_cast<int>(r.end)};
 }
 
 namespace {
