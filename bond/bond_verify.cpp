@@ -196,7 +196,7 @@ std::vector<VerifyRow> case_bond_cantilever() {
         s.sim.initialize();
         s.sim.run(static_cast<std::uint64_t>(30.0 / w1 / dt));
         const Particles& p = s.sim.particles;
-        const double rot_z = 2.0 * std::atan2(p.q[tip].z(), p.q[tip].w());
+        const double rot_z = 2.0 * std::atan2(p.qz[tip], p.qw[tip]);
         // Relaxation converged to < 1e-6 and rotations <= 1.3e-4 rad: tolerance 1e-5.
         switch (load) {
             case force:
@@ -212,7 +212,7 @@ std::vector<VerifyRow> case_bond_cantilever() {
                 rows.push_back(make_row("bond_cantilever", "extension, axial force", p.x[tip].x() - L, q * L / EA, "m", 1e-5));
                 break;
             case torque:
-                rows.push_back(make_row("bond_cantilever", "twist, torque", 2.0 * std::atan2(p.q[tip].x(), p.q[tip].w()),
+                rows.push_back(make_row("bond_cantilever", "twist, torque", 2.0 * std::atan2(p.qx[tip], p.qw[tip]),
                                         q * L / GJ, "rad", 1e-5));
                 break;
         }

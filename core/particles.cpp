@@ -25,7 +25,10 @@ std::size_t Particles::add(std::int64_t pid, int mat, double r, double rho, cons
     x.push_back(pos);
     v.push_back(vel);
     omega.push_back(w);
-    q.push_back(Quat::Identity());
+    qw.push_back(1.0);
+    qx.push_back(0.0);
+    qy.push_back(0.0);
+    qz.push_back(0.0);
     f.push_back(Vec3::Zero());
     torque.push_back(Vec3::Zero());
     return x.size() - 1;
@@ -34,7 +37,8 @@ std::size_t Particles::add(std::int64_t pid, int mat, double r, double rho, cons
 void Particles::reserve(std::size_t n) {
     id.reserve(n); material.reserve(n); radius.reserve(n); mass.reserve(n);
     inv_mass.reserve(n); inertia.reserve(n); inv_inertia.reserve(n); fixed.reserve(n);
-    active.reserve(n); x.reserve(n); v.reserve(n); omega.reserve(n); q.reserve(n);
+    active.reserve(n); x.reserve(n); v.reserve(n); omega.reserve(n);
+    qw.reserve(n); qx.reserve(n); qy.reserve(n); qz.reserve(n);
     f.reserve(n); torque.reserve(n);
 }
 
@@ -52,7 +56,8 @@ void Particles::permute(const std::vector<std::size_t>& order) {
     if (order.size() != size()) throw std::invalid_argument("permutation size does not match the particle count");
     apply(id, order); apply(material, order); apply(radius, order); apply(mass, order);
     apply(inv_mass, order); apply(inertia, order); apply(inv_inertia, order); apply(fixed, order);
-    apply(active, order); apply(x, order); apply(v, order); apply(omega, order); apply(q, order);
+    apply(active, order); apply(x, order); apply(v, order); apply(omega, order);
+    apply(qw, order); apply(qx, order); apply(qy, order); apply(qz, order);
     apply(f, order); apply(torque, order);
 }
 

@@ -29,12 +29,15 @@ struct Particles {
     std::vector<Vec3> x;
     std::vector<Vec3> v;
     std::vector<Vec3> omega;
-    std::vector<Quat> q;              // orientation (body to world)
+    // orientation (body to world), a unit quaternion stored by component so
+    // that the integrator vectorises across particles (orientation())
+    std::vector<double> qw, qx, qy, qz;
     // accumulators, zeroed every step
     std::vector<Vec3> f;
     std::vector<Vec3> torque;
 
     [[nodiscard]] std::size_t size() const { return x.size(); }
+    [[nodiscard]] Quat orientation(std::size_t i) const { return Quat(qw[i], qx[i], qy[i], qz[i]); }
 
     // Adds a solid sphere of density rho; returns its index.
     std::size_t add(std::int64_t pid, int mat, double r, double rho, const Vec3& pos,

@@ -175,7 +175,7 @@ Measured relax(const Chain& c, Load load, double q, double rb_scale) {
             case Load::axial: return pp.x[tip].x() - c.x[tip];
             case Load::torque: {
                 // rotation about x from the orientation quaternion
-                const Quat& qt = pp.q[tip];
+                const Quat qt = pp.orientation(tip);
                 return 2.0 * std::atan2(qt.x(), qt.w());
             }
         }
@@ -187,7 +187,7 @@ Measured relax(const Chain& c, Load load, double q, double rb_scale) {
     Measured m;
     m.value = value();
     m.change = std::abs(m.value - v90) / std::abs(m.value);
-    const Quat& qt = rig.sim.particles.q[tip];
+    const Quat qt = rig.sim.particles.orientation(tip);
     m.rotation = 2.0 * std::atan2(qt.z(), qt.w());
     EXPECT_EQ(rig.bonds->counts().intact, static_cast<std::size_t>(n - 1));
     EXPECT_EQ(rig.sim.contacts(), 0u);

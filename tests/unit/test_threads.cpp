@@ -140,7 +140,7 @@ Snapshot run_case(const Case& c, int threads, int steps, bool force_parallel = t
     out.w = p.omega;
     out.f = p.f;
     out.t = p.torque;
-    out.q = p.q;
+    for (std::size_t i = 0; i < p.size(); ++i) out.q.push_back(p.orientation(i));
     for (const Wall& w : sim.walls) {
         out.wall_f.push_back(w.force);
         out.wall_t.push_back(w.torque);
