@@ -77,6 +77,46 @@ public:
         b[BF_R2 * k_simd_lanes] = r2;
     }
 
+    // Appends many pairs with no capacity check and no write to the batch
+    // per lane: reserve `extra` lanes with appender(), push() into it (the
+    // same fields as PairBatch::push), then commit(). Its pointers and count
+    // are locals of the caller's loop, which a store through the batch's own
+    // index arrays could otherwise alias (GCC reloaded them every lane).
+    class Appender {
+    public:
+        void push(int k, int i, int j, int param, double dx, double dy, double dz, double r2, const History& h) {
+            const auto l = static_cast<std::size_t>(n_++);
+            pair_[l] = k;
+            owner_[l] = i;
+            partner_[l] = j;
+            param_[l] = param;
+            double* b = buf_ + offset(static_cast<int>(l));
+            const auto* hp = reinterpret_cast<const double*>(&h);
+            for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
+            b[BF_DX * k_simd_lanes] = dx;
+            b[(BF_DX + 1) * k_simd_lanes] = dy;
+            b[(BF_DX + 2) * k_simd_lanes] = dz;
+            b[BF_R2 * k_simd_lanes] = r2;
+        }
+
+    private:
+        friend class PairBatch;
+        Appender(PairBatch& b)
+            : pair_(b.pair_.data()), owner_(b.owner_.data()), partner_(b.partner_.data()), param_(b.param_.data()),
+              buf_(b.buf_.data()), n_(b.n_) {}
+        int* pair_;
+        int* owner_;
+        int* partner_;
+        int* param_;
+        double* buf_;
+        int n_;
+    };
+    [[nodiscard]] Appender appender(int extra) {
+        while (n_ + extra > cap_) grow();
+        return Appender(*this);
+    }
+    void commit(const Appender& a) { n_ = a.n_; }
+
     // Appends the contact of sphere i with wall `wall` (slot: the caller's
     // index of the pair): `dist` from the centre to the closest wall point,
     // `n` the unit normal from the wall to the centre, `v_wall` the wall's
@@ -102,6 +142,8 @@ public:
     }
 
     [[nodiscard]] Lane lane(int l) const { return Lane(at(l)); }
+    // lane l's fields as raw doubles: field f (BatchField) at [f * k_simd_lanes]
+    [[nodiscard]] const double* fields(int l) const { return at(l); }
     [[nodiscard]] int pair(int l) const { return pair_[static_cast<std::size_t>(l)]; }
     [[nodiscard]] int owner(int l) const { return owner_[static_cast<std::size_t>(l)]; }
     [[nodiscard]] int partner(int l) const { return partner_[static_cast<std::size_t>(l)]; }

@@ -319,13 +319,15 @@ private:
             for (int e = 0; e < n_ended; ++e) hist[ended[e]] = History{};
             // the separation again: cheaper than keeping it for every listed
             // pair (staging every pair into a lane cost the small bed 8 %)
+            auto app = batch.appender(n_touching);
             for (int c = 0; c < n_touching; ++c) {
                 const int k = touching[c], i = owner[k], j = partner[k];
                 Vec3 dx;
                 double r2 = 0.0;
                 separation(i, j, k, dx, r2);
-                batch.push(k, i, j, param(i, j), dx, r2, hist[k]);
+                app.push(k, i, j, param(i, j), dx[0], dx[1], dx[2], r2, hist[k]);
             }
+            batch.commit(app);
         };
         const int* cross_slot = cross_slot_.data();
         const History* pub_old = pub_[(sweeps_ + 1) & 1].data();  // published at the previous step
@@ -349,13 +351,15 @@ private:
                     n_touching += separation(owner[k], partner[k], k, dx, r2) ? 1 : 0;
                 }
                 batch.clear();
+                auto app = batch.appender(n_touching);
                 for (int q = 0; q < n_touching; ++q) {
                     const int k = touching[q], i = owner[k], j = partner[k];
                     Vec3 dx;
                     double r2 = 0.0;
                     separation(i, j, k, dx, r2);
-                    batch.push(k, i, j, param(i, j), dx, r2, pub_old[cross_slot[k]]);
+                    app.push(k, i, j, param(i, j), dx[0], dx[1], dx[2], r2, pub_old[cross_slot[k]]);
                 }
+                batch.commit(app);
                 batch.evaluate(p, table, uniform_param_, dt);
                 for (int l = 0; l < batch.size(); ++l) {
                     const auto out = batch.lane(l);
@@ -383,19 +387,41 @@ private:
             count += batch.size();
             wall_count += wbatch.size();
             const int n_lanes = batch.size(), n_wall_lanes = wbatch.size();
+            // raw doubles: through Vec3 temporaries GCC spilled the force to
+            // the stack and read it back (a store-forwarding stall a lane)
+            double* fd = f->data();
+            double* td = tq->data();
+            constexpr int L = k_simd_lanes;
             for (int l = 0; l < n_lanes; ++l) {
                 const int i = batch.owner(l), j = batch.partner(l);
                 const int k = batch.pair(l);
-                const auto out = batch.lane(l);
-                const Vec3 fc = out.force();
-                f[i] += fc;
-                tq[i] += out.torque_i();
+                const double* b = batch.fields(l);
+                // every field is read before any sum is written (the sums
+                // could alias the batch as far as the compiler knows)
+                const double f0 = b[BF_F * L], f1 = b[(BF_F + 1) * L], f2 = b[(BF_F + 2) * L];
+                const double a0 = b[BF_TI * L], a1 = b[(BF_TI + 1) * L], a2 = b[(BF_TI + 2) * L];
+                const double c0 = b[BF_TJ * L], c1 = b[(BF_TJ + 1) * L], c2 = b[(BF_TJ + 2) * L];
+                double* fi = fd + 3 * static_cast<std::size_t>(i);
+                double* ti = td + 3 * static_cast<std::size_t>(i);
+                fi[0] += f0;
+                fi[1] += f1;
+                fi[2] += f2;
+                ti[0] += a0;
+                ti[1] += a1;
+                ti[2] += a2;
                 if (j < blk.end) {  // else j's thread adds it (a cross pair)
-                    f[j] -= fc;
-                    tq[j] += out.torque_j();
+                    double* fj = fd + 3 * static_cast<std::size_t>(j);
+                    double* tj = td + 3 * static_cast<std::size_t>(j);
+                    fj[0] -= f0;
+                    fj[1] -= f1;
+                    fj[2] -= f2;
+                    tj[0] += c0;
+                    tj[1] += c1;
+                    tj[2] += c2;
                 }
-                if (record) pf[k] = {fc, out.fn()};  // for for_each_contact
-                out.history(hist[k]);
+                if (record) pf[k] = {Vec3(f0, f1, f2), b[BF_FN * L]};  // for for_each_contact
+                auto* hk = reinterpret_cast<double*>(hist + k);
+                for (int q = 0; q < PairBatch<Law>::NH; ++q) hk[q] = b[(BF_HIST + q) * L];
             }
             for (int wl = 0; wl < n_wall_lanes; ++wl) add_wall(p, walls, wbatch, wl);
             r0 = r1;
