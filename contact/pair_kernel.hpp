@@ -118,6 +118,9 @@ public:
     }
 
     int prepare(Particles& p, const PairList& list, std::vector<Wall>& walls, const Domain& d) override {
+        if (list.size() >= (std::size_t{1} << 30))  // the sweep marks new contacts in the index's low bit
+            throw std::length_error("contact kernel: " + std::to_string(list.size()) +
+                                    " listed pairs; at most 2^30 are supported");
         if (hist_.size() != list.size()) {  // first call after setup
             hist_.assign(list.size(), History{});
             touch_.assign(list.size(), 0);
@@ -293,39 +296,38 @@ private:
         };
         const int* owner = list.owner.data();
         // Tests the pairs k0 <= k < k1: those whose spheres touch join the
-        // batch (touch flag set); a pair that stopped touching loses its
-        // history. Branch-free: whether two spheres touch is close to a coin
-        // toss in a dense bed, which no branch predictor learns over a list
-        // of 10^5 pairs. Every pair's index is written to the next free slot,
-        // which advances only if the spheres touch; the few ended contacts
-        // are listed the same way. The touching pairs then join the batch.
+        // batch (touch flag set). Branch-free: whether two spheres touch is
+        // close to a coin toss in a dense bed, which no branch predictor
+        // learns over a list of 10^5 pairs. Every pair's index is written to
+        // the next free slot, which advances only if the spheres touch, with
+        // a flag for a contact that did not touch at the last step: it starts
+        // from a zero history (a contact that ends leaves its history behind,
+        // never read again: touch_ says it is not in contact). The touching
+        // pairs then join the batch.
         std::vector<int>& sel = select_[static_cast<std::size_t>(team_index())];
+        static const History k_fresh{};
         const auto gather = [&](int k0, int k1) {
-            const auto span = static_cast<std::size_t>(2 * (k1 - k0));
+            const auto span = static_cast<std::size_t>(k1 - k0);
             if (sel.size() < span) sel.resize(span);
             int* touching = sel.data();
-            int* ended = touching + (k1 - k0);
-            int n_touching = 0, n_ended = 0;
+            int n_touching = 0;
             for (int k = k0; k < k1; ++k) {
                 Vec3 dx;
                 double r2 = 0.0;
                 const bool t = separation(owner[k], partner[k], k, dx, r2);
-                touching[n_touching] = k;
+                touching[n_touching] = 2 * k + (touch[k] == 0 ? 1 : 0);
                 n_touching += t ? 1 : 0;
-                ended[n_ended] = k;
-                n_ended += (touch[k] != 0) & !t;
                 touch[k] = t ? 1 : 0;
             }
-            for (int e = 0; e < n_ended; ++e) hist[ended[e]] = History{};
             // the separation again: cheaper than keeping it for every listed
             // pair (staging every pair into a lane cost the small bed 8 %)
             auto app = batch.appender(n_touching);
             for (int c = 0; c < n_touching; ++c) {
-                const int k = touching[c], i = owner[k], j = partner[k];
+                const int k = touching[c] >> 1, i = owner[k], j = partner[k];
                 Vec3 dx;
                 double r2 = 0.0;
                 separation(i, j, k, dx, r2);
-                app.push(k, i, j, param(i, j), dx[0], dx[1], dx[2], r2, hist[k]);
+                app.push(k, i, j, param(i, j), dx[0], dx[1], dx[2], r2, (touching[c] & 1) ? k_fresh : hist[k]);
             }
             batch.commit(app);
         };
@@ -431,7 +433,7 @@ private:
             History* pub_new = pub_[sweeps_ & 1].data();
             for (int i = blk.begin; i < blk.end; ++i)
                 for (int k = first[i + 1] - 1; k >= first[i] && partner[k] >= blk.end; --k)
-                    pub_new[cross_slot[k]] = hist[k];
+                    pub_new[cross_slot[k]] = touch[k] ? hist[k] : k_fresh;  // as the owner will read it
         }
         sum_wall_chunks(list, blk, static_cast<int>(p.size()));
         if (team_index() == 0) sweep_team_ = n_threads;
@@ -502,7 +504,7 @@ private:
         for (auto& pb : pub_) pb.assign(static_cast<std::size_t>(n), History{});
         auto& old = pub_[(sweeps_ + 1) & 1];
         for (std::size_t k = 0; k < cross_slot_.size(); ++k)
-            if (cross_slot_[k] >= 0) old[static_cast<std::size_t>(cross_slot_[k])] = hist_[k];
+            if (cross_slot_[k] >= 0) old[static_cast<std::size_t>(cross_slot_[k])] = touch_[k] ? hist_[k] : History{};
         plan_team_ = team;
     }
 
