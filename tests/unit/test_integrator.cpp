@@ -45,7 +45,9 @@ double rel(double a, double b) { return std::abs(a - b) / std::max(1.0, std::max
 
 // The two paths are the same statements; only FMA contraction may differ
 // (one rounding per operation, 200 steps): 1e-12 of the value (or absolute
-// below 1). A mixed-up component or a lost padded particle is off by O(1).
+// below 1). With GCC 12 they agree to the bit (checked once with ==), but
+// another compiler may contract the scalar and the vector code differently.
+// A mixed-up component or a lost padded particle is off by O(1).
 TEST(Integrator, ChunkLoopsMatchTheParticleLoops) {
     Simulation a = free_flight(false), b = free_flight(true);
     a.run(200);
