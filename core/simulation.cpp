@@ -141,6 +141,29 @@ RowBlock Simulation::own_particles(int n) const {
 }
 
 namespace {
+// q += (0, a) q with a = (dt/2) w, then renormalised (first order; the
+// orientation is a diagnostic and a frame for bonds, not an input to the
+// forces). |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
+// 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term 5|e|^3/16 <
+// 1e-15). Both are computed and one selected, so that the vectorised loop
+// and the particle-by-particle one share this code and its bits.
+[[gnu::always_inline]] inline void turn_orientation(double& qw, double& qx, double& qy, double& qz, double ax,
+                                                    double ay, double az) {
+    const double nw = qw - ax * qx - ay * qy - az * qz;
+    const double nx = qx + ax * qw + ay * qz - az * qy;
+    const double ny = qy - ax * qz + ay * qw + az * qx;
+    const double nz = qz + ax * qy - ay * qx + az * qw;
+    const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
+    const double e = n2 - 1.0;
+    const double series = 1.0 - e * (0.5 - 0.375 * e);
+    const double exact = 1.0 / std::sqrt(n2);
+    const double inv = std::abs(e) < 1e-5 ? series : exact;
+    qw = nw * inv;
+    qx = nx * inv;
+    qy = ny * inv;
+    qz = nz * inv;
+}
+
 // One particle's closing half kick: v += dt/2 (F/m + g), w += dt/2 T/I.
 [[gnu::always_inline]] inline void kick_particle(Particles& p, std::size_t u, double h, const Vec3& g, double alpha) {
     if (p.fixed[u] || !p.active[u]) return;
@@ -176,24 +199,7 @@ namespace {
         w[0] += ii * t[0];
         w[1] += ii * t[1];
         w[2] += ii * t[2];
-        // q += dt/2 (0, w) q, then renormalise (first order; the orientation
-        // is a diagnostic and a frame for bonds, not an input to the forces)
-        const double qw = p.qw[u], qx = p.qx[u], qy = p.qy[u], qz = p.qz[u];
-        const double ax = h * w[0], ay = h * w[1], az = h * w[2];
-        const double nw = qw - ax * qx - ay * qy - az * qz;
-        const double nx = qx + ax * qw + ay * qz - az * qy;
-        const double ny = qy - ax * qz + ay * qw + az * qx;
-        const double nz = qz + ax * qy - ay * qx + az * qw;
-        // |q|^2 = 1 + e, e = O((h |w|)^2): for |e| < 1e-5 the series
-        // 1 - e/2 + 3e^2/8 equals 1/sqrt(1 + e) to rounding (next term
-        // 5|e|^3/16 < 1e-15) and costs no sqrt or division
-        const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
-        const double e = n2 - 1.0;
-        const double inv = std::abs(e) < 1e-5 ? 1.0 - e * (0.5 - 0.375 * e) : 1.0 / std::sqrt(n2);
-        p.qw[u] = nw * inv;
-        p.qx[u] = nx * inv;
-        p.qy[u] = ny * inv;
-        p.qz[u] = nz * inv;
+        turn_orientation(p.qw[u], p.qx[u], p.qy[u], p.qz[u], h * w[0], h * w[1], h * w[2]);
     }
     x[0] += dt * v[0];
     x[1] += dt * v[1];
@@ -312,21 +318,7 @@ template <bool Closing>
     for (int u = 0; u < k_chunk; ++u) {
         const int k = 3 * u;
         const double w0 = W[k], w1 = W[k + 1], w2 = W[k + 2];
-        const double qw = QW[u], qx = QX[u], qy = QY[u], qz = QZ[u];
-        const double ax = h * w0, ay = h * w1, az = h * w2;
-        const double nw = qw - ax * qx - ay * qy - az * qz;
-        const double nx = qx + ax * qw + ay * qz - az * qy;
-        const double ny = qy - ax * qz + ay * qw + az * qx;
-        const double nz = qz + ax * qy - ay * qx + az * qw;
-        const double n2 = nw * nw + nx * nx + ny * ny + nz * nz;
-        const double en = n2 - 1.0;
-        const double series = 1.0 - en * (0.5 - 0.375 * en);
-        const double exact = 1.0 / std::sqrt(n2);
-        const double inv = std::abs(en) < 1e-5 ? series : exact;
-        QW[u] = nw * inv;
-        QX[u] = nx * inv;
-        QY[u] = ny * inv;
-        QZ[u] = nz * inv;
+        turn_orientation(QW[u], QX[u], QY[u], QZ[u], h * w0, h * w1, h * w2);
     }
 }
 
