@@ -239,9 +239,13 @@ struct Chunk {
 };
 
 // Closing half kick (Closing) then opening half kick and drift of the
-// translation of one chunk; returns the largest squared displacement since x0.
+// translation of one chunk; returns the largest squared displacement since x0
+// of its first n_real particles (the others pad a partial chunk: they fall
+// under gravity, and their displacement must not depend on where a thread's
+// block ends).
 template <bool Closing>
-[[gnu::noipa]] double translation_chunk(const Chunk& c, double dt, double h, double g0, double g1, double g2) {
+[[gnu::noipa]] double translation_chunk(const Chunk& c, int n_real, double dt, double h, double g0, double g1,
+                                        double g2) {
     double* __restrict V = c.v;
     double* __restrict X = c.x;
     double* __restrict F = c.f;
@@ -270,7 +274,7 @@ template <bool Closing>
         X[k + 1] = x1n;
         X[k + 2] = x2n;
         const double d0 = x0n - X0[k], d1 = x1n - X0[k + 1], d2 = x2n - X0[k + 2];
-        m = std::max(m, d0 * d0 + d1 * d1 + d2 * d2);
+        m = std::max(m, u < n_real ? d0 * d0 + d1 * d1 + d2 * d2 : 0.0);
         F[k] = 0.0;
         F[k + 1] = 0.0;
         F[k + 2] = 0.0;
@@ -343,7 +347,7 @@ template <bool Closing>
     }
 }
 
-// Calls fn(chunk) for the particles [b, e) of p, k_chunk at a time (x0: the
+// Calls fn(chunk, n_real) for the particles [b, e) of p, k_chunk at a time (x0: the
 // positions at the last build; null for a kick, which reads none): in place,
 // and a last partial chunk through a copy padded with zero vectors and unit
 // quaternions, which is copied back. With a fixed trip count GCC makes each
@@ -358,7 +362,7 @@ void for_each_chunk(Particles& p, int b, int e, const Vec3* x0, Fn&& fn) {
                      &p.qw[k], &p.qx[k], &p.qy[k], &p.qz[k]};
     };
     int u = b;
-    for (; u + k_chunk <= e; u += k_chunk) fn(at(u));
+    for (; u + k_chunk <= e; u += k_chunk) fn(at(u), k_chunk);
     const int n = e - u;
     if (n <= 0) return;
     constexpr int n3 = 3 * k_chunk;
@@ -385,7 +389,7 @@ void for_each_chunk(Particles& p, int b, int e, const Vec3* x0, Fn&& fn) {
     std::copy(src.im, src.im + n, im);
     std::copy(src.ii, src.ii + n, ii);
     if (src.x0) std::copy(src.x0, src.x0 + 3 * n, xb);
-    fn(pad);
+    fn(pad, n);
     move(pad, src);
 }
 
@@ -407,7 +411,7 @@ void kick_range(Particles& p, int b, int e, bool plain, double h, const Vec3& g,
         for (int i = b; i < e; ++i) kick_particle(p, static_cast<std::size_t>(i), h, g, alpha);
         return;
     }
-    for_each_chunk(p, b, e, nullptr, [&](const Chunk& c) { kick_chunk(c, h, g[0], g[1], g[2]); });
+    for_each_chunk(p, b, e, nullptr, [&](const Chunk& c, int) { kick_chunk(c, h, g[0], g[1], g[2]); });
 }
 
 // Closing half kick (if `closing`), opening half kick, drift and orientation
@@ -417,9 +421,9 @@ double drift_range(Particles& p, int b, int e, bool plain, bool closing, double 
                    double alpha, const Vec3* x0) {
     if (plain) {
         double m = 0.0;
-        for_each_chunk(p, b, e, x0, [&](const Chunk& c) {
-            const double mc = closing ? translation_chunk<true>(c, dt, h, g[0], g[1], g[2])
-                                      : translation_chunk<false>(c, dt, h, g[0], g[1], g[2]);
+        for_each_chunk(p, b, e, x0, [&](const Chunk& c, int n_real) {
+            const double mc = closing ? translation_chunk<true>(c, n_real, dt, h, g[0], g[1], g[2])
+                                      : translation_chunk<false>(c, n_real, dt, h, g[0], g[1], g[2]);
             m = std::max(m, mc);
             if (closing)
                 rotation_chunk<true>(c, h);

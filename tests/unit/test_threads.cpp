@@ -27,6 +27,9 @@ struct Case {
     std::string name;
     LawSpec law;
     bool periodic = false;
+    // local damping and one fixed particle: the integration runs particle by
+    // particle instead of in vectorised chunks (Simulation::step)
+    bool particle_loops = false;
 };
 
 struct Snapshot {
@@ -96,6 +99,10 @@ Simulation make_case(const Case& c) {
                                       50.0 * Vec3(u(rng), u(rng), u(rng)));
                     top = std::max(top, x.z() + jitter.z());
                 }
+    }
+    if (c.particle_loops) {
+        sim.local_damping = 0.1;
+        sim.particles.fixed[7] = 1;  // moves on with its initial velocity
     }
     Wall lid = make_plane("lid", steel, Vec3(0, 0, top + 1.3e-3), -Vec3::UnitZ());
     lid.velocity = Vec3(0.0, 0.0, -0.5);
@@ -283,7 +290,8 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Case{"cylinder_epsd", LawSpec{"hertz", "mindlin", "epsd"}, false},
                       Case{"cylinder_constant_torque", LawSpec{"hertz", "mindlin", "constant_torque"}, false},
                       Case{"periodic_epsd", LawSpec{"hertz", "mindlin", "epsd"}, true},
-                      Case{"periodic_linear", LawSpec{"linear", "linear", "none"}, true}),
+                      Case{"periodic_linear", LawSpec{"linear", "linear", "none"}, true},
+                      Case{"cylinder_damped_fixed", LawSpec{"hertz", "mindlin", "epsd"}, false, true}),
     [](const ::testing::TestParamInfo<Case>& param_info) { return param_info.param.name; });
 
 }  // namespace
