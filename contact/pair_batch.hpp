@@ -85,14 +85,7 @@ public:
     class Appender {
     public:
         void push(int k, int i, int j, int param, double dx, double dy, double dz, double r2, const History& h) {
-            const auto l = static_cast<std::size_t>(n_++);
-            pair_[l] = k;
-            owner_[l] = i;
-            partner_[l] = j;
-            param_[l] = param;
-            double* b = buf_ + offset(static_cast<int>(l));
-            const auto* hp = reinterpret_cast<const double*>(&h);
-            for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
+            double* b = write_lane(pair_, owner_, partner_, param_, buf_, n_++, k, i, j, param, h);
             b[BF_DX * k_simd_lanes] = dx;
             b[(BF_DX + 1) * k_simd_lanes] = dy;
             b[(BF_DX + 2) * k_simd_lanes] = dz;
@@ -149,18 +142,26 @@ public:
     [[nodiscard]] int partner(int l) const { return partner_[static_cast<std::size_t>(l)]; }
 
 private:
-    // A new lane with its indices and history; returns its first field.
-    double* append(int k, int i, int j, int param, const History& h) {
-        if (n_ == cap_) grow();
-        const int l = n_++;
-        pair_[static_cast<std::size_t>(l)] = k;
-        owner_[static_cast<std::size_t>(l)] = i;
-        partner_[static_cast<std::size_t>(l)] = j;
-        param_[static_cast<std::size_t>(l)] = param;
-        double* b = at(l);
+    // Lane l's indices and history into the given arrays (the batch's, or an
+    // Appender's copies of their pointers); returns the lane's first field.
+    static double* write_lane(int* pair, int* owner, int* partner, int* param_of, double* buf, int l, int k, int i,
+                              int j, int param, const History& h) {
+        const auto u = static_cast<std::size_t>(l);
+        pair[u] = k;
+        owner[u] = i;
+        partner[u] = j;
+        param_of[u] = param;
+        double* b = buf + offset(l);
         const auto* hp = reinterpret_cast<const double*>(&h);
         for (int q = 0; q < NH; ++q) b[(BF_HIST + q) * k_simd_lanes] = hp[q];
         return b;
+    }
+
+    // A new lane with its indices and history; returns its first field.
+    double* append(int k, int i, int j, int param, const History& h) {
+        if (n_ == cap_) grow();
+        return write_lane(pair_.data(), owner_.data(), partner_.data(), param_.data(), buf_.data(), n_++, k, i, j,
+                          param, h);
     }
 
     template <bool Walls>
