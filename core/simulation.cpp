@@ -443,14 +443,15 @@ double drift_range(Particles& p, int b, int e, bool plain, bool closing, double 
 
 }  // namespace
 
-void Simulation::half_kick() {
+bool Simulation::plain_integration() const { return plain_particles(particles, local_damping); }
+
+void Simulation::half_kick(bool plain) {
     const double h = 0.5 * dt_;
     const int N = static_cast<int>(particles.size());
     Particles& p = particles;
     const Vec3 g = gravity;
     const bool ser = serial();
     const double alpha = local_damping;
-    const bool plain = plain_particles(p, alpha);
     team_region(ser, 0, [&] {
         const double t0 = ser ? 0.0 : thread_clock();
         const RowBlock b = own_particles(N);
@@ -486,7 +487,7 @@ void Simulation::step() {
     const Vec3 g = gravity;
     const Vec3* x0 = x_at_build_.data();
     const double alpha = local_damping;
-    const bool plain = plain_particles(p, alpha);
+    const bool plain = plain_integration();  // nothing below changes the flags
     double max_d2 = 0.0;
     const bool ser = serial();
     team_region(ser, 0, [&] {
@@ -499,7 +500,7 @@ void Simulation::step() {
     });
     if (needs_rebuild(max_d2, advance_walls())) rebuild();
     compute_forces();
-    half_kick();
+    half_kick(plain);
     ++steps_;
     time_ += dt_;
 }
@@ -551,10 +552,10 @@ void Simulation::run_team(std::uint64_t n_steps) {
     while (done < n_steps) {
         contact_->set_serial(false);
         if (contact_->prepare(p, list_, walls, domain) != team) {  // no team split: the plain steps
-            if (kick_pending) half_kick();
+            if (kick_pending) half_kick(plain_integration());
             if (sweep_first) {
                 compute_forces();
-                half_kick();
+                half_kick(plain_integration());
                 ++steps_;
                 time_ += dt_;
                 ++done;
@@ -564,7 +565,7 @@ void Simulation::run_team(std::uint64_t n_steps) {
         }
         const std::uint64_t chunk_end = std::min(n_steps, done + k_team_steps);
         const Vec3* x0 = x_at_build_.data();
-        const bool plain = plain_particles(p, alpha);  // nothing changes the flags inside the region
+        const bool plain = plain_integration();  // nothing changes the flags inside the region
         SpinBarrier barrier(team);
         bool rebuild_now = false, wrong_team = false;
         std::uint64_t reached = done;
@@ -621,7 +622,7 @@ void Simulation::run_team(std::uint64_t n_steps) {
         sweep_first = rebuild_now;
         if (rebuild_now) rebuild();
     }
-    if (kick_pending) half_kick();
+    if (kick_pending) half_kick(plain_integration());
 }
 
 }  // namespace shearlab

@@ -92,7 +92,11 @@ public:
 private:
     void compute_forces();
     [[nodiscard]] bool serial() const;
-    void half_kick();
+    // The closing half kick; `plain`: plain_integration() (the caller has it).
+    void half_kick(bool plain);
+    // True if the vectorised particle loops apply: no local damping, every
+    // particle active and free (a property of the whole system).
+    [[nodiscard]] bool plain_integration() const;
     double advance_walls();  // moves every wall by one step; returns the largest squared wall displacement since the last build
     [[nodiscard]] bool needs_rebuild(double max_d2, double wall_d2) const;
     [[nodiscard]] bool team_loop() const;  // run() may keep one team of threads for many steps
