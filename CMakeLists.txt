@@ -68,18 +68,49 @@ add_library(shearlab_warnings INTERFACE)
 target_compile_options(shearlab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wconversion -Wno-sign-conversion $<$<BOOL:${SHEARLAB_WERROR}>:-Werror>)
 
-file(GLOB SHEARLAB_LIB_SOURCES CONFIGURE_DEPENDS
-  ${PROJECT_SOURCE_DIR}/core/*.cpp
-  ${PROJECT_SOURCE_DIR}/contact/*.cpp
-  ${PROJECT_SOURCE_DIR}/bond/*.cpp
-  ${PROJECT_SOURCE_DIR}/geometry/*.cpp
-  ${PROJECT_SOURCE_DIR}/study/*.cpp)
-add_library(shearlab_lib STATIC ${SHEARLAB_LIB_SOURCES})
-target_include_directories(shearlab_lib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(shearlab_lib PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  nlohmann_json::nlohmann_json PkgConfig::FFTW3 PRIVATE shearlab_warnings)
-target_compile_definitions(shearlab_lib PUBLIC SHEARLAB_VERSION="${PROJECT_VERSION}"
+# The floors, each its own static library that links only downward:
+#   core (with core/exec, the one threading module)
+#   contact, bond, geometry                      physics on top of core
+#   study/io → study/analysis → study/protocol → study/calibration, study/verify
+#   study/app                                    the shearlab command
+# docs/architecture.md says what each folder may include; the test
+# Layout.NoUpwardIncludes (scripts/check_layout.py) fails on an arrow upward.
+function(shearlab_floor name)
+  cmake_parse_arguments(F "" "" "DIRS;DEPS" ${ARGN})
+  set(_srcs)
+  foreach(d ${F_DIRS})
+    file(GLOB _s CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${d}/*.cpp)
+    list(APPEND _srcs ${_s})
+  endforeach()
+  if(_srcs)
+    add_library(${name} STATIC ${_srcs})
+    target_link_libraries(${name} PUBLIC ${F_DEPS} PRIVATE shearlab_warnings)
+  else()
+    add_library(${name} INTERFACE)
+    target_link_libraries(${name} INTERFACE ${F_DEPS})
+  endif()
+endfunction()
+
+add_library(shearlab_base INTERFACE)
+target_include_directories(shearlab_base INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(shearlab_base INTERFACE Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_compile_definitions(shearlab_base INTERFACE SHEARLAB_VERSION="${PROJECT_VERSION}"
   SHEARLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+shearlab_floor(shearlab_core DIRS core core/exec DEPS shearlab_base)
+shearlab_floor(shearlab_contact DIRS contact DEPS shearlab_core)
+shearlab_floor(shearlab_bond DIRS bond DEPS shearlab_core)
+shearlab_floor(shearlab_geometry DIRS geometry DEPS shearlab_core)
+shearlab_floor(shearlab_io DIRS study/io DEPS shearlab_contact shearlab_bond shearlab_geometry
+  nlohmann_json::nlohmann_json)
+shearlab_floor(shearlab_analysis DIRS study/analysis DEPS shearlab_io PkgConfig::FFTW3)
+shearlab_floor(shearlab_protocol DIRS study/protocol DEPS shearlab_analysis)
+shearlab_floor(shearlab_calibration DIRS study/calibration DEPS shearlab_protocol)
+shearlab_floor(shearlab_verify DIRS study/verify DEPS shearlab_io)
+
+# Everything the tests and tools link: the top of every floor.
+add_library(shearlab_lib INTERFACE)
+target_link_libraries(shearlab_lib INTERFACE shearlab_calibration shearlab_verify)
 
 file(GLOB SHEARLAB_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/study/app/*.cpp)
 add_executable(shearlab ${SHEARLAB_APP_SOURCES})

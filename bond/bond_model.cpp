@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab {

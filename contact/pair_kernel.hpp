@@ -33,7 +33,7 @@
 #include "contact/pair_batch.hpp"
 #include "contact/pair_input.hpp"
 #include "core/contact_model.hpp"
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 
 namespace shearlab {
 

@@ -6,7 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/timestep.hpp"
 
 namespace shearlab {

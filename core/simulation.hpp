@@ -19,9 +19,9 @@
 #include "core/domain.hpp"
 #include "core/material.hpp"
 #include "core/neighbor_grid.hpp"
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/particles.hpp"
-#include "geometry/wall.hpp"
+#include "core/wall.hpp"
 
 namespace shearlab {
 

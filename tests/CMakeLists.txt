@@ -13,3 +13,11 @@ foreach(label unit physics regression slow)
     gtest_discover_tests(test_${label} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+# The floors of the source tree (docs/architecture.md): no include upward.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME Layout.NoUpwardIncludes
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Layout.NoUpwardIncludes PROPERTIES LABELS unit)
+endif()

@@ -4,7 +4,7 @@
 
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
-#include "study/bench.hpp"
+#include "study/verify/bench.hpp"
 
 namespace shearlab::app {
 

@@ -5,11 +5,11 @@
 #include <stdexcept>
 #include <string>
 
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
-#include "study/scene.hpp"
-#include "study/scene_run.hpp"
+#include "study/io/scene.hpp"
+#include "study/protocol/scene_runner.hpp"
 
 namespace shearlab::app {
 

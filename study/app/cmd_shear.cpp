@@ -7,8 +7,8 @@
 
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
-#include "study/shear_test.hpp"
-#include "study/spec_util.hpp"
+#include "study/protocol/direct_shear.hpp"
+#include "study/io/json_reader.hpp"
 
 namespace shearlab::app {
 
@@ -47,7 +47,7 @@ int cmd_shear(const std::vector<std::string>& args) {
     }
     try {
         const ShearCase c = load_shear_case(case_file, sets);
-        const ShearResult r = run_shear_test(c, o);
+        const ShearResult r = run_direct_shear(c, o);
         const auto& s = r.summary;
         std::printf("peak shear force %.2f N at %.2f mm; force at 10 mm %s N; %d particles, %d of %d bonds broken; "
                     "wall time %.1f s -> %s\n",

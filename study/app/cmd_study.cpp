@@ -10,8 +10,8 @@
 
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
-#include "study/spec_util.hpp"
-#include "study/study_runner.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/protocol/study_runner.hpp"
 
 namespace shearlab::app {
 

@@ -1,5 +1,5 @@
 // shearlab verify [--quiet] [--csv FILE] [--case NAME] [--threads T]
-// Runs the verification cases (study/verify.hpp) and prints, for every check,
+// Runs the verification cases (study/verify/verify.hpp) and prints, for every check,
 // the computed and analytic values with the error and the tolerance. Exit code
 // 0 when every row passes, 1 when any fails (or on a run-time error), 2 on a
 // usage error.
@@ -10,10 +10,10 @@
 #include <iostream>
 #include <stdexcept>
 
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
-#include "study/verify.hpp"
+#include "study/verify/verify.hpp"
 
 namespace shearlab::app {
 

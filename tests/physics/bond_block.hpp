@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "bond_rig.hpp"
-#include "geometry/wall.hpp"
+#include "core/wall.hpp"
 
 namespace shearlab::bondtest {
 

@@ -9,7 +9,7 @@
 
 #include "bond/bond_model.hpp"
 #include "contact/registry.hpp"
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab::bondtest {

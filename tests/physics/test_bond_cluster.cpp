@@ -9,7 +9,7 @@
 
 #include "bond_block.hpp"
 #include "bond_rig.hpp"
-#include "geometry/wall.hpp"
+#include "core/wall.hpp"
 
 namespace shearlab {
 namespace {

@@ -1,10 +1,10 @@
-// Every row of the bond verification cases (bond/bond_verify.hpp) must pass,
+// Every row of the bond verification cases (study/verify/bond_verify.hpp) must pass,
 // so `shearlab verify` and the test suite cannot disagree.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 
-#include "bond/bond_verify.hpp"
+#include "study/verify/bond_verify.hpp"
 #include "bond_rig.hpp"
 
 namespace shearlab {

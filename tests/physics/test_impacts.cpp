@@ -1,12 +1,12 @@
 // Chung & Ooi (2011) normal-impact benchmarks (tests 1-3, different sizes and
 // materials) against Hertz theory and the input restitution; the rows and their
-// tolerances are those of `shearlab verify` (study/verify_impacts.cpp).
+// tolerances are those of `shearlab verify` (study/verify/verify_impacts.cpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 
-#include "study/verify.hpp"
+#include "study/verify/verify.hpp"
 #include "verify_test_util.hpp"
 
 namespace shearlab {

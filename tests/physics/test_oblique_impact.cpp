@@ -1,12 +1,12 @@
 // Chung & Ooi (2011) test 4: oblique impact on a plane over 0-85 degrees,
 // sliding regime against the Coulomb-impulse closed form, sticking regime
-// against the reduced-coordinate RK4 reference (study/verify_oblique.cpp).
+// against the reduced-coordinate RK4 reference (study/verify/verify_oblique.cpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "core/vec.hpp"
-#include "study/verify.hpp"
+#include "study/verify/verify.hpp"
 #include "verify_test_util.hpp"
 
 namespace shearlab {

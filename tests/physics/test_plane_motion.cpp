@@ -1,9 +1,9 @@
 // Spheres on a plane (static Hertz overlap, spinning sphere reaching rolling,
 // rolling resistance) and energy conservation, at the study's step
-// (study/verify_plane.cpp).
+// (study/verify/verify_plane.cpp).
 #include <gtest/gtest.h>
 
-#include "study/verify.hpp"
+#include "study/verify/verify.hpp"
 #include "verify_test_util.hpp"
 
 namespace shearlab {

@@ -1,8 +1,8 @@
 // The error of the Hertz quantities shrinks as the step shrinks, at the
-// second order of velocity Verlet (study/verify_impacts.cpp).
+// second order of velocity Verlet (study/verify/verify_impacts.cpp).
 #include <gtest/gtest.h>
 
-#include "study/verify.hpp"
+#include "study/verify/verify.hpp"
 #include "verify_test_util.hpp"
 
 namespace shearlab {

@@ -1,13 +1,13 @@
 // Helpers for the physics tests that assert the verification rows
-// (study/verify.hpp): every row must be within its stated tolerance.
+// (study/verify/verify.hpp): every row must be within its stated tolerance.
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "core/parallel.hpp"
-#include "study/verify.hpp"
+#include "core/exec/parallel.hpp"
+#include "study/verify/verify.hpp"
 
 namespace shearlab::testing_util {
 

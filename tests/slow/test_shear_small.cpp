@@ -10,8 +10,8 @@
 #include <fstream>
 #include <string>
 
-#include "study/shear_test.hpp"
-#include "study/spec_util.hpp"
+#include "study/protocol/direct_shear.hpp"
+#include "study/io/json_reader.hpp"
 
 namespace shearlab {
 namespace {
@@ -33,7 +33,7 @@ nlohmann::json small_case() {
 ShearResult run(nlohmann::json d) {
     ShearRunOptions o;
     o.quiet = true;
-    return run_shear_test(read_shear_case(d, "small_case.json"), o);
+    return run_direct_shear(read_shear_case(d, "small_case.json"), o);
 }
 
 double peak(const ShearResult& r) { return r.summary["peak_shear_force_N"].get<double>(); }
@@ -151,19 +151,19 @@ TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
     ShearRunOptions o;
     o.quiet = true;
     o.cache_dir = dir.string();
-    const ShearResult fresh = run_shear_test(read_shear_case(d, "small_case.json"), o);
-    const ShearResult hit = run_shear_test(read_shear_case(d, "small_case.json"), o);
+    const ShearResult fresh = run_direct_shear(read_shear_case(d, "small_case.json"), o);
+    const ShearResult hit = run_direct_shear(read_shear_case(d, "small_case.json"), o);
     EXPECT_EQ(fresh.summary["packing"]["source"], "settled");
     EXPECT_EQ(hit.summary["packing"]["source"], "cache");
     ASSERT_EQ(fresh.curve.size(), hit.curve.size());
     for (std::size_t i = 0; i < fresh.curve.size(); ++i) ASSERT_EQ(fresh.curve[i].shear_force, hit.curve[i].shear_force);
     auto stiffer = d;
     stiffer["material"]["shear_modulus"] = 3e7;
-    const ShearResult other = run_shear_test(read_shear_case(stiffer, "small_case.json"), o);
+    const ShearResult other = run_direct_shear(read_shear_case(stiffer, "small_case.json"), o);
     EXPECT_EQ(other.summary["packing"]["source"], "cache");
     auto rougher = d;
     rougher["contact"]["friction"] = 0.3;  // friction shapes the packing: a new one
-    const ShearResult resettled = run_shear_test(read_shear_case(rougher, "small_case.json"), o);
+    const ShearResult resettled = run_direct_shear(read_shear_case(rougher, "small_case.json"), o);
     EXPECT_EQ(resettled.summary["packing"]["source"], "settled");
     std::filesystem::remove_all(dir);
 }

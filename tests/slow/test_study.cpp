@@ -16,7 +16,7 @@
 #include <string>
 #include <thread>
 
-#include "study/study_runner.hpp"
+#include "study/protocol/study_runner.hpp"
 
 namespace shearlab {
 namespace {

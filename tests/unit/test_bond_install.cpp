@@ -1,5 +1,5 @@
 // Which pairs get bonded (bond/bond_list.hpp install rule), bookkeeping of the
-// bond list, and the bond input validation (bond/bond_spec.hpp).
+// bond list, and the bond input validation (study/io/bond_parameters.hpp).
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -8,8 +8,8 @@
 
 #include "../physics/bond_rig.hpp"
 #include "bond/bond_model.hpp"
-#include "bond/bond_spec.hpp"
-#include "study/spec_util.hpp"
+#include "study/io/bond_parameters.hpp"
+#include "study/io/json_reader.hpp"
 
 namespace shearlab {
 namespace {
@@ -155,8 +155,8 @@ MaterialTable mats() {
     return t;
 }
 
-BondSpec good_spec() {
-    BondSpec s;
+BondParameters good_spec() {
+    BondParameters s;
     s.contact_gap = 1e-5;
     BondPairSpec b;
     b.material_a = "soil";
@@ -170,9 +170,9 @@ BondSpec good_spec() {
     return s;
 }
 
-std::string error_of(const BondSpec& s) {
+std::string error_of(const BondParameters& s) {
     try {
-        validate_bond_spec(s, mats());
+        validate_bond_parameters(s, mats());
     } catch (const std::invalid_argument& e) {
         return e.what();
     }
@@ -189,25 +189,25 @@ TEST(BondSpecValidation, GoodSpecBuildsAModel) {
 
 TEST(BondSpecValidation, BadValuesNamePathAndUnit) {
     struct Case {
-        void (*edit)(BondSpec&);
+        void (*edit)(BondParameters&);
         const char* needle;
     };
     const Case cases[] = {
-        {[](BondSpec& s) { s.pairs[0].radius = 0.0; }, "/bonds/pairs/0/radius: expected a number > 0 (m), got 0"},
-        {[](BondSpec& s) { s.pairs[0].radius = -1e-3; }, "/bonds/pairs/0/radius: expected a number > 0 (m)"},
-        {[](BondSpec& s) { s.pairs[0].normal_stiffness = -1.0; }, "/bonds/pairs/0/normal_stiffness: expected a number > 0 (N/m^3), got -1"},
-        {[](BondSpec& s) { s.pairs[0].shear_stiffness = -5.0; }, "/bonds/pairs/0/shear_stiffness: expected a number > 0 (N/m^3)"},
-        {[](BondSpec& s) { s.pairs[0].normal_strength = -1.0; }, "/bonds/pairs/0/normal_strength: expected a number > 0 (Pa)"},
-        {[](BondSpec& s) { s.pairs[0].shear_strength = std::nan(""); }, "/bonds/pairs/0/shear_strength: expected a number > 0 (Pa)"},
-        {[](BondSpec& s) { s.contact_radius_scale = 0.9; }, "/bonds/contact_radius_scale: expected a number >= 1"},
-        {[](BondSpec& s) { s.contact_gap = -1e-6; }, "/bonds/contact_gap: expected a number >= 0 (m)"},
-        {[](BondSpec& s) { s.pairs[0].material_b = "clay"; }, "/bonds/pairs/0/materials/1: expected the name of a defined material, got \"clay\""},
-        {[](BondSpec& s) { s.pairs[0].radius_scale = 0.5; }, "/bonds/pairs/0: expected exactly one of radius (m) or radius_scale"},
-        {[](BondSpec& s) { s.pairs.push_back(s.pairs[0]); }, "/bonds/pairs/1/materials: expected each material pair once"},
-        {[](BondSpec& s) { s.bond_time = -1.0; }, "/bonds/bond_time: expected a number >= 0 (s)"},
+        {[](BondParameters& s) { s.pairs[0].radius = 0.0; }, "/bonds/pairs/0/radius: expected a number > 0 (m), got 0"},
+        {[](BondParameters& s) { s.pairs[0].radius = -1e-3; }, "/bonds/pairs/0/radius: expected a number > 0 (m)"},
+        {[](BondParameters& s) { s.pairs[0].normal_stiffness = -1.0; }, "/bonds/pairs/0/normal_stiffness: expected a number > 0 (N/m^3), got -1"},
+        {[](BondParameters& s) { s.pairs[0].shear_stiffness = -5.0; }, "/bonds/pairs/0/shear_stiffness: expected a number > 0 (N/m^3)"},
+        {[](BondParameters& s) { s.pairs[0].normal_strength = -1.0; }, "/bonds/pairs/0/normal_strength: expected a number > 0 (Pa)"},
+        {[](BondParameters& s) { s.pairs[0].shear_strength = std::nan(""); }, "/bonds/pairs/0/shear_strength: expected a number > 0 (Pa)"},
+        {[](BondParameters& s) { s.contact_radius_scale = 0.9; }, "/bonds/contact_radius_scale: expected a number >= 1"},
+        {[](BondParameters& s) { s.contact_gap = -1e-6; }, "/bonds/contact_gap: expected a number >= 0 (m)"},
+        {[](BondParameters& s) { s.pairs[0].material_b = "clay"; }, "/bonds/pairs/0/materials/1: expected the name of a defined material, got \"clay\""},
+        {[](BondParameters& s) { s.pairs[0].radius_scale = 0.5; }, "/bonds/pairs/0: expected exactly one of radius (m) or radius_scale"},
+        {[](BondParameters& s) { s.pairs.push_back(s.pairs[0]); }, "/bonds/pairs/1/materials: expected each material pair once"},
+        {[](BondParameters& s) { s.bond_time = -1.0; }, "/bonds/bond_time: expected a number >= 0 (s)"},
     };
     for (const Case& c : cases) {
-        BondSpec s = good_spec();
+        BondParameters s = good_spec();
         c.edit(s);
         const std::string e = error_of(s);
         EXPECT_NE(e.find(c.needle), std::string::npos) << "message: " << e << "\nexpected: " << c.needle;
@@ -221,7 +221,7 @@ TEST(BondSpecJson, ReadsAndRejectsWithFileAndPath) {
         "pairs": [{"materials": ["soil", "steel"], "radius_scale": 0.8, "normal_stiffness": 1e11,
                    "shear_stiffness": 5e10, "normal_strength": 2e6, "shear_strength": 3e6,
                    "compression_breaks": true}]})");
-    const BondSpec s = read_bond_spec(JsonReader(good, "scene.json", "/bonds"), mats());
+    const BondParameters s = read_bond_parameters(JsonReader(good, "scene.json", "/bonds"), mats());
     EXPECT_DOUBLE_EQ(s.bond_time, 0.01);
     EXPECT_DOUBLE_EQ(s.contact_radius_scale, 1.05);
     ASSERT_EQ(s.pairs.size(), 1u);
@@ -232,7 +232,7 @@ TEST(BondSpecJson, ReadsAndRejectsWithFileAndPath) {
     auto message = [](const std::string& text) {
         const nlohmann::json j = nlohmann::json::parse(text);
         try {
-            (void)read_bond_spec(JsonReader(j, "scene.json", "/bonds"), mats());
+            (void)read_bond_parameters(JsonReader(j, "scene.json", "/bonds"), mats());
         } catch (const SpecError& e) {
             return std::string(e.what());
         }

@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 #include "../physics/bond_rig.hpp"
-#include "bond/bond_output.hpp"
+#include "study/io/bond_output.hpp"
 
 namespace shearlab {
 namespace {

@@ -10,10 +10,11 @@
 #include <random>
 #include <stdexcept>
 #include <thread>
+#include <string>
 #include <vector>
 
 #include "core/vec.hpp"
-#include "study/curve_metrics.hpp"
+#include "study/analysis/curve_metrics.hpp"
 
 namespace shearlab {
 namespace {
@@ -332,3 +333,24 @@ TEST(CurveMetrics, BadInputsAndOptionsThrow) {
 
 }  // namespace
 }  // namespace shearlab
+
+// The study's metric columns (listed on the input floor, where the study
+// definition validates its fits) are exactly the numeric keys of to_json.
+TEST(CurveMetrics, MetricNamesAreTheNumericJsonKeys) {
+    shearlab::MetricOptions opt;
+    opt.force_at_m = {0.005, 0.0125, 0.010};
+    shearlab::CurveMetrics c{};
+    for (double d : opt.force_at_m) c.force_at.emplace_back(d, 1.0);
+    c.curve_type = "peaked";
+    const nlohmann::json j = shearlab::to_json(c);
+    std::vector<std::string> keys;
+    for (const auto& [k, v] : j.items())
+        if (!v.is_string()) keys.push_back(k);
+    std::vector<std::string> names = shearlab::study_metric_names(opt);
+    ASSERT_EQ(names.size(), keys.size());
+    EXPECT_EQ(names[0], "peak_shear_force_N");
+    EXPECT_EQ(names[3], "residual_force_N");
+    std::sort(names.begin(), names.end());
+    std::sort(keys.begin(), keys.end());
+    EXPECT_EQ(names, keys);
+}

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/vec.hpp"
-#include "study/fits.hpp"
+#include "study/analysis/fits.hpp"
 
 namespace shearlab {
 namespace {

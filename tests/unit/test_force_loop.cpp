@@ -14,7 +14,7 @@
 
 #include "contact/pair_input.hpp"
 #include "contact/registry.hpp"
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab {

@@ -20,7 +20,7 @@
 
 #include "contact/registry.hpp"
 #include "core/neighbor_grid.hpp"
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab {

@@ -14,10 +14,10 @@
 #include <nlohmann/json.hpp>
 
 #include "contact/registry.hpp"
-#include "core/parallel.hpp"
-#include "study/output.hpp"
-#include "study/scene.hpp"
-#include "study/scene_run.hpp"
+#include "core/exec/parallel.hpp"
+#include "study/io/output.hpp"
+#include "study/io/scene.hpp"
+#include "study/protocol/scene_runner.hpp"
 
 namespace shearlab {
 namespace {

@@ -15,9 +15,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "core/parallel.hpp"
-#include "study/scene.hpp"
-#include "study/scene_run.hpp"
+#include "core/exec/parallel.hpp"
+#include "study/io/scene.hpp"
+#include "study/protocol/scene_runner.hpp"
 
 namespace shearlab {
 namespace {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/vec.hpp"
-#include "study/sensitivity.hpp"
+#include "study/analysis/sensitivity.hpp"
 
 namespace shearlab {
 namespace {

@@ -4,8 +4,8 @@
 #include <string>
 
 #include "geometry/servo.hpp"
-#include "study/shear_case.hpp"
-#include "study/spec_util.hpp"
+#include "study/io/shear_case.hpp"
+#include "study/io/json_reader.hpp"
 
 namespace shearlab {
 namespace {

@@ -6,8 +6,8 @@
 #include <set>
 #include <string>
 
-#include "study/spec_util.hpp"
-#include "study/study_spec.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/io/study_definition.hpp"
 
 namespace shearlab {
 namespace {

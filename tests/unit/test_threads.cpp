@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "contact/registry.hpp"
-#include "core/parallel.hpp"
+#include "core/exec/parallel.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab {

@@ -1,0 +1,265 @@
+#include "study/io/shear_case.hpp"
+
+#include <sstream>
+
+#include "study/io/json_reader.hpp"
+
+namespace shearlab {
+
+namespace {
+
+Material read_material(const JsonReader& r, const std::string& name) {
+    r.require_object();
+    r.only_keys({"shear_modulus", "poisson_ratio", "density"});
+    Material m;
+    m.name = name;
+    m.shear_modulus = r.number("shear_modulus", Range::positive(), "Pa");
+    m.poisson_ratio = r.number("poisson_ratio", Range::open(-1.0, 0.5), "-");
+    m.density = r.number("density", Range::positive(), "kg/m^3");
+    return m;
+}
+
+InteractionProps read_interaction(const JsonReader& r, bool with_law, LawSpec* law) {
+    r.require_object();
+    if (with_law)
+        r.only_keys({"law", "restitution", "friction", "rolling_friction", "normal_stiffness", "tangential_stiffness"});
+    else
+        r.only_keys({"restitution", "friction", "rolling_friction", "normal_stiffness", "tangential_stiffness"});
+    InteractionProps p;
+    p.restitution = r.number("restitution", Range::open_closed(0.0, 1.0), "-");
+    p.friction = r.number("friction", Range::non_negative(), "-");
+    p.rolling_friction = r.number_or("rolling_friction", 0.0, Range::non_negative(), "-");
+    p.normal_stiffness = r.number_or("normal_stiffness", 0.0, Range::non_negative(), "N/m");
+    p.tangential_stiffness = r.number_or("tangential_stiffness", 0.0, Range::non_negative(), "N/m");
+    if (with_law && law && r.has("law")) {
+        const JsonReader l = r.at("law");
+        l.require_object();
+        l.only_keys({"normal", "tangential", "rolling"});
+        law->normal = l.choice_or("normal", "hertz", {"hertz", "linear"});
+        law->tangential = l.choice_or("tangential", law->normal == "hertz" ? "mindlin" : "linear", {"mindlin", "linear"});
+        law->rolling = l.choice_or("rolling", "none", {"none", "constant_torque", "epsd"});
+        try {
+            (void)make_contact_model(*law);
+        } catch (const std::invalid_argument& e) {
+            l.fail(e.what());
+        }
+        if (law->normal == "linear" && !(p.normal_stiffness > 0.0))
+            r.fail("normal_stiffness", "expected a number > 0 (N/m) for the linear normal law, got none");
+        if (law->tangential == "linear" && !(p.tangential_stiffness > 0.0))
+            r.fail("tangential_stiffness", "expected a number > 0 (N/m) for the linear tangential law, got none");
+    }
+    return p;
+}
+
+}  // namespace
+
+void set_case_value(nlohmann::json& doc, const std::string& key, const nlohmann::json& value, const std::string& file) {
+    nlohmann::json* node = &doc;
+    std::string path;
+    std::stringstream ss(key);
+    std::string part;
+    std::vector<std::string> parts;
+    while (std::getline(ss, part, '.')) parts.push_back(part);
+    if (parts.empty() || key.back() == '.') throw SpecError(file, "", "case key '" + key + "' has an empty component");
+    for (std::size_t i = 0; i < parts.size(); ++i) {
+        if (parts[i].empty()) throw SpecError(file, path, "case key '" + key + "' has an empty component");
+        path += '/';
+        path += pointer_escape(parts[i]);
+        if (!node->is_object()) throw SpecError(file, path, "the parent of case key '" + key + "' is not an object");
+        if (i + 1 == parts.size()) {
+            (*node)[parts[i]] = value;
+        } else {
+            if (!node->contains(parts[i])) throw SpecError(file, path, "no such key in the case (from '" + key + "')");
+            node = &(*node)[parts[i]];
+        }
+    }
+}
+
+const nlohmann::json* find_case_value(const nlohmann::json& doc, const std::string& key) {
+    const nlohmann::json* node = &doc;
+    std::stringstream ss(key);
+    std::string part;
+    while (std::getline(ss, part, '.')) {
+        if (!node->is_object() || !node->contains(part)) return nullptr;
+        node = &(*node)[part];
+    }
+    return node;
+}
+
+void apply_override(nlohmann::json& doc, const std::string& assignment, const std::string& file) {
+    const auto eq = assignment.find('=');
+    if (eq == std::string::npos || eq == 0)
+        throw SpecError(file, "", "--set expects KEY=VALUE with a dotted key (e.g. material.shear_modulus=2e7), got '" +
+                                      assignment + "'");
+    const std::string key = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+    nlohmann::json value;
+    try {
+        value = nlohmann::json::parse(text);
+    } catch (const nlohmann::json::parse_error&) {
+        value = text;
+    }
+    set_case_value(doc, key, value, file);
+}
+
+ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
+    const JsonReader root(doc, file);
+    root.require_object();
+    root.only_keys({"description", "material", "wall_material", "contact", "wall_contact", "plate_material",
+                    "plate_contact", "bond", "box", "sample", "protocol"});
+    ShearCase c;
+    c.file = file;
+    c.resolved = doc;
+    c.material = read_material(root.at("material"), "soil");
+    c.wall_material = read_material(root.at("wall_material"), "wall");
+    c.contact = read_interaction(root.at("contact"), true, &c.law);
+    c.wall_contact = read_interaction(root.at("wall_contact"), false, nullptr);
+    if (root.has("plate_material")) c.plate_material = read_material(root.at("plate_material"), "plate");
+    if (root.has("plate_contact")) c.plate_contact = read_interaction(root.at("plate_contact"), false, nullptr);
+    if (c.law.normal == "linear" && !(c.wall_contact.normal_stiffness > 0.0))
+        root.at("wall_contact").fail("normal_stiffness", "expected a number > 0 (N/m) for the linear normal law, got none");
+    if (c.law.tangential == "linear" && !(c.wall_contact.tangential_stiffness > 0.0))
+        root.at("wall_contact").fail("tangential_stiffness", "expected a number > 0 (N/m) for the linear tangential law, got none");
+
+    {
+        const JsonReader b = root.at("bond");
+        b.require_object();
+        b.only_keys({"enabled", "radius", "radius_scale", "normal_stiffness", "shear_stiffness", "normal_strength",
+                     "shear_strength", "compression_breaks", "contact_gap", "contact_radius_scale"});
+        c.bonded = b.boolean_or("enabled", true);
+        if (c.bonded) {
+            BondPairSpec p;
+            p.material_a = p.material_b = c.material.name;
+            const std::string which = b.one_of_keys({"radius", "radius_scale"});
+            if (which == "radius") p.radius = b.number("radius", Range::positive(), "m");
+            else p.radius_scale = b.number("radius_scale", Range::positive(), "-");
+            p.normal_stiffness = b.number("normal_stiffness", Range::positive(), "N/m^3");
+            p.shear_stiffness = b.number("shear_stiffness", Range::positive(), "N/m^3");
+            p.normal_strength = b.number("normal_strength", Range::positive(), "Pa");
+            p.shear_strength = b.number("shear_strength", Range::positive(), "Pa");
+            p.compression_breaks = b.boolean_or("compression_breaks", false);
+            c.bonds.contact_gap = b.number_or("contact_gap", 0.0, Range::non_negative(), "m");
+            c.bonds.contact_radius_scale = b.number_or("contact_radius_scale", 1.0, Range::at_least(1.0), "-");
+            c.bonds.pairs = {p};
+        }
+    }
+    {
+        const JsonReader b = root.at("box");
+        b.require_object();
+        b.only_keys({"shape", "width", "ring_height", "upper_ring_height", "gap", "wall_thickness", "allow_leaky_gap"});
+        c.allow_leaky_gap = b.boolean_or("allow_leaky_gap", false);
+        c.box.shape = b.choice_or("shape", "cylinder", {"cylinder", "square"}) == "square" ? ShearBoxSpec::Shape::square
+                                                                                           : ShearBoxSpec::Shape::cylinder;
+        c.box.width = b.number_or("width", 0.060, Range::positive(), "m");
+        c.box.ring_height = b.number_or("ring_height", 0.0127, Range::positive(), "m");
+        c.box.upper_ring_height = b.number_or("upper_ring_height", c.box.ring_height, Range::positive(), "m");
+        c.box.gap = b.number_or("gap", 0.0, Range::non_negative(), "m");
+        c.box.wall_thickness = b.number_or("wall_thickness", 0.020, Range::positive(), "m");
+        c.box.ring_material = 1;
+        c.box.plate_material = (root.has("plate_material") || root.has("plate_contact")) ? 2 : 1;
+    }
+    {
+        const JsonReader s = root.at("sample");
+        s.require_object();
+        s.only_keys({"radius", "height", "count", "seed", "solid_fraction_guess"});
+        c.sample.radius = read_radius_spec(s.at("radius"));
+        const std::string which = s.one_of_keys({"height", "count"});
+        if (which == "height") c.sample.height = s.number("height", Range::positive(), "m");
+        else c.sample.count = s.integer("count", 1, 10'000'000);
+        c.sample.seed = static_cast<std::uint64_t>(s.integer_or("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
+        c.sample.solid_fraction_guess = s.number_or("solid_fraction_guess", 0.58, Range::open(0.0, 0.74), "-");
+        const double rmin = c.sample.radius.min;
+        if (c.box.gap > 2.0 * rmin) {
+            const std::string msg = "the ring gap /box/gap = " + format_number(c.box.gap * 1e3, 6) +
+                                    " mm is wider than the smallest particle (diameter " + format_number(2e3 * rmin, 6) +
+                                    " mm): particles can escape through it";
+            if (!c.allow_leaky_gap)
+                root.at("box").fail("gap", msg + "; use a smaller gap, or set /box/allow_leaky_gap to true to run anyway (lost particles are counted)");
+            c.warnings.push_back(msg);
+        }
+        const double top_limit = c.box.ring_height + c.box.gap + c.box.upper_ring_height;
+        if (c.sample.height && *c.sample.height <= c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max)
+            s.fail("height", "expected a sample higher than the shear plane by at least one particle diameter (> " +
+                                 format_number((c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max) * 1e3, 6) +
+                                 " mm), got " + format_number(*c.sample.height * 1e3, 6) + " mm");
+        if (c.sample.height && *c.sample.height >= top_limit)
+            s.fail("height", "expected a sample lower than the top of the upper ring (" + format_number(top_limit * 1e3, 6) +
+                                 " mm), got " + format_number(*c.sample.height * 1e3, 6) + " mm");
+        if (2.0 * c.sample.radius.max >= 0.5 * c.box.width)
+            s.fail("radius", "expected particles smaller than a quarter of the box width, got diameter " +
+                                 format_number(2e3 * c.sample.radius.max, 6) + " mm");
+    }
+    {
+        const JsonReader p = root.at("protocol");
+        p.require_object();
+        p.only_keys({"time_step", "settle_speed", "settle_max_time", "settle_check_every", "settle_damping", "normal_load",
+                     "load_tolerance", "load_hold_time", "load_max_time", "shear_speed", "max_displacement",
+                     "record_every", "reequilibrate_time", "settle_material", "servo"});
+        ShearProtocol& q = c.protocol;
+        q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
+        q.settle_speed = p.number_or("settle_speed", q.settle_speed, Range::positive(), "m/s");
+        q.settle_max_time = p.number_or("settle_max_time", q.settle_max_time, Range::positive(), "s");
+        q.settle_check_every = p.number_or("settle_check_every", q.settle_check_every, Range::positive(), "s");
+        q.settle_damping = p.number_or("settle_damping", q.settle_damping, Range{0.0, 1.0, false, true}, "-");
+        q.normal_load = p.number_or("normal_load", q.normal_load, Range::positive(), "N");
+        q.load_tolerance = p.number_or("load_tolerance", q.load_tolerance, Range::open(0.0, 0.5), "-");
+        q.load_hold_time = p.number_or("load_hold_time", q.load_hold_time, Range::non_negative(), "s");
+        q.load_max_time = p.number_or("load_max_time", q.load_max_time, Range::positive(), "s");
+        q.shear_speed = p.number_or("shear_speed", q.shear_speed, Range::positive(), "m/s");
+        q.max_displacement = p.number_or("max_displacement", q.max_displacement, Range::positive(), "m");
+        q.record_every = p.number_or("record_every", q.record_every, Range::positive(), "m");
+        q.reequilibrate_time = p.number_or("reequilibrate_time", q.reequilibrate_time, Range::non_negative(), "s");
+        if (q.max_displacement >= 0.5 * c.box.width)
+            p.fail("max_displacement", "expected less than half the box width (" + format_number(500.0 * c.box.width, 6) +
+                                           " mm), got " + format_number(q.max_displacement * 1e3, 6) + " mm");
+        if (c.box.wall_thickness < q.max_displacement)
+            c.warnings.push_back("/box/wall_thickness (" + format_number(c.box.wall_thickness * 1e3, 6) +
+                                 " mm) is less than /protocol/max_displacement: the ring ends will not cover the "
+                                 "openings the offset makes, and particles may escape (they are counted)");
+        if (q.record_every > q.max_displacement)
+            p.fail("record_every", "expected at most max_displacement, got " + format_number(q.record_every, 6) + " m");
+        if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");
+        if (p.has("servo")) {
+            const JsonReader s = p.at("servo");
+            s.require_object();
+            s.only_keys({"gain", "alpha", "max_velocity", "approach_velocity"});
+            q.servo.gain = s.number_or("gain", q.servo.gain, Range::open_closed(0.0, 1.0), "-");
+            q.servo.alpha = s.number_or("alpha", q.servo.alpha, Range::open_closed(0.0, 1.0), "-");
+            q.servo.max_velocity = s.number_or("max_velocity", q.servo.max_velocity, Range::positive(), "m/s");
+            q.servo.approach_velocity = s.number_or("approach_velocity", q.servo.approach_velocity, Range::positive(), "m/s");
+        }
+    }
+    if (c.bonded) {
+        try {
+            validate_bond_parameters(c.bonds, case_materials(c), "/bond");
+        } catch (const std::invalid_argument& e) {
+            throw SpecError(file, "/bond", e.what());
+        }
+    }
+    return c;
+}
+
+ShearCase load_shear_case(const std::string& path, const std::vector<std::string>& overrides) {
+    nlohmann::json doc = load_json_file(path);
+    for (const std::string& o : overrides) apply_override(doc, o, path);
+    return read_shear_case(doc, path);
+}
+
+MaterialTable case_materials(const ShearCase& c) {
+    MaterialTable t;
+    const int s = t.add(c.material);
+    const int w = t.add(c.wall_material);
+    t.set_interaction(s, s, c.contact);
+    t.set_interaction(s, w, c.wall_contact);
+    t.set_interaction(w, w, c.wall_contact);
+    if (c.plate_material || c.plate_contact) {
+        const int pl = t.add(c.plate_material.value_or(Material{"plate", c.wall_material.shear_modulus,
+                                                               c.wall_material.poisson_ratio, c.wall_material.density}));
+        const InteractionProps pc = c.plate_contact.value_or(c.wall_contact);
+        t.set_interaction(s, pl, pc);
+        t.set_interaction(w, pl, pc);
+        t.set_interaction(pl, pl, pc);
+    }
+    return t;
+}
+
+}  // namespace shearlab

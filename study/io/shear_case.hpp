@@ -1,0 +1,109 @@
+// A direct shear test case: everything that defines one run, read from JSON
+// (data/cases/*.json) through the validating JsonReader. Paths such as
+// /material/shear_modulus are what `--set material.shear_modulus=2e7` and the
+// study module address.
+//
+//   material       particles: shear_modulus Pa, poisson_ratio, density kg/m^3
+//   wall_material  rings, bottom plate and lid (same three keys)
+//   contact        particle-particle: law {normal, tangential, rolling},
+//                  restitution, friction, rolling_friction
+//   wall_contact   particle-ring: restitution, friction, rolling_friction
+//   plate_material, plate_contact  optional: the bottom plate and lid's own
+//                  material and particle-plate properties (default: the rings')
+//   bond           enabled, radius m | radius_scale, normal_stiffness and
+//                  shear_stiffness N/m^3, normal_strength and shear_strength Pa,
+//                  compression_breaks, contact_gap m, contact_radius_scale
+//   box            shape cylinder|square, width m, ring_height m,
+//                  upper_ring_height m, gap m, wall_thickness m, allow_leaky_gap
+//   sample         radius {distribution uniform|constant|discrete, ...}, height m
+//                  (settled height to aim for) or count, seed, solid_fraction_guess
+//   protocol       time_step s, settle_speed m/s, settle_max_time s,
+//                  settle_check_every s, settle_damping, normal_load N, load_tolerance,
+//                  load_max_time s, load_hold_time s, shear_speed m/s,
+//                  max_displacement m, record_every m, reequilibrate_time s,
+//                  settle_material {shear_modulus, poisson_ratio, density},
+//                  servo {gain, alpha, max_velocity m/s, approach_velocity m/s}
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/io/bond_parameters.hpp"
+#include "contact/registry.hpp"
+#include "core/material.hpp"
+#include "geometry/servo.hpp"
+#include "geometry/shear_box.hpp"
+#include "study/io/scene_particles.hpp"
+
+namespace shearlab {
+
+struct ShearProtocol {
+    double time_step = 5e-6;            // s
+    double settle_speed = 1e-5;         // m/s: settled when the fastest particle is slower
+    double settle_max_time = 3.0;       // s
+    double settle_check_every = 0.005;  // s
+    double settle_damping = 0.3;        // Cundall local damping during settling only, [0, 1)
+    double normal_load = 400.0;         // N
+    double load_tolerance = 0.01;       // relative: equilibrium when |F - F0| < tol F0 ...
+    double load_hold_time = 0.01;       // s ... for this long
+    double load_max_time = 1.0;         // s
+    double shear_speed = 0.05;          // m/s
+    double max_displacement = 0.015;    // m
+    double record_every = 5e-5;         // m of shear displacement
+    double reequilibrate_time = 0.02;   // s, at rest from the settled positions with the run's own parameters
+    // elastic properties the packing is settled with (shared by all runs that
+    // differ only in material, bond and load parameters)
+    Material settle_material{"soil", 1.488e7, 0.25, 1800.0};
+    ServoController servo;
+};
+
+struct ShearSample {
+    RadiusSpec radius;
+    std::optional<double> height;       // m, target settled height
+    std::optional<std::int64_t> count;  // or an explicit particle count
+    std::uint64_t seed = 1;
+    double solid_fraction_guess = 0.58;  // used to turn a height into a count
+};
+
+struct ShearCase {
+    std::string file;              // where it came from (messages)
+    nlohmann::json resolved;       // the input after overrides and defaults
+    Material material{"soil", 0.0, 0.0, 0.0};
+    Material wall_material{"wall", 0.0, 0.0, 0.0};    // the rings
+    std::optional<Material> plate_material;           // bottom plate and lid; default: the rings' material
+    LawSpec law;
+    InteractionProps contact;
+    InteractionProps wall_contact;                    // particle-ring
+    std::optional<InteractionProps> plate_contact;    // particle-plate; default: wall_contact
+    bool bonded = true;
+    BondParameters bonds;                // one pair soil-soil when bonded
+    ShearBoxSpec box;
+    bool allow_leaky_gap = false;  // /box/allow_leaky_gap: a gap wider than the smallest particle is only a warning
+    std::vector<std::string> warnings;
+    ShearSample sample;
+    ShearProtocol protocol;
+};
+
+// Sets the dotted key "a.b.c" of a case document (the parents must exist; the
+// key itself may be new: the reader rejects unknown keys). Throws SpecError.
+void set_case_value(nlohmann::json& doc, const std::string& dotted_key, const nlohmann::json& value,
+                    const std::string& file);
+// The value at a dotted key, or nullptr.
+[[nodiscard]] const nlohmann::json* find_case_value(const nlohmann::json& doc, const std::string& dotted_key);
+
+// Applies "a.b.c=value" overrides to a JSON document (value parsed as JSON when
+// it parses, else taken as a string). Unknown paths are caught by the reader.
+void apply_override(nlohmann::json& doc, const std::string& assignment, const std::string& file);
+
+// Reads and validates a case; throws SpecError naming file and JSON path.
+[[nodiscard]] ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file);
+[[nodiscard]] ShearCase load_shear_case(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// Builds the material table of a case: 0 = particles, 1 = rings, 2 = plates (if given).
+[[nodiscard]] MaterialTable case_materials(const ShearCase& c);
+
+}  // namespace shearlab

@@ -1,0 +1,65 @@
+// The direct shear test protocol (METHOD.md, "The direct shear test"):
+//   1. generate the sample (random sequential insertion in the box) and settle
+//      it under gravity until the fastest particle is slower than settle_speed;
+//      the settled packing is cached, keyed by what determines it (box, radius
+//      distribution, count, seed, settling contact properties and step), and
+//      reused by later runs with other parameters;
+//   2. every run then starts from the cached positions at rest and
+//      re-equilibrates for reequilibrate_time with its own parameters, so a
+//      run gives the same curve whether or not the cache was hit;
+//   3. install the parallel bonds (unless the case is cohesionless);
+//   4. bring the lid down and hold the normal load by the servo until it is
+//      within load_tolerance for load_hold_time;
+//   5. move the upper ring (and the lid with it) along +x at shear_speed to
+//      max_displacement, recording every record_every of displacement the
+//      interval means of the forces.
+// Particles that leave the box are removed and counted, never silently lost.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/io/scene_particles.hpp"
+#include "study/io/shear_case.hpp"
+
+namespace shearlab {
+
+struct ShearRunOptions {
+    std::string out_dir;    // empty: write nothing
+    std::string cache_dir;  // empty: no packing cache
+    int threads = 1;
+    bool quiet = false;
+    bool vtk = false;       // final particle and bond snapshots
+};
+
+struct CurvePoint {
+    double displacement = 0.0;      // m
+    double shear_force = 0.0;       // N, upper ring, interval mean
+    double normal_force = 0.0;      // N, lid, interval mean
+    double lid_displacement = 0.0;  // m, > 0 dilation
+    double lid_shear_force = 0.0;   // N
+    double lower_ring_force = 0.0;  // N
+    std::size_t bonds_intact = 0;
+    std::size_t bonds_broken = 0;
+    std::size_t lost = 0;
+    double time = 0.0;              // s
+};
+
+struct ShearResult {
+    std::vector<CurvePoint> curve;
+    nlohmann::json summary;
+};
+
+// The cache name of a case's packing (cases with the same hash share it).
+[[nodiscard]] std::string packing_hash(const ShearCase& c);
+// Settles (or loads from the cache) the packing of a case.
+[[nodiscard]] std::vector<SphereRow> settled_packing(const ShearCase& c, const ShearRunOptions& o,
+                                                     nlohmann::json& info);
+[[nodiscard]] ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o);
+// Writes curve.csv (units in the column names) atomically.
+void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& curve);
+
+}  // namespace shearlab
