@@ -42,9 +42,7 @@ public:
     // Below this many particles the step runs on one thread: fork/join costs
     // more than it saves. Results do not depend on it (tests set 0 to force
     // the parallel paths on small systems).
-    // Measured on the 1,000-particle bench bed: 2 threads 1.35e7, 1 thread
-    // 1.15e7 particle-steps/s (before 4af1dac's threading changes 2 threads
-    // were slower: 8.7e6).
+    // The measurement behind the value is in docs/performance.md.
     std::size_t parallel_threshold = 1000;
     // Cundall local damping coefficient alpha in [0, 1): numerical damping for
     // quasi-static preparation (settling); 0 = off, the physical default.
