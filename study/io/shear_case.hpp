@@ -22,6 +22,7 @@
 //                  load_max_time s, load_hold_time s, shear_speed m/s,
 //                  max_displacement m, record_every m, reequilibrate_time s,
 //                  settle_material {shear_modulus, poisson_ratio, density},
+//                  settle_friction (deposition friction; denser sample when lower),
 //                  servo {gain, alpha, max_velocity m/s, approach_velocity m/s}
 #pragma once
 
@@ -58,6 +59,12 @@ struct ShearProtocol {
     // elastic properties the packing is settled with (shared by all runs that
     // differ only in material, bond and load parameters)
     Material settle_material{"soil", 1.488e7, 0.25, 1800.0};
+    // Particle-particle friction while the sample is deposited (sample
+    // preparation to a density): a deposit with less friction packs denser
+    // (frictionless spheres reach random close packing, frictional ones stay
+    // loose), and the case's own friction is restored for the re-equilibration,
+    // loading and shearing. Unset: the case's friction (a loose gravity deposit).
+    std::optional<double> settle_friction;
     ServoController servo;
 };
 

@@ -169,6 +169,7 @@ ShearCase settling_case(const ShearCase& run_case) {
     ShearCase c = run_case;
     c.material = run_case.protocol.settle_material;
     c.material.name = run_case.material.name;
+    if (run_case.protocol.settle_friction) c.contact.friction = *run_case.protocol.settle_friction;
     return c;
 }
 
