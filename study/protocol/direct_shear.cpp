@@ -83,13 +83,33 @@ std::int64_t particle_count(const ShearCase& c) {
     return static_cast<std::int64_t>(std::llround(*c.sample.height * sample_area(c.box) * c.sample.solid_fraction_guess / v));
 }
 
+nlohmann::json material_json(const Material& m) {
+    return {{"shear_modulus_Pa", m.shear_modulus}, {"poisson_ratio", m.poisson_ratio},
+            {"density_kg_per_m3", m.density}};
+}
+
+// Every field of the interaction, the linear law's stiffnesses included.
+nlohmann::json interaction_json(const InteractionProps& p) {
+    return {{"restitution", p.restitution},
+            {"friction", p.friction},
+            {"rolling_friction", p.rolling_friction},
+            {"normal_stiffness_N_per_m", p.normal_stiffness},
+            {"tangential_stiffness_N_per_m", p.tangential_stiffness}};
+}
+
 // The packing is settled with the case's contact law and friction (they shape
 // the packing) but with the protocol's reference elastic material, so sweeps
 // of shear modulus, Poisson ratio, density, bonds and load share one packing.
-// The key holds everything the settling used, and the build of the engine.
+// The key holds everything the settling used: the law, every particle, ring
+// and plate property as the settling simulation resolves it (case_materials:
+// the plates default to the rings), and the engine (revision, version, build).
 // `c.material` must already be the settling material.
-nlohmann::json packing_key(const ShearCase& c, std::int64_t count) {
-    return {{"format", 2},
+nlohmann::json settling_key(const ShearCase& c, std::int64_t count) {
+    const Material plate = c.plate_material.value_or(Material{"plate", c.wall_material.shear_modulus,
+                                                              c.wall_material.poisson_ratio,
+                                                              c.wall_material.density});
+    return {{"format", k_packing_revision},
+            {"version", SHEARLAB_VERSION},
             {"engine_build", engine_build_id()},
             {"box", box_json(c.box)},
             {"radius", radius_json(c.sample.radius)},
@@ -99,23 +119,13 @@ nlohmann::json packing_key(const ShearCase& c, std::int64_t count) {
             {"settle_speed_m_per_s", c.protocol.settle_speed},
             {"settle_check_every_s", c.protocol.settle_check_every},
             {"settle_damping", c.protocol.settle_damping},
-            {"settling", {{"shear_modulus_Pa", c.material.shear_modulus},
-                          {"poisson_ratio", c.material.poisson_ratio},
-                          {"density_kg_per_m3", c.material.density},
-                          {"restitution", c.contact.restitution},
-                          {"friction", c.contact.friction},
-                          {"rolling_friction", c.contact.rolling_friction},
-                          {"rolling", c.law.rolling},
-                          {"normal", c.law.normal},
-                          {"wall_shear_modulus_Pa", c.wall_material.shear_modulus},
-                          {"wall_poisson_ratio", c.wall_material.poisson_ratio},
-                          {"wall_restitution", c.wall_contact.restitution},
-                          {"wall_friction", c.wall_contact.friction},
-                          {"wall_rolling_friction", c.wall_contact.rolling_friction},
-                          {"plate_friction", c.plate_contact ? c.plate_contact->friction : c.wall_contact.friction},
-                          {"plate_restitution", c.plate_contact ? c.plate_contact->restitution : c.wall_contact.restitution},
-                          {"plate_shear_modulus_Pa", c.plate_material ? c.plate_material->shear_modulus
-                                                                      : c.wall_material.shear_modulus}}}};
+            {"settling", {{"law", {{"normal", c.law.normal}, {"tangential", c.law.tangential}, {"rolling", c.law.rolling}}},
+                          {"particle", material_json(c.material)},
+                          {"contact", interaction_json(c.contact)},
+                          {"ring", material_json(c.wall_material)},
+                          {"ring_contact", interaction_json(c.wall_contact)},
+                          {"plate", material_json(plate)},
+                          {"plate_contact", interaction_json(c.plate_contact.value_or(c.wall_contact))}}}};
 }
 
 // A simulation of the case's box with the case's materials and law.
@@ -180,15 +190,17 @@ std::string hash_of(const nlohmann::json& key) {
 }
 }  // namespace
 
-std::string packing_hash(const ShearCase& run_case) {
+nlohmann::json packing_key(const ShearCase& run_case) {
     const ShearCase c = settling_case(run_case);
-    return hash_of(packing_key(c, particle_count(c)));
+    return settling_key(c, particle_count(c));
 }
+
+std::string packing_hash(const ShearCase& run_case) { return hash_of(packing_key(run_case)); }
 
 std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRunOptions& o, nlohmann::json& info) {
     const ShearCase c = settling_case(run_case);
     const std::int64_t count = particle_count(c);
-    const nlohmann::json key = packing_key(c, count);
+    const nlohmann::json key = settling_key(c, count);
     const std::string hex = hash_of(key);
     info["key"] = key;
     info["hash"] = hex;

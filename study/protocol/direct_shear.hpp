@@ -53,7 +53,25 @@ struct ShearResult {
     nlohmann::json summary;
 };
 
-// The cache name of a case's packing (cases with the same hash share it).
+// The packing cache. A settled packing is stored under the hash of its key,
+// which holds everything that shapes it: box, radius distribution, count,
+// seed, time step, settling criterion and damping, the contact law, and every
+// particle (the protocol's settle_material), ring and plate property, the
+// linear law's stiffnesses included; and the engine that settled it: the
+// version, the exact build (a hash of the running executable) and
+// k_packing_revision.
+//
+// k_packing_revision: the revision of the settling procedure and of the
+// packing file. Bump it in the same commit as any change that would settle
+// another packing from the same inputs (the generator, the settling loop or its
+// stop criterion, a contact law or the integrator, the file columns), so that
+// a packing settled before the change is never reused, even by a build whose
+// executable hash happens to be unavailable (it then falls back to the
+// version; see docs/shear_protocol.md).
+inline constexpr int k_packing_revision = 3;
+// The key of a case's packing, and its hash (the cache name; cases with the
+// same hash share the packing).
+[[nodiscard]] nlohmann::json packing_key(const ShearCase& c);
 [[nodiscard]] std::string packing_hash(const ShearCase& c);
 // Settles (or loads from the cache) the packing of a case.
 [[nodiscard]] std::vector<SphereRow> settled_packing(const ShearCase& c, const ShearRunOptions& o,
