@@ -1,7 +1,5 @@
 #include "study/protocol/direct_shear.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
