@@ -1,9 +1,13 @@
 #include "study/io/output.hpp"
 
 #include <atomic>
+#include <cctype>
 #include <charconv>
+#include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <random>
 #include <stdexcept>
 #include <system_error>
 
@@ -12,13 +16,45 @@
 namespace shearlab {
 
 namespace {
-// PATH.tmp.<pid>.<n>: writers in other threads or processes (study workers,
-// cluster shards sharing a packing cache) never share a temporary file.
-std::string temporary_name(const std::string& path) {
-    static std::atomic<unsigned long> counter{0};
-    return path + ".tmp." + std::to_string(static_cast<long>(::getpid())) + "." + std::to_string(counter++);
+
+// This host's name with anything but [A-Za-z0-9-] replaced by '_', at most 32
+// characters ("host" when it cannot be read).
+std::string host_tag() {
+    char buf[256] = {};
+    std::string h = ::gethostname(buf, sizeof buf - 1) == 0 ? std::string(buf) : std::string();
+    if (h.empty()) h = "host";
+    if (h.size() > 32) h.resize(32);
+    for (char& ch : h)
+        if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-') ch = '_';
+    return h;
 }
+
+// 64 random bits drawn once per process, as 16 hex digits.
+std::string random_tag() {
+    std::uint64_t r = 0;
+    try {
+        std::random_device rd;
+        r = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+    } catch (const std::exception&) {
+        // no entropy source: the clock still differs between processes
+    }
+    r ^= static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count());
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(r));
+    return hex;
+}
+
 }  // namespace
+
+std::string temporary_name(const std::string& path) {
+    static const std::string host = host_tag();
+    static const std::string rnd = random_tag();
+    static std::atomic<unsigned long> counter{0};
+    // the pid is read each time: a forked child (same host, random and
+    // counter) still differs from its parent
+    return path + ".tmp." + host + "." + std::to_string(static_cast<long>(::getpid())) + "." + rnd + "." +
+           std::to_string(counter++);
+}
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)), tmp_(temporary_name(path_)) {
     out_.open(tmp_, std::ios::binary | std::ios::trunc);

@@ -1,7 +1,8 @@
 // Output writers shared by every command (run, and later the shear test).
 //
-// All files are written atomically: the text goes to "PATH.tmp.<pid>.<n>" (unique per writer) and is renamed
-// to PATH only when complete, so a reader (ParaView, a plotting script, a
+// All files are written atomically: the text goes to a temporary
+// "PATH.tmp.<host>.<pid>.<random>.<n>" (temporary_name) and is renamed to PATH
+// only when complete, so a reader (ParaView, a plotting script, a
 // crashed run) never sees a half-written file under the final name.
 //
 // Formats (SI units; every CSV column name carries its unit):
@@ -33,7 +34,15 @@
 
 namespace shearlab {
 
-// Writes to a unique PATH.tmp.<pid>.<n>; commit() flushes, checks and renames it to PATH.
+// The temporary name of PATH for one writer: PATH.tmp.<host>.<pid>.<random>.<n>.
+// Unique across the hosts of a shared file system (the host name), the
+// processes of a host (the pid), containers that share a host name and a pid
+// (64 random bits drawn once per process) and the writers of a process (n, a
+// counter), so study workers and cluster shards writing into one packing cache
+// or output directory never share a temporary.
+[[nodiscard]] std::string temporary_name(const std::string& path);
+
+// Writes to temporary_name(PATH); commit() flushes, checks and renames it to PATH.
 // Destroyed without commit(), the temporary file is removed.
 class AtomicFile {
 public:
@@ -44,6 +53,7 @@ public:
     [[nodiscard]] std::ostream& stream() { return out_; }
     void commit();  // throws std::runtime_error naming the file on any I/O error
     [[nodiscard]] const std::string& path() const { return path_; }
+    [[nodiscard]] const std::string& temporary_path() const { return tmp_; }
 
 private:
     std::string path_;

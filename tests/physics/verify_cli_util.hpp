@@ -9,6 +9,8 @@
 #include <fstream>
 #include <string>
 
+#include "tests/temp_dir.hpp"
+
 namespace shearlab::verifytest {
 
 struct VerifyTable {
@@ -19,7 +21,8 @@ struct VerifyTable {
 
 inline VerifyTable run_verify_cli(const std::string& args, const std::string& csv_name) {
     VerifyTable t;
-    const std::string csv = ::testing::TempDir() + csv_name;
+    const test::TempDir tmp("verify_cli");  // a fixed /tmp name would be shared by two test runs
+    const std::string csv = (tmp / csv_name).string();
     const std::string cmd = std::string(SHEARLAB_BINARY) + " verify --quiet " + args + " --csv " + csv + " > /dev/null";
     t.exit_code = std::system(cmd.c_str());
     std::ifstream in(csv);
@@ -29,7 +32,6 @@ inline VerifyTable run_verify_cli(const std::string& args, const std::string& cs
         ++t.rows;
         if (line.size() >= 4 && line.substr(line.size() - 4) == "FAIL") ++t.fails;
     }
-    std::remove(csv.c_str());
     return t;
 }
 

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "study/protocol/study_runner.hpp"
+#include "tests/temp_dir.hpp"
 
 namespace shearlab {
 namespace {
@@ -25,8 +26,15 @@ namespace fs = std::filesystem;
 
 const std::string k_tiny = std::string(SHEARLAB_DATA_DIR) + "/studies/tiny.json";
 
+// The scratch root of this test process (unique: two test runs on one machine
+// never share it), removed at exit.
+const fs::path& scratch() {
+    static const test::TempDir d("study");
+    return d.path();
+}
+
 fs::path fresh_dir(const std::string& name) {
-    const fs::path d = fs::path(::testing::TempDir()) / ("shearlab_study_" + name);
+    const fs::path d = scratch() / name;
     fs::remove_all(d);
     return d;
 }

@@ -3,6 +3,9 @@
 // when complete, and run_scene writes the run summary with the time step report.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -15,6 +18,7 @@
 
 #include "contact/registry.hpp"
 #include "core/exec/parallel.hpp"
+#include "tests/temp_dir.hpp"
 #include "study/io/output.hpp"
 #include "study/io/scene.hpp"
 #include "study/protocol/scene_runner.hpp"
@@ -24,13 +28,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path test_dir() {
+// A fresh directory of its own for the running test (unique per process, so
+// two test runs on one machine never delete each other's files).
+test::TempDir test_dir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const fs::path d = fs::temp_directory_path() /
-                       (std::string("shearlab_output_") + info->test_suite_name() + "_" + info->name());
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
+    return test::TempDir(std::string("output_") + info->test_suite_name() + "_" + info->name());
 }
 
 std::vector<std::string> read_lines(const fs::path& p) {
@@ -149,7 +151,8 @@ bool has_temporary(const fs::path& dir, const std::string& name) {
 }
 
 TEST(Output, VtkSnapshotParsesBackExactly) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     const Simulation sim = small_sim();
     write_vtk_particles((d / "p.vtk").string(), sim.particles, 0.125);
     EXPECT_FALSE(has_temporary(d, "p.vtk"));
@@ -173,7 +176,8 @@ TEST(Output, VtkSnapshotParsesBackExactly) {
 }
 
 TEST(Output, CsvSnapshotParsesBackExactly) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     const Simulation sim = small_sim();
     write_csv_particles((d / "p.csv").string(), sim.particles, sim.materials);
     const auto lines = read_lines(d / "p.csv");
@@ -200,7 +204,8 @@ TEST(Output, CsvSnapshotParsesBackExactly) {
 }
 
 TEST(Output, TimeSeriesAppearsOnlyWhenClosed) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     Simulation sim = small_sim();
     sim.walls.push_back(make_plane("lid", 0, Vec3::Zero(), Vec3::UnitZ()));
     sim.walls[0].force = Vec3(1, -2, 3.5);
@@ -234,7 +239,8 @@ TEST(Output, TimeSeriesAppearsOnlyWhenClosed) {
 }
 
 TEST(Output, AtomicFileWithoutCommitLeavesNothingAndErrorsNameTheFile) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     {
         AtomicFile f((d / "x.txt").string());
         f.stream() << "partial";
@@ -250,8 +256,42 @@ TEST(Output, AtomicFileWithoutCommitLeavesNothingAndErrorsNameTheFile) {
     }
 }
 
+// Temporary names: PATH.tmp.<host>.<pid>.<random>.<n>, so writers on two
+// cluster nodes sharing a file system (same pid, other host), in two
+// containers with the same host name and pid (other random part), and two
+// writers of one process (other n) never share a temporary file.
+TEST(Output, TemporaryNamesNameHostProcessRandomAndWriter) {
+    char buf[256] = {};
+    ASSERT_EQ(::gethostname(buf, sizeof buf - 1), 0);
+    std::string host(buf);
+    if (host.size() > 32) host.resize(32);
+    for (char& ch : host)
+        if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-') ch = '_';
+    const std::string path = "/some/dir/curve.csv";
+    const std::string a = temporary_name(path), b = temporary_name(path);
+    const std::string prefix = path + ".tmp.";
+    ASSERT_EQ(a.rfind(prefix, 0), 0u) << a;
+    ASSERT_EQ(b.rfind(prefix, 0), 0u) << b;
+    const auto fa = split(a.substr(prefix.size()), '.'), fb = split(b.substr(prefix.size()), '.');
+    ASSERT_EQ(fa.size(), 4u) << a;
+    ASSERT_EQ(fb.size(), 4u) << b;
+    EXPECT_EQ(fa[0], host);
+    EXPECT_EQ(fa[1], std::to_string(static_cast<long>(::getpid())));
+    EXPECT_EQ(fa[2].size(), 16u) << "64 random bits as hex";
+    EXPECT_EQ(fa[2].find_first_not_of("0123456789abcdef"), std::string::npos) << fa[2];
+    EXPECT_EQ(fa[2], fb[2]);  // drawn once per process
+    EXPECT_NE(fa[3], fb[3]);  // the writer counter
+    EXPECT_NE(a, b);
+    // AtomicFile writes to such a name, beside the final file
+    const test::TempDir tmp = test_dir();
+    AtomicFile f((tmp / "x.txt").string());
+    EXPECT_EQ(f.temporary_path().rfind((tmp / "x.txt").string() + ".tmp." + host + ".", 0), 0u) << f.temporary_path();
+    EXPECT_TRUE(fs::exists(f.temporary_path()));
+}
+
 TEST(Output, RunSceneWritesTheSummaryAndSnapshots) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     set_thread_count(1);
     const nlohmann::json j = nlohmann::json::parse(R"({
       "materials": [{"name": "m", "shear_modulus": 1e8, "poisson_ratio": 0.25, "density": 2500}],
@@ -292,7 +332,8 @@ TEST(Output, RunSceneWritesTheSummaryAndSnapshots) {
 }
 
 TEST(Output, NonFiniteStateStopsTheRunWithAClearError) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     set_thread_count(1);
     // |v|^2 overflows: the kinetic energy is infinite from the start
     const nlohmann::json j = nlohmann::json::parse(R"({

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/exec/parallel.hpp"
+#include "tests/temp_dir.hpp"
 #include "study/io/scene.hpp"
 #include "study/protocol/scene_runner.hpp"
 
@@ -25,13 +26,11 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path test_dir() {
+// A fresh directory of its own for the running test (unique per process, so
+// two test runs on one machine never delete each other's files).
+test::TempDir test_dir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    const fs::path d = fs::temp_directory_path() /
-                       (std::string("shearlab_scene_") + info->test_suite_name() + "_" + info->name());
-    fs::remove_all(d);
-    fs::create_directories(d);
-    return d;
+    return test::TempDir(std::string("scene_") + info->test_suite_name() + "_" + info->name());
 }
 
 void write_file(const fs::path& p, const std::string& text) {
@@ -238,7 +237,8 @@ TEST(Scene, UnknownContactLawsAreRejected) {
 }
 
 TEST(Scene, MissingParticleFileIsNamed) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     json j = base_scene();
     j["particles"] = {{"file", {{"path", "no_such_packing.txt"}, {"material", "soil"}}}};
     const fs::path scene = d / "scene.json";
@@ -256,7 +256,8 @@ TEST(Scene, MissingParticleFileIsNamed) {
 }
 
 TEST(Scene, MissingSceneAndBadJsonAreNamed) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     try {
         (void)load_scene((d / "absent.json").string());
         FAIL();
@@ -273,7 +274,8 @@ TEST(Scene, MissingSceneAndBadJsonAreNamed) {
 }
 
 TEST(Scene, ParticleFilesInThreeLayouts) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     write_file(d / "plain.txt", "# id radius x y z\n1 0.002 0 0 0.01\n2 0.0025 0.01 0 0.01\n");
     write_file(d / "header.csv", "x,y,z,radius,id\n0,0,0.01,0.002,5\n0.01,0,0.01,0.0025,6\n");
     write_file(d / "dump.txt",
@@ -429,7 +431,8 @@ std::string run_command(const std::string& cmd, int& status) {
 }
 
 TEST(SceneCli, BadSceneExitsNonZeroWithThePath) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     json j = base_scene();
     j["materials"][0]["poisson_ratio"] = 0.6;
     write_file(d / "bad.json", j.dump(2));
@@ -447,7 +450,8 @@ TEST(SceneCli, BadSceneExitsNonZeroWithThePath) {
 }
 
 TEST(SceneCli, GoodSceneWritesItsOutputs) {
-    const fs::path d = test_dir();
+    const test::TempDir tmp = test_dir();
+    const fs::path& d = tmp.path();
     int status = 0;
     const std::string out = run_command(std::string(SHEARLAB_BINARY) + " run " + SHEARLAB_DATA_DIR +
                                             "/scenes/two_sphere_impact.json --out " + (d / "out").string() +
