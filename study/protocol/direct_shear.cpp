@@ -318,6 +318,32 @@ void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& cur
 
 namespace {
 
+// The horizontal and normal wall forces of the last force evaluation.
+struct WallForces {
+    double shear = 0.0, normal = 0.0, lid_shear = 0.0, lower = 0.0;
+    static WallForces of(const ShearBox& box, const Simulation& s) {
+        return {box.shear_force(s), box.normal_force(s), box.lid_shear_force(s), box.lower_shear_force(s)};
+    }
+};
+
+// Sums of WallForces over the steps of an interval, for its means.
+struct IntervalSums {
+    WallForces sum;
+    long samples = 0;
+    void add(const WallForces& f) {
+        sum.shear += f.shear;
+        sum.normal += f.normal;
+        sum.lid_shear += f.lid_shear;
+        sum.lower += f.lower;
+        ++samples;
+    }
+    void reset() { *this = IntervalSums{}; }
+    [[nodiscard]] WallForces mean() const {
+        const double n = static_cast<double>(std::max(1L, samples));
+        return {sum.shear / n, sum.normal / n, sum.lid_shear / n, sum.lower / n};
+    }
+};
+
 // Per-step state shared by the servo controller and the recorder.
 struct LoadState {
     ServoController servo;
@@ -325,12 +351,7 @@ struct LoadState {
     bool servo_on = false;
     // interval sums of the wall forces (read at the start of each step: the
     // forces of the step before)
-    double sum_shear = 0.0, sum_normal = 0.0, sum_lid_shear = 0.0, sum_lower = 0.0;
-    long samples = 0;
-    void reset() {
-        sum_shear = sum_normal = sum_lid_shear = sum_lower = 0.0;
-        samples = 0;
-    }
+    IntervalSums interval;
 };
 
 double interp_at(const std::vector<CurvePoint>& c, double x) {
@@ -400,11 +421,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     st->target = c.protocol.normal_load;
     const double dt = sim.dt();
     sim.add_controller([st, &box, dt](Simulation& s) {
-        st->sum_shear += box.shear_force(s);
-        st->sum_normal += box.normal_force(s);
-        st->sum_lid_shear += box.lid_shear_force(s);
-        st->sum_lower += box.lower_shear_force(s);
-        ++st->samples;
+        st->interval.add(WallForces::of(box, s));
         if (st->servo_on) {
             const double v = st->servo.step(box.normal_force(s), st->target, box.lid_stiffness(s), dt);
             box.set_lid_velocity(s, -v);
@@ -418,12 +435,21 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     st->servo_on = true;
     const double F0 = c.protocol.normal_load;
     double held = 0.0;
+    // the wall forces over the hold window (the steps since the lid force last
+    // left the tolerance band): the loaded state, the curve's first point
+    IntervalSums hold;
     const double t_load0 = sim.time();
     bool loaded = false;
     while (sim.time() - t_load0 < c.protocol.load_max_time) {
         sim.step();
         const double F = box.normal_force(sim);
-        held = std::abs(F - F0) < c.protocol.load_tolerance * F0 ? held + dt : 0.0;
+        if (std::abs(F - F0) < c.protocol.load_tolerance * F0) {
+            held += dt;
+            hold.add(WallForces::of(box, sim));
+        } else {
+            held = 0.0;
+            hold.reset();
+        }
         if ((sim.steps() & 255) == 0) lost += remove_lost(sim, box, 2.0 * rmax);
         if ((sim.steps() & 1023) == 0) {
             char d[96];
@@ -455,14 +481,14 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
         static_cast<std::uint64_t>(std::llround(c.protocol.max_displacement / c.protocol.record_every));
     const std::uint64_t shear_step0 = sim.steps();
     const double t_shear0 = sim.time();
-    auto record = [&]() {
+    auto record = [&](const IntervalSums& sums) {
         CurvePoint p;
         p.displacement = box.offset(sim);
-        const double n = static_cast<double>(std::max(1L, st->samples));
-        p.shear_force = st->sum_shear / n;
-        p.normal_force = st->sum_normal / n;
-        p.lid_shear_force = st->sum_lid_shear / n;
-        p.lower_ring_force = st->sum_lower / n;
+        const WallForces m = sums.mean();
+        p.shear_force = m.shear;
+        p.normal_force = m.normal;
+        p.lid_shear_force = m.lid_shear;
+        p.lower_ring_force = m.lower;
         p.lid_displacement = box.lid_height(sim) - lid_ref;
         if (bonds) {
             p.bonds_intact = bonds->counts().intact;
@@ -471,17 +497,15 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
         p.lost = lost;
         p.time = sim.time() - t_shear0;
         res.curve.push_back(p);
-        st->reset();
     };
-    st->reset();
-    record();  // displacement 0, the loaded state
+    record(hold);  // displacement 0: the loaded state, means over the hold window
     for (std::uint64_t r = 0; r < n_records; ++r) {
-        st->reset();
+        st->interval.reset();
         sim.run(steps_per_record);
         // particles that left the box are removed and counted
         const double off = box.offset(sim);
         lost += remove_lost(sim, box, 2.0 * rmax);
-        record();
+        record(st->interval);
         dev_max = std::max(dev_max, std::abs(res.curve.back().normal_force - F0) / F0);
         char d[128];
         std::snprintf(d, sizeof d, "shear %.2f / %.2f mm  force %.1f N", off * 1e3, c.protocol.max_displacement * 1e3,

@@ -12,7 +12,8 @@
 //      within load_tolerance for load_hold_time;
 //   5. move the upper ring (and the lid with it) along +x at shear_speed to
 //      max_displacement, recording every record_every of displacement the
-//      interval means of the forces.
+//      interval means of the forces. The first point (displacement 0) is the
+//      loaded state: the means over the hold window of step 4.
 // Particles that leave the box are removed and counted, never silently lost.
 #pragma once
 

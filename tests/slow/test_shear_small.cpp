@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -12,6 +13,7 @@
 
 #include "study/protocol/direct_shear.hpp"
 #include "study/io/json_reader.hpp"
+#include "tests/temp_dir.hpp"
 
 namespace shearlab {
 namespace {
@@ -144,8 +146,8 @@ namespace {
 // another shear modulus reuses it (no re-settling) and a run that hits the
 // cache gives the same curve as one that settled afresh.
 TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
-    const auto dir = std::filesystem::temp_directory_path() / "shearlab_test_cache";
-    std::filesystem::remove_all(dir);
+    const test::TempDir tmp("shear_cache");
+    const auto dir = tmp / "cache";
     auto d = small_case();
     d["bond"]["enabled"] = false;
     ShearRunOptions o;
@@ -165,7 +167,6 @@ TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
     rougher["contact"]["friction"] = 0.3;  // friction shapes the packing: a new one
     const ShearResult resettled = run_direct_shear(read_shear_case(rougher, "small_case.json"), o);
     EXPECT_EQ(resettled.summary["packing"]["source"], "settled");
-    std::filesystem::remove_all(dir);
 }
 
 // The cache key names the build that settled (FNV-1a of the running
@@ -210,6 +211,33 @@ TEST(ShearSmall, SampleSquashedBelowTheShearPlaneIsFlagged) {
     const ShearResult ok = run(small_case());
     EXPECT_GT(ok.summary["lowest_lid_height_mm"].get<double>(), 12.7);
     EXPECT_TRUE(ok.summary["warnings"].empty());
+}
+
+}  // namespace
+}  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// The first point of the curve is the loaded state before any shear: the
+// interval means over the servo's hold window, so its lid force lies within
+// the load tolerance of the target. (It was all zeros: the interval sums were
+// reset and then recorded.)
+TEST(ShearSmall, FirstPointIsTheLoadedState) {
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    d["protocol"]["max_displacement"] = 0.0005;
+    const ShearResult r = run(d);
+    ASSERT_GE(r.curve.size(), 2u);
+    const CurvePoint& p0 = r.curve.front();
+    EXPECT_EQ(p0.displacement, 0.0);
+    EXPECT_EQ(p0.time, 0.0);
+    EXPECT_EQ(p0.lid_displacement, 0.0);
+    // every step of the hold window is within load_tolerance (1 %) of 400 N
+    EXPECT_LT(std::abs(p0.normal_force - 400.0), 0.01 * 400.0) << p0.normal_force;
+    // the sample presses on the walls: the rings carry real (non-zero) reactions
+    EXPECT_NE(p0.lower_ring_force, 0.0);
+    EXPECT_NE(p0.shear_force, 0.0);
 }
 
 }  // namespace
