@@ -265,20 +265,11 @@ SceneSpec parse_scene(const nlohmann::json& j, const std::string& file) {
     return s;
 }
 
-Scene build_scene(const SceneSpec& s) {
-    Scene out;
-    out.spec = s;
-    Simulation& sim = out.sim;
-    for (const Material& m : s.materials) (void)sim.materials.add(m);
-    for (const InteractionSpec& in : s.interactions) sim.materials.set_interaction(in.a, in.b, in.props);
-    sim.set_contact_model(make_contact_model(s.law));
-    sim.walls = s.walls;
-    if (s.domain) sim.domain = *s.domain;
-    sim.gravity = s.gravity;
-    if (s.skin) sim.skin = *s.skin;
+namespace {
 
-    // Every material pair that can meet needs an interaction (said with a path,
-    // before Simulation::initialize would say it without one).
+// Every material pair that can meet needs an interaction (said with a path,
+// before Simulation::initialize would say it without one).
+void check_interactions(const SceneSpec& s, const Simulation& sim) {
     std::vector<char> present(s.materials.size(), 0);
     for (const auto& p : s.particles) present[static_cast<std::size_t>(p.material)] = 1;
     for (const auto& f : s.files) present[static_cast<std::size_t>(f.material)] = 1;
@@ -296,13 +287,27 @@ Scene build_scene(const SceneSpec& s) {
                                               "' and wall '" + w.name + "' (material '" +
                                               s.materials[static_cast<std::size_t>(w.material)].name + "'), got none");
     }
+}
 
-    // Particles: the explicit list, then the file, then the generated blocks.
+// The particles of a scene in input order (the explicit list, then the files,
+// then the generated blocks), each with where it was given (for messages).
+struct ParticleRows {
     std::vector<SphereRow> rows;
-    std::vector<std::string> row_path;
-    std::vector<int> row_mat;
-    std::vector<Vec3> row_v, row_w;
-    std::vector<char> row_fixed, row_has_id;
+    std::vector<std::string> path;
+    std::vector<int> material;
+    std::vector<Vec3> v, w;
+    std::vector<char> fixed, has_id;
+};
+
+ParticleRows collect_particles(const SceneSpec& s, const JsonReader& root) {
+    ParticleRows pr;
+    std::vector<SphereRow>& rows = pr.rows;
+    std::vector<std::string>& row_path = pr.path;
+    std::vector<int>& row_mat = pr.material;
+    std::vector<Vec3>& row_v = pr.v;
+    std::vector<Vec3>& row_w = pr.w;
+    std::vector<char>& row_fixed = pr.fixed;
+    std::vector<char>& row_has_id = pr.has_id;
     for (const auto& p : s.particles) {
         rows.push_back({p.id.value_or(0), p.radius, p.x});
         row_path.push_back(p.path + (p.id ? "/id" : ""));
@@ -357,15 +362,25 @@ Scene build_scene(const SceneSpec& s) {
     for (std::size_t k = 0; k < rows.size(); ++k)
         if (!row_has_id[k]) rows[k].id = next++;
 
+    return pr;
+}
+
+void add_particles(const SceneSpec& s, const ParticleRows& pr, Simulation& sim) {
+    const std::vector<SphereRow>& rows = pr.rows;
+    const std::vector<int>& row_mat = pr.material;
     sim.particles.reserve(rows.size());
     for (std::size_t k = 0; k < rows.size(); ++k) {
         const Material& m = s.materials[static_cast<std::size_t>(row_mat[k])];
-        const std::size_t i = sim.particles.add(rows[k].id, row_mat[k], rows[k].radius, m.density, rows[k].x, row_v[k],
-                                                row_w[k]);
-        sim.particles.fixed[i] = static_cast<std::uint8_t>(row_fixed[k]);
+        const std::size_t i = sim.particles.add(rows[k].id, row_mat[k], rows[k].radius, m.density, rows[k].x, pr.v[k],
+                                                pr.w[k]);
+        sim.particles.fixed[i] = static_cast<std::uint8_t>(pr.fixed[k]);
     }
 
-    // The time step, with the Rayleigh step of the particles present.
+}
+
+// The time step, with the Rayleigh step of the particles present.
+void set_scene_time_step(const SceneSpec& s, Scene& out) {
+    Simulation& sim = out.sim;
     if (s.time_step.fixed) {
         out.time_step_mode = "fixed";
         try {
@@ -384,9 +399,13 @@ Scene build_scene(const SceneSpec& s) {
         sim.set_time_step(*s.time_step.rayleigh_fraction * t_r, true);
     }
 
-    // Stages in steps: a duration becomes the nearest whole number of steps
-    // at or above it (at least one).
-    out.plan.outputs = s.outputs;
+}
+
+// Stages in steps: a duration becomes the nearest whole number of steps at or
+// above it (at least one).
+RunPlan plan_stages(const SceneSpec& s, const Simulation& sim) {
+    RunPlan plan;
+    plan.outputs = s.outputs;
     for (std::size_t k = 0; k < s.stages.size(); ++k) {
         StagePlan p;
         p.name = s.stages[k].name;
@@ -399,8 +418,31 @@ Scene build_scene(const SceneSpec& s) {
                                 "expected a duration of at most 1e15 steps, got " + fmt(n) + " steps");
             p.steps = static_cast<std::uint64_t>(std::max(1.0, std::ceil(n * (1.0 - 1e-12))));
         }
-        out.plan.stages.push_back(p);
+        plan.stages.push_back(p);
     }
+    return plan;
+}
+
+}  // namespace
+
+Scene build_scene(const SceneSpec& s) {
+    Scene out;
+    out.spec = s;
+    Simulation& sim = out.sim;
+    for (const Material& m : s.materials) (void)sim.materials.add(m);
+    for (const InteractionSpec& in : s.interactions) sim.materials.set_interaction(in.a, in.b, in.props);
+    sim.set_contact_model(make_contact_model(s.law));
+    sim.walls = s.walls;
+    if (s.domain) sim.domain = *s.domain;
+    sim.gravity = s.gravity;
+    if (s.skin) sim.skin = *s.skin;
+
+    const JsonReader root(nlohmann::json::object(), s.file);
+    check_interactions(s, sim);
+    const ParticleRows rows = collect_particles(s, root);
+    add_particles(s, rows, sim);
+    set_scene_time_step(s, out);
+    out.plan = plan_stages(s, sim);
     if (s.bonds) {
         try {
             out.bonds = make_bond_model(*s.bonds, sim.materials);

@@ -42,6 +42,60 @@ void check_finite(const Simulation& sim) {
                                  " s): non-finite kinetic energy; reduce time_step (see the Rayleigh step in run.log)");
 }
 
+// The output directory (and its snapshots/ folder when snapshots are asked for).
+std::filesystem::path make_output_dirs(const std::string& out_dir, const OutputSpec& out) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(out_dir, ec);
+    if (ec || !fs::is_directory(out_dir))
+        throw std::runtime_error("cannot create the output directory '" + out_dir + "'" +
+                                 (ec ? ": " + ec.message() : ""));
+    const fs::path dir(out_dir);
+    if (out.snapshot_every > 0 && (out.vtk || out.csv)) {
+        fs::create_directories(dir / "snapshots", ec);
+        if (ec) throw std::runtime_error("cannot create '" + (dir / "snapshots").string() + "': " + ec.message());
+    }
+    return dir;
+}
+
+// run.json: the set-up, each stage, the final state and the files written.
+nlohmann::json run_json(const Scene& scene, const RunSummary& sum, const nlohmann::json& stages_json,
+                        std::size_t n_snapshots) {
+    const Simulation& sim = scene.sim;
+    const OutputSpec& out = scene.plan.outputs;
+    nlohmann::json walls = nlohmann::json::array();
+    for (const Wall& w : sim.walls)
+        walls.push_back({{"name", w.name},
+                         {"force_N", {w.force.x(), w.force.y(), w.force.z()}},
+                         {"torque_N_m", {w.torque.x(), w.torque.y(), w.torque.z()}},
+                         {"origin_m", {w.origin.x(), w.origin.y(), w.origin.z()}}});
+    return {
+        {"shearlab_version", SHEARLAB_VERSION},
+        {"scene", scene.spec.file},
+        {"description", scene.spec.description},
+        {"threads", thread_count()},
+        {"particles", sim.particles.size()},
+        {"contact_law", sim.contact_model().name()},
+        {"time_step",
+         {{"mode", scene.time_step_mode},
+          {"dt_s", sum.time_step.dt},
+          {"rayleigh_s", sum.time_step.rayleigh},
+          {"fraction_of_rayleigh", sum.time_step.fraction}}},
+        {"stages", stages_json},
+        {"final",
+         {{"steps", sum.steps},
+          {"time_s", sum.time},
+          {"kinetic_energy_J", sum.kinetic_energy},
+          {"max_speed_m_per_s", sum.max_speed},
+          {"contacts", sum.contacts},
+          {"neighbour_rebuilds", sum.rebuilds},
+          {"walls", walls}}},
+        {"wall_clock_s", sum.wall_seconds},
+        {"files", sum.files},
+        {"snapshots", {{"count", n_snapshots}, {"every_steps", out.snapshot_every},
+                       {"pattern", "snapshots/particles_<step, 9 digits>.vtk|.csv"}}}};
+}
+
 }  // namespace
 
 RunSummary run_scene(Scene& scene, const RunOptions& o) {
@@ -50,16 +104,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
     const RunPlan& plan = scene.plan;
     const OutputSpec& out = plan.outputs;
     RunSummary sum;
-    std::error_code ec;
-    fs::create_directories(o.out_dir, ec);
-    if (ec || !fs::is_directory(o.out_dir))
-        throw std::runtime_error("cannot create the output directory '" + o.out_dir + "'" +
-                                 (ec ? ": " + ec.message() : ""));
-    const fs::path dir(o.out_dir);
-    if (out.snapshot_every > 0 && (out.vtk || out.csv)) {
-        fs::create_directories(dir / "snapshots", ec);
-        if (ec) throw std::runtime_error("cannot create '" + (dir / "snapshots").string() + "': " + ec.message());
-    }
+    const fs::path dir = make_output_dirs(o.out_dir, out);
 
     const auto t_start = Clock::now();
     sim.initialize();
@@ -190,37 +235,7 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
 
     sum.files.push_back("run.log");
     sum.files.push_back("run.json");
-    nlohmann::json walls = nlohmann::json::array();
-    for (const Wall& w : sim.walls)
-        walls.push_back({{"name", w.name},
-                         {"force_N", {w.force.x(), w.force.y(), w.force.z()}},
-                         {"torque_N_m", {w.torque.x(), w.torque.y(), w.torque.z()}},
-                         {"origin_m", {w.origin.x(), w.origin.y(), w.origin.z()}}});
-    const nlohmann::json summary = {
-        {"shearlab_version", SHEARLAB_VERSION},
-        {"scene", scene.spec.file},
-        {"description", scene.spec.description},
-        {"threads", thread_count()},
-        {"particles", sim.particles.size()},
-        {"contact_law", sim.contact_model().name()},
-        {"time_step",
-         {{"mode", scene.time_step_mode},
-          {"dt_s", sum.time_step.dt},
-          {"rayleigh_s", sum.time_step.rayleigh},
-          {"fraction_of_rayleigh", sum.time_step.fraction}}},
-        {"stages", stages_json},
-        {"final",
-         {{"steps", sum.steps},
-          {"time_s", sum.time},
-          {"kinetic_energy_J", sum.kinetic_energy},
-          {"max_speed_m_per_s", sum.max_speed},
-          {"contacts", sum.contacts},
-          {"neighbour_rebuilds", sum.rebuilds},
-          {"walls", walls}}},
-        {"wall_clock_s", sum.wall_seconds},
-        {"files", sum.files},
-        {"snapshots", {{"count", n_snapshots}, {"every_steps", out.snapshot_every},
-                       {"pattern", "snapshots/particles_<step, 9 digits>.vtk|.csv"}}}};
+    const nlohmann::json summary = run_json(scene, sum, stages_json, n_snapshots);
     write_text_atomic((dir / "run.log").string(), log);
     write_text_atomic((dir / "run.json").string(), summary.dump(2) + "\n");
     return sum;
