@@ -1,0 +1,513 @@
+#include "study/io/measured_curve.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+
+#include "study/io/json_reader.hpp"
+
+namespace shearlab {
+namespace {
+
+// g with which the DST-1 software turns its Weight Applied into Stress Applied
+// (18 kg on 3600 mm^2 -> 49.05 kPa), so load and stress agree.
+constexpr double k_dst1_gravity = 9.81;
+
+std::string compose(const std::string& file, const std::string& where, const std::string& what) {
+    if (where.empty()) return file + ": " + what;
+    if (std::isdigit(static_cast<unsigned char>(where.front())) != 0) return file + ":" + where + ": " + what;
+    return file + ": " + where + ": " + what;
+}
+
+std::string_view trim(std::string_view s) {
+    const auto ws = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; };
+    while (!s.empty() && ws(s.front())) s.remove_prefix(1);
+    while (!s.empty() && ws(s.back())) s.remove_suffix(1);
+    return s;
+}
+
+// A quoted or long text for a message.
+std::string shown(std::string_view s) {
+    constexpr std::size_t k_max = 40;
+    std::string t(s.substr(0, k_max));
+    if (s.size() > k_max) t += "...";
+    return "'" + t + "'";
+}
+
+enum class NumberStatus { ok, not_a_number, not_finite };
+
+// The whole (trimmed) text as a double: "1.5", "-2e-3", "+4"; anything left
+// over ("12a", "1,5") is not a number; "nan" and "inf" parse but are not finite.
+NumberStatus parse_number(std::string_view text, double& out) {
+    std::string_view s = trim(text);
+    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    if (s.empty()) return NumberStatus::not_a_number;
+    const char* end = s.data() + s.size();
+    const auto [ptr, ec] = std::from_chars(s.data(), end, out);
+    if (ec == std::errc::result_out_of_range) return NumberStatus::not_finite;
+    if (ec != std::errc() || ptr != end) return NumberStatus::not_a_number;
+    if (!std::isfinite(out)) return NumberStatus::not_finite;
+    return NumberStatus::ok;
+}
+
+std::string number_problem(NumberStatus st, std::string_view text) {
+    if (trim(text).empty()) return "an empty field where a number was expected";
+    if (st == NumberStatus::not_finite) return shown(trim(text)) + " is not a finite number (NaN and inf are refused)";
+    return shown(trim(text)) + " is not a number";
+}
+
+std::string read_whole_file(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw MeasuredDataError(path, "", "cannot open the file");
+    std::ostringstream os;
+    os << in.rdbuf();
+    return os.str();
+}
+
+struct Line {
+    std::size_t number;  // 1-based
+    std::string_view text;
+};
+
+std::vector<Line> split_lines(const std::string& text) {
+    std::vector<Line> lines;
+    std::size_t start = 0, n = 1;
+    while (start < text.size()) {
+        std::size_t end = text.find('\n', start);
+        if (end == std::string::npos) end = text.size();
+        std::string_view l(text.data() + start, end - start);
+        if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+        lines.push_back({n++, l});
+        start = end + 1;
+    }
+    if (!lines.empty() && lines.front().text.substr(0, 3) == "\xEF\xBB\xBF") lines.front().text.remove_prefix(3);
+    return lines;
+}
+
+std::vector<std::string_view> split_fields(std::string_view line) {
+    std::vector<std::string_view> out;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t c = line.find(',', start);
+        out.push_back(line.substr(start, c == std::string_view::npos ? std::string_view::npos : c - start));
+        if (c == std::string_view::npos) break;
+        start = c + 1;
+    }
+    return out;
+}
+
+std::string unquote(std::string_view s) {
+    s = trim(s);
+    if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
+    return std::string(s);
+}
+
+std::string mm(double x_m) { return format_number(x_m * 1e3, 6) + " mm"; }
+
+std::string too_few_points_message(std::size_t n, std::size_t min_points, double last_disp_m) {
+    return std::to_string(n) + " points (to " + mm(last_disp_m) + "), fewer than the minimum of " +
+           std::to_string(min_points) + ": the test looks aborted (a full test records its peak and beyond)";
+}
+
+// ------------------------------------------------------------------ .ini --
+
+struct IniEntry {
+    std::string value;  // unquoted
+    std::size_t line;
+};
+
+struct IniSection {
+    std::string name;
+    std::size_t line;
+    std::map<std::string, IniEntry, std::less<>> entries;
+};
+
+std::vector<IniSection> parse_ini(const std::string& path, const std::string& text) {
+    std::vector<IniSection> sections;
+    const bool ends_with_newline = !text.empty() && text.back() == '\n';
+    const std::vector<Line> lines = split_lines(text);
+    for (const Line& ln : lines) {
+        const std::string where = std::to_string(ln.number);
+        const std::string_view t = trim(ln.text);
+        if (t.empty() || t.front() == ';' || t.front() == '#') continue;
+        if (t.front() == '[') {
+            if (t.back() != ']') throw MeasuredDataError(path, where, "a section header without its closing ']': " + shown(t));
+            std::string name(trim(t.substr(1, t.size() - 2)));
+            for (const IniSection& s : sections)
+                if (s.name == name)
+                    throw MeasuredDataError(path, where, "section [" + name + "] appears a second time (first at line " +
+                                                             std::to_string(s.line) + ")");
+            sections.push_back({name, ln.number, {}});
+            continue;
+        }
+        const std::size_t eq = t.find('=');
+        if (eq == std::string_view::npos)
+            throw MeasuredDataError(path, where, "expected '[Section]' or 'key=value', got " + shown(t));
+        if (sections.empty()) throw MeasuredDataError(path, where, "a 'key=value' line before any [Section]");
+        IniSection& sec = sections.back();
+        std::string key(trim(t.substr(0, eq)));
+        std::string_view raw = trim(t.substr(eq + 1));
+        if (!raw.empty() && raw.front() == '"' && (raw.size() < 2 || raw.back() != '"')) {
+            const bool last = &ln == &lines.back();
+            throw MeasuredDataError(path, where,
+                                    "[" + sec.name + "] " + key + ": the quoted value is not closed" +
+                                        (last && !ends_with_newline ? ": the file looks truncated" : ""));
+        }
+        if (sec.entries.count(key) != 0)
+            throw MeasuredDataError(path, where, "[" + sec.name + "] " + key + " appears a second time (first at line " +
+                                                     std::to_string(sec.entries.at(key).line) + ")");
+        sec.entries.emplace(std::move(key), IniEntry{unquote(raw), ln.number});
+    }
+    return sections;
+}
+
+const IniSection* find_section(const std::vector<IniSection>& secs, std::string_view name) {
+    for (const IniSection& s : secs)
+        if (s.name == name) return &s;
+    return nullptr;
+}
+
+// A single number, or nullopt when the key is absent.
+std::optional<double> ini_scalar(const std::string& path, const IniSection* sec, std::string_view key) {
+    if (sec == nullptr) return std::nullopt;
+    const auto it = sec->entries.find(key);
+    if (it == sec->entries.end()) return std::nullopt;
+    double v = 0.0;
+    const NumberStatus st = parse_number(it->second.value, v);
+    if (st != NumberStatus::ok)
+        throw MeasuredDataError(path, std::to_string(it->second.line),
+                                "[" + sec->name + "] " + std::string(key) + ": " + number_problem(st, it->second.value));
+    return v;
+}
+
+// A header quantity that the DST-1 writes as 0 when it was not entered.
+std::optional<double> ini_positive(const std::string& path, const IniSection* sec, std::string_view key) {
+    const std::optional<double> v = ini_scalar(path, sec, key);
+    if (v && *v > 0.0) return v;
+    return std::nullopt;
+}
+
+std::vector<double> ini_array(const std::string& path, const IniSection& sec, std::string_view key, bool required) {
+    const auto it = sec.entries.find(key);
+    if (it == sec.entries.end()) {
+        if (!required) return {};
+        std::string present;
+        for (const auto& [k, e] : sec.entries) present += (present.empty() ? "" : ", ") + k;
+        throw MeasuredDataError(path, "[" + sec.name + "]",
+                                "no '" + std::string(key) +
+                                    "' array (required: Horizontal Displacement, Force; a truncated file?); keys "
+                                    "present: " + present);
+    }
+    const std::string where = std::to_string(it->second.line);
+    const std::vector<std::string_view> fields = split_fields(it->second.value);
+    std::vector<double> out(fields.size());
+    for (std::size_t i = 0; i < fields.size(); ++i) {
+        const NumberStatus st = parse_number(fields[i], out[i]);
+        if (st != NumberStatus::ok)
+            throw MeasuredDataError(path, where,
+                                    "[" + sec.name + "] " + std::string(key) + ": value " + std::to_string(i + 1) +
+                                        " of " + std::to_string(fields.size()) + ": " + number_problem(st, fields[i]));
+    }
+    return out;
+}
+
+std::size_t ini_array_size(const IniSection& sec, std::string_view key) {
+    const auto it = sec.entries.find(key);
+    if (it == sec.entries.end() || trim(it->second.value).empty()) return 0;
+    return static_cast<std::size_t>(std::count(it->second.value.begin(), it->second.value.end(), ',')) + 1;
+}
+
+}  // namespace
+
+MeasuredDataError::MeasuredDataError(const std::string& file, const std::string& where, const std::string& what)
+    : std::runtime_error(compose(file, where, what)), file_(file), where_(where) {}
+
+const char* to_string(BoxShape s) { return s == BoxShape::square ? "square" : "circular"; }
+
+double length_unit_factor(const std::string& unit) {
+    if (unit == "mm") return 1e-3;
+    if (unit == "m") return 1.0;
+    if (unit == "um") return 1e-6;
+    throw std::invalid_argument("unknown length unit '" + unit + "' (expected mm, m or um)");
+}
+
+double force_unit_factor(const std::string& unit) {
+    if (unit == "N") return 1.0;
+    if (unit == "kN") return 1e3;
+    throw std::invalid_argument("unknown force unit '" + unit + "' (expected N or kN)");
+}
+
+MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt) {
+    const CsvColumns& c = opt.columns;
+    double fx = 0.0, ff = 0.0, fv = 0.0;
+    try {
+        fx = length_unit_factor(c.displacement_unit);
+        ff = force_unit_factor(c.force_unit);
+        fv = length_unit_factor(c.vertical_unit);
+    } catch (const std::invalid_argument& e) {
+        throw MeasuredDataError(path, "", e.what());
+    }
+    const std::string text = read_whole_file(path);
+    const bool ends_with_newline = !text.empty() && text.back() == '\n';
+    const std::vector<Line> lines = split_lines(text);
+
+    std::size_t li = 0;
+    const auto skip = [](std::string_view t) { return trim(t).empty() || trim(t).front() == '#'; };
+    while (li < lines.size() && skip(lines[li].text)) ++li;
+    if (li == lines.size()) throw MeasuredDataError(path, "", "the file is empty (expected a header line)");
+    const Line header = lines[li++];
+    std::vector<std::string> names;
+    for (std::string_view f : split_fields(header.text)) names.push_back(unquote(f));
+    for (std::size_t i = 0; i < names.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+            if (names[i] == names[j] && !names[i].empty())
+                throw MeasuredDataError(path, std::to_string(header.number), "column '" + names[i] + "' appears twice");
+    const auto column = [&](const std::string& name, const char* role) {
+        const auto it = std::find(names.begin(), names.end(), name);
+        if (it == names.end()) {
+            std::string list;
+            for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+            throw MeasuredDataError(path, std::to_string(header.number),
+                                    std::string("the header has no ") + role + " column '" + name + "' (columns: " +
+                                        list + ")");
+        }
+        return static_cast<std::size_t>(it - names.begin());
+    };
+    const std::size_t ix = column(c.displacement, "displacement");
+    const std::size_t iff = column(c.shear_force, "shear force");
+    const bool vertical = !c.vertical_displacement.empty();
+    const std::size_t iv = vertical ? column(c.vertical_displacement, "vertical displacement") : 0;
+
+    MeasuredTest t;
+    t.source = path;
+    t.format = "csv";
+    std::vector<std::size_t> line_of;
+    for (; li < lines.size(); ++li) {
+        const Line& ln = lines[li];
+        if (skip(ln.text)) continue;
+        const std::string where = std::to_string(ln.number);
+        const std::vector<std::string_view> f = split_fields(ln.text);
+        if (f.size() != names.size()) {
+            const bool truncated = li + 1 == lines.size() && !ends_with_newline;
+            throw MeasuredDataError(path, where,
+                                    std::to_string(f.size()) + " fields where the header (line " +
+                                        std::to_string(header.number) + ") has " + std::to_string(names.size()) +
+                                        (f.size() < names.size() ? ": a missing column" : ": an extra column") +
+                                        (truncated ? " (the last line has no line end: the file looks truncated)" : ""));
+        }
+        const auto value = [&](std::size_t i) {
+            double v = 0.0;
+            const NumberStatus st = parse_number(f[i], v);
+            if (st != NumberStatus::ok)
+                throw MeasuredDataError(path, where, "column '" + names[i] + "': " + number_problem(st, f[i]));
+            return v;
+        };
+        t.displacement_m.push_back(value(ix) * fx);
+        t.shear_force_N.push_back(value(iff) * ff);
+        if (vertical) t.vertical_displacement_m.push_back(value(iv) * fv);
+        line_of.push_back(ln.number);
+    }
+    for (std::size_t i = 1; i < t.size(); ++i)
+        if (!(t.displacement_m[i] > t.displacement_m[i - 1]))
+            throw MeasuredDataError(path, std::to_string(line_of[i]),
+                                    "displacement " + mm(t.displacement_m[i]) + " is not greater than " +
+                                        mm(t.displacement_m[i - 1]) + " on line " + std::to_string(line_of[i - 1]) +
+                                        " (the displacement must increase strictly)");
+    if (t.size() < opt.min_points)
+        throw MeasuredDataError(path, "",
+                                too_few_points_message(t.size(), opt.min_points,
+                                                       t.displacement_m.empty() ? 0.0 : t.displacement_m.back()));
+    t.normal_load_N = opt.normal_load_N;
+    t.normal_stress_Pa = opt.normal_stress_Pa;
+    t.specimen_width_m = opt.specimen_width_m;
+    t.specimen_height_m = opt.specimen_height_m;
+    t.box_shape = opt.box_shape;
+    return t;
+}
+
+MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt) {
+    const std::string text = read_whole_file(path);
+    const std::vector<IniSection> secs = parse_ini(path, text);
+    const IniSection* stage = find_section(secs, opt.stage);
+    std::string all;
+    for (const IniSection& s : secs) all += (all.empty() ? "[" : ", [") + s.name + "]";
+    if (stage == nullptr)
+        throw MeasuredDataError(path, "", "no section [" + opt.stage + "] (sections: " + all + ")");
+    const std::string sec = "[" + stage->name + "]";
+
+    MeasuredTest t;
+    t.source = path;
+    t.format = "dst1_ini";
+    t.stage = stage->name;
+    const std::vector<double> x = ini_array(path, *stage, "Horizontal Displacement", true);
+    const std::vector<double> f = ini_array(path, *stage, "Force", true);
+    const std::vector<double> v = ini_array(path, *stage, "Vertical Displacement", false);
+    const auto line_of = [&](const char* key) { return std::to_string(stage->entries.find(key)->second.line); };
+    if (f.size() != x.size())
+        throw MeasuredDataError(path, sec,
+                                "Horizontal Displacement has " + std::to_string(x.size()) + " values (line " +
+                                    line_of("Horizontal Displacement") + "), Force " + std::to_string(f.size()) +
+                                    " (line " + line_of("Force") + "): the arrays must be as long (a truncated file?)");
+    if (stage->entries.count("Vertical Displacement") != 0 && v.size() != x.size())
+        throw MeasuredDataError(path, sec,
+                                "Horizontal Displacement has " + std::to_string(x.size()) + " values (line " +
+                                    line_of("Horizontal Displacement") + "), Vertical Displacement " +
+                                    std::to_string(v.size()) + " (line " + line_of("Vertical Displacement") +
+                                    "): the arrays must be as long (a truncated file?)");
+    for (std::size_t i = 1; i < x.size(); ++i)
+        if (!(x[i] > x[i - 1]))
+            throw MeasuredDataError(path, line_of("Horizontal Displacement"),
+                                    sec + " Horizontal Displacement: value " + std::to_string(i + 1) + " (" +
+                                        format_number(x[i], 6) + " mm) is not greater than value " +
+                                        std::to_string(i) + " (" + format_number(x[i - 1], 6) +
+                                        " mm) (the displacement must increase strictly)");
+    if (x.size() < opt.min_points) {
+        std::string others;
+        for (const IniSection& s : secs)
+            if (&s != stage && s.name.rfind("Shearing Stage", 0) == 0)
+                others += (others.empty() ? "" : ", ") + ("[" + s.name + "] with " +
+                                                          std::to_string(ini_array_size(s, "Horizontal Displacement")) +
+                                                          " points");
+        throw MeasuredDataError(path, sec,
+                                too_few_points_message(x.size(), opt.min_points, x.empty() ? 0.0 : x.back() * 1e-3) +
+                                    (others.empty() ? std::string()
+                                                    : "; the file also holds " + others +
+                                                          " (a restarted test: select that stage to read it)"));
+    }
+    t.displacement_m.resize(x.size());
+    t.shear_force_N = f;
+    for (std::size_t i = 0; i < x.size(); ++i) t.displacement_m[i] = x[i] * 1e-3;
+    for (double z : v) t.vertical_displacement_m.push_back(z * 1e-3);
+
+    const IniSection* phys = find_section(secs, "Physical Properties");
+    const IniSection* app = find_section(secs, "Apparatus Sizes");
+    const IniSection* cons = find_section(secs, "Consolidation Stage");
+    if (const auto h = ini_positive(path, phys, "Sample Height")) t.specimen_height_m = *h * 1e-3;
+    if (const auto m = ini_positive(path, phys, "Sample Weight")) t.specimen_mass_kg = *m * 1e-3;
+    const std::optional<double> area_mm2 = ini_positive(path, app, "Box Area");
+    if (area_mm2) t.specimen_width_m = std::sqrt(*area_mm2) * 1e-3;
+    t.box_shape = BoxShape::square;
+    std::optional<double> weight = ini_positive(path, stage, "Weight Applied");
+    if (!weight) weight = ini_positive(path, cons, "Weight Applied");
+    if (weight) t.normal_load_N = *weight * k_dst1_gravity;
+    if (const auto s = ini_positive(path, cons, "Stress Applied")) t.normal_stress_Pa = *s * 1e3;
+    if (const auto r = ini_positive(path, stage, "Rate of Shear Displacement")) t.shear_rate_m_per_s = *r * 1e-3 / 60.0;
+    if (t.normal_load_N && t.normal_stress_Pa && area_mm2) {
+        const double from_load = *t.normal_load_N / (*area_mm2 * 1e-6);
+        if (std::abs(from_load - *t.normal_stress_Pa) > 0.01 * *t.normal_stress_Pa)
+            t.notes.push_back("Weight Applied gives " + format_number(from_load * 1e-3, 6) +
+                              " kPa on the box area, Stress Applied says " +
+                              format_number(*t.normal_stress_Pa * 1e-3, 6) + " kPa");
+    }
+    return t;
+}
+
+double shear_plane_area(BoxShape shape, double width_m, double x_m) {
+    if (!(width_m > 0.0) || !std::isfinite(width_m))
+        throw std::invalid_argument("shear_plane_area: the width must be finite and positive");
+    if (!(x_m >= 0.0) || !(x_m < width_m))
+        throw std::invalid_argument("shear_plane_area: displacement " + mm(x_m) + " outside [0, " + mm(width_m) + ")");
+    if (shape == BoxShape::square) return width_m * (width_m - x_m);
+    const double u = x_m / width_m;
+    return 0.5 * width_m * width_m * (std::acos(u) - u * std::sqrt(1.0 - u * u));
+}
+
+double interpolate_linear(const std::vector<double>& x, const std::vector<double>& y, double q) {
+    if (x.size() != y.size() || x.empty()) throw std::invalid_argument("interpolate_linear: x and y differ in length or are empty");
+    if (!(q >= x.front()) || !(q <= x.back())) throw std::invalid_argument("interpolate_linear: point outside the data");
+    auto it = std::upper_bound(x.begin(), x.end(), q);
+    if (it == x.end()) return y.back();
+    const std::size_t j = static_cast<std::size_t>(it - x.begin());
+    if (j == 0) return y.front();
+    const double w = (q - x[j - 1]) / (x[j] - x[j - 1]);
+    return y[j - 1] + w * (y[j] - y[j - 1]);
+}
+
+MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions& opt) {
+    MeasuredTest t = test;
+    const auto fail = [&](const std::string& what) {
+        throw std::invalid_argument(t.source + ": preparation: " + what);
+    };
+    if (opt.zero_force_points) {
+        const std::size_t k = *opt.zero_force_points;
+        if (k == 0 || k > t.size())
+            fail("the force zero offset needs 1 to " + std::to_string(t.size()) + " points, got " + std::to_string(k));
+        double offset = 0.0;
+        for (std::size_t i = 0; i < k; ++i) offset += t.shear_force_N[i] / static_cast<double>(k);
+        for (double& f : t.shear_force_N) f -= offset;
+        t.preparation.push_back({"force_zero_offset", "subtracted " + format_number(offset, 6) +
+                                                          " N, the mean force of the first " + std::to_string(k) +
+                                                          " points"});
+    }
+    if (opt.displacement_origin) {
+        const double x0 = t.displacement_m.front();
+        for (double& x : t.displacement_m) x -= x0;
+        std::string detail = "subtracted the first horizontal displacement " + mm(x0);
+        if (t.has_vertical()) {
+            const double v0 = t.vertical_displacement_m.front();
+            for (double& v : t.vertical_displacement_m) v -= v0;
+            detail += " and the first vertical displacement " + mm(v0);
+        }
+        t.preparation.push_back({"displacement_origin", detail});
+    }
+    if (opt.resample_step_m) {
+        const double h = *opt.resample_step_m;
+        const double x0 = t.displacement_m.front(), span = t.displacement_m.back() - x0;
+        if (!(h > 0.0) || !std::isfinite(h)) fail("the resampling step must be finite and positive");
+        if (h > span) fail("the resampling step " + mm(h) + " is longer than the record (" + mm(span) + ")");
+        // 1e-9 of a step absorbs the rounding of a record that is a whole number of steps long.
+        const std::size_t n = static_cast<std::size_t>(std::floor(span / h + 1e-9)) + 1;
+        std::vector<double> xs(n), fs(n), vs(t.has_vertical() ? n : 0);
+        for (std::size_t i = 0; i < n; ++i) {
+            xs[i] = std::min(x0 + static_cast<double>(i) * h, t.displacement_m.back());
+            fs[i] = interpolate_linear(t.displacement_m, t.shear_force_N, xs[i]);
+            if (t.has_vertical()) vs[i] = interpolate_linear(t.displacement_m, t.vertical_displacement_m, xs[i]);
+        }
+        t.preparation.push_back({"resample", "linear interpolation from " + std::to_string(t.size()) + " points onto " +
+                                                 std::to_string(n) + " with step " + mm(h) + " from " + mm(x0) +
+                                                 " to " + mm(xs.back())});
+        t.displacement_m = std::move(xs);
+        t.shear_force_N = std::move(fs);
+        t.vertical_displacement_m = std::move(vs);
+    }
+    if (opt.stresses) {
+        if (!t.specimen_width_m) fail("stresses need the specimen width");
+        const double w = *t.specimen_width_m;
+        const double a0 = shear_plane_area(t.box_shape, w, 0.0);
+        double load = 0.0;
+        if (t.normal_load_N) {
+            load = *t.normal_load_N;
+        } else if (t.normal_stress_Pa) {
+            load = *t.normal_stress_Pa * a0;
+        } else {
+            fail("stresses need the normal load or the normal stress");
+        }
+        if (t.displacement_m.front() < 0.0 || t.displacement_m.back() >= w)
+            fail("the displacement runs from " + mm(t.displacement_m.front()) + " to " + mm(t.displacement_m.back()) +
+                 ", outside [0, " + mm(w) + ") of the shearing plane");
+        t.area_m2.resize(t.size());
+        t.shear_stress_Pa.resize(t.size());
+        t.normal_stress_series_Pa.resize(t.size());
+        for (std::size_t i = 0; i < t.size(); ++i) {
+            t.area_m2[i] = opt.area_correction ? shear_plane_area(t.box_shape, w, t.displacement_m[i]) : a0;
+            t.shear_stress_Pa[i] = t.shear_force_N[i] / t.area_m2[i];
+            t.normal_stress_series_Pa[i] = load / t.area_m2[i];
+        }
+        const std::string formula = !opt.area_correction                ? "A = A0 (no area correction)"
+                                    : t.box_shape == BoxShape::square ? "A(x) = W (W - x)"
+                                                                        : "A(x) = D^2/2 (acos(x/D) - x/D sqrt(1 - (x/D)^2))";
+        t.preparation.push_back({"stresses", std::string(to_string(t.box_shape)) + " box of width " + mm(w) + ", " +
+                                                 formula + " from " + format_number(t.area_m2.front() * 1e6, 6) +
+                                                 " to " + format_number(t.area_m2.back() * 1e6, 6) +
+                                                 " mm^2, normal load " + format_number(load, 6) + " N"});
+    }
+    return t;
+}
+
+}  // namespace shearlab

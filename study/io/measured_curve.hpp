@@ -1,0 +1,178 @@
+// Measured direct shear curves: what a laboratory test file holds, read into SI
+// units, and the preparation a curve needs before a model is fitted to it.
+//
+// A MeasuredTest is one shearing stage: the horizontal (shear) displacement x
+// (m, strictly increasing), the shear force F (N) and, when recorded, the
+// vertical displacement of the top cap v (m, > 0 upward = dilation), with what
+// the file says about the specimen (width and height, m; mass, kg), the normal
+// load (N) and/or the normal stress (Pa), the box shape and the shear rate.
+//
+// Readers (each refuses the whole file on the first problem and reads nothing
+// half; errors are MeasuredDataError naming the file and the line or the
+// section, and what was expected):
+//   read_measured_csv   a CSV file with one header line; the caller names the
+//       displacement, force and optional vertical columns and their units
+//       (mm, m, um; N, kN). Other columns are ignored; every row must have as
+//       many fields as the header. Blank lines and lines starting with '#' are
+//       skipped.
+//   read_measured_dst1  the .ini file of a DST-1 shear apparatus (BS 1377-7
+//       small shear box, software DS7): sections `[Name]` of `key=value`
+//       lines, values in double quotes for the arrays. Read: [Physical
+//       Properties] Sample Height (mm), Sample Weight (g); [Apparatus Sizes]
+//       Box Area (mm^2, the box is taken as square, width sqrt(area));
+//       [Consolidation Stage] Stress Applied (kPa) and Weight Applied (kg, the
+//       weight the lever puts on the sample: load = weight x 9.81 m/s^2, the
+//       value of g with which the apparatus computes its own Stress Applied);
+//       the shearing stage (default [Shearing Stage]): Rate of Shear
+//       Displacement (the file states no unit; BS 1377 rates are in mm/min
+//       and the files' readings every 0.0114 mm fit that, so mm/min is
+//       assumed), Weight Applied (kg), and the arrays Horizontal Displacement
+//       (mm), Force (N) and Vertical Displacement (mm). A restarted test
+//       writes its later stages as [Shearing Stage1], [Shearing Stage2], ...;
+//       `stage` selects one, and a refusal for too few points names the other
+//       stages the file holds.
+//
+// Checks common to both: every value finite (no NaN, no inf), the
+// displacement strictly increasing, and at least `min_points` points. A test
+// that stopped early (a jammed box, a restart) leaves a short record with no
+// peak; the default minimum of 20 points (0.23 mm at the DST-1's reading
+// interval, less than a fifth of the displacement at which a sand peaks in a
+// 60 mm box) refuses such a record as "looks aborted" rather than fitting it.
+//
+// Preparation (prepare_measured), each step switchable and appended to
+// MeasuredTest::preparation with the numbers it used, in this order:
+//   1. force zero offset: subtract the mean force of the first k points (the
+//      load cell reads a few tenths of a newton before the box moves);
+//   2. displacement origin: subtract the first horizontal displacement, and
+//      the first vertical displacement (the files do not zero it);
+//   3. resampling onto a uniform displacement grid x_i = x_0 + i h,
+//      i = 0 .. floor((x_last - x_0) / h), by linear interpolation of F and v;
+//   4. stresses: shear stress tau = F / A(x) and normal stress
+//      sigma = N / A(x), with the area of the specimen's shearing plane
+//         square box of width W    A(x) = W (W - x)                (BS 1377-7)
+//         circular box, diameter D A(x) = D^2/2 (acos(u) - u sqrt(1 - u^2)),
+//                                  u = x / D  (two circles offset by x)
+//      or A = A0 (no area correction) when switched off. The normal load N
+//      comes from the file's load, else from its stress times A0 = A(0).
+//      x is the displacement as it stands after step 2.
+// No step smooths the curve: what is fitted is the measured record. The
+// metrics that read single points (peak) smooth a copy (study/analysis).
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace shearlab {
+
+// A measured file that cannot be read: the message is
+// "FILE:LINE: what" or "FILE: [Section]: what" or "FILE: what".
+class MeasuredDataError : public std::runtime_error {
+public:
+    MeasuredDataError(const std::string& file, const std::string& where, const std::string& what);
+    [[nodiscard]] const std::string& file() const { return file_; }
+    [[nodiscard]] const std::string& where() const { return where_; }
+
+private:
+    std::string file_;
+    std::string where_;
+};
+
+enum class BoxShape { square, circular };
+
+[[nodiscard]] const char* to_string(BoxShape s);
+
+struct PreparationStep {
+    std::string name;    // force_zero_offset | displacement_origin | resample | stresses
+    std::string detail;  // what it did, with the numbers
+};
+
+struct MeasuredTest {
+    std::string source;  // the file read
+    std::string format;  // "csv" | "dst1_ini"
+    std::string stage;   // the .ini section read ("" for CSV)
+
+    std::vector<double> displacement_m;           // strictly increasing
+    std::vector<double> shear_force_N;            // same length
+    std::vector<double> vertical_displacement_m;  // same length, or empty (not measured)
+
+    std::optional<double> normal_load_N;
+    std::optional<double> normal_stress_Pa;
+    std::optional<double> specimen_width_m;  // side of a square box, diameter of a circular one
+    std::optional<double> specimen_height_m;
+    std::optional<double> specimen_mass_kg;
+    BoxShape box_shape = BoxShape::square;
+    std::optional<double> shear_rate_m_per_s;
+
+    // Filled by the stresses step of prepare_measured (empty otherwise).
+    std::vector<double> area_m2;
+    std::vector<double> shear_stress_Pa;
+    std::vector<double> normal_stress_series_Pa;
+
+    std::vector<PreparationStep> preparation;  // steps applied, in order
+    std::vector<std::string> notes;             // what the reader noticed (inconsistent header values)
+
+    [[nodiscard]] std::size_t size() const { return displacement_m.size(); }
+    [[nodiscard]] bool has_vertical() const { return !vertical_displacement_m.empty(); }
+};
+
+inline constexpr std::size_t k_min_measured_points = 20;
+
+struct CsvColumns {
+    std::string displacement = "horizontal_displacement_mm";
+    std::string shear_force = "shear_force_N";
+    std::string vertical_displacement;  // "" = not read
+    std::string displacement_unit = "mm";  // mm | m | um
+    std::string force_unit = "N";          // N | kN
+    std::string vertical_unit = "mm";      // mm | m | um
+};
+
+struct CsvReadOptions {
+    CsvColumns columns;
+    std::size_t min_points = k_min_measured_points;
+    // What the file does not say (a CSV holds only the curve).
+    std::optional<double> normal_load_N;
+    std::optional<double> normal_stress_Pa;
+    std::optional<double> specimen_width_m;
+    std::optional<double> specimen_height_m;
+    BoxShape box_shape = BoxShape::square;
+};
+
+struct Dst1ReadOptions {
+    std::string stage = "Shearing Stage";
+    std::size_t min_points = k_min_measured_points;
+};
+
+// Factor to SI of a length unit ("mm" -> 1e-3, "m" -> 1, "um" -> 1e-6) or a
+// force unit ("N" -> 1, "kN" -> 1e3); std::invalid_argument for another name.
+[[nodiscard]] double length_unit_factor(const std::string& unit);
+[[nodiscard]] double force_unit_factor(const std::string& unit);
+
+[[nodiscard]] MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt = {});
+[[nodiscard]] MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt = {});
+
+struct PreparationOptions {
+    std::optional<std::size_t> zero_force_points;  // k >= 1: step 1 on; nullopt: off
+    bool displacement_origin = false;              // step 2
+    std::optional<double> resample_step_m;         // h > 0: step 3 on
+    bool stresses = false;                         // step 4
+    bool area_correction = true;                   // step 4 with A(x); false: A = A0
+};
+
+// The test with the switched-on steps applied (see the header comment).
+// Throws std::invalid_argument, naming the source file, for k larger than the
+// record, h not finite and positive or longer than the record, or stresses
+// without a specimen width or without a normal load or stress, or a
+// displacement reaching the width (no shearing plane left).
+[[nodiscard]] MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions& opt);
+
+// Area of the shearing plane at relative displacement x (formulas above);
+// std::invalid_argument for x outside [0, width).
+[[nodiscard]] double shear_plane_area(BoxShape shape, double width_m, double x_m);
+
+// Linear interpolation of (x, y) at q, x strictly increasing, q in [x0, x_last].
+[[nodiscard]] double interpolate_linear(const std::vector<double>& x, const std::vector<double>& y, double q);
+
+}  // namespace shearlab

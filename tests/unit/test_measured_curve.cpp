@@ -1,0 +1,418 @@
+// Measured curves: the CSV and DST-1 .ini readers on small files written here
+// (the good case and each refusal, whose message must name the file and the
+// line or section), on the real Enschede sand files in ../shared (skipped
+// when that folder is absent: the files have no licence and are never copied
+// into the repository), and the preparation steps against hand numbers.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "study/io/measured_curve.hpp"
+
+namespace shearlab {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path scratch_dir() {
+    const fs::path d = fs::temp_directory_path() / ("shearlab_measured_" + std::to_string(::getpid()));
+    fs::create_directories(d);
+    return d;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+    const fs::path p = scratch_dir() / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+}
+
+// 25 rows of x (mm), F (N), v (mm) and an unused column; x = 0.1 i.
+std::string csv_text(std::size_t rows = 25) {
+    std::ostringstream os;
+    os << "x_mm,F_N,v_mm,note\n";
+    for (std::size_t i = 0; i < rows; ++i) os << 0.1 * static_cast<double>(i) << "," << 10.0 * static_cast<double>(i) << "," << -0.01 * static_cast<double>(i) << ",a\n";
+    return os.str();
+}
+
+CsvReadOptions csv_options() {
+    CsvReadOptions o;
+    o.columns.displacement = "x_mm";
+    o.columns.shear_force = "F_N";
+    o.columns.vertical_displacement = "v_mm";
+    return o;
+}
+
+// The message of the MeasuredDataError the reader throws ("" when it reads).
+template <class F>
+std::string error_of(F&& read) {
+    try {
+        (void)read();
+    } catch (const MeasuredDataError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+std::string csv_error(const std::string& name, const std::string& text, const CsvReadOptions& o = csv_options()) {
+    const std::string p = write_file(name, text);
+    return error_of([&] { return read_measured_csv(p, o); });
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(MeasuredCsv, ReadsColumnsInSiUnits) {
+    const std::string p = write_file("good.csv", csv_text());
+    CsvReadOptions o = csv_options();
+    o.columns.force_unit = "kN";
+    o.normal_load_N = 441.45;
+    const MeasuredTest t = read_measured_csv(p, o);
+    ASSERT_EQ(t.size(), 25u);
+    EXPECT_EQ(t.format, "csv");
+    EXPECT_DOUBLE_EQ(t.displacement_m[3], 0.3e-3);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[3], 30e3);  // 30 kN
+    EXPECT_DOUBLE_EQ(t.vertical_displacement_m[3], -0.03e-3);
+    EXPECT_DOUBLE_EQ(*t.normal_load_N, 441.45);
+    EXPECT_TRUE(t.preparation.empty());
+}
+
+TEST(MeasuredCsv, MetresAndMicrometres) {
+    EXPECT_DOUBLE_EQ(length_unit_factor("m"), 1.0);
+    EXPECT_DOUBLE_EQ(length_unit_factor("um"), 1e-6);
+    const std::string p = write_file("um.csv", csv_text());
+    CsvReadOptions o = csv_options();
+    o.columns.displacement_unit = "um";
+    EXPECT_DOUBLE_EQ(read_measured_csv(p, o).displacement_m[2], 0.2e-6);
+    o.columns.displacement_unit = "inch";
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "unknown length unit 'inch'"));
+}
+
+TEST(MeasuredCsv, MissingHeaderColumnNamesTheLine) {
+    CsvReadOptions o = csv_options();
+    o.columns.shear_force = "force_N";
+    const std::string e = csv_error("nocol.csv", csv_text(), o);
+    EXPECT_TRUE(contains(e, "nocol.csv:1: the header has no shear force column 'force_N'")) << e;
+    EXPECT_TRUE(contains(e, "x_mm, F_N, v_mm, note")) << e;
+}
+
+TEST(MeasuredCsv, MissingAndExtraFieldsNameTheLine) {
+    std::string text = csv_text();
+    const std::string missing = text.substr(0, text.find("0.5,50")) + "0.5,50,-0.05\n" + "0.6,60,-0.06,a\n";
+    std::string e = csv_error("missing.csv", missing);
+    EXPECT_TRUE(contains(e, "missing.csv:7: 3 fields where the header (line 1) has 4: a missing column")) << e;
+    const std::string extra = text.substr(0, text.find("0.5,50")) + "0.5,50,-0.05,a,b\n";
+    e = csv_error("extra.csv", extra);
+    EXPECT_TRUE(contains(e, "extra.csv:7: 5 fields where the header (line 1) has 4: an extra column")) << e;
+}
+
+TEST(MeasuredCsv, TextNanAndInfAreRefused) {
+    const std::string base = csv_text();
+    const auto with_row = [&](const std::string& row) {
+        return base.substr(0, base.find("0.3,30")) + row + "\n" + base.substr(base.find("0.4,40"));
+    };
+    std::string e = csv_error("text.csv", with_row("0.3,3O,-0.03,a"));  // letter O
+    EXPECT_TRUE(contains(e, "text.csv:5: column 'F_N': '3O' is not a number")) << e;
+    e = csv_error("nan.csv", with_row("0.3,nan,-0.03,a"));
+    EXPECT_TRUE(contains(e, "nan.csv:5: column 'F_N': 'nan' is not a finite number")) << e;
+    e = csv_error("inf.csv", with_row("0.3,30,-inf,a"));
+    EXPECT_TRUE(contains(e, "inf.csv:5: column 'v_mm': '-inf' is not a finite number")) << e;
+    e = csv_error("empty.csv", with_row("0.3,,-0.03,a"));
+    EXPECT_TRUE(contains(e, "empty.csv:5: column 'F_N': an empty field")) << e;
+}
+
+TEST(MeasuredCsv, NonIncreasingDisplacementNamesBothLines) {
+    const std::string base = csv_text();
+    const std::string text = base.substr(0, base.find("0.3,30")) + "0.2,30,-0.03,a\n" + base.substr(base.find("0.4,40"));
+    const std::string e = csv_error("back.csv", text);
+    EXPECT_TRUE(contains(e, "back.csv:5: displacement 0.2 mm is not greater than 0.2 mm on line 4")) << e;
+}
+
+TEST(MeasuredCsv, TooFewPointsLooksAborted) {
+    const std::string e = csv_error("short.csv", csv_text(7));
+    EXPECT_TRUE(contains(e, "short.csv: 7 points (to 0.6 mm), fewer than the minimum of 20")) << e;
+    EXPECT_TRUE(contains(e, "looks aborted")) << e;
+}
+
+TEST(MeasuredCsv, TruncatedLastLine) {
+    std::string text = csv_text();
+    text = text.substr(0, text.size() - 8);  // "2.4,240,-0.24,a\n" cut inside the row
+    const std::string e = csv_error("cut.csv", text);
+    EXPECT_TRUE(contains(e, "cut.csv:26:")) << e;
+    EXPECT_TRUE(contains(e, "the file looks truncated")) << e;
+}
+
+TEST(MeasuredCsv, UnreadableFile) {
+    const std::string e = error_of([] { return read_measured_csv("/nonexistent/x.csv"); });
+    EXPECT_EQ(e, "/nonexistent/x.csv: cannot open the file");
+}
+
+// A DST-1 file in the layout of the real ones, with n shearing points.
+std::string ini_text(std::size_t n, const std::string& force_override = "") {
+    std::ostringstream x, f, v;
+    for (std::size_t i = 0; i < n; ++i) {
+        const char* sep = i == 0 ? "" : ",";
+        x << sep << 0.011415 * static_cast<double>(i);
+        f << sep << 2.0 * static_cast<double>(i);
+        v << sep << -0.001 * static_cast<double>(i);
+    }
+    std::ostringstream os;
+    os << "[Test Data]\nMachine=\"DST-1\"\n\n[Physical Properties]\nSample Height=25.000000\nSample Weight=147.090000\n"
+       << "\n[Apparatus Sizes]\nBox Area=3600.000000\nLever Ratio=10.000000\n\n[Consolidation Stage]\n"
+       << "Stress Applied=122.625000\nWeight Applied=45.000000\n\n[Shearing Stage]\nRate of Shear Displacement=0.028578\n"
+       << "Weight Applied=45.000000\nHorizontal Displacement=\"" << x.str() << "\"\nForce=\""
+       << (force_override.empty() ? f.str() : force_override) << "\"\nVertical Displacement=\"" << v.str() << "\"";
+    return os.str();
+}
+
+std::string ini_error(const std::string& name, const std::string& text, const Dst1ReadOptions& o = {}) {
+    const std::string p = write_file(name, text);
+    return error_of([&] { return read_measured_dst1(p, o); });
+}
+
+TEST(MeasuredDst1, ReadsHeaderAndArraysInSi) {
+    const std::string p = write_file("good.ini", ini_text(30));
+    const MeasuredTest t = read_measured_dst1(p);
+    ASSERT_EQ(t.size(), 30u);
+    EXPECT_EQ(t.stage, "Shearing Stage");
+    EXPECT_DOUBLE_EQ(t.displacement_m[2], 0.02283e-3);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[2], 4.0);
+    EXPECT_DOUBLE_EQ(t.vertical_displacement_m[2], -0.002e-3);
+    EXPECT_DOUBLE_EQ(*t.specimen_height_m, 0.025);
+    EXPECT_DOUBLE_EQ(*t.specimen_mass_kg, 0.14709);
+    EXPECT_DOUBLE_EQ(*t.specimen_width_m, 0.06);  // sqrt(3600 mm^2)
+    EXPECT_DOUBLE_EQ(*t.normal_load_N, 45.0 * 9.81);
+    EXPECT_DOUBLE_EQ(*t.normal_stress_Pa, 122625.0);
+    EXPECT_NEAR(*t.shear_rate_m_per_s, 0.028578e-3 / 60.0, 1e-20);
+    EXPECT_TRUE(t.notes.empty());  // 45 kg x 9.81 / 3600 mm^2 = 122.625 kPa exactly
+}
+
+TEST(MeasuredDst1, UnclosedQuoteAtTheEndLooksTruncated) {
+    std::string text = ini_text(30);
+    text = text.substr(0, text.size() - 20);
+    const std::string e = ini_error("cut.ini", text);
+    EXPECT_TRUE(contains(e, "cut.ini:21: [Shearing Stage] Vertical Displacement: the quoted value is not closed")) << e;
+    EXPECT_TRUE(contains(e, "looks truncated")) << e;
+}
+
+TEST(MeasuredDst1, MissingForceArrayNamesTheSection) {
+    std::string text = ini_text(30);
+    text = text.substr(0, text.find("Force=\""));
+    const std::string e = ini_error("noforce.ini", text);
+    EXPECT_TRUE(contains(e, "noforce.ini: [Shearing Stage]: no 'Force' array")) << e;
+}
+
+TEST(MeasuredDst1, ArraysOfDifferentLengths) {
+    std::ostringstream f;
+    for (int i = 0; i < 29; ++i) f << (i ? "," : "") << i;
+    const std::string e = ini_error("lengths.ini", ini_text(30, f.str()));
+    EXPECT_TRUE(contains(e, "lengths.ini: [Shearing Stage]: Horizontal Displacement has 30 values (line 19), Force 29 (line 20)")) << e;
+}
+
+// "0,1,2,<bad>,4,5,...,29"
+std::string force_with(const std::string& bad) {
+    std::ostringstream os;
+    os << "0,1,2," << bad;
+    for (int i = 4; i < 30; ++i) os << ',' << i;
+    return os.str();
+}
+
+TEST(MeasuredDst1, TextAndNanInAnArray) {
+    std::string e = ini_error("text.ini", ini_text(30, force_with("x7")));
+    EXPECT_TRUE(contains(e, "text.ini:20: [Shearing Stage] Force: value 4 of 30: 'x7' is not a number")) << e;
+    e = ini_error("nan.ini", ini_text(30, force_with("NaN")));
+    EXPECT_TRUE(contains(e, "nan.ini:20: [Shearing Stage] Force: value 4 of 30: 'NaN' is not a finite number")) << e;
+}
+
+TEST(MeasuredDst1, MissingStageListsTheSections) {
+    Dst1ReadOptions o;
+    o.stage = "Shearing Stage2";
+    const std::string e = ini_error("stage.ini", ini_text(30), o);
+    EXPECT_TRUE(contains(e, "stage.ini: no section [Shearing Stage2] (sections: [Test Data], [Physical Properties]")) << e;
+}
+
+TEST(MeasuredDst1, ShortStageNamesTheOtherStage) {
+    std::string text = ini_text(7);
+    const std::string later = ini_text(30);
+    text += "\n[Shearing Stage1]\n" + later.substr(later.find("Rate of Shear"));
+    const std::string e = ini_error("restart.ini", text);
+    EXPECT_TRUE(contains(e, "restart.ini: [Shearing Stage]: 7 points (to 0.06849 mm), fewer than the minimum of 20: the test looks aborted")) << e;
+    EXPECT_TRUE(contains(e, "the file also holds [Shearing Stage1] with 30 points")) << e;
+    Dst1ReadOptions o;
+    o.stage = "Shearing Stage1";
+    EXPECT_EQ(read_measured_dst1(write_file("restart.ini", text), o).size(), 30u);
+}
+
+TEST(MeasuredDst1, MalformedLines) {
+    std::string e = ini_error("bad1.ini", "[Test Data]\nMachine \"DST-1\"\n");
+    EXPECT_TRUE(contains(e, "bad1.ini:2: expected '[Section]' or 'key=value'")) << e;
+    e = ini_error("bad2.ini", "[Test Data\nMachine=\"DST-1\"\n");
+    EXPECT_TRUE(contains(e, "bad2.ini:1: a section header without its closing ']'")) << e;
+    e = ini_error("bad3.ini", ini_text(30) + "\n[Shearing Stage]\n");
+    EXPECT_TRUE(contains(e, "bad3.ini:22: section [Shearing Stage] appears a second time (first at line 16)")) << e;
+}
+
+// ----------------------------------------------------------- preparation --
+
+MeasuredTest hand_test() {
+    MeasuredTest t;
+    t.source = "hand";
+    t.displacement_m = {0.001e-3, 0.5e-3, 1.0e-3, 2.0e-3, 3.001e-3};
+    t.shear_force_N = {-1.0, -2.0, 100.0, 300.0, 250.0};
+    t.vertical_displacement_m = {-0.01e-3, -0.02e-3, -0.05e-3, 0.0, 0.1e-3};
+    t.specimen_width_m = 0.06;
+    t.normal_load_N = 441.0;
+    return t;
+}
+
+TEST(MeasuredPreparation, EachStepAgainstHandNumbers) {
+    PreparationOptions o;
+    o.zero_force_points = 2;  // offset (-1 - 2) / 2 = -1.5 N
+    o.displacement_origin = true;
+    o.resample_step_m = 0.75e-3;  // record 3.0 mm long after the origin: 0, 0.75, 1.5, 2.25, 3.0 mm
+    o.stresses = true;
+    const MeasuredTest t = prepare_measured(hand_test(), o);
+    ASSERT_EQ(t.size(), 5u);
+    EXPECT_NEAR(t.displacement_m[1], 0.75e-3, 1e-15);
+    // x = 0.75 mm sits at 0.751 mm of the original record: between 0.5 (-2 N) and
+    // 1.0 (100 N): -2 + 102 (0.251 / 0.5) = 49.204 N, + 1.5 offset = 50.704 N.
+    EXPECT_NEAR(t.shear_force_N[1], 50.704, 1e-9);
+    // 2.25 mm is 2.251 mm originally: 300 - 50 (0.251 / 1.001) + 1.5.
+    EXPECT_NEAR(t.shear_force_N[3], 300.0 - 50.0 * 0.251 / 1.001 + 1.5, 1e-9);
+    // Vertical from its first value -0.01 mm: at 0.751 mm, -0.02 - 0.03 (0.502) + 0.01 = -0.02506 mm.
+    EXPECT_NEAR(t.vertical_displacement_m[1], -0.02506e-3, 1e-15);
+    // A(2.25 mm) = 60 (60 - 2.25) mm^2 = 3465 mm^2.
+    EXPECT_NEAR(t.area_m2[3], 3465e-6, 1e-15);
+    EXPECT_NEAR(t.shear_stress_Pa[3], t.shear_force_N[3] / 3465e-6, 1e-6);
+    EXPECT_NEAR(t.normal_stress_series_Pa[0], 441.0 / 3600e-6, 1e-6);
+    EXPECT_NEAR(t.normal_stress_series_Pa[4], 441.0 / (60.0 * 57.0 * 1e-6), 1e-6);
+    ASSERT_EQ(t.preparation.size(), 4u);
+    EXPECT_EQ(t.preparation[0].name, "force_zero_offset");
+    EXPECT_TRUE(contains(t.preparation[0].detail, "subtracted -1.5 N")) << t.preparation[0].detail;
+    EXPECT_EQ(t.preparation[1].name, "displacement_origin");
+    EXPECT_EQ(t.preparation[2].name, "resample");
+    EXPECT_TRUE(contains(t.preparation[2].detail, "from 5 points onto 5 with step 0.75 mm")) << t.preparation[2].detail;
+    EXPECT_EQ(t.preparation[3].name, "stresses");
+}
+
+TEST(MeasuredPreparation, StepsOffLeaveTheRecord) {
+    const MeasuredTest a = hand_test();
+    const MeasuredTest t = prepare_measured(a, PreparationOptions{});
+    EXPECT_EQ(t.displacement_m, a.displacement_m);
+    EXPECT_EQ(t.shear_force_N, a.shear_force_N);
+    EXPECT_TRUE(t.preparation.empty());
+    EXPECT_TRUE(t.area_m2.empty());
+}
+
+TEST(MeasuredPreparation, NoAreaCorrectionAndStressFromTheFile) {
+    MeasuredTest a = hand_test();
+    a.normal_load_N.reset();
+    a.normal_stress_Pa = 100e3;  // load = 100 kPa x 3600 mm^2 = 360 N
+    PreparationOptions o;
+    o.stresses = true;
+    o.area_correction = false;
+    const MeasuredTest t = prepare_measured(a, o);
+    EXPECT_DOUBLE_EQ(t.area_m2[4], 3600e-6);
+    EXPECT_NEAR(t.normal_stress_series_Pa[4], 100e3, 1e-6);
+    EXPECT_TRUE(contains(t.preparation[0].detail, "normal load 360 N")) << t.preparation[0].detail;
+}
+
+TEST(MeasuredPreparation, CircularArea) {
+    const double d = 0.06;
+    EXPECT_NEAR(shear_plane_area(BoxShape::circular, d, 0.0), std::numbers::pi * d * d / 4.0, 1e-15);
+    // u = 1/2: D^2/2 (acos 0.5 - 0.5 sqrt 0.75) = D^2/2 (pi/3 - sqrt3/4).
+    EXPECT_NEAR(shear_plane_area(BoxShape::circular, d, d / 2.0),
+                0.5 * d * d * (std::numbers::pi / 3.0 - std::sqrt(3.0) / 4.0), 1e-15);
+    EXPECT_THROW((void)shear_plane_area(BoxShape::square, d, d), std::invalid_argument);
+}
+
+TEST(MeasuredPreparation, RefusalsNameTheSource) {
+    MeasuredTest a = hand_test();
+    a.specimen_width_m.reset();
+    PreparationOptions o;
+    o.stresses = true;
+    try {
+        (void)prepare_measured(a, o);
+        FAIL() << "stresses without a width were accepted";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_TRUE(contains(e.what(), "hand: preparation: stresses need the specimen width")) << e.what();
+    }
+    PreparationOptions k;
+    k.zero_force_points = 6;
+    EXPECT_THROW((void)prepare_measured(hand_test(), k), std::invalid_argument);
+    PreparationOptions h;
+    h.resample_step_m = 5e-3;
+    EXPECT_THROW((void)prepare_measured(hand_test(), h), std::invalid_argument);
+}
+
+// ------------------------------------------------------- the real files --
+
+const fs::path k_enschede = fs::path(SHEARLAB_SOURCE_DIR) / ".." / "shared" / "research" / "measured" /
+                            "enschede_sand_utwente_ASM";
+
+#define SKIP_WITHOUT_SHARED()                                                                          \
+    if (!fs::exists(k_enschede / "raw_ini"))                                                           \
+    GTEST_SKIP() << "the measured Enschede sand files are not at " << k_enschede.string()               \
+                 << " (../shared/research/measured is not part of the repository)"
+
+TEST(MeasuredRealFiles, Enschede2_450N) {
+    SKIP_WITHOUT_SHARED();
+    const MeasuredTest t = read_measured_dst1((k_enschede / "raw_ini" / "2_450N.ini").string());
+    ASSERT_EQ(t.size(), 291u);
+    const auto ipk = static_cast<std::size_t>(std::max_element(t.shear_force_N.begin(), t.shear_force_N.end()) -
+                                              t.shear_force_N.begin());
+    // SOURCE.md: peak 355.3 N at 1.42 mm, 122.6 kPa, H0 25 mm, 147.09 g.
+    EXPECT_NEAR(t.shear_force_N[ipk], 355.33, 0.01);
+    EXPECT_NEAR(t.displacement_m[ipk], 1.42e-3, 0.01e-3);
+    EXPECT_NEAR(*t.normal_stress_Pa, 122625.0, 1e-6);
+    EXPECT_NEAR(*t.normal_load_N, 441.45, 1e-9);
+    EXPECT_DOUBLE_EQ(*t.specimen_height_m, 0.025);
+    EXPECT_NEAR(*t.specimen_mass_kg, 0.14709, 1e-12);
+    EXPECT_TRUE(t.notes.empty());
+    // The CSV copy holds the same arrays.
+    CsvReadOptions o;
+    o.columns.vertical_displacement = "vertical_displacement_mm";
+    const MeasuredTest c = read_measured_csv((k_enschede / "csv" / "2_450N.csv").string(), o);
+    ASSERT_EQ(c.size(), t.size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        EXPECT_NEAR(c.displacement_m[i], t.displacement_m[i], 1e-12);
+        EXPECT_NEAR(c.shear_force_N[i], t.shear_force_N[i], 1e-9);
+        EXPECT_NEAR(c.vertical_displacement_m[i], t.vertical_displacement_m[i], 1e-12);
+    }
+}
+
+TEST(MeasuredRealFiles, Enschede3_720NIsRefusedAsAborted) {
+    SKIP_WITHOUT_SHARED();
+    const std::string p = (k_enschede / "raw_ini" / "3_720N.ini").string();
+    const std::string e = error_of([&] { return read_measured_dst1(p); });
+    EXPECT_TRUE(contains(e, "3_720N.ini: [Shearing Stage]: 7 points (to 0.06849 mm)")) << e;
+    EXPECT_TRUE(contains(e, "looks aborted")) << e;
+    EXPECT_TRUE(contains(e, "[Shearing Stage1] with 296 points")) << e;
+    const std::string ec = error_of([&] { return read_measured_csv((k_enschede / "csv" / "3_720N.csv").string()); });
+    EXPECT_TRUE(contains(ec, "7 points")) << ec;
+}
+
+TEST(MeasuredRealFiles, EveryOtherTestReads) {
+    SKIP_WITHOUT_SHARED();
+    // Points and normal stress per file, from SOURCE.md's table.
+    const std::vector<std::tuple<std::string, std::size_t, double>> files = {
+        {"1_180N", 406, 49.05e3}, {"4_990N", 310, 269.775e3}, {"6_720N", 238, 196.2e3},
+        {"7_630N", 223, 171.675e3}, {"8_810N", 265, 220.725e3}};
+    for (const auto& [name, n, sigma] : files) {
+        const MeasuredTest t = read_measured_dst1((k_enschede / "raw_ini" / (name + ".ini")).string());
+        EXPECT_EQ(t.size(), n) << name;
+        EXPECT_NEAR(*t.normal_stress_Pa, sigma, 1e-6) << name;
+        EXPECT_NEAR(*t.normal_load_N / 3600e-6, sigma, 1e-6) << name;
+        EXPECT_TRUE(t.has_vertical()) << name;
+    }
+}
+
+}  // namespace
+}  // namespace shearlab
