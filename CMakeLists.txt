@@ -18,6 +18,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(nlohmann_json 3.9 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
 
 # Release flags: -O3 without -ffast-math (IEEE semantics keep runs reproducible
 # and let the thread-invariance tests compare bit for bit). -fno-math-errno
@@ -105,7 +106,7 @@ shearlab_floor(shearlab_io DIRS study/io DEPS shearlab_contact shearlab_bond she
   nlohmann_json::nlohmann_json)
 shearlab_floor(shearlab_analysis DIRS study/analysis DEPS shearlab_io PkgConfig::FFTW3)
 shearlab_floor(shearlab_protocol DIRS study/protocol DEPS shearlab_analysis)
-shearlab_floor(shearlab_calibration DIRS study/calibration DEPS shearlab_protocol)
+shearlab_floor(shearlab_calibration DIRS study/calibration DEPS shearlab_protocol PkgConfig::NLOPT)
 shearlab_floor(shearlab_verify DIRS study/verify DEPS shearlab_io)
 
 # Everything the tests and tools link: the top of every floor.

@@ -1,0 +1,370 @@
+#include "study/calibration/calibrator.hpp"
+
+#include <algorithm>
+#include <functional>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+#include "study/calibration/gaussian_process.hpp"
+
+namespace shearlab {
+namespace {
+
+// ln S + 1e-12: a perfect fit (S = 0, a deterministic synthetic test) stays finite.
+constexpr double k_misfit_floor = 1e-12;
+double to_log(double s) { return std::log(s + k_misfit_floor); }
+
+Eigen::VectorXd to_eigen(const std::vector<double>& x) {
+    return Eigen::Map<const Eigen::VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+}
+std::vector<double> to_std(const Eigen::VectorXd& x) { return {x.data(), x.data() + x.size()}; }
+
+class Loop {
+public:
+    Loop(const std::vector<CalibrationParameter>& p, const BatchEvaluator& e, const CalibrationOptions& o)
+        : params_(p), evaluate_(e), opt_(o) {}
+
+    // Runs one batch (with the retries of its failures); returns the residuals of the successes.
+    std::vector<std::vector<double>> run(const std::vector<std::vector<double>>& units, const std::string& kind,
+                                         std::size_t round) {
+        std::vector<EvaluationRequest> req;
+        const std::size_t first = res_.history.size();
+        for (const std::vector<double>& u : units) {
+            Evaluation ev;
+            ev.index = res_.history.size();
+            ev.kind = kind;
+            ev.round = round;
+            ev.unit = u;
+            ev.values = from_unit(params_, u);
+            ev.seed = opt_.first_seed + ev.index;
+            res_.history.push_back(ev);
+            req.push_back({ev.index, ev.values, ev.seed, 1});
+        }
+        std::vector<std::vector<double>> residuals(units.size());
+        residuals_.resize(first + units.size());
+        std::vector<EvaluationResult> out = call(req);
+        std::vector<EvaluationRequest> retry;
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            Evaluation& ev = res_.history[first + i];
+            ev.attempts = 1;
+            if (accept(ev, out[i])) {
+                residuals[i] = std::move(out[i].residual);
+                n_eff_reported_.push_back(out[i].n_eff);
+            } else if (res_.points_used < opt_.budget) {
+                retry.push_back({ev.index, ev.values, ev.seed + opt_.retry_seed_offset, 2});
+            }
+        }
+        if (!retry.empty()) {
+            std::vector<EvaluationResult> again = call(retry);
+            for (std::size_t i = 0; i < again.size(); ++i) {
+                Evaluation& ev = res_.history[retry[i].index];
+                ev.attempts = 2;
+                ev.seed = retry[i].seed;
+                if (accept(ev, again[i])) {
+                    residuals[retry[i].index - first] = std::move(again[i].residual);
+                    n_eff_reported_.push_back(again[i].n_eff);
+                }
+            }
+        }
+        for (std::size_t i = first; i < res_.history.size(); ++i) {
+            if (!res_.history[i].ok) ++res_.failed;
+            residuals_[i] = residuals[i - first];
+        }
+        return residuals;
+    }
+
+    GaussianProcess surrogate(std::size_t round) const {
+        const std::size_t d = params_.size();
+        double worst = 0.0;
+        for (const Evaluation& e : res_.history)
+            if (e.ok) worst = std::max(worst, e.misfit);
+        Eigen::MatrixXd X(static_cast<Eigen::Index>(res_.history.size()), static_cast<Eigen::Index>(d));
+        Eigen::VectorXd y(X.rows());
+        for (std::size_t i = 0; i < res_.history.size(); ++i) {
+            const Evaluation& e = res_.history[i];
+            for (std::size_t k = 0; k < d; ++k) X(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = e.unit[k];
+            y(static_cast<Eigen::Index>(i)) = to_log(e.ok ? e.misfit : opt_.penalty_factor * worst);
+        }
+        GpOptions g;
+        g.seed = opt_.design_seed + 7919 * round;
+        return GaussianProcess::fit(X, y, g);
+    }
+
+    CalibrationResult& result() { return res_; }
+    const std::vector<double>& reported_n_eff() const { return n_eff_reported_; }
+    const std::vector<std::vector<double>>& residuals() const { return residuals_; }
+
+private:
+    std::vector<EvaluationResult> call(const std::vector<EvaluationRequest>& req) {
+        std::vector<EvaluationResult> out = evaluate_(req);
+        if (out.size() != req.size())
+            throw std::runtime_error("calibrate: the evaluator returned " + std::to_string(out.size()) +
+                                     " results for " + std::to_string(req.size()) + " requests");
+        res_.points_used += req.size();
+        return out;
+    }
+
+    static bool accept(Evaluation& ev, const EvaluationResult& r) {
+        ev.ok = r.ok && std::isfinite(r.misfit) && r.misfit >= 0.0;
+        ev.misfit = ev.ok ? r.misfit : 0.0;
+        ev.error = r.ok && !ev.ok ? "misfit not finite and >= 0" : r.error;
+        return ev.ok;
+    }
+
+    const std::vector<CalibrationParameter>& params_;
+    const BatchEvaluator& evaluate_;
+    const CalibrationOptions& opt_;
+    CalibrationResult res_;
+    std::vector<double> n_eff_reported_;
+    std::vector<std::vector<double>> residuals_;  // per history index; empty for a failure or none given
+};
+
+// The residuals' local linear model r(u) = c + J (u - centre), fitted by least
+// squares to the evaluations nearest the centre (see the header comment).
+struct LocalModel {
+    bool ok = false;
+    Eigen::VectorXd c;       // n
+    Eigen::MatrixXd J;       // n x d, each column shrunk by its noise
+    Eigen::VectorXd spread;  // largest |u_k - centre_k| of the points used
+    std::vector<double> shrink;
+    std::size_t points = 0;
+};
+
+LocalModel fit_local_model(const std::vector<Evaluation>& hist, const std::vector<std::vector<double>>& res,
+                           const Eigen::VectorXd& centre, const std::vector<double>& length_scales) {
+    const std::size_t d = static_cast<std::size_t>(centre.size());
+    LocalModel m;
+    std::size_t n = 0;
+    std::vector<std::pair<double, std::size_t>> near;
+    for (std::size_t i = 0; i < hist.size() && i < res.size(); ++i) {
+        if (!hist[i].ok || res[i].empty()) continue;
+        if (n == 0) n = res[i].size();
+        if (res[i].size() != n) return m;  // residual vectors of different lengths: no common model
+        double dist = 0.0;
+        for (std::size_t k = 0; k < d; ++k)
+            dist += std::pow((hist[i].unit[k] - centre(static_cast<Eigen::Index>(k))) / length_scales[k], 2);
+        near.emplace_back(dist, i);
+    }
+    // The nearest 4 d points (at least 2 d + 4), more while they do not span
+    // every direction: replicates and a search that returns to one point
+    // leave the nearest points on top of each other.
+    std::sort(near.begin(), near.end());
+    std::size_t K = std::min(near.size(), std::max<std::size_t>(4 * d, 2 * d + 4));
+    if (n == 0 || K < 2 * d + 3) return m;
+    const Eigen::Index di = static_cast<Eigen::Index>(d), ni = static_cast<Eigen::Index>(n);
+    Eigen::MatrixXd A, B;
+    Eigen::LDLT<Eigen::MatrixXd> ldlt;
+    for (;; K = std::min(near.size(), K + d)) {
+        const Eigen::Index Ki = static_cast<Eigen::Index>(K);
+        A.resize(Ki, 2 * di + 1);
+        B.resize(Ki, ni);
+        m.spread = Eigen::VectorXd::Zero(di);
+        for (Eigen::Index r = 0; r < Ki; ++r) {
+            const std::size_t i = near[static_cast<std::size_t>(r)].second;
+            A(r, 0) = 1.0;
+            for (Eigen::Index k = 0; k < di; ++k) {
+                A(r, k + 1) = hist[i].unit[static_cast<std::size_t>(k)] - centre(k);
+                A(r, di + 1 + k) = A(r, k + 1) * A(r, k + 1);  // the curvature along each axis
+                m.spread(k) = std::max(m.spread(k), std::abs(A(r, k + 1)));
+            }
+            B.row(r) = Eigen::Map<const Eigen::RowVectorXd>(res[i].data(), ni);
+        }
+        ldlt.compute(A.transpose() * A);
+        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8) break;
+        if (K == near.size()) return m;
+    }
+    const Eigen::MatrixXd C = ldlt.solve(A.transpose() * B);  // (2 d + 1) x n
+    const Eigen::MatrixXd E = B - A * C;
+    const double s2 = E.squaredNorm() / (static_cast<double>(K - 2 * d - 1) * static_cast<double>(n));
+    const Eigen::MatrixXd inv = ldlt.solve(Eigen::MatrixXd::Identity(2 * di + 1, 2 * di + 1));
+    m.c = C.row(0).transpose();
+    m.J = C.middleRows(1, di).transpose();
+    for (Eigen::Index k = 0; k < di; ++k) {
+        // Positive-part James-Stein: a column no larger than its noise is no
+        // information (an inert parameter's column is pure noise, and over n
+        // components its squared norm would add up to a false sensitivity).
+        // The noise norm is chi^2 with n degrees of freedom (relative sd
+        // sqrt(2 / n)); the column must exceed it by 3 of those sd to count.
+        const double noise = static_cast<double>(n) * s2 * inv(k + 1, k + 1) *
+                             (1.0 + 3.0 * std::sqrt(2.0 / static_cast<double>(n)));
+        const double norm2 = m.J.col(k).squaredNorm();
+        const double f = norm2 > 0.0 ? std::max(0.0, 1.0 - noise / norm2) : 0.0;
+        m.J.col(k) *= f;
+        m.shrink.push_back(f);
+    }
+    m.points = K;
+    m.ok = true;
+    return m;
+}
+
+}  // namespace
+
+double effective_observations(const std::vector<double>& r) {
+    const std::size_t n = r.size();
+    if (n == 0) return 1.0;
+    double c0 = 0.0;
+    for (double v : r) c0 += v * v;
+    if (!(c0 > 0.0)) return static_cast<double>(n);
+    double tau = 1.0;
+    for (std::size_t k = 1; k < n; ++k) {
+        double ck = 0.0;
+        for (std::size_t i = 0; i + k < n; ++i) ck += r[i] * r[i + k];
+        const double rho = ck / c0;
+        if (!(rho > 0.0)) break;
+        tau += 2.0 * rho;
+    }
+    return std::clamp(static_cast<double>(n) / tau, 1.0, static_cast<double>(n));
+}
+
+CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, const BatchEvaluator& evaluate,
+                            const CalibrationOptions& opt) {
+    if (params.empty()) throw std::invalid_argument("calibrate: no parameter to fit");
+    for (const CalibrationParameter& p : params) p.validate();
+    if (opt.batch_size == 0) throw std::invalid_argument("calibrate: batch_size must be >= 1");
+    const std::size_t d = params.size();
+    const std::size_t n0 = opt.initial_points > 0 ? opt.initial_points : std::max(4 * d, d + 3);
+    if (n0 < 2 || n0 + opt.replicates + opt.refine_steps > opt.budget)
+        throw std::invalid_argument("calibrate: a budget of " + std::to_string(opt.budget) + " points cannot hold " +
+                                    std::to_string(n0) + " initial points, " + std::to_string(opt.refine_steps) +
+                                    " refinement steps and " + std::to_string(opt.replicates) + " replicates");
+    Loop loop(params, evaluate, opt);
+    CalibrationResult& res = loop.result();
+    (void)loop.run(latin_hypercube(n0, d, opt.design_seed), "design", 0);
+
+    std::size_t quiet_rounds = 0;
+    res.stop_reason = "budget spent";
+    while (res.points_used + opt.batch_size + opt.replicates + opt.refine_steps <= opt.budget) {
+        ++res.rounds;
+        const GaussianProcess gp = loop.surrogate(res.rounds);
+        const BatchProposal b = propose_batch(gp, opt.batch_size, opt.acquisition);
+        const double ei = *std::max_element(b.expected_improvement.begin(), b.expected_improvement.end());
+        quiet_rounds = ei < opt.stop_ei ? quiet_rounds + 1 : 0;
+        if (quiet_rounds >= opt.stop_patience) {
+            res.stop_reason = "expected improvement of ln S below " + std::to_string(opt.stop_ei) + " for " +
+                              std::to_string(opt.stop_patience) + " rounds";
+            break;
+        }
+        std::vector<std::vector<double>> units;
+        for (const Eigen::VectorXd& x : b.points) units.push_back(to_std(x));
+        (void)loop.run(units, "acquisition", res.rounds);
+    }
+
+    GaussianProcess gp = loop.surrogate(res.rounds + 1);
+    Eigen::VectorXd ustar = minimise_posterior_mean(gp, opt.acquisition);
+    // Gauss-Newton refinement on the residuals' local model: the surrogate
+    // locates the basin, the residual vectors locate its bottom far better
+    // than a noisy scalar can. Each step is kept inside the cloud of points
+    // its model was fitted to, and evaluated, so the next model is centred on
+    // a point it has seen.
+    for (std::size_t s = 0; s < opt.refine_steps && res.points_used + 1 + opt.replicates <= opt.budget; ++s) {
+        const LocalModel lm = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales);
+        if (!lm.ok) break;
+        Eigen::VectorXd step = lm.J.completeOrthogonalDecomposition().solve(-lm.c);
+        for (Eigen::Index k = 0; k < step.size(); ++k) step(k) = std::clamp(step(k), -lm.spread(k), lm.spread(k));
+        ustar = (ustar + step).cwiseMax(0.0).cwiseMin(1.0);
+        (void)loop.run({to_std(ustar)}, "refine", res.rounds + 1);
+        gp = loop.surrogate(res.rounds + 2 + s);
+    }
+    res.best_unit = to_std(ustar);
+    res.best_values = from_unit(params, res.best_unit);
+
+    const std::size_t nrep = std::min(opt.replicates, opt.budget - std::min(opt.budget, res.points_used));
+    std::vector<std::vector<double>> rep_res;
+    if (nrep > 0) {
+        const std::size_t first = res.history.size();
+        rep_res = loop.run(std::vector<std::vector<double>>(nrep, res.best_unit), "replicate", res.rounds + 1);
+        for (std::size_t i = first; i < res.history.size(); ++i)
+            if (res.history[i].ok) res.replicate_misfits.push_back(res.history[i].misfit);
+        gp = loop.surrogate(res.rounds + 2);
+    }
+    res.predicted_misfit = std::max(0.0, std::exp(gp.predict_mean(ustar)) - k_misfit_floor);
+    res.gp_noise_sd_log = std::sqrt(gp.noise_variance());
+    if (res.replicate_misfits.size() >= 2) {
+        double m = 0.0, v = 0.0;
+        for (double s : res.replicate_misfits) m += to_log(s) / static_cast<double>(res.replicate_misfits.size());
+        for (double s : res.replicate_misfits) v += (to_log(s) - m) * (to_log(s) - m);
+        res.seed_noise_sd_log = std::sqrt(v / static_cast<double>(res.replicate_misfits.size() - 1));
+    }
+
+    const LocalModel lm = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales);
+    std::vector<std::vector<double>> rr;
+    if (lm.ok)
+        for (std::vector<double>& r : rep_res)
+            if (static_cast<Eigen::Index>(r.size()) == lm.c.size()) rr.push_back(std::move(r));
+    std::function<double(const Eigen::VectorXd&)> log_density;
+    if (lm.ok) {
+        // The residual at the estimate: the replicates' mean, else the model's value there.
+        const Eigen::Index n = lm.c.size();
+        Eigen::VectorXd rbar = Eigen::VectorXd::Zero(n);
+        double var_sim = 0.0;
+        const double R = static_cast<double>(rr.size());
+        if (rr.empty()) {
+            rbar = lm.c;
+        } else {
+            for (const std::vector<double>& r : rr) rbar += Eigen::Map<const Eigen::VectorXd>(r.data(), n) / R;
+            if (rr.size() >= 2)
+                for (const std::vector<double>& r : rr)
+                    var_sim += (Eigen::Map<const Eigen::VectorXd>(r.data(), n) - rbar).squaredNorm() /
+                               ((R - 1.0) * static_cast<double>(n));
+        }
+        // What the parameters cannot explain: rbar without its part along J's columns.
+        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(lm.J);
+        const Eigen::Index rank = qr.rank();
+        const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(n, rank);
+        const Eigen::VectorXd perp = rbar - Q * (Q.transpose() * rbar);
+        const double dof = static_cast<double>(std::max<Eigen::Index>(n - rank, 1));
+        res.sigma2_sim = var_sim;
+        // rbar carries the measured curve's scatter and var_sim / R of the
+        // replicates' own: both move the centre of the likelihood, both count.
+        res.sigma2 = std::max(perp.squaredNorm() / dof, k_misfit_floor);
+        res.n_eff = effective_observations(to_std(perp));
+        const Eigen::MatrixXd G = lm.J.transpose() * lm.J;
+        const Eigen::VectorXd gvec = lm.J.transpose() * rbar;
+        const double kk = res.n_eff / (2.0 * res.sigma2 * static_cast<double>(n));
+        log_density = [G, gvec, kk, ustar](const Eigen::VectorXd& u) {
+            const Eigen::VectorXd dlt = u - ustar;
+            return -kk * (2.0 * gvec.dot(dlt) + dlt.dot(G * dlt));
+        };
+        res.uncertainty_method =
+            "Gaussian likelihood of the residuals' local linear model (least squares on the " +
+            std::to_string(lm.points) + " evaluations nearest the estimate, columns shrunk by their noise), sigma^2 "
+            "and n_eff from the residual left unexplained by the parameters" +
+            (rr.empty() ? std::string() : " and " + std::to_string(rr.size()) + " seed replicates") +
+            ", flat prior on the bounds, adaptive importance sampling";
+    } else {
+        res.sigma2 = std::max(res.predicted_misfit, k_misfit_floor);
+        std::vector<double> ne = loop.reported_n_eff();
+        std::sort(ne.begin(), ne.end());
+        res.n_eff = ne.empty() || !(ne[ne.size() / 2] >= 1.0) ? 1.0 : ne[ne.size() / 2];
+        const double sref = std::max(res.predicted_misfit, k_misfit_floor);
+        const double kk = res.n_eff / (2.0 * res.sigma2);
+        log_density = [&gp, kk, sref](const Eigen::VectorXd& u) {
+            return -kk * (std::exp(gp.predict_mean(u)) - k_misfit_floor - sref);
+        };
+        res.uncertainty_method =
+            "Gaussian likelihood on the surrogate with sigma^2 = the misfit at the estimate and the evaluations' "
+            "n_eff (no residual vectors), flat prior on the bounds, adaptive importance sampling";
+    }
+    PosteriorOptions po = opt.posterior;
+    po.seed = opt.posterior.seed + opt.design_seed;
+    const PosteriorSummary post = sample_posterior(log_density, d, po);
+    res.posterior_ess = post.ess;
+    res.correlation = post.correlation;
+    for (std::size_t i = 0; i < d; ++i) {
+        const ParameterInterval& pi = post.intervals[i];
+        ParameterEstimate e;
+        e.name = params[i].name;
+        e.value = res.best_values[i];
+        e.median = params[i].from_unit(pi.median);
+        e.lower = params[i].from_unit(pi.lower);
+        e.upper = params[i].from_unit(pi.upper);
+        e.unit = pi;
+        res.parameters.push_back(e);
+    }
+    for (const Eigen::VectorXd& u : post.draws) res.posterior_draws.push_back(to_eigen(from_unit(params, to_std(u))));
+    return res;
+}
+
+}  // namespace shearlab

@@ -1,0 +1,159 @@
+// The calibration loop: which parameter values make a noisy, expensive
+// simulator reproduce measured curves, with an honest uncertainty.
+//
+// It is generic over the evaluation: the caller maps a batch of requests
+// (parameter values, packing seed) to misfits, so the loop runs the same on
+// DEM (through the study runner, --jobs wide) and on an analytic simulator in
+// the unit tests.
+//
+// Misfit. An evaluation returns S >= 0, the pooled mean squared misfit (for
+// the default objective S = NRMSE^2 of the shear force, see objective.hpp),
+// and optionally its normalised residual vector r (S = mean r^2).
+//
+// Loop (Bayesian optimisation with a noisy surrogate; Jones et al. 1998,
+// Picheny et al. 2013), then a least-squares finish on the residuals:
+//   1. a maximin Latin hypercube of n0 points (default max(4 d, d + 3)) in
+//      the unit cube of the parameters (parameter_space.hpp);
+//   2. rounds: fit the GP with a noise term to y = ln(S + 1e-12) (misfits
+//      span decades; the log gives the bowl near the optimum its share of the
+//      surrogate's resolution), propose q points (acquisition.hpp), evaluate;
+//   3. stop when the budget (less the refinement and replicate points) is
+//      spent or when, `stop_patience` rounds in a row, the largest expected
+//      improvement of ln S is below `stop_ei` (0.01: a 1 % better misfit is
+//      not expected anywhere);
+//   4. from the minimum of the GP's posterior mean (not the smallest observed
+//      S, which is biased low by the seed noise), `refine_steps` Gauss-Newton
+//      steps on the residuals' local model (below), each evaluated: a noisy
+//      scalar locates the basin, the residual vectors locate its bottom;
+//   5. `replicates` evaluations at the estimate u* with new seeds.
+// Every evaluation (design, acquisition, refine, retry, replicate) is a point
+// of the budget. A failed evaluation is retried once with the seed +
+// retry_seed_offset, then counted as failed: it enters the surrogate at
+// ln(penalty_factor x the largest successful S), which steers the search
+// away without a cliff, and has no residuals.
+//
+// Local model. The residual vectors of the evaluations nearest u* (in the
+// GP's metric, distances divided by its length scales, so that a parameter
+// the misfit ignores does not decide who is near; at least 2 d + 4 points,
+// 4 d by default, more until they span every direction) are fitted by least
+// squares with r(u) = c + J (u - u*) + sum_k h_k (u_k - u*_k)^2 (the axis
+// curvature keeps a bowl's curvature out of J). Each column J_k is shrunk by
+// its noise (positive-part James-Stein): its squared norm must exceed n s^2
+// [(A^T A)^-1]_kk (the noise norm expected from the fit's residual variance
+// s^2) by 3 sd of a chi^2_n, else the column is zero: over n components a
+// pure-noise column would add up to a false sensitivity.
+//
+// Uncertainty. With rbar the replicates' mean residual at u* (c without them),
+//   perp = rbar minus its projection on the columns of J (what the
+//          parameters cannot explain: measured scatter, model error and the
+//          replicates' own scatter, all of which move the estimate),
+//   sigma^2 = |perp|^2 / (n - rank J),
+//   n_eff = n / tau, tau = 1 + 2 sum_k rho_k the integrated autocorrelation
+//   of perp about zero (summed while rho_k > 0; an offset or a slow wave in
+//   the residual counts as few independent observations, white noise as n),
+// the likelihood of u is the Gaussian one of the linearised residuals,
+//   log L(u) = -n_eff / (2 sigma^2 n) (|rbar + J (u - u*)|^2 - |rbar|^2),
+// sampled with a flat prior on the cube by posterior.hpp: 90 % intervals,
+// correlation, and "not identified" for a parameter whose interval spans most
+// of its bounds. sigma_sim^2, the between-seed variance of the replicates'
+// residuals, is reported beside it. Without residual vectors the likelihood
+// is -n_eff (Sbar(u) - Sbar(u*)) / (2 sigma^2) on the surrogate's
+// Sbar = exp(GP mean), sigma^2 = Sbar(u*), n_eff the evaluations' own.
+// Assumption: the misfit is (mostly) a mean of squared residuals; weights on
+// peak or dilation errors shape the search but not the likelihood.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "study/calibration/eigen_dense.hpp"
+
+#include "study/calibration/acquisition.hpp"
+#include "study/calibration/parameter_space.hpp"
+#include "study/calibration/posterior.hpp"
+
+namespace shearlab {
+
+struct EvaluationRequest {
+    std::size_t index = 0;       // position in the history (deterministic: resume replays it)
+    std::vector<double> values;  // physical parameter values
+    std::uint64_t seed = 0;      // packing seed
+    int attempt = 1;             // 2 for the retry
+};
+
+struct EvaluationResult {
+    bool ok = false;
+    double misfit = 0.0;          // S
+    std::vector<double> residual;  // normalised residuals (optional)
+    double n_eff = 0.0;           // effective observations (used when no residual)
+    std::string error;
+};
+
+using BatchEvaluator = std::function<std::vector<EvaluationResult>(const std::vector<EvaluationRequest>&)>;
+
+struct CalibrationOptions {
+    std::size_t budget = 60;
+    std::size_t initial_points = 0;  // 0: max(4 d, d + 3)
+    std::size_t batch_size = 1;
+    std::size_t replicates = 3;
+    std::size_t refine_steps = 3;  // Gauss-Newton steps on the residuals, each one evaluation
+    AcquisitionOptions acquisition;
+    double stop_ei = 0.01;
+    std::size_t stop_patience = 2;
+    std::uint64_t design_seed = 1;
+    std::uint64_t first_seed = 1;  // seed of evaluation k: first_seed + k
+    std::uint64_t retry_seed_offset = 1000003;
+    double penalty_factor = 2.0;
+    PosteriorOptions posterior;
+};
+
+struct Evaluation {
+    std::size_t index = 0;
+    std::string kind;  // design | acquisition | refine | replicate
+    std::size_t round = 0;
+    std::vector<double> unit, values;
+    std::uint64_t seed = 0;
+    int attempts = 0;
+    bool ok = false;
+    double misfit = 0.0;
+    std::string error;
+};
+
+struct ParameterEstimate {
+    std::string name;
+    double value = 0.0;   // at u*, the last evaluated estimate
+    double median = 0.0;  // posterior
+    double lower = 0.0, upper = 0.0;  // central interval at the posterior level
+    ParameterInterval unit;           // the same in unit coordinates, with the flags
+};
+
+struct CalibrationResult {
+    std::vector<Evaluation> history;
+    std::vector<ParameterEstimate> parameters;
+    Eigen::MatrixXd correlation;
+    std::vector<double> best_unit, best_values;
+    double predicted_misfit = 0.0;  // Sbar(u*)
+    std::vector<double> replicate_misfits;
+    double seed_noise_sd_log = 0.0;  // sd of ln S over the replicates (0 with fewer than 2)
+    // sigma^2 and n_eff of the likelihood; sigma2_sim the replicates' between-seed variance
+    double gp_noise_sd_log = 0.0;    // the surrogate's fitted noise
+    double sigma2 = 0.0, sigma2_sim = 0.0, n_eff = 0.0;
+    double posterior_ess = 0.0;
+    std::vector<Eigen::VectorXd> posterior_draws;  // physical values, equally weighted
+    std::size_t points_used = 0, failed = 0, rounds = 0;
+    std::string stop_reason;
+    std::string uncertainty_method;
+};
+
+// std::invalid_argument for no parameter, an invalid parameter, a budget
+// smaller than the initial design plus the replicates, or batch_size 0.
+[[nodiscard]] CalibrationResult calibrate(const std::vector<CalibrationParameter>& params,
+                                          const BatchEvaluator& evaluate, const CalibrationOptions& opt);
+
+// n / tau of a residual vector (see the header comment); 1 for an empty one.
+[[nodiscard]] double effective_observations(const std::vector<double>& r);
+
+}  // namespace shearlab

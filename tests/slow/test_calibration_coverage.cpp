@@ -1,0 +1,50 @@
+// Honest uncertainty, counted: 20 calibrations of the analytic simulator
+// (tests/unit/synthetic_curves.hpp), each against its own measured curve
+// (its own noise seed) and with its own design and evaluation seeds. The
+// 90 % intervals must hold the nominal truth in 80-95 % of calibrations in
+// the long run; with 20 of them, a true 90 % coverage gives 15 or more with
+// probability 0.99 (binomial), so fewer than 15 of 20 fails. The inert
+// parameter must be reported as not identified every time, and every
+// estimate within the 2 % of the issue. About 0.5 s per calibration.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "../unit/synthetic_curves.hpp"
+
+namespace shearlab {
+namespace {
+
+using namespace analytic_sim;
+
+TEST(CalibrationCoverage, TwentySyntheticCalibrations) {
+    constexpr int n = 20;
+    int in_a = 0, in_b = 0, inert_flagged = 0;
+    double worst_a = 0.0, worst_b = 0.0;
+    for (int s = 0; s < n; ++s) {
+        const MeasuredTest meas = measured_from(synthetic(k_a, k_b, 3.0, 1000 + 7 * static_cast<std::uint64_t>(s)));
+        CalibrationOptions o = options();
+        o.design_seed = 1 + static_cast<std::uint64_t>(s);
+        o.first_seed = 100000 * (static_cast<std::uint64_t>(s) + 1);
+        const CalibrationResult r = calibrate(parameters(), evaluator(meas, 3.0), o);
+        const ParameterEstimate& a = r.parameters[0];
+        const ParameterEstimate& b = r.parameters[1];
+        in_a += a.lower <= k_a && k_a <= a.upper;
+        in_b += b.lower <= k_b && k_b <= b.upper;
+        inert_flagged += !r.parameters[2].unit.identified;
+        worst_a = std::max(worst_a, std::abs(a.value / k_a - 1.0));
+        worst_b = std::max(worst_b, std::abs(b.value / k_b - 1.0));
+        EXPECT_LE(r.points_used, 40u);
+    }
+    std::printf("coverage of the 90 %% intervals: a %d/%d, b %d/%d; inert flagged %d/%d; worst error a %.2f %%, b %.2f %%\n",
+                in_a, n, in_b, n, inert_flagged, n, 100.0 * worst_a, 100.0 * worst_b);
+    EXPECT_GE(in_a, 15);
+    EXPECT_GE(in_b, 15);
+    EXPECT_EQ(inert_flagged, n);
+    EXPECT_LT(worst_a, 0.02);
+    EXPECT_LT(worst_b, 0.02);
+}
+
+}  // namespace
+}  // namespace shearlab
