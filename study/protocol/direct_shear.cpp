@@ -305,12 +305,14 @@ std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRun
 void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& curve) {
     AtomicFile f(path);
     f.stream() << "shear_displacement_mm,shear_force_N,normal_force_N,vertical_displacement_mm,bonds_intact,"
-                  "bonds_broken,time_s,lid_shear_force_N,lower_ring_force_N,particles_lost\n";
-    char buf[320];
+                  "bonds_broken,time_s,lid_shear_force_N,lower_ring_force_N,particles_lost,ring_shear_force_N,"
+                  "bottom_shear_force_N,lid_tilt_moment_N_m\n";
+    char buf[400];
     for (const CurvePoint& p : curve) {
-        std::snprintf(buf, sizeof buf, "%.6f,%.6g,%.6g,%.6f,%zu,%zu,%.7g,%.6g,%.6g,%zu\n", p.displacement * 1e3,
-                      p.shear_force, p.normal_force, p.lid_displacement * 1e3, p.bonds_intact, p.bonds_broken, p.time,
-                      p.lid_shear_force, p.lower_ring_force, p.lost);
+        std::snprintf(buf, sizeof buf, "%.6f,%.6g,%.6g,%.6f,%zu,%zu,%.7g,%.6g,%.6g,%zu,%.6g,%.6g,%.6g\n",
+                      p.displacement * 1e3, p.shear_force, p.normal_force, p.lid_displacement * 1e3, p.bonds_intact,
+                      p.bonds_broken, p.time, p.lid_shear_force, p.lower_ring_force, p.lost, p.ring_shear_force,
+                      p.bottom_shear_force, p.lid_tilt_moment);
         f.stream() << buf;
     }
     f.commit();
@@ -318,11 +320,32 @@ void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& cur
 
 namespace {
 
-// The horizontal and normal wall forces of the last force evaluation.
+// The wall forces of the last force evaluation (N; horizontal ones along the
+// shear direction x): the upper ring's and the lid's resistance to the shear
+// motion, the x force on the lower ring and on the bottom plate, the upward
+// force on the lid, and the lid's moment about its centre line along y (N m).
 struct WallForces {
-    double shear = 0.0, normal = 0.0, lid_shear = 0.0, lower = 0.0;
+    double ring = 0.0, lid = 0.0, lower = 0.0, bottom = 0.0, normal = 0.0, lid_moment = 0.0;
     static WallForces of(const ShearBox& box, const Simulation& s) {
-        return {box.shear_force(s), box.normal_force(s), box.lid_shear_force(s), box.lower_shear_force(s)};
+        const Wall& lid_wall = s.walls[static_cast<std::size_t>(box.lid())];
+        return {box.shear_force(s),
+                box.lid_shear_force(s),
+                box.lower_shear_force(s),
+                s.walls[static_cast<std::size_t>(box.bottom())].force.x(),
+                box.normal_force(s),
+                lid_wall.torque.y()};
+    }
+    WallForces& operator+=(const WallForces& o) {
+        ring += o.ring;
+        lid += o.lid;
+        lower += o.lower;
+        bottom += o.bottom;
+        normal += o.normal;
+        lid_moment += o.lid_moment;
+        return *this;
+    }
+    [[nodiscard]] WallForces scaled(double k) const {
+        return {ring * k, lid * k, lower * k, bottom * k, normal * k, lid_moment * k};
     }
 };
 
@@ -331,17 +354,11 @@ struct IntervalSums {
     WallForces sum;
     long samples = 0;
     void add(const WallForces& f) {
-        sum.shear += f.shear;
-        sum.normal += f.normal;
-        sum.lid_shear += f.lid_shear;
-        sum.lower += f.lower;
+        sum += f;
         ++samples;
     }
     void reset() { *this = IntervalSums{}; }
-    [[nodiscard]] WallForces mean() const {
-        const double n = static_cast<double>(std::max(1L, samples));
-        return {sum.shear / n, sum.normal / n, sum.lid_shear / n, sum.lower / n};
-    }
+    [[nodiscard]] WallForces mean() const { return sum.scaled(1.0 / static_cast<double>(std::max(1L, samples))); }
 };
 
 // Per-step state shared by the servo controller and the recorder.
@@ -353,6 +370,126 @@ struct LoadState {
     // forces of the step before)
     IntervalSums interval;
 };
+
+// Where the load cell's force acts, from the contacts of one step: the x
+// force of the sample on the upper ring (its resistance, N) split by the half
+// of the ring (rear: behind the ring's centre, the face that pushes the
+// sample; front: ahead of it, the leading face) and by the part of the wall
+// (side: the inner face, contact normal within 60 degrees of horizontal; rim:
+// the ring's bottom end face and edge, which ride over the lower half as the
+// offset opens), and the lid's share. The x force of the sample on the lower
+// ring is split the same way (its centre at x = 0; its rim is the top end face
+// and edge, under the upper half at the front as the offset opens).
+struct BoundarySplit {
+    double displacement = 0.0;  // m
+    double rear_side = 0.0, front_side = 0.0, rear_rim = 0.0, front_rim = 0.0, lid = 0.0;
+    double lower_rear_side = 0.0, lower_front_side = 0.0, lower_rear_rim = 0.0, lower_front_rim = 0.0;
+    [[nodiscard]] double total() const { return rear_side + front_side + rear_rim + front_rim + lid; }
+    [[nodiscard]] double lower_total() const {
+        return lower_rear_side + lower_front_side + lower_rear_rim + lower_front_rim;
+    }
+};
+
+// Needs the contacts of the last step recorded (record_contacts).
+BoundarySplit boundary_split(const Simulation& sim, const ShearBox& box) {
+    BoundarySplit b;
+    b.displacement = box.offset(sim);
+    std::vector<char> part(sim.walls.size(), 0);  // 1 upper ring, 2 lower ring
+    for (int w : box.upper_walls()) part[static_cast<std::size_t>(w)] = 1;
+    for (int w : box.lower_walls()) part[static_cast<std::size_t>(w)] = 2;
+    const double centre = box.offset(sim);  // the ring's centre sits at x = offset
+    sim.contact_model().for_each_contact(sim.pair_list(), [&](const ContactRecord& r) {
+        if (r.j >= 0) return;
+        const auto w = static_cast<std::size_t>(-1 - r.j);
+        const double fx = r.force_on_i.x();  // the wall's resistance gains what pushes the particle along +x
+        if (static_cast<int>(w) == box.lid()) {
+            b.lid += fx;
+            return;
+        }
+        if (!part[w]) return;
+        const auto i = static_cast<std::size_t>(r.i);
+        double dist = 0.0;
+        Vec3 n = Vec3::UnitX();
+        (void)sim.walls[w].closest(sim.particles.x[i], sim.particles.radius[i], dist, n);
+        const bool rim = std::abs(n.z()) > 0.5;
+        if (part[w] == 1) {
+            const bool front = sim.particles.x[i].x() > centre;
+            (rim ? (front ? b.front_rim : b.rear_rim) : (front ? b.front_side : b.rear_side)) += fx;
+        } else {  // the lower ring: the x force the sample exerts on it
+            const bool front = sim.particles.x[i].x() > 0.0;
+            (rim ? (front ? b.lower_front_rim : b.lower_rear_rim) : (front ? b.lower_front_side : b.lower_rear_side)) -=
+                fx;
+        }
+    });
+    return b;
+}
+
+void write_boundary_csv(const std::string& path, const std::vector<BoundarySplit>& rows) {
+    AtomicFile f(path);
+    f.stream() << "shear_displacement_mm,ring_rear_side_N,ring_front_side_N,ring_rear_rim_N,ring_front_rim_N,lid_N,"
+                  "total_N,lower_rear_side_N,lower_front_side_N,lower_rear_rim_N,lower_front_rim_N,lower_total_N\n";
+    char buf[384];
+    for (const BoundarySplit& b : rows) {
+        std::snprintf(buf, sizeof buf, "%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+                      b.displacement * 1e3, b.rear_side, b.front_side, b.rear_rim, b.front_rim, b.lid, b.total(),
+                      b.lower_rear_side, b.lower_front_side, b.lower_rear_rim, b.lower_front_rim, b.lower_total());
+        f.stream() << buf;
+    }
+    f.commit();
+}
+
+// The shares of the mean load-cell force over the records from `from` m of
+// displacement on, and the lid's mean moment and the eccentricity of its
+// normal force there.
+nlohmann::json late_boundary_summary(const std::vector<BoundarySplit>& rows, const std::vector<CurvePoint>& curve,
+                                     double from) {
+    BoundarySplit m;
+    std::size_t n = 0;
+    for (const BoundarySplit& b : rows)
+        if (b.displacement >= from) {
+            m.rear_side += b.rear_side;
+            m.front_side += b.front_side;
+            m.rear_rim += b.rear_rim;
+            m.front_rim += b.front_rim;
+            m.lid += b.lid;
+            m.lower_rear_side += b.lower_rear_side;
+            m.lower_front_side += b.lower_front_side;
+            m.lower_rear_rim += b.lower_rear_rim;
+            m.lower_front_rim += b.lower_front_rim;
+            ++n;
+        }
+    double moment = 0.0, normal = 0.0;
+    std::size_t nc = 0;
+    for (const CurvePoint& p : curve)
+        if (p.displacement >= from) {
+            moment += p.lid_tilt_moment;
+            normal += p.normal_force;
+            ++nc;
+        }
+    nlohmann::json j;
+    j["from_mm"] = from * 1e3;
+    j["records"] = n;
+    if (n == 0 || nc == 0) return j;
+    const double t = m.total();
+    auto share = [&](double x) { return t != 0.0 ? nlohmann::json(x / t) : nlohmann::json(nullptr); };
+    j["mean_total_N"] = t / static_cast<double>(n);
+    j["share_ring_rear_side"] = share(m.rear_side);
+    j["share_ring_front_side"] = share(m.front_side);
+    j["share_ring_rear_rim"] = share(m.rear_rim);
+    j["share_ring_front_rim"] = share(m.front_rim);
+    j["share_lid"] = share(m.lid);
+    const double tl = m.lower_total();
+    auto lower_share = [&](double x) { return tl != 0.0 ? nlohmann::json(x / tl) : nlohmann::json(nullptr); };
+    j["mean_lower_total_N"] = tl / static_cast<double>(n);
+    j["lower_share_rear_side"] = lower_share(m.lower_rear_side);
+    j["lower_share_front_side"] = lower_share(m.lower_front_side);
+    j["lower_share_rear_rim"] = lower_share(m.lower_rear_rim);
+    j["lower_share_front_rim"] = lower_share(m.lower_front_rim);
+    j["lid_tilt_moment_N_m"] = moment / static_cast<double>(nc);
+    // where the lid's normal force acts, relative to its centre (> 0: ahead)
+    j["lid_normal_eccentricity_mm"] = normal != 0.0 ? nlohmann::json(-moment / normal * 1e3) : nlohmann::json(nullptr);
+    return j;
+}
 
 double interp_at(const std::vector<CurvePoint>& c, double x) {
     for (std::size_t i = 1; i < c.size(); ++i)
@@ -394,6 +531,8 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     Simulation sim = make_box_simulation(c, box, top + 2.0 * rmax);
     sim.particles.reserve(rows.size());
     for (const SphereRow& r : rows) sim.particles.add(r.id, 0, r.radius, c.material.density, r.x);
+    double sample_mass = 0.0;  // kg, for the horizontal momentum bound of the force balance
+    for (const double m : sim.particles.mass) sample_mass += m;
     sim.set_time_step(c.protocol.time_step);
     sim.initialize();
     const TimeStepReport ts = sim.time_step_report();
@@ -485,10 +624,15 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
         CurvePoint p;
         p.displacement = box.offset(sim);
         const WallForces m = sums.mean();
-        p.shear_force = m.shear;
-        p.normal_force = m.normal;
-        p.lid_shear_force = m.lid_shear;
+        // the load cell holds the upper ring, and the lid sits in the ring
+        // and rides with it: the cell measures both (docs/shear_protocol.md)
+        p.shear_force = m.ring + m.lid;
+        p.ring_shear_force = m.ring;
+        p.lid_shear_force = m.lid;
         p.lower_ring_force = m.lower;
+        p.bottom_shear_force = m.bottom;
+        p.normal_force = m.normal;
+        p.lid_tilt_moment = m.lid_moment;
         p.lid_displacement = box.lid_height(sim) - lid_ref;
         if (bonds) {
             p.bonds_intact = bonds->counts().intact;
@@ -499,9 +643,16 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
         res.curve.push_back(p);
     };
     record(hold);  // displacement 0: the loaded state, means over the hold window
+    std::vector<BoundarySplit> boundary;
     for (std::uint64_t r = 0; r < n_records; ++r) {
         st->interval.reset();
-        sim.run(steps_per_record);
+        // the interval's last step with its contacts kept, for the boundary
+        // split (the same arithmetic: run(n) is n steps, bit for bit)
+        sim.run(steps_per_record - 1);
+        sim.contact_model().record_contacts(true);
+        sim.step();
+        boundary.push_back(boundary_split(sim, box));
+        sim.contact_model().record_contacts(false);
         // particles that left the box are removed and counted
         const double off = box.offset(sim);
         lost += remove_lost(sim, box, 2.0 * rmax);
@@ -530,6 +681,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     s["normal_force_target_N"] = F0;
     s["normal_force_max_deviation_pct"] = dev_max * 100.0;
     s["particles"] = sim.particles.size();
+    s["sample_mass_kg"] = sample_mass;
     s["particles_lost"] = lost;
     if (bonds) {
         const BondCounts bc = bonds->counts();
@@ -563,6 +715,8 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
         if (!o.quiet) std::fprintf(stderr, "warning: %s\n", warnings.back().c_str());
     }
     s["warnings"] = warnings;
+    // the boundaries late in the test: the last fifth of the travel
+    s["boundary_late"] = late_boundary_summary(boundary, res.curve, 0.8 * c.protocol.max_displacement);
     s["input"] = c.resolved;
     s["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     res.summary = s;
@@ -570,6 +724,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     if (!o.out_dir.empty()) {
         std::filesystem::create_directories(o.out_dir);
         write_curve_csv((std::filesystem::path(o.out_dir) / "curve.csv").string(), res.curve);
+        write_boundary_csv((std::filesystem::path(o.out_dir) / "boundary.csv").string(), boundary);
         if (bonds) write_csv_break_events((std::filesystem::path(o.out_dir) / "bond_breaks.csv").string(), *bonds);
         if (o.vtk) {
             write_vtk_particles((std::filesystem::path(o.out_dir) / "particles_final.vtk").string(), sim.particles, sim.time());

@@ -36,13 +36,24 @@ struct ShearRunOptions {
     bool vtk = false;       // final particle and bond snapshots
 };
 
+// One record of the curve. Forces are interval means (N) over the steps since
+// the previous record (point 0: over the hold window of the loading);
+// horizontal ones are along the shear direction x. Signs: ring and lid are
+// their resistance to the shear motion (> 0 when the sample holds the upper
+// ring back); lower ring and bottom are the x force the sample exerts on them
+// (> 0 along +x). The sample's horizontal balance is
+//   ring + lid - lower - bottom = d(momentum_x)/dt  (~ 0).
 struct CurvePoint {
-    double displacement = 0.0;      // m
-    double shear_force = 0.0;       // N, upper ring, interval mean
-    double normal_force = 0.0;      // N, lid, interval mean
-    double lid_displacement = 0.0;  // m, > 0 dilation
-    double lid_shear_force = 0.0;   // N
-    double lower_ring_force = 0.0;  // N
+    double displacement = 0.0;        // m, offset of the upper ring
+    double shear_force = 0.0;         // N, what the load cell sees: ring + lid
+    double normal_force = 0.0;        // N, upward on the lid
+    double lid_displacement = 0.0;    // m, > 0 dilation
+    double ring_shear_force = 0.0;    // N, upper ring alone
+    double lid_shear_force = 0.0;     // N, lid alone
+    double lower_ring_force = 0.0;    // N
+    double bottom_shear_force = 0.0;  // N, bottom plate
+    double lid_tilt_moment = 0.0;     // N m, about the lid's centre line along y; < 0: the
+                                      // front (+x) half carries more of the normal force
     std::size_t bonds_intact = 0;
     std::size_t bonds_broken = 0;
     std::size_t lost = 0;

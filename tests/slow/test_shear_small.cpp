@@ -101,17 +101,6 @@ TEST(ShearSmall, StiffBondsRaiseThePeak) {
 namespace shearlab {
 namespace {
 
-TEST(ShearSmall, SquareBoxRuns) {
-    auto d = small_case();
-    d["bond"]["enabled"] = false;
-    d["box"]["shape"] = "square";
-    const ShearResult r = run(d);
-    const double ratio = peak(r) / 400.0;  // same bounds and reason as the ring box
-    EXPECT_GT(ratio, 0.2);
-    EXPECT_LT(ratio, 1.0);
-    EXPECT_EQ(r.summary["particles_lost"].get<int>(), 0);
-}
-
 // A gap wider than the particles: spheres fall out between the rings and must
 // be counted, never silently lost.
 TEST(ShearSmall, ParticlesThroughALeakyGapAreCounted) {
@@ -238,6 +227,68 @@ TEST(ShearSmall, FirstPointIsTheLoadedState) {
     // the sample presses on the walls: the rings carry real (non-zero) reactions
     EXPECT_NE(p0.lower_ring_force, 0.0);
     EXPECT_NE(p0.shear_force, 0.0);
+}
+
+}  // namespace
+}  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// The sample's horizontal force balance at every recorded point: the walls are
+// the only horizontal forces on it (gravity is vertical, bonds and contacts
+// between particles cancel in pairs), so over an interval of length T
+//   mean(ring + lid - lower - bottom) = (P_x(end) - P_x(start)) / T,
+// P_x the sample's x momentum. No particle moves much faster than the ring
+// (v), so |P_x| <= M v and the momentum changes by at most 2 M v: the
+// tolerance is 2 M v / T (M the sample mass; ~2.5 N here, against forces of
+// 100-200 N). Point 0 is the loaded sample at rest, over the hold window.
+// A dropped term or a flipped sign of ring, lid, lower ring or bottom breaks
+// it, for both box shapes (each term is checked to be larger than the tolerance
+// somewhere, so that dropping it cannot pass).
+void expect_horizontal_balance(const ShearResult& r, const nlohmann::json& d) {
+    const double m = r.summary["sample_mass_kg"].get<double>();
+    const double v = d["protocol"]["shear_speed"].get<double>();
+    const double hold = d["protocol"]["load_hold_time"].get<double>();
+    ASSERT_GT(m, 0.0);
+    ASSERT_GE(r.curve.size(), 3u);
+    double lid_max = 0.0, lower_max = 0.0, bottom_max = 0.0, tol_max = 0.0;
+    for (std::size_t i = 0; i < r.curve.size(); ++i) {
+        const CurvePoint& p = r.curve[i];
+        const double t = i == 0 ? hold : p.time - r.curve[i - 1].time;
+        ASSERT_GT(t, 0.0) << i;
+        const double tol = 2.0 * m * v / t;
+        tol_max = std::max(tol_max, tol);
+        EXPECT_EQ(p.shear_force, p.ring_shear_force + p.lid_shear_force) << i;  // the load cell
+        EXPECT_NEAR(p.ring_shear_force + p.lid_shear_force - p.lower_ring_force - p.bottom_shear_force, 0.0, tol)
+            << "point " << i << ": ring " << p.ring_shear_force << ", lid " << p.lid_shear_force << ", lower "
+            << p.lower_ring_force << ", bottom " << p.bottom_shear_force << " N";
+        lid_max = std::max(lid_max, std::abs(p.lid_shear_force));
+        lower_max = std::max(lower_max, std::abs(p.lower_ring_force));
+        bottom_max = std::max(bottom_max, std::abs(p.bottom_shear_force));
+    }
+    EXPECT_GT(lid_max, 2.0 * tol_max);
+    EXPECT_GT(lower_max, 2.0 * tol_max);
+    EXPECT_GT(bottom_max, 2.0 * tol_max);
+}
+
+TEST(ShearSmall, HorizontalForceBalanceRingBox) {
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    d["protocol"]["max_displacement"] = 0.002;
+    expect_horizontal_balance(run(d), d);
+}
+
+TEST(ShearSmall, HorizontalForceBalanceSquareBox) {
+    auto d = small_case();
+    d["bond"]["enabled"] = false;
+    d["box"]["shape"] = "square";
+    const ShearResult r = run(d);
+    expect_horizontal_balance(r, d);
+    const double ratio = peak(r) / 400.0;  // same bounds and reason as the ring box
+    EXPECT_GT(ratio, 0.2);
+    EXPECT_LT(ratio, 1.0);
+    EXPECT_EQ(r.summary["particles_lost"].get<int>(), 0);
 }
 
 }  // namespace
