@@ -88,11 +88,13 @@ nlohmann::json parameters_json(const Study& s, const StudyCase& c) {
     return p;
 }
 
-// Writes the curve (raw columns and the smoothed shear force) atomically.
+// Writes the curve (raw columns and the smoothed shear force; shear_force_N is
+// ring + lid, the load cell, and each is also its own column) atomically.
 void write_study_curve(const fs::path& path, const std::vector<CurvePoint>& curve, const std::vector<double>& smooth) {
     AtomicFile f(path.string());
     f.stream() << "shear_displacement_mm,shear_force_N,shear_force_smoothed_N,normal_force_N,"
-                  "vertical_displacement_mm,bonds_intact,bonds_broken,time_s,particles_lost\n";
+                  "vertical_displacement_mm,bonds_intact,bonds_broken,time_s,particles_lost,ring_shear_force_N,"
+                  "lid_shear_force_N\n";
     std::string line;
     for (std::size_t i = 0; i < curve.size(); ++i) {
         const CurvePoint& p = curve[i];
@@ -108,7 +110,11 @@ void write_study_curve(const fs::path& path, const std::vector<CurvePoint>& curv
         append_number(line, p.lid_displacement * 1e3);
         line += ',' + std::to_string(p.bonds_intact) + ',' + std::to_string(p.bonds_broken) + ',';
         append_number(line, p.time);
-        line += ',' + std::to_string(p.lost) + '\n';
+        line += ',' + std::to_string(p.lost) + ',';
+        append_number(line, p.ring_shear_force);
+        line += ',';
+        append_number(line, p.lid_shear_force);
+        line += '\n';
         f.stream() << line;
     }
     f.commit();
