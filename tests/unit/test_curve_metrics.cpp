@@ -144,6 +144,38 @@ TEST(SpectralLowpass, ShortInputsAndNoFilterBandReturnTheInput) {
     EXPECT_THROW((void)spectral_lowpass({1.0, NAN, 2.0, 3.0}, 1e-3, 1e-2), std::invalid_argument);
 }
 
+// The edges of the filter's domain. 4 samples is the shortest record it
+// filters (fewer come back unchanged); a cutoff longer than twice the record
+// keeps no sine term (the lowest, wavelength 2 (n-1) dx, has gain 0 once the
+// cutoff exceeds it), so what comes back is the line through the end samples;
+// a constant comes back exactly, whatever the cutoff; a ramp too.
+TEST(SpectralLowpass, EdgesOfTheDomain) {
+    for (const std::size_t n : {4u, 5u}) {
+        std::vector<double> y(n);
+        for (std::size_t j = 0; j < n; ++j) y[j] = (j % 2 ? 3.0 : -1.0) + 0.5 * static_cast<double>(j);
+        const double dx = 1e-3;
+        const double record = static_cast<double>(n - 1) * dx;
+        const auto s = spectral_lowpass(y, dx, 2.5 * record);
+        ASSERT_EQ(s.size(), n);
+        const double slope = (y.back() - y.front()) / static_cast<double>(n - 1);
+        for (std::size_t j = 0; j < n; ++j)
+            EXPECT_NEAR(s[j], y.front() + slope * static_cast<double>(j), 1e-12) << "n " << n << ", sample " << j;
+        EXPECT_EQ(s.front(), y.front());
+        EXPECT_EQ(s.back(), y.back());
+        // a constant and a ramp of this length come back as they were
+        const std::vector<double> flat(n, 7.25);
+        EXPECT_EQ(spectral_lowpass(flat, dx, 2.5 * record), flat);
+        EXPECT_EQ(spectral_lowpass(flat, dx, 3.0 * dx), flat);
+        std::vector<double> ramp(n);
+        for (std::size_t j = 0; j < n; ++j) ramp[j] = 2.0 - 0.75 * static_cast<double>(j);
+        const auto r = spectral_lowpass(ramp, dx, 3.0 * dx);
+        for (std::size_t j = 0; j < n; ++j) EXPECT_NEAR(r[j], ramp[j], 1e-13) << "n " << n << ", sample " << j;
+    }
+    // a long constant record with a cutoff far beyond it: unchanged, exactly
+    const std::vector<double> flat(301, -12.5);
+    EXPECT_EQ(spectral_lowpass(flat, 5e-5, 1.0), flat);
+}
+
 TEST(SpectralLowpass, ConcurrentCallsGiveTheSerialResult) {
     // FFTW planning is serialised by a mutex: 4 threads filtering at once
     // (different lengths, so different plans) must match the serial results bit for bit.

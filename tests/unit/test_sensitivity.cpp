@@ -122,6 +122,26 @@ TEST(Sensitivity, HandComputedAnova) {
     EXPECT_EQ(r.verdict, "significant");
 }
 
+// Unequal replicates (a failed case leaves a level one run short): levels
+// {2, 3, 4} and {6, 8}, means 3 and 7. The grand mean is the mean of all five
+// observations, 23 / 5 = 4.6, so SSB = 3 (1.6)^2 + 2 (2.4)^2 = 19.2 on 1 df,
+// SSW = 2 + 2 = 4 on 3 df, F = 19.2 / (4/3) = 14.4; F(1, 3) is the square of
+// Student's t on 3 df, so p = 2 (1 - T_3(sqrt 14.4)) = 0.0321194. The plain
+// mean of the level means (5) would give SSB = 20 and F = 15.
+TEST(Sensitivity, UnequalReplicatesUseTheWeightedGrandMean) {
+    const auto obs = table({1.0, 2.0}, {{2, 3, 4}, {6, 8}});
+    const SensitivityRow r = sensitivity_row("p", "m", obs);
+    EXPECT_EQ(r.levels, 2u);
+    EXPECT_EQ(r.observations, 5u);
+    EXPECT_NEAR(r.grand_mean, 4.6, 1e-14);
+    EXPECT_NEAR(r.mean_at_min, 3.0, 1e-14);
+    EXPECT_NEAR(r.mean_at_max, 7.0, 1e-14);
+    EXPECT_NEAR(r.f_statistic, 14.4, 1e-12);
+    EXPECT_NEAR(r.p_value, 0.0321194160504, 1e-10);
+    EXPECT_NEAR(r.seed_scatter, std::sqrt(4.0 / 3.0) / 4.6, 1e-14);
+    EXPECT_NEAR(r.relative_change, 4.0 / 4.6, 1e-14);
+}
+
 TEST(Sensitivity, ClearEffectHasASmallPValue) {
     // Metric falls by 10 per level with +-1 seed scatter (fixed values), given
     // out of order: levels are grouped by value, the signed change is negative.
