@@ -14,6 +14,8 @@
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <system_error>
+#include <tuple>
 #include <vector>
 
 #include "study/io/measured_curve.hpp"
@@ -23,10 +25,19 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// One folder per test process for the files the tests write, removed at exit.
+struct Scratch {
+    fs::path dir = fs::temp_directory_path() / ("shearlab_measured_" + std::to_string(::getpid()));
+    Scratch() { fs::create_directories(dir); }
+    ~Scratch() {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+    }
+};
+
 fs::path scratch_dir() {
-    const fs::path d = fs::temp_directory_path() / ("shearlab_measured_" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    return d;
+    static const Scratch s;
+    return s.dir;
 }
 
 std::string write_file(const std::string& name, const std::string& text) {
@@ -357,13 +368,14 @@ TEST(MeasuredPreparation, RefusalsNameTheSource) {
 const fs::path k_enschede = fs::path(SHEARLAB_SOURCE_DIR) / ".." / "shared" / "research" / "measured" /
                             "enschede_sand_utwente_ASM";
 
-#define SKIP_WITHOUT_SHARED()                                                                          \
-    if (!fs::exists(k_enschede / "raw_ini"))                                                           \
-    GTEST_SKIP() << "the measured Enschede sand files are not at " << k_enschede.string()               \
-                 << " (../shared/research/measured is not part of the repository)"
+bool shared_present() { return fs::exists(k_enschede / "raw_ini"); }
+std::string shared_missing() {
+    return "the measured Enschede sand files are not at " + k_enschede.string() +
+           " (../shared/research/measured is not part of the repository)";
+}
 
 TEST(MeasuredRealFiles, Enschede2_450N) {
-    SKIP_WITHOUT_SHARED();
+    if (!shared_present()) GTEST_SKIP() << shared_missing();
     const MeasuredTest t = read_measured_dst1((k_enschede / "raw_ini" / "2_450N.ini").string());
     ASSERT_EQ(t.size(), 291u);
     const auto ipk = static_cast<std::size_t>(std::max_element(t.shear_force_N.begin(), t.shear_force_N.end()) -
@@ -389,7 +401,7 @@ TEST(MeasuredRealFiles, Enschede2_450N) {
 }
 
 TEST(MeasuredRealFiles, Enschede3_720NIsRefusedAsAborted) {
-    SKIP_WITHOUT_SHARED();
+    if (!shared_present()) GTEST_SKIP() << shared_missing();
     const std::string p = (k_enschede / "raw_ini" / "3_720N.ini").string();
     const std::string e = error_of([&] { return read_measured_dst1(p); });
     EXPECT_TRUE(contains(e, "3_720N.ini: [Shearing Stage]: 7 points (to 0.06849 mm)")) << e;
@@ -400,7 +412,7 @@ TEST(MeasuredRealFiles, Enschede3_720NIsRefusedAsAborted) {
 }
 
 TEST(MeasuredRealFiles, EveryOtherTestReads) {
-    SKIP_WITHOUT_SHARED();
+    if (!shared_present()) GTEST_SKIP() << shared_missing();
     // Points and normal stress per file, from SOURCE.md's table.
     const std::vector<std::tuple<std::string, std::size_t, double>> files = {
         {"1_180N", 406, 49.05e3}, {"4_990N", 310, 269.775e3}, {"6_720N", 238, 196.2e3},
