@@ -178,6 +178,7 @@ ShearCase settling_case(const ShearCase& run_case) {
     c.material = run_case.protocol.settle_material;
     c.material.name = run_case.material.name;
     if (run_case.protocol.settle_friction) c.contact.friction = *run_case.protocol.settle_friction;
+    if (run_case.protocol.settle_rolling_friction) c.contact.rolling_friction = *run_case.protocol.settle_rolling_friction;
     return c;
 }
 
@@ -288,6 +289,7 @@ std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRun
                   top_of(sim.particles) * 1e3, vmax * 1e3);
     progress.finish_stage(d);
     info["source"] = "settled";
+    info["particles_generated"] = rows.size();
     info["particles_lost_settling"] = lost_settling;
     info["settle_time_s"] = sim.time();
     info["settle_steps"] = sim.steps();
@@ -611,6 +613,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     // --- shear ----------------------------------------------------------------
     const double lid_ref = box.lid_height(sim);
     box.set_shear_velocity(sim, c.protocol.shear_speed);
+    if (o.shear_parallel_threshold) sim.parallel_threshold = *o.shear_parallel_threshold;
     progress.start_stage("shear");
     ShearResult res;
     double dev_max = 0.0;  // largest |F - F0| / F0 of the interval means during shearing
@@ -639,6 +642,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
             p.bonds_broken = bonds->counts().broken;
         }
         p.lost = lost;
+        p.active = static_cast<std::size_t>(std::count(sim.particles.active.begin(), sim.particles.active.end(), 1));
         p.time = sim.time() - t_shear0;
         res.curve.push_back(p);
     };
@@ -683,6 +687,9 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     s["particles"] = sim.particles.size();
     s["sample_mass_kg"] = sample_mass;
     s["particles_lost"] = lost;
+    s["particles_in_packing"] = rows.size();
+    s["particles_active_at_end"] =
+        static_cast<std::size_t>(std::count(sim.particles.active.begin(), sim.particles.active.end(), 1));
     if (bonds) {
         const BondCounts bc = bonds->counts();
         s["bonds"] = {{"total", bc.total}, {"intact", bc.intact}, {"broken", bc.broken},

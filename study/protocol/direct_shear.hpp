@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,11 @@ struct ShearRunOptions {
     int threads = 1;
     bool quiet = false;
     bool vtk = false;       // final particle and bond snapshots
+    // the shear stage takes its threads from this many particles on (empty:
+    // the engine's default, Simulation::parallel_threshold); the results are
+    // the same bits either way. Lets a test run the threaded shear stage on a
+    // small sample without threading its long, serial-sized loading.
+    std::optional<std::size_t> shear_parallel_threshold;
 };
 
 // One record of the curve. Forces are interval means (N) over the steps since
@@ -56,7 +62,8 @@ struct CurvePoint {
                                       // front (+x) half carries more of the normal force
     std::size_t bonds_intact = 0;
     std::size_t bonds_broken = 0;
-    std::size_t lost = 0;
+    std::size_t lost = 0;             // removed since the packing was loaded (re-equilibration on)
+    std::size_t active = 0;           // in the box at the record: active + lost = the packing's count
     double time = 0.0;              // s
 };
 

@@ -115,6 +115,18 @@ TEST(ShearSmall, ParticlesThroughALeakyGapAreCounted) {
         const int lost = r.summary["particles_lost"].get<int>();
         EXPECT_GT(lost, 0);
         EXPECT_EQ(r.curve.back().lost, static_cast<std::size_t>(lost));
+        // every particle is accounted for at every stage: counted in the box
+        // (independently of the loss counter) or counted lost. Point 0 closes
+        // re-equilibration and loading, the others each interval of shearing.
+        const auto n0 = r.summary["particles_in_packing"].get<std::size_t>();
+        for (std::size_t i = 0; i < r.curve.size(); ++i)
+            EXPECT_EQ(r.curve[i].active + r.curve[i].lost, n0) << "point " << i;
+        EXPECT_EQ(r.summary["particles_active_at_end"].get<std::size_t>() + static_cast<std::size_t>(lost), n0);
+        // and settling: generated = kept in the packing + lost while settling
+        const auto& pk = r.summary["packing"];
+        EXPECT_EQ(pk["particles_generated"].get<std::size_t>(),
+                  n0 + pk["particles_lost_settling"].get<std::size_t>());
+        EXPECT_EQ(pk["particles_generated"].get<std::int64_t>(), pk["key"]["count"].get<std::int64_t>());
     } catch (const std::runtime_error& e) {
         // escaping particles are removed at every stage (settle, load, shear),
         // so the run must not fail on them (it did: the neighbour grid grew
@@ -289,6 +301,45 @@ TEST(ShearSmall, HorizontalForceBalanceSquareBox) {
     EXPECT_GT(ratio, 0.2);
     EXPECT_LT(ratio, 1.0);
     EXPECT_EQ(r.summary["particles_lost"].get<int>(), 0);
+}
+
+}  // namespace
+}  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// The engine promises the same bits for any thread count; the shear stage
+// (servo, interval sums, bonds, removals, the boundary split) must keep that
+// promise. Its threshold is lowered so that 75 spheres take the threaded path
+// while shearing (by default a system this small runs serially and the
+// comparison would be empty; loading stays serial, it is ~25,000 steps).
+TEST(ShearSmall, TwoThreadsGiveTheBitsOfOne) {
+    auto d = small_case();  // bonded
+    d["protocol"]["max_displacement"] = 0.0005;
+    const ShearCase c = read_shear_case(d, "small_case.json");
+    ShearRunOptions o;
+    o.quiet = true;
+    o.shear_parallel_threshold = 0;
+    o.threads = 1;
+    const ShearResult one = run_direct_shear(c, o);
+    o.threads = 2;
+    const ShearResult two = run_direct_shear(c, o);
+    ASSERT_EQ(one.curve.size(), two.curve.size());
+    for (std::size_t i = 0; i < one.curve.size(); ++i) {
+        const CurvePoint &a = one.curve[i], &b = two.curve[i];
+        EXPECT_EQ(a.shear_force, b.shear_force) << i;
+        EXPECT_EQ(a.ring_shear_force, b.ring_shear_force) << i;
+        EXPECT_EQ(a.lid_shear_force, b.lid_shear_force) << i;
+        EXPECT_EQ(a.lower_ring_force, b.lower_ring_force) << i;
+        EXPECT_EQ(a.bottom_shear_force, b.bottom_shear_force) << i;
+        EXPECT_EQ(a.normal_force, b.normal_force) << i;
+        EXPECT_EQ(a.lid_tilt_moment, b.lid_tilt_moment) << i;
+        EXPECT_EQ(a.lid_displacement, b.lid_displacement) << i;
+        EXPECT_EQ(a.bonds_broken, b.bonds_broken) << i;
+    }
+    EXPECT_EQ(one.summary["steps"], two.summary["steps"]);
+    EXPECT_EQ(two.summary["threads"].get<int>(), 2);
 }
 
 }  // namespace
