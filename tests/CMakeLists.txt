@@ -21,3 +21,8 @@ if(Python3_Interpreter_FOUND)
     COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py ${PROJECT_SOURCE_DIR})
   set_tests_properties(Layout.NoUpwardIncludes PROPERTIES LABELS unit)
 endif()
+
+# The only writer of the golden reference (scripts/regen_golden.sh runs it);
+# not a test.
+add_executable(regen_golden ${CMAKE_CURRENT_SOURCE_DIR}/tools/regen_golden.cpp)
+target_link_libraries(regen_golden PRIVATE shearlab_lib shearlab_warnings)
