@@ -52,7 +52,7 @@ public:
             if (accept(ev, out[i])) {
                 residuals[i] = std::move(out[i].residual);
                 n_eff_reported_.push_back(out[i].n_eff);
-            } else if (res_.points_used < opt_.budget) {
+            } else if (res_.points_used + retry.size() < opt_.budget) {
                 retry.push_back({ev.index, ev.values, ev.seed + opt_.retry_seed_offset, 2});
             }
         }
@@ -78,8 +78,15 @@ public:
     GaussianProcess surrogate(std::size_t round) const {
         const std::size_t d = params_.size();
         double worst = 0.0;
+        bool any = false;
         for (const Evaluation& e : res_.history)
-            if (e.ok) worst = std::max(worst, e.misfit);
+            if (e.ok) {
+                worst = std::max(worst, e.misfit);
+                any = true;
+            }
+        if (!any)
+            throw std::runtime_error("calibrate: all " + std::to_string(res_.history.size()) +
+                                     " evaluations failed (the first: " + res_.history.front().error + ")");
         Eigen::MatrixXd X(static_cast<Eigen::Index>(res_.history.size()), static_cast<Eigen::Index>(d));
         Eigen::VectorXd y(X.rows());
         for (std::size_t i = 0; i < res_.history.size(); ++i) {

@@ -149,7 +149,9 @@ struct CalibrationResult {
 };
 
 // std::invalid_argument for no parameter, an invalid parameter, a budget
-// smaller than the initial design plus the replicates, or batch_size 0.
+// smaller than the initial design plus the refinement steps and the
+// replicates, or batch_size 0; std::runtime_error when every evaluation of the
+// initial design fails (there is nothing to model), naming the first error.
 [[nodiscard]] CalibrationResult calibrate(const std::vector<CalibrationParameter>& params,
                                           const BatchEvaluator& evaluate, const CalibrationOptions& opt);
 

@@ -104,6 +104,19 @@ TEST(CalibrationLoop, FailedRunIsRetriedOnceThenPenalised) {
     EXPECT_EQ(r.parameters.size(), 3u);  // it went on to the end
 }
 
+TEST(CalibrationLoop, EveryRunFailingIsAnError) {
+    const BatchEvaluator broken = [](const std::vector<EvaluationRequest>& reqs) {
+        return std::vector<EvaluationResult>(reqs.size(), EvaluationResult{false, 0.0, {}, 0.0, "no particles"});
+    };
+    try {
+        (void)calibrate(parameters(), broken, options());
+        FAIL() << "a calibration with no successful run returned";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("all 12 evaluations failed (the first: no particles)"), std::string::npos)
+            << e.what();
+    }
+}
+
 TEST(CalibrationLoop, StopsWhenNothingIsLeftToGain) {
     // A deterministic bowl in one parameter: the surrogate pins it down long
     // before 60 points and the expected improvement falls below the threshold.
