@@ -1,5 +1,5 @@
 // The direct shear test on a small sample of large spheres (radius 4-5 mm,
-// about 75 of them), fast enough for the suite: cohesionless friction ratio,
+// about 75 of them), fast enough for the suite: the seed-averaged friction ratio,
 // the effect of the normal load and of bonds, the servo
 // tolerance, lost particles and determinism.
 #include <gtest/gtest.h>
@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "study/protocol/direct_shear.hpp"
 #include "study/io/json_reader.hpp"
@@ -40,17 +41,10 @@ ShearResult run(nlohmann::json d) {
 
 double peak(const ShearResult& r) { return r.summary["peak_shear_force_N"].get<double>(); }
 
-TEST(ShearSmall, CohesionlessFrictionRatioServoAndDeterminism) {
+TEST(ShearSmall, CohesionlessServoAndDeterminism) {
     auto d = small_case();
     d["bond"]["enabled"] = false;
     const ShearResult a = run(d);
-    // Peak shear / normal force of a frictional sphere packing (mu = 0.5,
-    // rolling resistance 0.1): its mobilised friction angle lies between the
-    // rolling-dominated lower bound (~ 0.2) and mu plus dilatancy (< 1); a sign
-    // error, a missing wall force or a free-flying lid falls outside.
-    const double ratio = peak(a) / 400.0;
-    EXPECT_GT(ratio, 0.2);
-    EXPECT_LT(ratio, 1.0);
     // the servo holds the lid force within +-2 % (interval means) while shearing
     EXPECT_LT(a.summary["normal_force_max_deviation_pct"].get<double>(), 2.0);
     // nothing leaves the box; every particle is accounted for
@@ -62,6 +56,55 @@ TEST(ShearSmall, CohesionlessFrictionRatioServoAndDeterminism) {
         ASSERT_EQ(a.curve[i].shear_force, b.curve[i].shear_force) << i;
         ASSERT_EQ(a.curve[i].lid_displacement, b.curve[i].lid_displacement) << i;
     }
+}
+
+// The mobilised friction ratio of the cohesionless sample: shear / normal
+// force averaged over the last millimetre of the 4 mm of travel (the curve is
+// still rising there, so a "peak" would only be the end of travel), then over
+// 5 packing seeds. Seeds scatter the ratio by sd ~0.04 (mu = 0.5) and ~0.07
+// (mu = 0.25), so one run cannot tell a halved friction coefficient; the mean
+// of 5 can. Two checks, with tolerances from the seed scatter:
+//   * at mu = 0.5 the mean lies within 3 standard errors of its reference
+//     (measured: 0.469, sd 0.043; a halved mu gives 0.37, outside);
+//   * the mean rises from mu = 0.25 to mu = 0.5 by more than 2 standard
+//     errors of the difference (measured: +0.100, 2.7 of them).
+double mobilised_ratio(const ShearResult& r) {
+    double s = 0.0;
+    int n = 0;
+    for (const CurvePoint& p : r.curve)
+        if (p.displacement >= 0.003) {
+            s += p.shear_force / p.normal_force;
+            ++n;
+        }
+    return n ? s / n : std::nan("");
+}
+
+struct SeedMean {
+    double mean = 0.0, se = 0.0;  // standard error of the mean
+};
+
+SeedMean seed_mean_ratio(double mu) {
+    std::vector<double> v;
+    for (int seed = 1; seed <= 5; ++seed) {
+        auto d = small_case();
+        d["bond"]["enabled"] = false;
+        d["contact"]["friction"] = mu;
+        d["sample"]["seed"] = seed;
+        v.push_back(mobilised_ratio(run(d)));
+    }
+    SeedMean m;
+    for (double x : v) m.mean += x / static_cast<double>(v.size());
+    double ss = 0.0;
+    for (double x : v) ss += (x - m.mean) * (x - m.mean);
+    m.se = std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+    return m;
+}
+
+TEST(ShearSmall, FrictionRatioSeedAveragedRisesWithFriction) {
+    const SeedMean hi = seed_mean_ratio(0.5), lo = seed_mean_ratio(0.25);
+    EXPECT_NEAR(hi.mean, 0.469, 3.0 * hi.se) << "se " << hi.se;
+    const double se_diff = std::sqrt(hi.se * hi.se + lo.se * lo.se);
+    EXPECT_GT(hi.mean - lo.mean, 2.0 * se_diff) << hi.mean << " vs " << lo.mean << ", se of the difference " << se_diff;
 }
 
 TEST(ShearSmall, LargerNormalLoadRaisesThePeak) {
