@@ -260,6 +260,7 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
 void write_study_tables(const Study& s, const std::vector<nlohmann::json>& results, const std::string& dir) {
     const fs::path d(dir);
     write_results_csv(s, results, d / "results.csv");
+    if (s.design == "list") return;  // a calibration's batch: no sweep to analyse
     write_sensitivity_csv(s, results, d / "sensitivity.csv");
     write_fits_json(s, results, d / "fits.json");
 }

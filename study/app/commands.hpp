@@ -13,6 +13,7 @@ int cmd_run(const std::vector<std::string>& args);     // cmd_run.cpp: shearlab 
 int cmd_verify(const std::vector<std::string>& args);  // cmd_verify.cpp: verification suite
 int cmd_shear(const std::vector<std::string>& args);   // cmd_shear.cpp: the direct shear test
 int cmd_study(const std::vector<std::string>& args);   // cmd_study.cpp: sensitivity studies
+int cmd_calibrate(const std::vector<std::string>& args);  // cmd_calibrate.cpp: calibration against measured curves
 
 // The packing cache: $SHEARLAB_CACHE, else $XDG_CACHE_HOME/shearlab/packings,
 // else ~/.cache/shearlab/packings (cmd_shear.cpp).

@@ -13,6 +13,8 @@ void usage(std::ostream& os) {
           "  study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N] [--cache DIR|--no-cache] [--quiet]\n"
           "                                                    a sensitivity study (batch of shear tests)\n"
           "  study collect DIR [SHARD_DIR...]                  merge shards, write the study tables\n"
+          "  calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T] [--cache DIR|--no-cache] [--quiet]\n"
+          "                                                    fit case parameters to measured curves\n"
           "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
           "  verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n"
           "                                                    verification suite: computed vs analytic\n"
@@ -37,6 +39,7 @@ int dispatch(const std::vector<std::string>& args) {
     if (cmd == "shear") return cmd_shear(rest);
     if (cmd == "verify") return cmd_verify(rest);
     if (cmd == "study") return cmd_study(rest);
+    if (cmd == "calibrate") return cmd_calibrate(rest);
     std::cerr << "shearlab: unknown command '" << cmd << "'\n";
     usage(std::cerr);
     return 2;

@@ -193,7 +193,7 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         p.require_object();
         p.only_keys({"time_step", "settle_speed", "settle_max_time", "settle_check_every", "settle_damping", "normal_load",
                      "load_tolerance", "load_hold_time", "load_max_time", "shear_speed", "max_displacement",
-                     "record_every", "reequilibrate_time", "settle_material", "settle_friction", "servo"});
+                     "record_every", "reequilibrate_time", "settle_material", "settle_friction", "settle_rolling_friction", "servo"});
         ShearProtocol& q = c.protocol;
         q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
         q.settle_speed = p.number_or("settle_speed", q.settle_speed, Range::positive(), "m/s");
@@ -220,6 +220,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");
         if (p.has("settle_friction"))
             q.settle_friction = p.number("settle_friction", Range::non_negative(), "-");
+        if (p.has("settle_rolling_friction"))
+            q.settle_rolling_friction = p.number("settle_rolling_friction", Range::non_negative(), "-");
         if (p.has("servo")) {
             const JsonReader s = p.at("servo");
             s.require_object();

@@ -22,7 +22,8 @@
 //                  load_max_time s, load_hold_time s, shear_speed m/s,
 //                  max_displacement m, record_every m, reequilibrate_time s,
 //                  settle_material {shear_modulus, poisson_ratio, density},
-//                  settle_friction (deposition friction; denser sample when lower),
+//                  settle_friction, settle_rolling_friction (deposition friction;
+//                  a denser sample when lower),
 //                  servo {gain, alpha, max_velocity m/s, approach_velocity m/s}
 #pragma once
 
@@ -65,6 +66,7 @@ struct ShearProtocol {
     // loose), and the case's own friction is restored for the re-equilibration,
     // loading and shearing. Unset: the case's friction (a loose gravity deposit).
     std::optional<double> settle_friction;
+    std::optional<double> settle_rolling_friction;  // the same for the rolling friction
     ServoController servo;
 };
 

@@ -446,3 +446,11 @@ Study study_from_resolved(const nlohmann::json& resolved, const std::string& fil
 }
 
 }  // namespace shearlab
+
+namespace shearlab {
+
+std::string case_key_unit(const std::string& dotted_path) { return known_unit(dotted_path); }
+
+MetricOptions read_metric_options_at(const JsonReader& r) { return read_metric_options(r); }
+
+}  // namespace shearlab

@@ -46,6 +46,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "study/io/json_reader.hpp"
 #include "study/io/metric_options.hpp"
 #include "study/io/shear_case.hpp"
 
@@ -101,6 +102,11 @@ struct Study {
     [[nodiscard]] nlohmann::json resolved() const;
 };
 
+
+// The unit of a usual case key (material.shear_modulus -> "Pa"), "" if unknown.
+[[nodiscard]] std::string case_key_unit(const std::string& dotted_path);
+// A "metrics" object (study and calibration files); throws SpecError.
+[[nodiscard]] MetricOptions read_metric_options_at(const JsonReader& r);
 
 // Reads, expands and validates; throws SpecError naming file and JSON path.
 [[nodiscard]] Study load_study(const std::string& path);

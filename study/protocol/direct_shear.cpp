@@ -178,6 +178,7 @@ ShearCase settling_case(const ShearCase& run_case) {
     c.material = run_case.protocol.settle_material;
     c.material.name = run_case.material.name;
     if (run_case.protocol.settle_friction) c.contact.friction = *run_case.protocol.settle_friction;
+    if (run_case.protocol.settle_rolling_friction) c.contact.rolling_friction = *run_case.protocol.settle_rolling_friction;
     return c;
 }
 

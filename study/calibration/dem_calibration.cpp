@@ -1,0 +1,433 @@
+#include "study/calibration/dem_calibration.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "study/analysis/curve_metrics.hpp"
+#include "study/calibration/objective.hpp"
+#include "study/calibration/strength_envelope.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/io/output.hpp"
+#include "study/protocol/study_runner.hpp"
+
+namespace shearlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The packing seed of a request: from the pool when there is one (a retry
+// keeps its own fresh seed).
+std::uint64_t packing_seed(const CalibrationDefinition& d, const EvaluationRequest& r) {
+    if (d.seed_pool == 0 || r.attempt > 1 || r.seed < d.first_seed) return r.seed;
+    return d.first_seed + (r.seed - d.first_seed) % d.seed_pool;
+}
+
+// The columns the calibration reads from a study curve (curves/<id>.csv).
+SimulatedCurve read_study_curve(const fs::path& path) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("cannot read the simulated curve '" + path.string() + "'");
+    std::string header;
+    std::getline(in, header);
+    std::vector<std::string> cols;
+    {
+        std::stringstream ss(header);
+        std::string c;
+        while (std::getline(ss, c, ',')) cols.push_back(c);
+    }
+    auto col = [&](const std::string& name) {
+        const auto it = std::find(cols.begin(), cols.end(), name);
+        if (it == cols.end()) throw std::runtime_error(path.string() + ": no column '" + name + "'");
+        return static_cast<std::size_t>(it - cols.begin());
+    };
+    const std::size_t cd = col("shear_displacement_mm"), cf = col("shear_force_N"), cv = col("vertical_displacement_mm");
+    SimulatedCurve s;
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.empty()) continue;
+        std::vector<double> v;
+        std::stringstream ss(line);
+        std::string c;
+        while (std::getline(ss, c, ',')) v.push_back(std::strtod(c.c_str(), nullptr));
+        if (v.size() != cols.size()) throw std::runtime_error(path.string() + ": a row with " + std::to_string(v.size()) +
+                                                              " values for " + std::to_string(cols.size()) + " columns");
+        s.displacement_m.push_back(v[cd] * 1e-3);
+        s.shear_force_N.push_back(v[cf]);
+        s.vertical_displacement_m.push_back(v[cv] * 1e-3);
+    }
+    return s;
+}
+
+std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d) {
+    std::vector<CalibrationParameter> ps;
+    for (const auto& p : d.parameters) {
+        CalibrationParameter c;
+        c.name = p.name;
+        c.lower = p.lower;
+        c.upper = p.upper;
+        c.scale = p.log_scale ? ParameterScale::log : ParameterScale::linear;
+        c.unit = p.unit;
+        ps.push_back(c);
+    }
+    return ps;
+}
+
+// One run of the batch: which request, which test.
+struct RunRef {
+    std::size_t request = 0;
+    std::size_t test = 0;
+    std::string id;
+};
+
+// A batch of (parameter point, seed) x tests as a study with an explicit case
+// list, run by the study runner in `dir`; returns the curve of every run, or
+// the error of the runs that failed.
+struct BatchOutcome {
+    std::vector<std::vector<SimulatedCurve>> curves;  // [request][test index in `tests`]
+    std::vector<std::string> error;                   // per request, "" = ok
+    bool interrupted = false;
+};
+
+BatchOutcome run_batch(const CalibrationDefinition& d, const std::vector<EvaluationRequest>& reqs,
+                       const std::vector<std::size_t>& tests, const fs::path& dir, const DemCalibrationOptions& o) {
+    Study s;
+    s.file = d.file;
+    s.description = "calibration batch of " + d.file;
+    s.base_case_file = d.base_case_file;
+    s.base_doc = d.base_doc;
+    s.design = "list";
+    for (const auto& p : d.parameters) {
+        StudyParameter sp;
+        sp.name = p.name;
+        sp.paths = p.paths;
+        sp.unit = p.unit;
+        sp.spacing = p.log_scale ? "log" : "linear";
+        sp.min = p.lower;
+        sp.max = p.upper;
+        s.parameters.push_back(sp);
+    }
+    s.metrics = d.metrics;
+    std::vector<RunRef> refs;
+    for (std::size_t r = 0; r < reqs.size(); ++r) {
+        const std::uint64_t seed = packing_seed(d, reqs[r]);
+        if (std::find(s.seeds.begin(), s.seeds.end(), seed) == s.seeds.end()) s.seeds.push_back(seed);
+        for (std::size_t t : tests) {
+            StudyCase c;
+            char id[96];
+            std::snprintf(id, sizeof id, "e%04zu_a%d_%s", reqs[r].index, reqs[r].attempt, d.tests[t].name.c_str());
+            c.id = id;
+            c.values = reqs[r].values;
+            c.seed = seed;
+            c.doc = calibration_case_doc(d, reqs[r].values, d.tests[t], seed);
+            c.parsed = read_shear_case(c.doc, d.file + " [run " + c.id + "]");
+            c.key = c.doc;
+            s.box_area = sample_area(c.parsed.box);
+            s.cases.push_back(std::move(c));
+            refs.push_back({r, t, id});
+        }
+    }
+    // What identifies the batch (study.json): resuming needs the same runs.
+    s.source = {{"description", s.description}, {"design", s.design}, {"calibration", d.file},
+                {"cases", nlohmann::json::array()}};
+    for (const StudyCase& c : s.cases) s.source["cases"].push_back({{"id", c.id}, {"values", c.values}, {"seed", c.seed}});
+    StudyRunOptions so;
+    so.out_dir = dir.string();
+    so.cache_dir = o.cache_dir;
+    so.jobs = o.jobs;
+    so.threads = o.threads;
+    so.quiet = o.quiet;
+    const StudyRunReport rep = run_study(s, so);
+    BatchOutcome out;
+    out.interrupted = rep.interrupted;
+    out.curves.assign(reqs.size(), std::vector<SimulatedCurve>(d.tests.size()));
+    out.error.assign(reqs.size(), "");
+    for (const RunRef& ref : refs) {
+        const fs::path rec = dir / "cases" / (ref.id + ".json");
+        std::ifstream in(rec);
+        nlohmann::json j;
+        try {
+            if (!in) throw std::runtime_error("no result (the batch was interrupted)");
+            j = nlohmann::json::parse(in);
+            if (j.value("status", "") != "ok") throw std::runtime_error(j.value("error", std::string("failed")));
+            out.curves[ref.request][ref.test] = read_study_curve(dir / "curves" / (ref.id + ".csv"));
+        } catch (const std::exception& e) {
+            if (out.error[ref.request].empty())
+                out.error[ref.request] = "test " + d.tests[ref.test].name + ": " + e.what();
+        }
+    }
+    return out;
+}
+
+ObjectiveWeights weights_of(const CalibrationDefinition& d) {
+    ObjectiveWeights w;
+    w.peak_force = d.weight_peak_force;
+    w.displacement_at_peak = d.weight_displacement_at_peak;
+    w.dilation = d.weight_dilation;
+    return w;
+}
+
+std::string csv_number(double x) {
+    std::string s;
+    append_number(s, x);
+    return s;
+}
+
+double peak_of(const std::vector<double>& x, const std::vector<double>& f, const MetricOptions& m) {
+    const std::vector<double> empty;
+    const std::vector<double> zero(x.size(), 0.0);
+    return curve_metrics(x, f, zero, empty, m).peak_force_N;
+}
+
+}  // namespace
+
+DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const DemCalibrationOptions& o) {
+    if (o.out_dir.empty()) throw std::invalid_argument("a calibration needs an output directory");
+    const auto t0 = Clock::now();
+    const fs::path dir(o.out_dir);
+    fs::create_directories(dir / "runs");
+    const std::vector<CalibrationParameter> params = calibration_parameters(d);
+    std::vector<std::size_t> fitted, held;
+    for (std::size_t t = 0; t < d.tests.size(); ++t) (d.tests[t].held_out ? held : fitted).push_back(t);
+    std::vector<MeasuredTest> fitted_measured;
+    for (std::size_t t : fitted) fitted_measured.push_back(d.tests[t].measured);
+    const ObjectiveWeights w = weights_of(d);
+
+    DemCalibrationReport report;
+    std::size_t batch_no = 0;
+    BatchEvaluator evaluate = [&](const std::vector<EvaluationRequest>& reqs) {
+        char name[32];
+        std::snprintf(name, sizeof name, "batch_%03zu", batch_no++);
+        const BatchOutcome b = run_batch(d, reqs, fitted, dir / "runs" / name, o);
+        if (b.interrupted) report.interrupted = true;
+        std::vector<EvaluationResult> res(reqs.size());
+        for (std::size_t r = 0; r < reqs.size(); ++r) {
+            if (!b.error[r].empty()) {
+                res[r].error = b.error[r];
+                continue;
+            }
+            std::vector<SimulatedCurve> sims;
+            for (std::size_t t : fitted) sims.push_back(b.curves[r][t]);
+            try {
+                const PooledMisfit pm = pooled_misfit(fitted_measured, sims, w, d.metrics);
+                res[r].ok = std::isfinite(pm.misfit);
+                res[r].misfit = pm.misfit;
+                res[r].residual = pm.residual;
+                if (!res[r].ok) res[r].error = "non-finite misfit";
+            } catch (const std::exception& e) {
+                res[r].error = e.what();
+            }
+        }
+        return res;
+    };
+
+    CalibrationOptions co;
+    co.budget = d.budget;
+    co.initial_points = d.initial_points;
+    co.batch_size = std::max<std::size_t>(d.batch, 1);
+    co.replicates = d.replicates;
+    co.stop_ei = d.stop_expected_improvement;
+    co.stop_patience = d.stop_patience;
+    co.first_seed = d.first_seed;
+    report.result = calibrate(params, evaluate, co);
+    const CalibrationResult& cr = report.result;
+
+    // The best point once more, every test (the held-out ones predicted), one
+    // run per replicate seed: the simulated mean and its seed band.
+    const std::size_t nrep = std::max<std::size_t>(d.replicates, 1);
+    std::vector<EvaluationRequest> final_reqs;
+    for (std::size_t k = 0; k < nrep; ++k) {
+        EvaluationRequest q;
+        q.index = 9000 + k;
+        q.values = cr.best_values;
+        q.seed = d.first_seed + 1'000'000 + k;  // seeds no evaluation used
+        q.attempt = 2;                          // (outside the pool)
+        final_reqs.push_back(q);
+    }
+    std::vector<std::size_t> all(d.tests.size());
+    for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
+    const BatchOutcome fin = run_batch(d, final_reqs, all, dir / "runs" / "best", o);
+
+    nlohmann::json tests = nlohmann::json::array();
+    std::string fit_csv = "test,held_out,shear_displacement_mm,measured_shear_force_N,simulated_mean_shear_force_N,"
+                          "simulated_min_shear_force_N,simulated_max_shear_force_N,replicates\n";
+    std::vector<double> sig, tau_meas;
+    std::vector<std::vector<double>> tau_sim_sets(nrep);
+    for (std::size_t t = 0; t < d.tests.size(); ++t) {
+        const CalibrationTestSpec& ts = d.tests[t];
+        const MeasuredTest& m = ts.measured;
+        std::vector<TestMisfit> tm;
+        std::vector<std::size_t> ok_reps;
+        for (std::size_t k = 0; k < nrep; ++k) {
+            if (!fin.error[k].empty() && fin.curves[k][t].displacement_m.empty()) continue;
+            try {
+                tm.push_back(curve_misfit(m, fin.curves[k][t], w, d.metrics));
+                ok_reps.push_back(k);
+            } catch (const std::exception&) {
+            }
+        }
+        nlohmann::json j = {{"name", ts.name}, {"file", ts.file}, {"held_out", ts.held_out},
+                            {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()}};
+        if (tm.empty()) {
+            j["error"] = "no replicate at the best point finished";
+            tests.push_back(j);
+            continue;
+        }
+        double nrmse = 0, pe = 0, xe = 0, de = 0;
+        std::size_t nd = 0;
+        for (const TestMisfit& x : tm) {
+            nrmse += x.nrmse;
+            pe += x.peak_force_error;
+            xe += x.displacement_at_peak_error;
+            if (x.dilation_error) {
+                de += *x.dilation_error;
+                ++nd;
+            }
+        }
+        const double n = static_cast<double>(tm.size());
+        j["nrmse"] = nrmse / n;
+        j["peak_force_error_rel"] = pe / n;
+        j["displacement_at_peak_error_rel"] = xe / n;
+        j["dilation_error_rel"] = nd ? nlohmann::json(de / static_cast<double>(nd)) : nlohmann::json(nullptr);
+        tests.push_back(j);
+        // fit.csv on the measured points inside every replicate's range
+        for (std::size_t i = 0; i < m.size(); ++i) {
+            const double x = m.displacement_m[i];
+            double sum = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
+            std::size_t cnt = 0;
+            for (std::size_t k : ok_reps) {
+                const SimulatedCurve& s = fin.curves[k][t];
+                if (x < s.displacement_m.front() || x > s.displacement_m.back()) continue;
+                const double f = interpolate_linear(s.displacement_m, s.shear_force_N, x);
+                sum += f;
+                lo = std::min(lo, f);
+                hi = std::max(hi, f);
+                ++cnt;
+            }
+            if (cnt == 0) continue;
+            fit_csv += ts.name + "," + (ts.held_out ? "1" : "0") + "," + csv_number(x * 1e3) + "," +
+                       csv_number(m.shear_force_N[i]) + "," + csv_number(sum / static_cast<double>(cnt)) + "," +
+                       csv_number(lo) + "," + csv_number(hi) + "," + std::to_string(cnt) + "\n";
+        }
+        // peaks for the strength envelope (stresses on the initial area)
+        if (m.specimen_width_m) {
+            const double a0 = shear_plane_area(m.box_shape, *m.specimen_width_m, 0.0);
+            sig.push_back(ts.normal_load / a0);
+            tau_meas.push_back(peak_of(m.displacement_m, m.shear_force_N, d.metrics) / a0);
+            for (std::size_t k = 0; k < nrep; ++k) {
+                const bool ok = std::find(ok_reps.begin(), ok_reps.end(), k) != ok_reps.end();
+                tau_sim_sets[k].push_back(ok ? peak_of(fin.curves[k][t].displacement_m, fin.curves[k][t].shear_force_N,
+                                                       d.metrics) / a0
+                                             : std::numeric_limits<double>::quiet_NaN());
+            }
+        }
+    }
+
+    nlohmann::json out;
+    out["calibration"] = d.file;
+    out["description"] = d.description;
+    nlohmann::json pj = nlohmann::json::array();
+    for (std::size_t i = 0; i < cr.parameters.size(); ++i) {
+        const ParameterEstimate& p = cr.parameters[i];
+        pj.push_back({{"name", p.name},
+                      {"unit", params[i].unit},
+                      {"value", p.value},
+                      {"posterior_median", p.median},
+                      {"interval_90", {p.lower, p.upper}},
+                      {"identified", p.unit.identified},
+                      {"at_lower_bound", p.unit.at_lower_bound},
+                      {"at_upper_bound", p.unit.at_upper_bound},
+                      {"bounds", {params[i].lower, params[i].upper}}});
+    }
+    out["parameters"] = pj;
+    std::vector<std::vector<double>> corr;
+    for (Eigen::Index r = 0; r < cr.correlation.rows(); ++r) {
+        corr.emplace_back();
+        for (Eigen::Index c = 0; c < cr.correlation.cols(); ++c) corr.back().push_back(cr.correlation(r, c));
+    }
+    out["correlation"] = corr;
+    out["uncertainty_method"] = cr.uncertainty_method;
+    out["noise"] = {{"seed_noise_sd_log_misfit", cr.seed_noise_sd_log},
+                    {"surrogate_noise_sd_log_misfit", cr.gp_noise_sd_log},
+                    {"sigma2", cr.sigma2},
+                    {"sigma2_sim", cr.sigma2_sim},
+                    {"n_eff", cr.n_eff},
+                    {"posterior_ess", cr.posterior_ess}};
+    out["predicted_misfit"] = cr.predicted_misfit;
+    out["tests"] = tests;
+    if (sig.size() >= 2) {
+        try {
+            const StrengthEnvelope me = strength_envelope(sig, tau_meas);
+            nlohmann::json env = {{"measured",
+                                   {{"cohesion_Pa", me.fit.cohesion_Pa},
+                                    {"cohesion_interval_90_Pa", {me.cohesion_lower_Pa, me.cohesion_upper_Pa}},
+                                    {"friction_angle_deg", me.fit.friction_angle_deg},
+                                    {"friction_angle_interval_90_deg",
+                                     {me.friction_angle_lower_deg, me.friction_angle_upper_deg}}}}};
+            std::vector<std::vector<double>> sets;
+            for (const auto& s : tau_sim_sets)
+                if (std::all_of(s.begin(), s.end(), [](double v) { return std::isfinite(v); })) sets.push_back(s);
+            if (sets.size() >= 2) {
+                const StrengthEnvelope se = strength_envelope_from_sets(sig, sets);
+                env["simulated"] = {{"cohesion_Pa", se.fit.cohesion_Pa},
+                                    {"cohesion_interval_90_Pa", {se.cohesion_lower_Pa, se.cohesion_upper_Pa}},
+                                    {"friction_angle_deg", se.fit.friction_angle_deg},
+                                    {"friction_angle_interval_90_deg",
+                                     {se.friction_angle_lower_deg, se.friction_angle_upper_deg}},
+                                    {"seed_sets", sets.size()}};
+            }
+            out["strength_envelope"] = env;
+        } catch (const std::exception& e) {
+            out["strength_envelope"] = {{"error", e.what()}};
+        }
+    }
+    out["points_used"] = cr.points_used;
+    out["failed"] = cr.failed;
+    out["rounds"] = cr.rounds;
+    out["stop_reason"] = cr.stop_reason;
+    out["dem_runs"] = (cr.points_used)*fitted.size() + nrep * d.tests.size();
+    report.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    out["wall_time_s"] = report.wall_time_s;
+    out["shearlab_version"] = SHEARLAB_VERSION;
+    write_text_atomic((dir / "calibration.json").string(), out.dump(2) + "\n");
+    write_text_atomic((dir / "fit.csv").string(), fit_csv);
+
+    std::string hist = "index,kind,round,packing_seed,attempts,status";
+    for (const auto& p : params) {
+        hist += ',';
+        hist += p.name;
+        if (p.unit != "-") {
+            hist += '_';
+            hist += p.unit;
+        }
+    }
+    hist += ",misfit\n";
+    for (const Evaluation& e : cr.history) {
+        EvaluationRequest rq;
+        rq.seed = e.seed;
+        rq.attempt = e.attempts;
+        hist += std::to_string(e.index) + "," + e.kind + "," + std::to_string(e.round) + "," +
+                std::to_string(packing_seed(d, rq)) +
+                "," + std::to_string(e.attempts) + "," + (e.ok ? "ok" : "failed");
+        for (double v : e.values) {
+            hist += ',';
+            append_number(hist, v);
+        }
+        hist += ',';
+        if (e.ok) append_number(hist, e.misfit);
+        hist += '\n';
+    }
+    write_text_atomic((dir / "history.csv").string(), hist);
+    return report;
+}
+
+}  // namespace shearlab

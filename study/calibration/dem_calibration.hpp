@@ -1,0 +1,50 @@
+// A calibration of a DEM shear case against measured curves
+// (study/io/calibration_definition.hpp): the loop of calibrator.hpp with the
+// evaluations run as shear tests through the study runner.
+//
+// One evaluation = one parameter point, every fitted test simulated once with
+// the evaluation's packing seed. A batch of evaluations is one study in
+// DIR/runs/batch_<first index>/ (the same case store as `shearlab study`:
+// atomic case results, --jobs side by side, the packing cache), so a killed
+// calibration, started again with the same command, replays its deterministic
+// sequence of requests and finds every finished case in its batch folder: no
+// evaluation is lost or repeated.
+//
+// Output (DIR):
+//   calibration.json  best parameters with 90 % intervals, correlation and how
+//                     they were obtained; per test NRMSE, peak-force error,
+//                     displacement-at-peak error, dilation error when measured
+//                     (held-out tests predicted at the best point); c and phi
+//                     from measured and simulated peaks with several loads;
+//                     points used, failures, wall time
+//   fit.csv           per test and measured point: displacement, measured
+//                     force, simulated mean and seed band (min, max over the
+//                     replicates) at the best point
+//   history.csv       every evaluation: index, kind, round, seed, attempts,
+//                     status, parameter values, misfit
+#pragma once
+
+#include <string>
+
+#include "study/calibration/calibrator.hpp"
+#include "study/io/calibration_definition.hpp"
+
+namespace shearlab {
+
+struct DemCalibrationOptions {
+    std::string out_dir;
+    std::string cache_dir;  // packing cache; empty: none
+    int jobs = 1;
+    int threads = 1;
+    bool quiet = false;
+};
+
+struct DemCalibrationReport {
+    CalibrationResult result;
+    double wall_time_s = 0.0;
+    bool interrupted = false;
+};
+
+[[nodiscard]] DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const DemCalibrationOptions& o);
+
+}  // namespace shearlab

@@ -1,0 +1,262 @@
+#include "study/io/calibration_definition.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+
+#include "study/io/json_reader.hpp"
+#include "study/io/shear_case.hpp"
+#include "study/io/study_definition.hpp"
+
+namespace shearlab {
+
+namespace {
+
+constexpr double k_g = 9.81;  // m/s^2, as the DST-1 software turns the weight applied into a load
+
+bool is_identifier(const std::string& s) {
+    if (s.empty()) return false;
+    for (char ch : s)
+        if (!((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_')) return false;
+    return true;
+}
+
+CsvColumns read_columns(const JsonReader& r) {
+    r.require_object();
+    r.only_keys({"displacement", "shear_force", "vertical_displacement", "displacement_unit", "force_unit",
+                 "vertical_unit"});
+    CsvColumns c;
+    c.displacement = r.string_or("displacement", c.displacement);
+    c.shear_force = r.string_or("shear_force", c.shear_force);
+    c.vertical_displacement = r.string_or("vertical_displacement", "");
+    c.displacement_unit = r.choice_or("displacement_unit", c.displacement_unit, {"mm", "m", "um"});
+    c.force_unit = r.choice_or("force_unit", c.force_unit, {"N", "kN"});
+    c.vertical_unit = r.choice_or("vertical_unit", c.vertical_unit, {"mm", "m", "um"});
+    return c;
+}
+
+PreparationOptions read_preparation(const JsonReader& r) {
+    PreparationOptions p;
+    p.zero_force_points = 3;
+    p.displacement_origin = true;
+    if (!r.has("preparation")) return p;
+    const JsonReader q = r.at("preparation");
+    q.require_object();
+    q.only_keys({"zero_force_points", "displacement_origin", "resample_step"});
+    const auto k = q.integer_or("zero_force_points", 3, 0, 1000);
+    p.zero_force_points = k > 0 ? std::optional<std::size_t>(static_cast<std::size_t>(k)) : std::nullopt;
+    p.displacement_origin = q.boolean_or("displacement_origin", true);
+    if (q.has("resample_step")) p.resample_step_m = q.number("resample_step", Range::positive(), "m");
+    return p;
+}
+
+CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep) {
+    r.require_object();
+    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out"});
+    CalibrationTestSpec t;
+    t.name = r.string("name");
+    if (!is_identifier(t.name))
+        r.fail("name", "expected an identifier of lower-case letters, digits and '_' (it names files and columns), "
+                       "got \"" + t.name + "\"");
+    const std::string file = r.string("file");
+    t.file = std::filesystem::path(file).is_absolute() ? file : (std::filesystem::path(base_dir) / file).string();
+    t.format = r.choice("format", {"csv", "dst1_ini"});
+    t.held_out = r.boolean_or("held_out", false);
+    t.normal_load_N = r.optional_number("normal_load", Range::positive(), "N");
+    if (t.format == "dst1_ini" && r.has("columns")) r.fail("columns", "only a csv test takes \"columns\"");
+    try {
+        if (t.format == "csv") {
+            CsvReadOptions o;
+            if (r.has("columns")) o.columns = read_columns(r.at("columns"));
+            o.normal_load_N = t.normal_load_N;
+            t.measured = read_measured_csv(t.file, o);
+        } else {
+            t.measured = read_measured_dst1(t.file);
+        }
+        t.measured = prepare_measured(t.measured, prep);
+    } catch (const SpecError&) {
+        throw;
+    } catch (const std::exception& e) {
+        r.fail("file", std::string("expected a readable measured curve, got: ") + e.what());
+    }
+    if (t.normal_load_N) t.normal_load = *t.normal_load_N;
+    else if (t.measured.normal_load_N) t.normal_load = *t.measured.normal_load_N;
+    else if (t.measured.normal_stress_Pa && t.measured.specimen_width_m)
+        t.normal_load = *t.measured.normal_stress_Pa *
+                        shear_plane_area(t.measured.box_shape, *t.measured.specimen_width_m, 0.0);
+    else
+        r.fail("normal_load", "expected the normal load in N: the file '" + t.file + "' does not give it");
+    return t;
+}
+
+CalibrationParameterSpec read_parameter(const JsonReader& r) {
+    r.require_object();
+    r.only_keys({"name", "path", "paths", "min", "max", "scale", "unit"});
+    CalibrationParameterSpec p;
+    p.name = r.string("name");
+    if (!is_identifier(p.name))
+        r.fail("name", "expected an identifier of lower-case letters, digits and '_', got \"" + p.name + "\"");
+    const std::string which = r.one_of_keys({"path", "paths"});
+    if (which == "path") p.paths = {r.string("path")};
+    else
+        for (const JsonReader& e : r.array("paths", 1)) p.paths.push_back(e.as_string());
+    for (const std::string& path : p.paths)
+        if (path == "sample.seed" || path == "protocol.normal_load")
+            r.fail(which, "'" + path + "' is set by the calibration (seeds, the tests' loads), not fitted");
+    p.log_scale = r.choice_or("scale", "linear", {"linear", "log"}) == "log";
+    const Range any = p.log_scale ? Range::positive() : Range::any();
+    p.lower = r.number("min", any, "the parameter's unit");
+    p.upper = r.number("max", any, "the parameter's unit");
+    if (!(p.upper > p.lower))
+        r.fail("max", "expected a number > min (" + format_number(p.lower) + "), got " + format_number(p.upper));
+    if (r.has("unit")) p.unit = r.string("unit");
+    else {
+        p.unit = case_key_unit(p.paths.front());
+        if (p.unit.empty())
+            r.fail("unit", "expected a unit string (\"-\" for a dimensionless number) for case key '" +
+                               p.paths.front() + "', got none");
+    }
+    return p;
+}
+
+}  // namespace
+
+std::size_t CalibrationDefinition::fitted_tests() const {
+    return static_cast<std::size_t>(std::count_if(tests.begin(), tests.end(),
+                                                  [](const CalibrationTestSpec& t) { return !t.held_out; }));
+}
+
+nlohmann::json calibration_case_doc(const CalibrationDefinition& d, const std::vector<double>& values,
+                                    const CalibrationTestSpec& test, std::uint64_t seed) {
+    nlohmann::json doc = d.base_doc;
+    for (std::size_t i = 0; i < d.parameters.size(); ++i)
+        for (const std::string& path : d.parameters[i].paths) set_case_value(doc, path, values.at(i), d.file);
+    set_case_value(doc, "protocol.normal_load", test.normal_load, d.file);
+    // travel: the measured curve's last displacement plus two recording steps
+    const double record = doc["protocol"].value("record_every", 5e-5);
+    const double travel = test.measured.displacement_m.back() + 2.0 * record;
+    const double base_travel = doc["protocol"].value("max_displacement", 0.0);
+    if (!(base_travel >= travel)) set_case_value(doc, "protocol.max_displacement", travel, d.file);
+    set_case_value(doc, "sample.seed", seed, d.file);
+    return doc;
+}
+
+CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::string& file, const std::string& base_dir) {
+    const JsonReader root(doc, file);
+    root.require_object();
+    root.only_keys({"description", "base_case", "set", "tests", "preparation", "parameters", "objective", "metrics",
+                    "seeds", "budget", "stop"});
+    CalibrationDefinition d;
+    d.file = file;
+    d.source = doc;
+    d.description = root.string_or("description", "");
+    d.base_case_file = root.string("base_case");
+    const std::filesystem::path bp = std::filesystem::path(base_dir) / d.base_case_file;
+    try {
+        d.base_doc = load_json_file(bp.string());
+    } catch (const std::exception& e) {
+        root.fail("base_case", std::string("expected a readable case file, got: ") + e.what());
+    }
+    if (root.has("set")) {
+        const JsonReader set = root.at("set");
+        set.require_object();
+        for (const auto& [k, v] : set.json().items()) {
+            try {
+                set_case_value(d.base_doc, k, v, file);
+            } catch (const SpecError& e) {
+                set.fail(k, e.what());
+            }
+        }
+    }
+    try {
+        (void)read_shear_case(d.base_doc, bp.string());
+    } catch (const SpecError& e) {
+        root.fail(root.has("set") ? "set" : "base_case", std::string("the base case is not valid: ") + e.what());
+    }
+
+    const PreparationOptions prep = read_preparation(root);
+    std::set<std::string> names;
+    for (const JsonReader& e : root.array("tests", 1)) {
+        CalibrationTestSpec t = read_test(e, base_dir, prep);
+        if (!names.insert(t.name).second) e.fail("name", "expected a unique test name, got \"" + t.name + "\" twice");
+        d.tests.push_back(std::move(t));
+    }
+    if (d.fitted_tests() == 0) root.fail("tests", "expected at least one test that is not held out, got none");
+
+    std::set<std::string> pnames, ppaths;
+    for (const JsonReader& e : root.array("parameters", 1)) {
+        CalibrationParameterSpec p = read_parameter(e);
+        if (!pnames.insert(p.name).second) e.fail("name", "expected a unique parameter name, got \"" + p.name + "\" twice");
+        for (const std::string& q : p.paths)
+            if (!ppaths.insert(q).second) e.fail("path", "case key '" + q + "' is set by two parameters");
+        d.parameters.push_back(std::move(p));
+    }
+    if (d.parameters.size() > 8) root.fail("parameters", "expected at most 8 parameters, got " +
+                                                             std::to_string(d.parameters.size()));
+
+    if (root.has("objective")) {
+        const JsonReader o = root.at("objective");
+        o.require_object();
+        o.only_keys({"peak_force", "displacement_at_peak", "dilation"});
+        d.weight_peak_force = o.number_or("peak_force", 0.0, Range::non_negative(), "-");
+        d.weight_displacement_at_peak = o.number_or("displacement_at_peak", 0.0, Range::non_negative(), "-");
+        d.weight_dilation = o.number_or("dilation", 0.0, Range::non_negative(), "-");
+    }
+    if (root.has("metrics")) d.metrics = read_metric_options_at(root.at("metrics"));
+    if (root.has("seeds")) {
+        const JsonReader s = root.at("seeds");
+        s.require_object();
+        s.only_keys({"first", "pool"});
+        d.first_seed = static_cast<std::uint64_t>(s.integer_or("first", 1, 1, 1'000'000'000));
+        d.seed_pool = static_cast<std::uint64_t>(s.integer_or("pool", 0, 0, 1'000'000));
+    }
+    if (root.has("budget")) {
+        const JsonReader b = root.at("budget");
+        b.require_object();
+        b.only_keys({"points", "initial_points", "batch", "replicates"});
+        d.budget = static_cast<std::size_t>(b.integer_or("points", 40, 2, 10000));
+        d.initial_points = static_cast<std::size_t>(b.integer_or("initial_points", 0, 0, 10000));
+        d.batch = static_cast<std::size_t>(b.integer_or("batch", 2, 1, 256));
+        d.replicates = static_cast<std::size_t>(b.integer_or("replicates", 3, 0, 100));
+        if (d.seed_pool != 0 && d.seed_pool < d.replicates)
+            root.fail("seeds", "expected a seed pool of at least the replicates (" + std::to_string(d.replicates) +
+                                   "), got " + std::to_string(d.seed_pool));
+        const std::size_t n0 = d.initial_points ? d.initial_points
+                                                : std::max<std::size_t>(4 * d.parameters.size(), d.parameters.size() + 3);
+        if (d.budget < n0 + d.replicates)
+            b.fail("points", "expected a budget of at least the initial design plus the replicates (" +
+                                 std::to_string(n0 + d.replicates) + " points), got " + std::to_string(d.budget));
+    }
+    if (root.has("stop")) {
+        const JsonReader s = root.at("stop");
+        s.require_object();
+        s.only_keys({"expected_improvement", "patience"});
+        d.stop_expected_improvement = s.number_or("expected_improvement", 0.01, Range::non_negative(), "-");
+        d.stop_patience = static_cast<std::size_t>(s.integer_or("patience", 2, 1, 100));
+    }
+
+    // Every run the calibration can make must be a valid case: each test with
+    // every parameter at both bounds.
+    for (std::size_t ti = 0; ti < d.tests.size(); ++ti)
+        for (int corner = 0; corner < 2; ++corner) {
+            std::vector<double> v;
+            for (const auto& p : d.parameters) v.push_back(corner ? p.upper : p.lower);
+            try {
+                (void)read_shear_case(calibration_case_doc(d, v, d.tests[ti], d.first_seed),
+                                      file + " [test " + d.tests[ti].name + ", parameters at their " +
+                                          (corner ? "max" : "min") + "]");
+            } catch (const SpecError& e) {
+                root.fail("parameters", std::string("a run at the bounds is not a valid case: ") + e.what());
+            }
+        }
+    return d;
+}
+
+CalibrationDefinition load_calibration(const std::string& path) {
+    const std::string dir = std::filesystem::path(path).parent_path().string();
+    return read_calibration(load_json_file(path), path, dir.empty() ? "." : dir);
+}
+
+}  // namespace shearlab

@@ -1,0 +1,102 @@
+// A calibration: which parameters of a shear case reproduce measured curves,
+// read from JSON (data/calibrations/*.json) through the validating JsonReader:
+//
+//   {
+//     "description": "...",
+//     "base_case": "../cases/enschede_sand.json",   // relative to this file
+//     "set": {"protocol.max_displacement": 0.004},   // optional, applied to every run
+//     "tests": [
+//       {"name": "2_450N", "file": "/path/2_450N.ini", "format": "dst1_ini"},
+//       {"name": "lab", "file": "lab.csv", "format": "csv",
+//        "columns": {"displacement": "d", "shear_force": "F", "vertical_displacement": "v",
+//                    "displacement_unit": "mm", "force_unit": "N", "vertical_unit": "mm"},
+//        "normal_load": 441.0, "held_out": true}
+//     ],
+//     "preparation": {"zero_force_points": 3, "displacement_origin": true, "resample_points": 200},
+//     "parameters": [
+//       {"name": "friction", "path": "contact.friction", "min": 0.2, "max": 0.9},
+//       {"name": "shear_modulus", "path": "material.shear_modulus", "min": 3e7, "max": 1e9,
+//        "scale": "log", "unit": "Pa"}
+//     ],
+//     "objective": {"peak_force": 0.0, "displacement_at_peak": 0.0, "dilation": 0.0},
+//     "metrics": {...},            // as in a study (curve metrics of the peaks)
+//     "seeds": {"first": 1, "pool": 4},  // packing seed of evaluation k: first + (k mod pool)
+//     "budget": {"points": 40, "initial_points": 0, "batch": 2, "replicates": 3},
+//     "stop": {"expected_improvement": 0.01, "patience": 2}
+//   }
+//
+// Tests: `file` relative to this file unless absolute; the normal load comes
+// from the file (a DST-1 .ini gives the weight applied) unless `normal_load`
+// (N) is given; a CSV without it is an error. `held_out` tests are not fitted:
+// they are predicted at the calibrated point and reported beside the others.
+// Parameters: a dotted path of the case (`path`, or `paths` tied to one value),
+// bounds, scale linear|log, a unit (known for the usual paths, else required).
+// Seeds: with a pool, evaluations share a few packings (each settled once and
+// cached), which keeps the seed scatter in the evaluations at a fraction of
+// the settling cost; a retry always takes a fresh seed outside the pool.
+// Every entry is validated, every measured file read, and the base case read
+// with every parameter at both bounds, before any run: an error names the file
+// and the JSON path.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/io/measured_curve.hpp"
+#include "study/io/metric_options.hpp"
+
+namespace shearlab {
+
+struct CalibrationTestSpec {
+    std::string name;
+    std::string file;    // resolved path
+    std::string format;  // csv | dst1_ini
+    bool held_out = false;
+    std::optional<double> normal_load_N;  // overrides the file's
+    MeasuredTest measured;                // read and prepared
+    double normal_load = 0.0;             // N, what the runs use
+};
+
+struct CalibrationParameterSpec {
+    std::string name;
+    std::vector<std::string> paths;
+    double lower = 0.0, upper = 0.0;
+    bool log_scale = false;
+    std::string unit;
+};
+
+struct CalibrationDefinition {
+    std::string file;
+    std::string description;
+    std::string base_case_file;
+    nlohmann::json base_doc;  // the base case after "set"
+    std::vector<CalibrationTestSpec> tests;
+    std::vector<CalibrationParameterSpec> parameters;
+    double weight_peak_force = 0.0, weight_displacement_at_peak = 0.0, weight_dilation = 0.0;
+    MetricOptions metrics;
+    std::uint64_t first_seed = 1;
+    std::uint64_t seed_pool = 0;  // 0: every evaluation its own packing; n: seeds first .. first + n - 1 reused
+    std::size_t budget = 40, initial_points = 0, batch = 2, replicates = 3;
+    double stop_expected_improvement = 0.01;
+    std::size_t stop_patience = 2;
+    nlohmann::json source;  // the file as read
+
+    [[nodiscard]] std::size_t fitted_tests() const;
+};
+
+// The case document of one run: the base, the parameter values, the test's
+// normal load and a travel covering the measured curve, the packing seed.
+[[nodiscard]] nlohmann::json calibration_case_doc(const CalibrationDefinition& d, const std::vector<double>& values,
+                                                  const CalibrationTestSpec& test, std::uint64_t seed);
+
+// Reads, resolves and validates; throws SpecError naming file and JSON path.
+[[nodiscard]] CalibrationDefinition load_calibration(const std::string& path);
+[[nodiscard]] CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::string& file,
+                                                     const std::string& base_dir);
+
+}  // namespace shearlab

@@ -1,0 +1,168 @@
+// The calibration file: a valid one resolves every test and parameter (the
+// normal load of a run is the test's, the travel covers the measured curve),
+// and each bad entry is refused before any run with the file and the JSON path
+// of the entry in the message.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "study/io/calibration_definition.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/io/shear_case.hpp"
+
+namespace shearlab {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Scratch {
+    fs::path dir = fs::temp_directory_path() / ("shearlab_caldef_" + std::to_string(::getpid()));
+    Scratch() {
+        fs::create_directories(dir);
+        // a measured curve that peaks at 1 mm: 60 points over 0..3 mm
+        std::ofstream f(dir / "lab.csv");
+        f << "d_mm,F_N\n";
+        for (int i = 0; i < 60; ++i) {
+            const double x = 0.05 * i;
+            f << x << "," << 300.0 * x / (1.0 + x * x) << "\n";
+        }
+    }
+    ~Scratch() {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+    }
+};
+
+const fs::path& scratch() {
+    static const Scratch s;
+    return s.dir;
+}
+
+nlohmann::json good() {
+    return {{"base_case", std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json"},
+            {"tests",
+             {{{"name", "lab"},
+               {"file", "lab.csv"},
+               {"format", "csv"},
+               {"columns", {{"displacement", "d_mm"}, {"shear_force", "F_N"}}},
+               {"normal_load", 441.0}}}},
+            {"parameters",
+             {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.2}, {"max", 0.9}},
+              {{"name", "shear_modulus"}, {"path", "material.shear_modulus"}, {"min", 5e7}, {"max", 2e8},
+               {"scale", "log"}}}},
+            {"budget", {{"points", 20}, {"batch", 2}, {"replicates", 3}}}};
+}
+
+CalibrationDefinition read(const nlohmann::json& j) {
+    return read_calibration(j, "cal.json", scratch().string());
+}
+
+// The message of the SpecError thrown for j, "" when none is thrown.
+std::string error_of(const nlohmann::json& j) {
+    try {
+        (void)read(j);
+    } catch (const SpecError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(CalibrationDefinition, ReadsTestsAndParameters) {
+    const CalibrationDefinition d = read(good());
+    ASSERT_EQ(d.tests.size(), 1u);
+    EXPECT_EQ(d.tests[0].measured.size(), 60u);
+    EXPECT_DOUBLE_EQ(d.tests[0].normal_load, 441.0);
+    ASSERT_EQ(d.parameters.size(), 2u);
+    EXPECT_TRUE(d.parameters[1].log_scale);
+    EXPECT_EQ(d.parameters[1].unit, "Pa");  // known unit of the case key
+    EXPECT_EQ(d.budget, 20u);
+    EXPECT_EQ(d.fitted_tests(), 1u);
+}
+
+TEST(CalibrationDefinition, RunDocumentSetsTheTestsLoadAndTravel) {
+    CalibrationDefinition d = read(good());
+    const nlohmann::json doc = calibration_case_doc(d, {0.61, 1.5e8}, d.tests[0], 7);
+    const ShearCase c = read_shear_case(doc, "run");
+    EXPECT_DOUBLE_EQ(c.contact.friction, 0.61);
+    EXPECT_DOUBLE_EQ(c.material.shear_modulus, 1.5e8);
+    EXPECT_DOUBLE_EQ(c.protocol.normal_load, 441.0);
+    EXPECT_EQ(c.sample.seed, 7u);
+    // the measured curve ends at 2.95 mm: the travel covers it (the base's 5 mm is kept)
+    EXPECT_GE(c.protocol.max_displacement, d.tests[0].measured.displacement_m.back());
+    d.base_doc["protocol"]["max_displacement"] = 0.001;
+    const ShearCase c2 = read_shear_case(calibration_case_doc(d, {0.61, 1.5e8}, d.tests[0], 7), "run");
+    EXPECT_NEAR(c2.protocol.max_displacement, 2.95e-3 + 2.0 * c2.protocol.record_every, 1e-12);
+}
+
+TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {
+    {
+        nlohmann::json j = good();
+        j["tpyo"] = 1;
+        const std::string m = error_of(j);
+        EXPECT_NE(m.find("cal.json"), std::string::npos) << m;
+        EXPECT_NE(m.find("tpyo"), std::string::npos) << m;
+    }
+    {
+        nlohmann::json j = good();
+        j["parameters"][0]["max"] = 0.1;  // below min
+        const std::string m = error_of(j);
+        EXPECT_NE(m.find("/parameters/0/max"), std::string::npos) << m;
+    }
+    {
+        nlohmann::json j = good();
+        j["parameters"][0]["path"] = "sample.seed";
+        EXPECT_NE(error_of(j).find("/parameters/0/path"), std::string::npos);
+    }
+    {
+        nlohmann::json j = good();
+        j["parameters"][1]["min"] = -1.0;  // log scale needs > 0
+        EXPECT_NE(error_of(j).find("/parameters/1/min"), std::string::npos);
+    }
+    {
+        nlohmann::json j = good();
+        j["tests"][0].erase("normal_load");  // a CSV does not give it
+        const std::string m = error_of(j);
+        EXPECT_NE(m.find("/tests/0/normal_load"), std::string::npos) << m;
+    }
+    {
+        nlohmann::json j = good();
+        j["tests"][0]["columns"]["shear_force"] = "force";  // no such column
+        const std::string m = error_of(j);
+        EXPECT_NE(m.find("/tests/0/file"), std::string::npos) << m;
+        EXPECT_NE(m.find("lab.csv"), std::string::npos) << m;
+    }
+    {
+        nlohmann::json j = good();
+        j["budget"]["points"] = 5;  // less than 8 design points + 3 replicates
+        EXPECT_NE(error_of(j).find("/budget/points"), std::string::npos);
+    }
+    {
+        nlohmann::json j = good();
+        j["parameters"][0]["max"] = 5.0;
+        j["parameters"][0]["path"] = "contact.restitution";  // a bound the case refuses
+        j["parameters"][0]["unit"] = "-";
+        j["parameters"][0]["min"] = 0.1;
+        EXPECT_NE(error_of(j).find("/parameters"), std::string::npos);
+    }
+    {
+        nlohmann::json j = good();
+        j["tests"][0]["held_out"] = true;  // nothing left to fit
+        EXPECT_NE(error_of(j).find("/tests"), std::string::npos);
+    }
+    {
+        nlohmann::json j = good();
+        j["seeds"] = {{"first", 1}, {"pool", 2}};  // fewer seeds than replicates
+        EXPECT_NE(error_of(j).find("/seeds"), std::string::npos);
+    }
+}
+
+}  // namespace
+}  // namespace shearlab
