@@ -316,6 +316,7 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
             std::lock_guard<std::mutex> lk(m);
             running.erase(c.id);
             ++done;
+            if (o.on_case_finished) o.on_case_finished(c.id);
             case_time += r["wall_time_s"].get<double>();
             const bool ok = r["status"] == "ok" && err.empty();
             if (!ok) ++failed;

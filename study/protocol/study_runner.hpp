@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,9 @@ struct StudyRunOptions {
     int shards = 1;          // ... of this many: the cases i with i % shards == shard
     bool quiet = false;
     double progress_interval_s = 10.0;
+    // Called once per finished case (ok or failed), after its result is
+    // written, with its id; from the worker thread, one call at a time.
+    std::function<void(const std::string& case_id)> on_case_finished;
 };
 
 struct StudyRunReport {

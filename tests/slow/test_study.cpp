@@ -15,6 +15,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "study/protocol/study_runner.hpp"
 #include "tests/temp_dir.hpp"
@@ -184,21 +185,35 @@ TEST(Study, KilledInTheMiddleResumesWithoutRedoingFinishedCases) {
 }
 
 // SIGTERM (a cluster's time limit, Ctrl-C) stops the dispatch of new cases:
-// the running case finishes and is kept, the process says it was interrupted
-// and exits non-zero, and a rerun does the rest.
+// the running case finishes and is kept, the run says it was interrupted, and
+// a rerun does the rest. Deterministic: the signal is raised from the hook
+// that runs when the first case has finished (one job, so nothing else is
+// running), into a handler that does what the command's does.
+void on_test_sigterm(int) { request_study_stop(); }
+
 TEST(Study, TerminatedStopsCleanlyAndResumes) {
     const fs::path cache = fresh_dir("cache4"), out = fresh_dir("terminated");
-    const int status = signal_after_first_case(out, cache, SIGTERM);
-    ASSERT_TRUE(WIFEXITED(status)) << "killed by the signal instead of stopping";
-    EXPECT_EQ(WEXITSTATUS(status), 1);
-    const std::size_t kept = finished_cases(out);
-    EXPECT_GE(kept, 2u);  // the first case and the one running when the signal came
-    ASSERT_LT(kept, 4u) << "the study finished before it could be stopped";
+    const auto previous = std::signal(SIGTERM, on_test_sigterm);
+    StudyRunOptions o = options(out, cache);
+    o.jobs = 1;
+    std::vector<std::string> finished;
+    o.on_case_finished = [&](const std::string& id) {
+        finished.push_back(id);
+        if (finished.size() == 1) std::raise(SIGTERM);
+    };
+    const StudyRunReport r = run_study(load_study(k_tiny), o);
+    std::signal(SIGTERM, previous);
+    EXPECT_TRUE(r.interrupted);
+    EXPECT_EQ(r.ran, 1u);
+    EXPECT_EQ(finished.size(), 1u);
+    EXPECT_EQ(finished_cases(out), 1u);  // the case that was running when the signal came, kept
+    EXPECT_FALSE(r.aggregated);
     EXPECT_TRUE(fs::exists(out / "results.csv"));  // the tables of what finished
-    const StudyRunReport r = run_study(load_study(k_tiny), options(out, cache));
-    EXPECT_EQ(r.already_done, kept);
-    EXPECT_EQ(r.ran, 4u - kept);
-    EXPECT_TRUE(r.aggregated);
+    const StudyRunReport again = run_study(load_study(k_tiny), options(out, cache));
+    EXPECT_FALSE(again.interrupted);
+    EXPECT_EQ(again.already_done, 1u);
+    EXPECT_EQ(again.ran, 3u);
+    EXPECT_TRUE(again.aggregated);
 }
 
 // A case that fails at run time (here: a load stage far too short for the
