@@ -99,11 +99,20 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
     const double* rad = p.radius.data();
     const std::uint8_t* active = p.active.data();
     const BondTable& table = table_;
-    double s_max = peak_sigma_, t_max = peak_tau_;
-    long n_break = 0;
-    team_region(serial_, 0, [&] {
+    // the peaks are maxima and the breaks a count: the same for any team
+    struct Peaks {
+        double sigma = 0.0, tau = 0.0;
+        long breaks = 0;
+    };
+    const Peaks before{peak_sigma_, peak_tau_, 0};
+    const auto fold = [](Peaks& total, const Peaks& mine) {
+        total.sigma = std::max(total.sigma, mine.sigma);
+        total.tau = std::max(total.tau, mine.tau);
+        total.breaks += mine.breaks;
+    };
+    const Peaks peaks = team_reduce(serial_, before, [&](Peaks& mine) {
         const IndexRange range = static_range(B, team_index(), team_size());
-        double my_s = s_max, my_t = t_max;
+        double my_s = mine.sigma, my_t = mine.tau;
         long my_breaks = 0;
         for (long b = range.begin; b < range.end; ++b) {
             if (!intact[b]) continue;
@@ -135,16 +144,11 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
                 res[b] = r;
             }
         }
-#pragma omp critical(shearlab_bond_peaks)
-        {
-            s_max = std::max(s_max, my_s);
-            t_max = std::max(t_max, my_t);
-            n_break += my_breaks;
-        }
-    });
-    peak_sigma_ = s_max;
-    peak_tau_ = t_max;
-    if (n_break > 0) apply_breaks(p);
+        mine = {my_s, my_t, my_breaks};
+    }, fold);
+    peak_sigma_ = peaks.sigma;
+    peak_tau_ = peaks.tau;
+    if (peaks.breaks > 0) apply_breaks(p);
 }
 
 void BondModel::apply_breaks(const Particles& p) {

@@ -17,6 +17,7 @@
 #include <type_traits>
 
 #include "contact/contact_law.hpp"
+#include "core/exec/simd.hpp"
 
 namespace shearlab {
 
@@ -158,8 +159,7 @@ struct HertzMindlinLanes {
         const double u_mur = tab[o_mur];
         // c_t / c_n = sqrt(St / Sn) = sqrt(4 G* / E*): a loop constant too
         const double u_ct_cn = std::sqrt(4.0 * u_g / (u_e > 0.0 ? u_e : 1.0));
-#pragma omp simd
-        for (int l = 0; l < k_simd_lanes; ++l) {
+        simd_for<k_simd_lanes>([&](int l) {
             const int i = oi[l], j = Wall ? oi[l] : pj[l];  // a wall lane has no particle j
             const int pb = Uniform ? 0 : pk[l] * ts;
             const double e_star = Uniform ? u_e : tab[pb + o_e];
@@ -296,7 +296,7 @@ struct HertzMindlinLanes {
             }
             fno[l] = fn;
             kno[l] = kn;
-        }
+        });
     }
 };
 

@@ -80,14 +80,13 @@ public:
         std::vector<History> h(new_list.size());
         std::vector<std::uint8_t> t(new_list.size(), 0);
         const long P = static_cast<long>(new_list.size());
-#pragma omp parallel for schedule(static) if (!serial_)
-        for (long k = 0; k < P; ++k) {
+        parallel_for(P, serial_, [&](long k) {
             const int o = map_[static_cast<std::size_t>(k)];
             if (o >= 0 && static_cast<std::size_t>(o) < hist_.size()) {
                 h[static_cast<std::size_t>(k)] = hist_[static_cast<std::size_t>(o)];
                 t[static_cast<std::size_t>(k)] = touch_[static_cast<std::size_t>(o)];
             }
-        }
+        });
         hist_ = std::move(h);
         touch_ = std::move(t);
         // a particle no longer near a wall has no contact history with it
@@ -141,10 +140,10 @@ public:
         uniform_wall_param_ = single_wall_pair(walls);
         wall_chunk_.resize(walls.size());
         for (auto& wc : wall_chunk_) wc.resize((p.size() + k_wall_chunk - 1) / k_wall_chunk);
-        if (fixed_shares_ && static_cast<int>(share_.size()) != team)
-            throw std::invalid_argument("contact kernel: " + std::to_string(share_.size()) +
-                                        " thread shares were set for a team of " + std::to_string(team) + " threads");
-        balance(team);
+        blocks_.check_team(team);
+        // every k_rebalance_passes sweeps the blocks follow the threads'
+        // measured speeds; any partition gives the same results
+        if (blocks_.rebalance(team)) plan_team_ = 0;
         if (plan_team_ != team) plan_cross_pairs(list, team);  // after a rebuild or a re-balance
         periodic_ = d.any_periodic();
         return team;
@@ -163,7 +162,7 @@ public:
 
     void finish(const PairList& list, std::vector<Wall>& walls, int n) override {
         ++sweeps_;
-        ++balance_sweeps_;
+        blocks_.count_pass();
         long pairs = 0, wall_pairs = 0;
         for (int t = 0; t < sweep_team_; ++t) {
             pairs += counts_[static_cast<std::size_t>(t)].pairs;
@@ -175,24 +174,11 @@ public:
     }
 
     [[nodiscard]] RowBlock particle_block(const PairList& list, int t, int team) const override {
-        if (team == 1) return {0, static_cast<int>(list.particles())};
-        if (static_cast<int>(share_.size()) != team) return row_block(list.first, t, team);
-        return row_block(list.first, t, share_);
+        return blocks_.block(list.first, t, team);
     }
-    void add_thread_time(int t, double seconds) override {
-        if (static_cast<std::size_t>(t) < busy_.size()) busy_[static_cast<std::size_t>(t)].seconds += seconds;
-    }
+    void add_thread_time(int t, double seconds) override { blocks_.add_time(t, seconds); }
     void set_thread_shares(const std::vector<double>& shares) override {
-        double sum = 0.0;
-        for (double x : shares) {
-            if (!(x > 0.0) || !std::isfinite(x))
-                throw std::invalid_argument("thread shares must be positive fractions (got " + std::to_string(x) + ")");
-            sum += x;
-        }
-        if (!shares.empty() && std::abs(sum - 1.0) > 1e-9)
-            throw std::invalid_argument("thread shares must sum to 1 (got " + std::to_string(sum) + ")");
-        fixed_shares_ = !shares.empty();
-        share_ = shares;
+        blocks_.fix_shares(shares);
         plan_team_ = 0;
     }
 
@@ -331,13 +317,13 @@ private:
             }
             batch.commit(app);
         };
-        const int* cross_slot = cross_slot_.data();
+        const int* cross_slot = cross_.slot.data();
         const History* pub_old = pub_[(sweeps_ + 1) & 1].data();  // published at the previous step
         if (n_threads > 1 && blk.begin > 0) {
             // The cross pairs reaching into this block, j by j in ascending
             // pair order (listed by plan_cross_pairs): they come first in
             // each of these particles' sums. Tested branch-free like the rows.
-            const std::vector<int>& inc = incoming_[static_cast<std::size_t>(team_index())];
+            const std::vector<int>& inc = cross_.incoming[static_cast<std::size_t>(team_index())];
             const int n_inc = static_cast<int>(inc.size());
             for (int c0 = 0; c0 < n_inc; c0 += k_batch_pairs_target) {
                 const int n = std::min(k_batch_pairs_target, n_inc - c0);
@@ -437,74 +423,20 @@ private:
         }
         sum_wall_chunks(list, blk, static_cast<int>(p.size()));
         if (team_index() == 0) sweep_team_ = n_threads;
-        if (n_threads > 1) busy_[static_cast<std::size_t>(team_index())].seconds += thread_clock() - t_start;
-    }
-
-    // Every k_balance_sweeps sweeps on several threads, the shares follow the
-    // threads' measured speeds (share / busy time), half-way, so that they
-    // finish together: the cores of a shared machine need not be equally
-    // fast, and the first block has no incoming cross pairs. Any partition
-    // gives the same results, so this only moves time, never a digit.
-    void balance(int team) {
-        if (busy_.size() != static_cast<std::size_t>(team)) busy_.assign(static_cast<std::size_t>(team), Busy{});
-        if (team == 1 || fixed_shares_) return;
-        if (static_cast<int>(share_.size()) != team) {
-            share_.assign(static_cast<std::size_t>(team), 1.0 / team);
-            plan_team_ = 0;
-            balance_sweeps_ = 0;
-            for (auto& b : busy_) b.seconds = 0.0;
-            return;
-        }
-        if (balance_sweeps_ < k_balance_sweeps) return;  // counted by finish()
-        balance_sweeps_ = 0;
-        std::vector<double> speed(static_cast<std::size_t>(team));
-        double sum = 0.0;
-        for (std::size_t t = 0; t < speed.size(); ++t) {
-            speed[t] = busy_[t].seconds > 0.0 ? share_[t] / busy_[t].seconds : 0.0;
-            sum += speed[t];
-            busy_[t].seconds = 0.0;
-        }
-        if (!(sum > 0.0)) return;
-        double change = 0.0;
-        std::vector<double> next(share_.size());
-        for (std::size_t t = 0; t < next.size(); ++t) {
-            next[t] = 0.5 * share_[t] + 0.5 * speed[t] / sum;
-            change = std::max(change, std::abs(next[t] - share_[t]));
-        }
-        if (change < 0.005) return;  // within half a percent: keep the cross-pair plan
-        share_ = next;
-        plan_team_ = 0;
+        if (n_threads > 1) blocks_.add_time(team_index(), thread_clock() - t_start);
     }
 
     // The cross pairs of a team of `team` threads (i and j in different
-    // blocks): their slots in the published-history buffers, which are filled
-    // with the current histories (the previous step's, for the readers).
+    // blocks) and their slots in the published-history buffers, which are
+    // filled with the current histories (the previous step's, for the readers).
     void plan_cross_pairs(const PairList& list, int team) {
-        cross_slot_.assign(list.size(), -1);
-        int n = 0;
-        for (int t = 0; t < team; ++t) {
-            const RowBlock b = particle_block(list, t, team);
-            for (int i = b.begin; i < b.end; ++i)
-                for (int k = list.first[static_cast<std::size_t>(i)]; k < list.first[static_cast<std::size_t>(i) + 1]; ++k)
-                    if (list.partner[static_cast<std::size_t>(k)] >= b.end) cross_slot_[static_cast<std::size_t>(k)] = n++;
-        }
-        // per thread, the cross pairs reaching into its block: j ascending,
-        // then pair order (jpair is ascending, so owners ascend too)
-        incoming_.assign(static_cast<std::size_t>(team), {});
-        for (int t = 1; t < team; ++t) {
-            const RowBlock b = particle_block(list, t, team);
-            auto& inc = incoming_[static_cast<std::size_t>(t)];
-            for (int j = b.begin; j < b.end; ++j)
-                for (int s = list.jfirst[static_cast<std::size_t>(j)];
-                     s < list.jfirst[static_cast<std::size_t>(j) + 1] &&
-                     list.owner[static_cast<std::size_t>(list.jpair[static_cast<std::size_t>(s)])] < b.begin;
-                     ++s)
-                    inc.push_back(list.jpair[static_cast<std::size_t>(s)]);
-        }
-        for (auto& pb : pub_) pb.assign(static_cast<std::size_t>(n), History{});
+        std::vector<RowBlock> blocks(static_cast<std::size_t>(team));
+        for (int t = 0; t < team; ++t) blocks[static_cast<std::size_t>(t)] = particle_block(list, t, team);
+        cross_.build(list.first, list.partner, list.owner, list.jfirst, list.jpair, blocks);
+        for (auto& pb : pub_) pb.assign(static_cast<std::size_t>(cross_.count), History{});
         auto& old = pub_[(sweeps_ + 1) & 1];
-        for (std::size_t k = 0; k < cross_slot_.size(); ++k)
-            if (cross_slot_[k] >= 0) old[static_cast<std::size_t>(cross_slot_[k])] = touch_[k] ? hist_[k] : History{};
+        for (std::size_t k = 0; k < cross_.slot.size(); ++k)
+            if (cross_.slot[k] >= 0) old[static_cast<std::size_t>(cross_.slot[k])] = touch_[k] ? hist_[k] : History{};
         plan_team_ = team;
     }
 
@@ -642,26 +574,18 @@ private:
     std::vector<std::uint8_t> defined_;
     std::vector<History> hist_;
     std::vector<std::uint8_t> touch_;
-    // cross pairs (i and j in different blocks): slot per pair (-1: none) in
-    // the published histories, two buffers used alternately (sweeps_ parity)
-    std::vector<int> cross_slot_;
-    std::vector<std::vector<int>> incoming_;  // per thread: the cross pairs into its block, in summation order
+    // cross pairs (i and j in different blocks) and their published
+    // histories, two buffers used alternately (sweeps_ parity)
+    CrossPairPlan cross_;
     std::vector<History> pub_[2];
-    int plan_team_ = 0;  // team size cross_slot_ was made for (0: stale)
-    std::vector<double> share_;   // work fraction per thread (particle_block)
-    bool fixed_shares_ = false;   // set_thread_shares: no re-balancing
-    struct alignas(64) Busy {
-        double seconds = 0.0;  // time in sweep and integration since the last re-balance
-    };
-    std::vector<Busy> busy_;
-    int balance_sweeps_ = 0;  // sweeps since the last re-balance
+    int plan_team_ = 0;  // team size cross_ was made for (0: stale)
+    BalancedBlocks blocks_;  // the particles of each thread (particle_block), timed by sweep and integration
     struct alignas(64) Counts {
         long pairs = 0;  // contacts of the thread's last sweep
         long walls = 0;
     };
     std::vector<Counts> counts_;  // one per thread
     bool periodic_ = false;       // the domain of the last prepare()
-    static constexpr int k_balance_sweeps = 100;
     std::uint64_t sweeps_ = 0;
     struct PairForce {
         Vec3 f = Vec3::Zero();

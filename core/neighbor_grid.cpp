@@ -4,9 +4,16 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/exec/parallel_for.hpp"
+#include "core/exec/team.hpp"
+
 namespace shearlab {
 
 namespace {
+
+// particles a thread takes at a time in the two passes of a build (the cost
+// of a particle varies with the density around it)
+constexpr long k_build_chunk = 256;
 
 struct GridShape {
     Vec3 origin;
@@ -131,22 +138,21 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
 
     // Pass 1: count; pass 2: fill and sort each segment. Both parallel over i,
     // each i writing only its own slots, so the list is thread-count independent.
-#pragma omp parallel for schedule(dynamic, 256) if (!serial)
-    for (int i = 0; i < N; ++i) {
+    parallel_for_dynamic(N, k_build_chunk, serial, [&](long li) {
+        const int i = static_cast<int>(li);
         int count = 0;
         visit(i, [&](int, std::uint8_t) { ++count; });
         out.first[static_cast<std::size_t>(i) + 1] = count;
-    }
+    });
     for (int i = 0; i < N; ++i) out.first[static_cast<std::size_t>(i) + 1] += out.first[static_cast<std::size_t>(i)];
     const auto P = static_cast<std::size_t>(out.first.back());
     out.partner.assign(P, 0);
     out.owner.assign(P, 0);
     out.image.assign(P, 0);
-#pragma omp parallel if (!serial)
-    {
+    team_region(serial, 0, [&] {
         std::vector<long> found;  // (j, image) packed, so that sorting by j carries the image
-#pragma omp for schedule(dynamic, 256)
-        for (int i = 0; i < N; ++i) {
+        team_for_dynamic(N, k_build_chunk, [&](long li) {
+            const int i = static_cast<int>(li);
             found.clear();
             visit(i, [&](int j, std::uint8_t image) { found.push_back(static_cast<long>(j) << 8 | image); });
             std::sort(found.begin(), found.end());
@@ -157,8 +163,8 @@ void NeighborGrid::build(const Particles& p, const Domain& d, double skin, PairL
                 out.owner[static_cast<std::size_t>(k)] = i;
                 ++k;
             }
-        }
-    }
+        });
+    });
 
     // Reverse incidence, ascending pair index per particle.
     for (std::size_t k = 0; k < P; ++k) ++out.jfirst[static_cast<std::size_t>(out.partner[k]) + 1];
@@ -173,9 +179,9 @@ void match_pairs(const PairList& old, const PairList& now, std::vector<int>& old
     old_index.assign(now.size(), -1);
     const int N = static_cast<int>(now.particles());
     const int N_old = static_cast<int>(old.particles());
-#pragma omp parallel for schedule(static) if (!serial)
-    for (int i = 0; i < N; ++i) {
-        if (i >= N_old) continue;
+    parallel_for(N, serial, [&](long li) {
+        const int i = static_cast<int>(li);
+        if (i >= N_old) return;
         int a = old.first[static_cast<std::size_t>(i)];
         const int a_end = old.first[static_cast<std::size_t>(i) + 1];
         for (int k = now.first[static_cast<std::size_t>(i)]; k < now.first[static_cast<std::size_t>(i) + 1]; ++k) {
@@ -183,7 +189,7 @@ void match_pairs(const PairList& old, const PairList& now, std::vector<int>& old
             while (a < a_end && old.partner[static_cast<std::size_t>(a)] < j) ++a;
             if (a < a_end && old.partner[static_cast<std::size_t>(a)] == j) old_index[static_cast<std::size_t>(k)] = a;
         }
-    }
+    });
 }
 
 }  // namespace shearlab

@@ -251,9 +251,7 @@ template <bool Closing>
     double* __restrict F = c.f;
     const double* __restrict X0 = c.x0;
     const double* __restrict IM = c.im;
-    double m = 0.0;
-#pragma omp simd reduction(max : m)
-    for (int u = 0; u < k_chunk; ++u) {
+    return simd_max<k_chunk>([&](int u) {
         const int k = 3 * u;
         const double im = IM[u];
         const double f0 = F[k], f1 = F[k + 1], f2 = F[k + 2];
@@ -274,12 +272,11 @@ template <bool Closing>
         X[k + 1] = x1n;
         X[k + 2] = x2n;
         const double d0 = x0n - X0[k], d1 = x1n - X0[k + 1], d2 = x2n - X0[k + 2];
-        m = std::max(m, u < n_real ? d0 * d0 + d1 * d1 + d2 * d2 : 0.0);
         F[k] = 0.0;
         F[k + 1] = 0.0;
         F[k + 2] = 0.0;
-    }
-    return m;
+        return u < n_real ? d0 * d0 + d1 * d1 + d2 * d2 : 0.0;
+    });
 }
 
 // The same for the rotation: closing half kick (Closing), opening half kick
@@ -293,8 +290,7 @@ template <bool Closing>
     double* __restrict QY = c.qy;
     double* __restrict QZ = c.qz;
     const double* __restrict II = c.ii;
-#pragma omp simd
-    for (int u = 0; u < k_chunk; ++u) {
+    simd_for<k_chunk>([&](int u) {
         const int k = 3 * u;
         const double ii = h * II[u];
         const double t0 = T[k], t1 = T[k + 1], t2 = T[k + 2];
@@ -313,17 +309,16 @@ template <bool Closing>
         T[k] = 0.0;
         T[k + 1] = 0.0;
         T[k + 2] = 0.0;
-    }
+    });
     // the orientation with the new spin (a loop of its own; the quaternions
     // are stored by component: as groups of 4 doubles GCC vectorised the
     // update within each quaternion, and a particle's bits then depended on
     // its place in the chunk)
-#pragma omp simd
-    for (int u = 0; u < k_chunk; ++u) {
+    simd_for<k_chunk>([&](int u) {
         const int k = 3 * u;
         const double w0 = W[k], w1 = W[k + 1], w2 = W[k + 2];
         turn_orientation(QW[u], QX[u], QY[u], QZ[u], h * w0, h * w1, h * w2);
-    }
+    });
 }
 
 // The closing half kick alone (kick_particle) of one chunk.
@@ -334,8 +329,7 @@ template <bool Closing>
     const double* __restrict T = c.t;
     const double* __restrict IM = c.im;
     const double* __restrict II = c.ii;
-#pragma omp simd
-    for (int u = 0; u < k_chunk; ++u) {
+    simd_for<k_chunk>([&](int u) {
         const int k = 3 * u;
         const double im = IM[u], ii = h * II[u];
         V[k] += h * (F[k] * im + g0);
@@ -344,7 +338,7 @@ template <bool Closing>
         W[k] += ii * T[k];
         W[k + 1] += ii * T[k + 1];
         W[k + 2] += ii * T[k + 2];
-    }
+    });
 }
 
 // Calls fn(chunk, n_real) for the particles [b, e) of p, k_chunk at a time (x0: the
@@ -488,16 +482,16 @@ void Simulation::step() {
     const Vec3* x0 = x_at_build_.data();
     const double alpha = local_damping;
     const bool plain = plain_integration();  // nothing below changes the flags
-    double max_d2 = 0.0;
     const bool ser = serial();
-    team_region(ser, 0, [&] {
-        const double t0 = ser ? 0.0 : thread_clock();
-        const RowBlock blk = own_particles(N);
-        const double my_d2 = drift_range(p, blk.begin, blk.end, plain, false, dt, h, g, alpha, x0);
-#pragma omp critical(shearlab_drift_max)
-        max_d2 = std::max(max_d2, my_d2);
-        if (!ser && contact_) contact_->add_thread_time(team_index(), thread_clock() - t0);
-    });
+    const double max_d2 = team_reduce(
+        ser, 0.0,
+        [&](double& my_d2) {
+            const double t0 = ser ? 0.0 : thread_clock();
+            const RowBlock blk = own_particles(N);
+            my_d2 = drift_range(p, blk.begin, blk.end, plain, false, dt, h, g, alpha, x0);
+            if (!ser && contact_) contact_->add_thread_time(team_index(), thread_clock() - t0);
+        },
+        [](double& m, double d) { m = std::max(m, d); });
     if (needs_rebuild(max_d2, advance_walls())) rebuild();
     compute_forces();
     half_kick(plain);
@@ -567,15 +561,11 @@ void Simulation::run_team(std::uint64_t n_steps) {
         const Vec3* x0 = x_at_build_.data();
         const bool plain = plain_integration();  // nothing changes the flags inside the region
         SpinBarrier barrier(team);
-        bool rebuild_now = false, wrong_team = false;
+        bool rebuild_now = false;
         std::uint64_t reached = done;
-#pragma omp parallel num_threads(team)
-        {
+        const bool right_team = exact_team_region(team, [&] {
             const int t = team_index();
-            if (team_size() != team) {
-#pragma omp single
-                wrong_team = true;
-            } else {
+            {
                 std::uint64_t s = done;
                 bool kick = kick_pending, sweep_now = sweep_first, rebuild_here = false;
                 while (s < chunk_end) {
@@ -610,8 +600,8 @@ void Simulation::run_team(std::uint64_t n_steps) {
                     rebuild_now = rebuild_here;
                 }
             }
-        }
-        if (wrong_team)
+        });
+        if (!right_team)
             throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
                                      " threads requested (is OMP_DYNAMIC set?)");
         // a region ends after a sweep (its closing kick pending) or, for a

@@ -6,8 +6,10 @@ Usage: scripts/check_layout.py [ROOT]    (exit 1 and one line per wrong arrow)
 The floors and what each may include are those of docs/architecture.md. A folder
 may include itself and every folder listed for it; anything else is an arrow
 upward (or sideways between physics folders) and fails. A second rule: only
-core/exec/ opens an OpenMP region or sets the thread count (files listed in
-OPENMP_ALLOWED may still use the OpenMP runtime's query functions).
+core/exec/ uses OpenMP -- no other source or test file has an `#pragma omp`
+(regions, loops, criticals, also `omp simd`: core/exec/simd.hpp has the vector
+loops), includes <omp.h> or calls omp_set_num_threads; the others call
+core/exec (team_region, parallel_for, team_reduce, set_thread_count, ...).
 """
 import os
 import re
@@ -29,6 +31,35 @@ ALLOWED = {
     "study/app": ["core", "contact", "bond", "geometry", "study"],
 }
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
+OPENMP = [
+    (re.compile(r'^\s*#\s*pragma\s+omp\b|_Pragma\s*\(\s*"\s*omp\b'), "an OpenMP pragma"),
+    (re.compile(r'^\s*#\s*include\s*<omp\.h>'), "includes <omp.h>"),
+    (re.compile(r'\bomp_set_num_threads\b'), "sets the thread count (omp_set_num_threads)"),
+]
+OPENMP_HOME = "core/exec"
+OPENMP_TOPS = ["core", "contact", "bond", "geometry", "study", "tests"]
+
+
+def openmp_outside_exec(root):
+    """file:line of every OpenMP use outside core/exec/."""
+    bad = []
+    for top in OPENMP_TOPS:
+        for dirpath, _, files in os.walk(os.path.join(root, top)):
+            for name in sorted(files):
+                if not name.endswith((".hpp", ".cpp", ".h")):
+                    continue
+                full = os.path.join(dirpath, name)
+                rel = os.path.relpath(full, root).replace(os.sep, "/")
+                if rel.startswith(OPENMP_HOME + "/"):
+                    continue
+                with open(full, encoding="utf-8") as fh:
+                    for lineno, line in enumerate(fh, 1):
+                        code = line.split("//", 1)[0]  # a comment may name what it avoids
+                        for pattern, what in OPENMP:
+                            if pattern.search(code):
+                                bad.append(f"{rel}:{lineno}: {what} outside {OPENMP_HOME}/ (threads and "
+                                           f"vector loops go through {OPENMP_HOME}/; see its parallel.hpp)")
+    return bad
 
 
 def floor_of(path):
@@ -77,10 +108,12 @@ def main():
                             bad.append(f"{rel}:{lineno}: includes \"{target}\", which is above "
                                        f"or beside its floor {floor} (may include: "
                                        f"{', '.join(ALLOWED[floor])})")
-    for b in bad:
+    omp = openmp_outside_exec(root)
+    for b in bad + omp:
         print(b)
-    print(f"check_layout: {checked} includes checked, {len(bad)} wrong", file=sys.stderr)
-    return 1 if bad else 0
+    print(f"check_layout: {checked} includes checked, {len(bad)} wrong; "
+          f"{len(omp)} OpenMP uses outside {OPENMP_HOME}/", file=sys.stderr)
+    return 1 if bad or omp else 0
 
 
 if __name__ == "__main__":

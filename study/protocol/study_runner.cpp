@@ -46,6 +46,8 @@ nlohmann::json read_json_or_null(const fs::path& p) {
 // `work(i)` for i in [0, n) on `jobs` threads; the calling thread calls `tick`
 // every `interval` seconds and once at the end. Items not yet started when a
 // stop is requested are skipped.
+// This is process-level parallelism, whole runs side by side (the study's
+// jobs), not engine threading: the threads inside each run are core/exec's.
 void run_pool(std::size_t n, int jobs, const std::function<void(std::size_t)>& work,
               const std::function<void()>& tick, double interval) {
     std::atomic<std::size_t> next{0};

@@ -1,0 +1,27 @@
+// Loops of a fixed trip count that one thread runs as vector code: the
+// iterations are independent, and every iteration runs the same instructions
+// (no remainder or peeling loop), so a lane's result does not depend on where
+// it sits in the loop.
+#pragma once
+
+#include <algorithm>
+
+namespace shearlab {
+
+// body(l) for l in [0, N), vectorised across l.
+template <int N, class Body>
+[[gnu::always_inline, gnu::flatten]] inline void simd_for(Body&& body) {
+#pragma omp simd
+    for (int l = 0; l < N; ++l) body(l);
+}
+
+// The largest of 0 and body(l) for l in [0, N), vectorised across l.
+template <int N, class Body>
+[[gnu::always_inline, gnu::flatten]] inline double simd_max(Body&& body) {
+    double m = 0.0;
+#pragma omp simd reduction(max : m)
+    for (int l = 0; l < N; ++l) m = std::max(m, body(l));
+    return m;
+}
+
+}  // namespace shearlab
