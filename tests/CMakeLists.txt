@@ -20,6 +20,24 @@ if(Python3_Interpreter_FOUND)
   add_test(NAME Layout.NoUpwardIncludes
     COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_layout.py ${PROJECT_SOURCE_DIR})
   set_tests_properties(Layout.NoUpwardIncludes PROPERTIES LABELS unit)
+  # The figure scripts (scripts/plot_shear.py, plot_calibration.py) need numpy and
+  # matplotlib (scripts/deps.sh: Debian's python3-numpy, python3-matplotlib); the
+  # interpreter found first (a pyenv shim, say) may lack them: then Debian's.
+  set(SHEARLAB_PLOT_PYTHON ${Python3_EXECUTABLE})
+  execute_process(COMMAND ${SHEARLAB_PLOT_PYTHON} -c "import matplotlib, numpy"
+    RESULT_VARIABLE shearlab_plot_python_rc OUTPUT_QUIET ERROR_QUIET)
+  if(NOT shearlab_plot_python_rc EQUAL 0 AND EXISTS /usr/bin/python3)
+    execute_process(COMMAND /usr/bin/python3 -c "import matplotlib, numpy"
+      RESULT_VARIABLE shearlab_plot_python_rc OUTPUT_QUIET ERROR_QUIET)
+    if(shearlab_plot_python_rc EQUAL 0)
+      set(SHEARLAB_PLOT_PYTHON /usr/bin/python3)
+    endif()
+  endif()
+  if(NOT shearlab_plot_python_rc EQUAL 0)
+    message(WARNING "no Python 3 with matplotlib and numpy (scripts/deps.sh installs them): Scripts.Plots will fail")
+  endif()
+  add_test(NAME Scripts.Plots COMMAND ${SHEARLAB_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_plots.py)
+  set_tests_properties(Scripts.Plots PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
 # The only writer of the golden reference (scripts/regen_golden.sh runs it);
