@@ -1,0 +1,705 @@
+#include "study/calibration/eigen_dense.hpp"
+
+#include "study/calibration/effect_selection.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "study/analysis/curve_metrics.hpp"
+#include "study/calibration/nlopt_minimize.hpp"
+#include "study/io/measured_curve.hpp"
+#include "study/io/output.hpp"
+
+namespace shearlab {
+namespace {
+
+constexpr double k_inf = std::numeric_limits<double>::infinity();
+
+// One test on its fixed common grid.
+struct GridTest {
+    std::string name;
+    std::vector<double> x, measured, measured_v, sd;
+    double range = 1.0;
+    double peak_measured = 0.0;
+    double h = 0.0;
+    const LoopTest* source = nullptr;
+};
+
+void check_signal(const SignalCurve& c, const std::string& who) {
+    if (c.x_m.size() < 2 || c.force_N.size() != c.x_m.size() ||
+        (!c.vertical_m.empty() && c.vertical_m.size() != c.x_m.size()))
+        throw std::invalid_argument(who + ": at least 2 points, force (and vertical) as long as x");
+    for (std::size_t i = 0; i < c.x_m.size(); ++i)
+        if (!std::isfinite(c.x_m[i]) || !std::isfinite(c.force_N[i]) ||
+            (!c.vertical_m.empty() && !std::isfinite(c.vertical_m[i])) || (i > 0 && !(c.x_m[i] > c.x_m[i - 1])))
+            throw std::invalid_argument(who + ": x must be finite and increasing, F and v finite (point " +
+                                        std::to_string(i + 1) + ")");
+}
+
+// y(x) of (xs, ys) on the increasing grid q, linear, extrapolated linearly
+// beyond the ends (one pass: both are increasing).
+std::vector<double> onto(const std::vector<double>& xs, const std::vector<double>& ys, const std::vector<double>& q) {
+    std::vector<double> out(q.size());
+    const std::size_t n = xs.size();
+    std::size_t j = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+        while (j + 2 < n && xs[j + 1] < q[i]) ++j;
+        const double t = (q[i] - xs[j]) / (xs[j + 1] - xs[j]);
+        out[i] = ys[j] + t * (ys[j + 1] - ys[j]);
+    }
+    return out;
+}
+
+double peak_of(const std::vector<double>& f, double h, double cutoff) {
+    const std::vector<double> s = spectral_lowpass(f, h, cutoff);
+    return *std::max_element(s.begin(), s.end());
+}
+
+std::vector<GridTest> make_grids(const std::vector<LoopTest>& tests, const SelectionOptions& opt) {
+    std::vector<GridTest> g;
+    for (const LoopTest& t : tests) {
+        check_signal(t.measured, "measured curve of '" + t.name + "'");
+        check_signal(t.model, "model curve of '" + t.name + "'");
+        if (!t.model_sd_N.empty() && t.model_sd_N.size() != t.model.x_m.size())
+            throw std::invalid_argument("seed band of '" + t.name + "': one value per model point");
+        const double lo = std::max(t.measured.x_m.front(), t.model.x_m.front());
+        const double hi = std::min(t.measured.x_m.back(), t.model.x_m.back());
+        std::size_t inside = 0;
+        for (const double x : t.measured.x_m)
+            if (x >= lo && x <= hi) ++inside;
+        double h = opt.grid_step_m;
+        if (!(h > 0.0)) h = inside > 1 ? (hi - lo) / static_cast<double>(inside - 1) : 0.0;
+        if (!(hi > lo) || !(h > 0.0) || (hi - lo) / h < 7.0)
+            throw std::invalid_argument("'" + t.name + "': the common range of measured and model holds fewer than 8 grid points");
+        GridTest gt;
+        gt.name = t.name;
+        gt.source = &t;
+        gt.h = h;
+        const std::size_t n = static_cast<std::size_t>(std::floor((hi - lo) / h * (1.0 + 1e-12))) + 1;
+        for (std::size_t i = 0; i < n; ++i) gt.x.push_back(lo + h * static_cast<double>(i));
+        gt.x.back() = std::min(gt.x.back(), hi);
+        for (const double x : gt.x) gt.measured.push_back(interpolate_linear(t.measured.x_m, t.measured.force_N, x));
+        if (!t.measured.vertical_m.empty())
+            for (const double x : gt.x)
+                gt.measured_v.push_back(interpolate_linear(t.measured.x_m, t.measured.vertical_m, x));
+        if (!t.model_sd_N.empty()) gt.sd = onto(t.model.x_m, t.model_sd_N, gt.x);
+        const auto [a, b] = std::minmax_element(gt.measured.begin(), gt.measured.end());
+        gt.range = *b - *a;
+        if (!(gt.range > 0.0)) throw std::invalid_argument("'" + t.name + "': the measured force does not vary");
+        gt.peak_measured = peak_of(gt.measured, h, opt.peak_cutoff_m);
+        g.push_back(std::move(gt));
+    }
+    return g;
+}
+
+// A candidate's parameter vector: its effects' parameters in order, then the
+// force scale when it has one.
+struct Layout {
+    std::vector<const EffectDefinition*> effects;  // in registry order
+    std::vector<EffectParameter> params;           // flat
+    bool scale = false;
+};
+
+Layout layout_of(std::vector<const EffectDefinition*> effects, const SelectionOptions& opt) {
+    const auto& reg = effect_registry();
+    auto pos = [&reg](const EffectDefinition* e) { return e - reg.data(); };
+    std::sort(effects.begin(), effects.end(), [&pos](auto* a, auto* b) { return pos(a) < pos(b); });
+    Layout l;
+    l.effects = effects;
+    bool scaling = false;
+    for (const EffectDefinition* e : effects) {
+        l.params.insert(l.params.end(), e->parameters.begin(), e->parameters.end());
+        scaling = scaling || e->scales_force;
+    }
+    if (opt.force_scale && !scaling) {
+        l.scale = true;
+        l.params.push_back({"force_scale", "-", opt.scale_lower, opt.scale_upper, 1.0});
+    }
+    return l;
+}
+
+// The model with the effects at p, on each test's grid: force and vertical.
+struct Curves {
+    std::vector<std::vector<double>> force, vertical;
+};
+
+Curves evaluate(const Layout& l, const std::vector<double>& p, const std::vector<GridTest>& g,
+                const std::vector<SignalCurve>* models = nullptr) {
+    Curves c;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        SignalCurve s = models ? (*models)[t] : g[t].source->model;
+        if (l.scale)
+            for (double& f : s.force_N) f *= p.back();
+        std::size_t at = 0;
+        for (const EffectDefinition* e : l.effects) {
+            const std::vector<double> q(p.begin() + static_cast<std::ptrdiff_t>(at),
+                                        p.begin() + static_cast<std::ptrdiff_t>(at + e->parameters.size()));
+            at += e->parameters.size();
+            s = e->apply(s, q, g[t].source->context);
+        }
+        c.force.push_back(onto(s.x_m, s.force_N, g[t].x));
+        c.vertical.push_back(s.vertical_m.empty() ? std::vector<double>{} : onto(s.x_m, s.vertical_m, g[t].x));
+    }
+    return c;
+}
+
+double misfit_of(const Curves& c, const std::vector<GridTest>& g) {
+    double s = 0.0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        double ss = 0.0;
+        for (std::size_t i = 0; i < g[t].x.size(); ++i) {
+            const double e = (g[t].measured[i] - c.force[t][i]) / g[t].range;
+            ss += e * e;
+        }
+        s += ss / static_cast<double>(g[t].x.size());
+    }
+    return s / static_cast<double>(g.size());
+}
+
+ErrorSummary errors_of(const Curves& c, const std::vector<GridTest>& g, const SelectionOptions& opt) {
+    ErrorSummary e;
+    double sn = 0.0, sp = 0.0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        double ss = 0.0;
+        for (std::size_t i = 0; i < g[t].x.size(); ++i) {
+            const double r = (g[t].measured[i] - c.force[t][i]) / g[t].range;
+            ss += r * r;
+        }
+        const double nrmse = std::sqrt(ss / static_cast<double>(g[t].x.size()));
+        const double pk = peak_of(c.force[t], g[t].h, opt.peak_cutoff_m) / g[t].peak_measured - 1.0;
+        e.names.push_back(g[t].name);
+        e.test_nrmse.push_back(nrmse);
+        e.test_peak_error_rel.push_back(pk);
+        sn += nrmse * nrmse;
+        sp += pk * pk;
+    }
+    e.nrmse = std::sqrt(sn / static_cast<double>(g.size()));
+    e.peak_error_rel = std::sqrt(sp / static_cast<double>(g.size()));
+    return e;
+}
+
+std::vector<ResidualInput> residual_inputs(const Curves& c, const std::vector<GridTest>& g) {
+    std::vector<ResidualInput> in;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        ResidualInput r;
+        r.name = g[t].name;
+        r.normal_load_N = g[t].source->context.normal_load_N > 0.0 ? g[t].source->context.normal_load_N
+                                                                    : std::numeric_limits<double>::quiet_NaN();
+        r.x_m = g[t].x;
+        r.measured_N = g[t].measured;
+        r.model_N = c.force[t];
+        r.model_sd_N = g[t].sd;
+        if (!g[t].measured_v.empty() && !c.vertical[t].empty()) {
+            r.measured_v_m = g[t].measured_v;
+            r.model_v_m = c.vertical[t];
+        }
+        in.push_back(std::move(r));
+    }
+    return in;
+}
+
+double van_der_corput(std::size_t i, std::size_t base) {
+    double f = 1.0, r = 0.0;
+    while (i > 0) {
+        f /= static_cast<double>(base);
+        r += f * static_cast<double>(i % base);
+        i /= base;
+    }
+    return r;
+}
+
+struct Fit {
+    std::vector<double> p;
+    double misfit = k_inf;
+    std::size_t evaluations = 0;
+};
+
+Fit fit_layout(const Layout& l, const std::vector<GridTest>& g, const SelectionOptions& opt) {
+    const std::size_t k = l.params.size();
+    auto physical = [&l](const std::vector<double>& u) {
+        std::vector<double> p(u.size());
+        for (std::size_t i = 0; i < u.size(); ++i)
+            p[i] = l.params[i].lower + std::clamp(u[i], 0.0, 1.0) * (l.params[i].upper - l.params[i].lower);
+        return p;
+    };
+    const auto f = [&](const std::vector<double>& u) { return misfit_of(evaluate(l, physical(u), g), g); };
+    static constexpr std::size_t primes[] = {2, 3, 5, 7, 11, 13, 17, 19};
+    Fit best;
+    const std::vector<double> lo(k, 0.0), hi(k, 1.0);
+    for (std::size_t s = 0; s < std::max<std::size_t>(opt.starts, 1); ++s) {
+        std::vector<double> u0(k);
+        for (std::size_t i = 0; i < k; ++i)
+            u0[i] = s == 0 ? (l.params[i].neutral - l.params[i].lower) / (l.params[i].upper - l.params[i].lower)
+                           : van_der_corput(s, primes[i % 8]);
+        // BOBYQA needs two dimensions at least; one parameter is searched by
+        // Nelder-Mead's bounded cousin (Rowan's Sbplx).
+        const nlopt_algorithm alg = k >= 2 ? NLOPT_LN_BOBYQA : NLOPT_LN_SBPLX;
+        const NloptResult r = nlopt_minimize(f, u0, lo, hi, alg, opt.max_evaluations, 1e-8, 0.0);
+        best.evaluations += static_cast<std::size_t>(r.evaluations);
+        if (r.value < best.misfit) {
+            best.misfit = r.value;
+            best.p = physical(r.x);
+        }
+    }
+    return best;
+}
+
+// e = (F_meas - F_eff) / R_t over all tests, concatenated.
+Eigen::VectorXd residual_vector(const Curves& c, const std::vector<GridTest>& g) {
+    std::size_t n = 0;
+    for (const GridTest& t : g) n += t.x.size();
+    Eigen::VectorXd e(static_cast<Eigen::Index>(n));
+    Eigen::Index at = 0;
+    for (std::size_t t = 0; t < g.size(); ++t)
+        for (std::size_t i = 0; i < g[t].x.size(); ++i) e(at++) = (g[t].measured[i] - c.force[t][i]) / g[t].range;
+    return e;
+}
+
+// Sandwich standard errors (header comment), inflated by n / n_eff.
+std::vector<double> standard_errors(const Layout& l, const std::vector<double>& p, const std::vector<GridTest>& g,
+                                    double n_eff) {
+    const std::size_t k = p.size();
+    const Eigen::VectorXd e0 = residual_vector(evaluate(l, p, g), g);
+    const Eigen::Index n = e0.size();
+    Eigen::MatrixXd J(n, static_cast<Eigen::Index>(k));
+    for (std::size_t j = 0; j < k; ++j) {
+        const EffectParameter& q = l.params[j];
+        const double step = 1e-3 * (q.upper - q.lower);
+        std::vector<double> a = p, b = p;
+        a[j] = std::min(q.upper, p[j] + step);
+        b[j] = std::max(q.lower, p[j] - step);
+        const Eigen::VectorXd ea = residual_vector(evaluate(l, a, g), g);
+        const Eigen::VectorXd eb = residual_vector(evaluate(l, b, g), g);
+        J.col(static_cast<Eigen::Index>(j)) = (ea - eb) / (a[j] - b[j]);
+    }
+    Eigen::VectorXd w(n);
+    Eigen::Index at = 0;
+    for (const GridTest& t : g)
+        for (std::size_t i = 0; i < t.x.size(); ++i)
+            w(at++) = static_cast<double>(n) / (static_cast<double>(g.size()) * static_cast<double>(t.x.size()));
+    const Eigen::MatrixXd A = J.transpose() * w.asDiagonal() * J;
+    const Eigen::MatrixXd B = J.transpose() * w.cwiseProduct(w).asDiagonal() * J;
+    std::vector<double> se(k, k_inf);
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(A);
+    if (!lu.isInvertible() || static_cast<Eigen::Index>(k) >= n) return se;
+    const Eigen::MatrixXd Ai = lu.inverse();
+    const double sigma2 = e0.squaredNorm() / static_cast<double>(n - static_cast<Eigen::Index>(k));
+    const double inflate = static_cast<double>(n) / std::max(1.0, n_eff);
+    const Eigen::MatrixXd cov = sigma2 * inflate * (Ai * B * Ai);
+    for (std::size_t j = 0; j < k; ++j) {
+        const double v = cov(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(j));
+        se[j] = v >= 0.0 && std::isfinite(v) ? std::sqrt(v) : k_inf;
+    }
+    return se;
+}
+
+double summed_n_eff(const Curves& c, const std::vector<GridTest>& g) {
+    double ne = 0.0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        std::vector<double> r(g[t].x.size());
+        for (std::size_t i = 0; i < r.size(); ++i) r[i] = g[t].measured[i] - c.force[t][i];
+        ne += effective_sample_size(r);
+    }
+    return ne;
+}
+
+double runs_z_of(const Curves& c, const std::vector<GridTest>& g) {
+    std::vector<double> r;
+    for (std::size_t t = 0; t < g.size(); ++t)
+        for (std::size_t i = 0; i < g[t].x.size(); ++i) r.push_back(g[t].measured[i] - c.force[t][i]);
+    return runs_test_z(r);
+}
+
+std::string join_names(const std::vector<const EffectDefinition*>& e) {
+    std::string s;
+    for (const EffectDefinition* d : e) {
+        if (!s.empty()) s += '+';
+        s += d->name;
+    }
+    return s;
+}
+
+// One candidate fitted, with its curves kept for the report.
+struct Scored {
+    CandidateResult result;
+    Curves curves;
+};
+
+Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, const std::vector<GridTest>& g,
+                       const SelectionOptions& opt) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Layout l = layout_of(effects, opt);
+    Scored s;
+    CandidateResult& c = s.result;
+    c.name = join_names(l.effects);
+    for (const EffectDefinition* e : l.effects) c.effects.push_back(e->name);
+    c.site = "apparatus";
+    const Fit f = fit_layout(l, g, opt);
+    s.curves = evaluate(l, f.p, g);
+    c.fitted = true;
+    c.misfit = f.misfit;
+    c.k = l.params.size();
+    c.evaluations = f.evaluations;
+    c.n_eff_after = summed_n_eff(s.curves, g);
+    c.runs_z_after = runs_z_of(s.curves, g);
+    const std::vector<double> se = standard_errors(l, f.p, g, c.n_eff_after);
+    std::size_t at = 0;
+    for (const EffectDefinition* e : l.effects)
+        for (const EffectParameter& q : e->parameters) {
+            FittedParameter fp;
+            fp.name = e->name;
+            fp.name += '.';
+            fp.name += q.name;
+            fp.unit = q.unit;
+            fp.value = f.p[at];
+            fp.stderr_value = se[at];
+            fp.at_bound = f.p[at] <= q.lower + 1e-6 * (q.upper - q.lower) || f.p[at] >= q.upper - 1e-6 * (q.upper - q.lower);
+            c.parameters.push_back(fp);
+            ++at;
+        }
+    if (l.scale) c.parameters.push_back({"force_scale", "-", f.p.back(), se.back(), false});
+    c.error_after = errors_of(s.curves, g, opt);
+    c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return s;
+}
+
+Scored score_dem(const EffectDefinition& e, const std::vector<GridTest>& g, const SelectionOptions& opt,
+                 const DemRefit& dem) {
+    Scored s;
+    CandidateResult& c = s.result;
+    c.name = e.name;
+    c.effects = {e.name};
+    c.site = "dem";
+    if (!dem) {
+        c.note = "not re-simulated: no DEM refit was given";
+        return s;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const DemRefitResult r = dem(e);
+    c.dem_runs = r.runs;
+    if (!r.ok || r.model.size() != g.size() || r.values.size() != e.parameters.size()) {
+        c.note = r.ok ? "the DEM refit returned the wrong number of curves or values" : "DEM refit failed: " + r.error;
+        return s;
+    }
+    for (std::size_t t = 0; t < g.size(); ++t) check_signal(r.model[t], "re-simulated curve of '" + g[t].name + "'");
+    Layout l;  // the re-simulated curves as they are: no apparatus effect
+    s.curves = evaluate(l, {}, g, &r.model);
+    c.fitted = true;
+    c.misfit = misfit_of(s.curves, g);
+    c.k = e.parameters.size();
+    c.n_eff_after = summed_n_eff(s.curves, g);
+    c.runs_z_after = runs_z_of(s.curves, g);
+    for (std::size_t i = 0; i < e.parameters.size(); ++i) {
+        FittedParameter fp;
+        fp.name = e.name;
+        fp.name += '.';
+        fp.name += e.parameters[i].name;
+        fp.unit = e.parameters[i].unit;
+        fp.value = r.values[i];
+        fp.stderr_value = i < r.stderrs.size() ? r.stderrs[i] : k_inf;
+        c.parameters.push_back(fp);
+    }
+    c.error_after = errors_of(s.curves, g, opt);
+    c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return s;
+}
+
+double noise_misfit(const std::vector<GridTest>& g, const PooledResidualStats& before) {
+    bool band = true;
+    for (const GridTest& t : g) band = band && !t.sd.empty();
+    double s = 0.0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        double ms = 0.0;
+        if (band) {
+            for (const double v : g[t].sd) ms += v * v;
+            ms /= static_cast<double>(g[t].sd.size());
+        } else {
+            ms = before.tests[t].noise_var_vn_N2;
+        }
+        s += ms / (g[t].range * g[t].range);
+    }
+    return s / static_cast<double>(g.size());
+}
+
+struct Support {
+    double delta_bic = 0.0, reduction = 0.0, removed = 0.0;
+    bool ok = false;
+};
+
+Support support(double s_before, std::size_t k_before, double s_after, std::size_t k_after, double n_e,
+                double s_noise, const SelectionOptions& opt) {
+    Support r;
+    const double floor_s = 1e-300;
+    const auto bic = [n_e](double s, std::size_t k) {
+        return n_e * std::log(std::max(s, 1e-300)) + static_cast<double>(k) * std::log(n_e);
+    };
+    r.delta_bic = bic(s_before, k_before) - bic(s_after, k_after);
+    r.reduction = 1.0 - std::sqrt(std::max(s_after, 0.0) / std::max(s_before, floor_s));
+    r.removed = s_before > s_noise ? (s_before - s_after) / (s_before - s_noise) : 0.0;
+    r.ok = r.delta_bic >= opt.bic_threshold && r.reduction >= opt.min_error_reduction &&
+           r.removed >= opt.min_structure_removed;
+    return r;
+}
+
+std::string fmt(double v, int digits = 3) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    return buf;
+}
+
+std::vector<std::string> describe(const PooledResidualStats& p, const SelectionOptions& opt) {
+    std::vector<std::string> d;
+    {
+        std::string s = "runs test z = ";
+        s += fmt(p.runs_z);
+        s += std::abs(p.runs_z) > opt.noise_runs_z ? " (long runs: structure)" : " (consistent with noise)";
+        d.push_back(s);
+    }
+    {
+        std::string s = "variance ratio to the noise = ";
+        s += fmt(std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn);
+        s += std::isfinite(p.variance_ratio) ? " (seed band)" : " (von Neumann estimate)";
+        d.push_back(s);
+    }
+    for (const ResidualStats& t : p.tests) {
+        std::string s = t.name;
+        s += ": dominant wavelength ";
+        s += fmt(t.spectrum.dominant_wavelength_m * 1e3);
+        s += " mm holding ";
+        s += fmt(100.0 * t.spectrum.dominant_share, 2);
+        s += " % of the variance; correlation with force ";
+        s += fmt(t.corr_force, 2);
+        s += ", displacement ";
+        s += fmt(t.corr_displacement, 2);
+        s += ", slope ";
+        s += fmt(t.corr_slope, 2);
+        s += "; mean residual pre-peak / peak / post-peak ";
+        s += fmt(t.mean_pre_peak_N);
+        s += " / ";
+        s += fmt(t.mean_peak_N);
+        s += " / ";
+        s += fmt(t.mean_post_peak_N);
+        s += " N";
+        if (t.has_dilation) {
+            s += "; dilation residual mean ";
+            s += fmt(t.dilation_mean_m * 1e3);
+            s += " mm";
+        }
+        d.push_back(s);
+    }
+    if (p.load_scaling.kind != "n/a") {
+        std::string s = "across normal loads: ";
+        s += p.load_scaling.kind;
+        s += " (mean residual = ";
+        s += fmt(p.load_scaling.mean_intercept_N);
+        s += " N + ";
+        s += fmt(p.load_scaling.mean_slope);
+        s += " x load, R^2 = ";
+        s += fmt(p.load_scaling.mean_r2, 2);
+        s += ")";
+        d.push_back(s);
+    }
+    return d;
+}
+
+}  // namespace
+
+SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vector<const EffectDefinition*>& candidates,
+                              const SelectionOptions& opt, const DemRefit& dem) {
+    if (tests.empty()) throw std::invalid_argument("effect selection: no test");
+    if (candidates.empty()) throw std::invalid_argument("effect selection: no candidate");
+    SelectionReport rep;
+    rep.options = opt;
+    const std::vector<GridTest> g = make_grids(tests, opt);
+    const Layout none;
+    const Curves base = evaluate(none, {}, g);
+    rep.misfit_before = misfit_of(base, g);
+    rep.error_before = errors_of(base, g, opt);
+    rep.residual_before = analyse_residuals(residual_inputs(base, g), opt.residual);
+    rep.misfit_noise = noise_misfit(g, rep.residual_before);
+    {
+        const PooledResidualStats& p = rep.residual_before;
+        const double ratio = std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn;
+        rep.noise_consistent_before = std::abs(p.runs_z) <= opt.noise_runs_z && ratio <= opt.noise_variance_ratio;
+    }
+
+    // Singles.
+    std::vector<Scored> scored;
+    for (const EffectDefinition* e : candidates) {
+        if (e->site == EffectSite::apparatus) scored.push_back(score_apparatus({e}, g, opt));
+        else scored.push_back(score_dem(*e, g, opt, dem));
+    }
+    // n_e: from the residual after the single with the smallest misfit.
+    const Scored* most = nullptr;
+    for (const Scored& s : scored)
+        if (s.result.fitted && (most == nullptr || s.result.misfit < most->result.misfit)) most = &s;
+    rep.n_eff_criterion = most ? most->result.n_eff_after : rep.residual_before.n_eff;
+    const double ne = std::max(rep.n_eff_criterion, 2.0);
+    for (Scored& s : scored) {
+        if (!s.result.fitted) continue;
+        const Support sp = support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise, opt);
+        s.result.delta_bic = sp.delta_bic;
+        s.result.bic = ne * std::log(std::max(s.result.misfit, 1e-300)) + static_cast<double>(s.result.k) * std::log(ne);
+        s.result.error_reduction = sp.reduction;
+        s.result.structure_removed = sp.removed;
+        s.result.supported = sp.ok;
+    }
+    // Pairs of the best apparatus singles better than the model as it is.
+    std::vector<std::size_t> order;
+    for (std::size_t i = 0; i < scored.size(); ++i)
+        if (scored[i].result.fitted && scored[i].result.site == "apparatus" && scored[i].result.delta_bic > 0.0)
+            order.push_back(i);
+    std::sort(order.begin(), order.end(),
+              [&scored](std::size_t a, std::size_t b) { return scored[a].result.delta_bic > scored[b].result.delta_bic; });
+    if (order.size() > opt.pair_candidates) order.resize(opt.pair_candidates);
+    for (std::size_t a = 0; a < order.size(); ++a)
+        for (std::size_t b = a + 1; b < order.size(); ++b) {
+            const EffectDefinition* ea = candidates[order[a]];
+            const EffectDefinition* eb = candidates[order[b]];
+            Scored s = score_apparatus({ea, eb}, g, opt);
+            const Support sp = support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise, opt);
+            s.result.delta_bic = sp.delta_bic;
+            s.result.bic = ne * std::log(std::max(s.result.misfit, 1e-300)) + static_cast<double>(s.result.k) * std::log(ne);
+            s.result.error_reduction = sp.reduction;
+            s.result.structure_removed = sp.removed;
+            // Against its better member too.
+            const CandidateResult& m = scored[order[a]].result;
+            const Support vs = support(m.misfit, m.k, s.result.misfit, s.result.k, ne, rep.misfit_noise, opt);
+            s.result.supported = sp.ok && vs.ok;
+            if (!vs.ok) {
+                s.result.note = "not better than ";
+                s.result.note += m.name;
+                s.result.note += " alone (Delta BIC ";
+                s.result.note += fmt(vs.delta_bic);
+                s.result.note += ")";
+            }
+            scored.push_back(std::move(s));
+        }
+
+    const Scored* win = nullptr;
+    const Scored* best_any = nullptr;
+    for (const Scored& s : scored) {
+        if (!s.result.fitted) continue;
+        if (best_any == nullptr || s.result.delta_bic > best_any->result.delta_bic) best_any = &s;
+        if (s.result.supported && (win == nullptr || s.result.delta_bic > win->result.delta_bic)) win = &s;
+    }
+    if (win) {
+        rep.decision = "effect";
+        rep.effect = win->result.name;
+        rep.effect_parameters = win->result.parameters;
+        rep.error_after = win->result.error_after;
+        rep.residual_after = analyse_residuals(residual_inputs(win->curves, g), opt.residual);
+        rep.reason = win->result.name;
+        rep.reason += ": Delta BIC ";
+        rep.reason += fmt(win->result.delta_bic);
+        rep.reason += ", error reduced by ";
+        rep.reason += fmt(100.0 * win->result.error_reduction, 2);
+        rep.reason += " %, ";
+        rep.reason += fmt(100.0 * win->result.structure_removed, 2);
+        rep.reason += " % of the structure removed";
+    } else {
+        rep.error_after = rep.error_before;
+        rep.residual_after = rep.residual_before;
+        if (rep.noise_consistent_before) {
+            rep.decision = "none";
+            rep.reason = "no candidate supported, and the residual is consistent with the model's noise";
+        } else {
+            rep.decision = "unexplained";
+            rep.reason = "structure remains that no candidate removes";
+            if (best_any) {
+                rep.reason += "; the best, ";
+                rep.reason += best_any->result.name;
+                rep.reason += ", has Delta BIC ";
+                rep.reason += fmt(best_any->result.delta_bic);
+                rep.reason += " and removes ";
+                rep.reason += fmt(100.0 * best_any->result.structure_removed, 2);
+                rep.reason += " % of the structure";
+            }
+        }
+    }
+    rep.structure = describe(rep.decision == "effect" ? rep.residual_after : rep.residual_before, opt);
+    for (Scored& s : scored) rep.candidates.push_back(std::move(s.result));
+    return rep;
+}
+
+namespace {
+
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json errors_json(const ErrorSummary& e) {
+    nlohmann::json t = nlohmann::json::array();
+    for (std::size_t i = 0; i < e.names.size(); ++i)
+        t.push_back({{"name", e.names[i]}, {"nrmse", num(e.test_nrmse[i])}, {"peak_error_rel", num(e.test_peak_error_rel[i])}});
+    return {{"nrmse", num(e.nrmse)}, {"peak_error_rel", num(e.peak_error_rel)}, {"tests", t}};
+}
+
+nlohmann::json params_json(const std::vector<FittedParameter>& ps) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const FittedParameter& p : ps)
+        j[p.name] = {{"value", num(p.value)}, {"stderr", num(p.stderr_value)}, {"unit", p.unit}, {"at_bound", p.at_bound}};
+    return j;
+}
+
+}  // namespace
+
+nlohmann::json to_json(const SelectionReport& r) {
+    nlohmann::json j;
+    j["decision"] = r.decision;
+    j["effect"] = r.effect ? nlohmann::json(*r.effect) : nlohmann::json(nullptr);
+    j["effect_parameters"] = params_json(r.effect_parameters);
+    j["error_before"] = errors_json(r.error_before);
+    j["error_after"] = errors_json(r.error_after);
+    nlohmann::json c = nlohmann::json::array();
+    for (const CandidateResult& x : r.candidates) {
+        nlohmann::json e;
+        e["name"] = x.name;
+        e["effects"] = x.effects;
+        e["site"] = x.site;
+        e["fitted"] = x.fitted;
+        if (!x.note.empty()) e["note"] = x.note;
+        if (x.fitted) {
+            e["criterion"] = {{"bic", num(x.bic)}, {"delta_bic", num(x.delta_bic)}};
+            e["parameters_added"] = x.k;
+            e["parameters"] = params_json(x.parameters);
+            e["misfit"] = num(x.misfit);
+            e["error_reduction"] = num(x.error_reduction);
+            e["structure_removed"] = num(x.structure_removed);
+            e["supported"] = x.supported;
+            e["error_after"] = errors_json(x.error_after);
+            e["residual_after"] = {{"n_eff", num(x.n_eff_after)}, {"runs_z", num(x.runs_z_after)}};
+        }
+        e["evaluations"] = x.evaluations;
+        e["dem_runs"] = x.dem_runs;
+        e["wall_time_s"] = x.wall_time_s;
+        c.push_back(e);
+    }
+    j["candidates"] = c;
+    j["residual_structure"] = {{"before", to_json(r.residual_before, true)},
+                               {"after", to_json(r.residual_after, true)},
+                               {"noise_consistent_before", r.noise_consistent_before},
+                               {"description", r.structure}};
+    const SelectionOptions& o = r.options;
+    j["criterion"] = {{"name", "BIC on the effective sample size: n_e ln S + k ln n_e"},
+                      {"n_e", num(r.n_eff_criterion)},
+                      {"misfit_before", num(r.misfit_before)},
+                      {"misfit_noise", num(r.misfit_noise)},
+                      {"thresholds",
+                       {{"delta_bic", o.bic_threshold},
+                        {"min_error_reduction", o.min_error_reduction},
+                        {"min_structure_removed", o.min_structure_removed},
+                        {"noise_runs_z", o.noise_runs_z},
+                        {"noise_variance_ratio", o.noise_variance_ratio}}}};
+    j["reason"] = r.reason;
+    return j;
+}
+
+void write_selection_report(const SelectionReport& r, const std::string& path) {
+    write_text_atomic(path, to_json(r).dump(2) + "\n");
+}
+
+}  // namespace shearlab

@@ -1,0 +1,179 @@
+// Which effect of the catalogue (effects.hpp) the calibrated model lacks, if
+// any: the decision of the closing loop (issue 15), taken from the evidence in
+// the residual, never from knowing what was put in.
+//
+// Input: per test the measured record, the calibrated model's simulated mean
+// curve and its seed band (the sd of one realisation about the mean, on the
+// model's points; optional), and the box. The common grid of a test is
+// uniform over [max(x_meas,0, x_model,0), min(x_meas,last, x_model,last)] with
+// the measured points' mean spacing (or SelectionOptions::grid_step_m), the
+// measured curve interpolated linearly onto it; it stays fixed while effects
+// move the model in x (the model is extrapolated linearly at its ends then).
+//
+// Misfit: e_ti = (F_meas - F_eff) / R_t (R_t the measured force range on the
+// grid), S = mean over tests of mean_i e_ti^2 (NRMSE^2 pooled, every test
+// weighing alike: the calibration's objective).
+//
+// Candidates. Each candidate alone, then pairs of the `pair_candidates` best
+// single apparatus candidates (by the criterion, only those better than the
+// model as it is). An apparatus candidate is refitted on the fixed simulated
+// curves, no DEM run: its parameters, plus an overall force scale s in
+// [scale_lower, scale_upper] standing in for the calibrated parameters the
+// effect interacts with (friction and stiffness set the force level; s is not
+// added to a row that is itself a force factor), F_eff = effect(s F_model).
+// The fit is bounded least squares of S in the unit cube of the parameters by
+// NLopt's BOBYQA from `starts` points (the neutral point, then a Halton
+// sequence), the best kept. Standard errors: J the finite-difference Jacobian
+// of e (steps 1e-3 of each range, one-sided at a bound), W the test weights
+// 1 / n_t (normalised to mean 1), the sandwich
+//   Cov = sigma^2 (J'WJ)^-1 J'W^2J (J'WJ)^-1,  sigma^2 = sum e^2 / (n - k),
+// inflated by n / n_eff of the residual after the fit (an autocorrelated
+// residual carries fewer independent observations). A dem candidate goes
+// through the DemRefit callback (it re-simulates and refits the effect's case
+// keys with the calibrated parameters; its values and standard errors are the
+// callback's); without a callback it is listed as not fitted.
+//
+// Criterion: BIC on the effective sample size,
+//   BIC = n_e ln S + k ln n_e,
+// k the parameters added to the calibrated model (0 for the model as it is),
+// n_e one number for every candidate: the summed per-test n_eff
+// (residual_analysis.hpp) of the residual after the candidate with the
+// smallest S (the most complete description, so its residual is the closest
+// to the noise; taking the least fitted residual would count structure as
+// correlation and the most fitted candidate's own makes the criterion no
+// kinder to it). Delta BIC = BIC(model as is) - BIC(candidate).
+// A candidate is supported when all of
+//   Delta BIC >= bic_threshold (10: "very strong" on Kass & Raftery's scale),
+//   relative error reduction 1 - NRMSE_after / NRMSE_before >= min_error_reduction (0.3),
+//   structure removed (S_before - S_after) / (S_before - S_noise) >= min_structure_removed (0.75),
+// with S_noise the noise's share of S: the seed band's mean square over R_t^2
+// when every test has one, else von Neumann's estimate (difference-based,
+// blind to smooth structure). A pair replaces its better member only when it
+// is supported against that member too (the same three tests with the member
+// as "before").
+// Decision:
+//   effect       the supported candidate with the largest Delta BIC;
+//   none         no candidate supported and the residual as it is is the
+//                model's noise: |runs z| <= noise_runs_z (3) and the variance
+//                ratio (seed band, else von Neumann) <= noise_variance_ratio (2);
+//   unexplained  otherwise: structure remains that no candidate removes; the
+//                report describes it (runs, dominant wavelength and share,
+//                correlations, peak windows, load scaling) and names the best
+//                candidate with how much it removed.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/analysis/residual_analysis.hpp"
+#include "study/calibration/effects.hpp"
+
+namespace shearlab {
+
+struct LoopTest {
+    std::string name;
+    SignalCurve measured;
+    SignalCurve model;               // the calibrated simulated mean curve
+    std::vector<double> model_sd_N;  // on model.x_m, or empty
+    ApparatusContext context;
+};
+
+struct SelectionOptions {
+    double grid_step_m = 0.0;  // 0: the measured points' mean spacing
+    bool force_scale = true;
+    double scale_lower = 0.8, scale_upper = 1.25;
+    std::size_t starts = 3;
+    int max_evaluations = 300;  // per start
+    std::size_t pair_candidates = 3;
+    double bic_threshold = 10.0;
+    double min_error_reduction = 0.3;
+    double min_structure_removed = 0.75;
+    double noise_runs_z = 3.0;
+    double noise_variance_ratio = 2.0;
+    double peak_cutoff_m = 0.2e-3;  // low-pass before reading peaks
+    ResidualOptions residual;
+};
+
+// What the DEM side returns for a dem candidate: the effect's fitted values
+// (with the calibrated parameters refitted alongside) and the model curves
+// re-simulated at them, one per test in order.
+struct DemRefitResult {
+    bool ok = false;
+    std::string error;
+    std::vector<double> values, stderrs;  // one per effect parameter
+    std::vector<SignalCurve> model;
+    std::vector<std::vector<double>> model_sd_N;  // per test, or empty
+    std::size_t runs = 0;
+};
+using DemRefit = std::function<DemRefitResult(const EffectDefinition& effect)>;
+
+struct ErrorSummary {
+    double nrmse = 0.0;           // pooled: sqrt(mean_t NRMSE_t^2)
+    double peak_error_rel = 0.0;  // pooled: rms over tests
+    std::vector<std::string> names;
+    std::vector<double> test_nrmse, test_peak_error_rel;  // signed: F_peak,model / F_peak,meas - 1
+};
+
+struct FittedParameter {
+    std::string name;  // effect.parameter, or force_scale
+    std::string unit;
+    double value = 0.0;
+    double stderr_value = 0.0;  // inf when the data do not determine it
+    bool at_bound = false;
+};
+
+struct CandidateResult {
+    std::string name;  // the effect, or "a+b"
+    std::vector<std::string> effects;
+    std::string site;  // apparatus | dem
+    bool fitted = false;
+    std::string note;
+    std::vector<FittedParameter> parameters;
+    std::size_t k = 0;  // parameters added to the model
+    double misfit = 0.0;
+    double bic = 0.0, delta_bic = 0.0;
+    double error_reduction = 0.0, structure_removed = 0.0;
+    bool supported = false;
+    ErrorSummary error_after;
+    double n_eff_after = 0.0, runs_z_after = 0.0;
+    std::size_t evaluations = 0, dem_runs = 0;
+    double wall_time_s = 0.0;
+};
+
+struct SelectionReport {
+    std::string decision;  // effect | none | unexplained
+    std::optional<std::string> effect;
+    std::vector<FittedParameter> effect_parameters;
+    ErrorSummary error_before, error_after;
+    std::vector<CandidateResult> candidates;
+    PooledResidualStats residual_before, residual_after;
+    double n_eff_criterion = 0.0;
+    double misfit_before = 0.0, misfit_noise = 0.0;
+    bool noise_consistent_before = false;
+    std::vector<std::string> structure;  // what remains, in words
+    std::string reason;
+    SelectionOptions options;
+};
+
+// std::invalid_argument for no test or no candidate, a curve that is not
+// finite and increasing in x, a seed band of the wrong length, a common range
+// of fewer than 8 grid points, or a measured force that does not vary.
+[[nodiscard]] SelectionReport select_effect(const std::vector<LoopTest>& tests,
+                                            const std::vector<const EffectDefinition*>& candidates,
+                                            const SelectionOptions& opt = {}, const DemRefit& dem = {});
+
+// report.json: decision, effect (name or null), effect_parameters {name:
+// {value, stderr, unit}}, error_before / error_after {nrmse, peak_error_rel,
+// tests: [{name, nrmse, peak_error_rel}]}, candidates (each with its
+// criterion and error after), residual_structure {before, after,
+// description}, criterion (its definition, n_e and thresholds), reason.
+[[nodiscard]] nlohmann::json to_json(const SelectionReport& r);
+// Writes to_json(r) to path (via a temporary file renamed into place).
+void write_selection_report(const SelectionReport& r, const std::string& path);
+
+}  // namespace shearlab
