@@ -1,12 +1,8 @@
-// The step loop (no physics here): velocity Verlet for translation and
-// rotation, wall motion, the Verlet-list rebuild criterion, and the calls to
-// the contact model and the extra force sources.
-//
-// Integration (velocity Verlet, as LAMMPS fix nve/sphere):
-//   v += dt/2 (F/m + g);  w += dt/2 T/I;  x += dt v;  q += dt/2 (0,w) q, normalised
-//   forces at the new positions (with the half-step velocities)
-//   v += dt/2 (F/m + g);  w += dt/2 T/I
-// Particles flagged `fixed` move with their prescribed velocity.
+// The step loop (no physics here): the velocity Verlet step of
+// core/integrator.hpp (opening half kick and drift, forces at the new
+// positions, closing half kick) on each thread's particles, wall motion, the
+// Verlet-list rebuild criterion, and the calls to the contact model and the
+// extra force sources.
 #pragma once
 
 #include <cstdint>
