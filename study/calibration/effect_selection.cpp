@@ -431,8 +431,11 @@ struct Support {
     bool ok = false;
 };
 
+// after_is_noise: the residual after the candidate passes the noise check;
+// then the error reduction is not required (when the noise dominates the
+// error, removing all the structure may still reduce it little).
 Support support(double s_before, std::size_t k_before, double s_after, std::size_t k_after, double n_e,
-                double s_noise, const SelectionOptions& opt) {
+                double s_noise, bool after_is_noise, const SelectionOptions& opt) {
     Support r;
     const double floor_s = 1e-300;
     const auto bic = [n_e](double s, std::size_t k) {
@@ -441,7 +444,7 @@ Support support(double s_before, std::size_t k_before, double s_after, std::size
     r.delta_bic = bic(s_before, k_before) - bic(s_after, k_after);
     r.reduction = 1.0 - std::sqrt(std::max(s_after, 0.0) / std::max(s_before, floor_s));
     r.removed = s_before > s_noise ? (s_before - s_after) / (s_before - s_noise) : 0.0;
-    r.ok = r.delta_bic >= opt.bic_threshold && r.reduction >= opt.min_error_reduction &&
+    r.ok = r.delta_bic >= opt.bic_threshold && (r.reduction >= opt.min_error_reduction || after_is_noise) &&
            r.removed >= opt.min_structure_removed;
     return r;
 }
@@ -540,14 +543,54 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         if (s.result.fitted && (most == nullptr || s.result.misfit < most->result.misfit)) most = &s;
     rep.n_eff_criterion = most ? most->result.n_eff_after : rep.residual_before.n_eff;
     const double ne = std::max(rep.n_eff_criterion, 2.0);
+    // The force scale alone (the calibrated level refitted, no effect): a
+    // candidate carrying the scale must also beat it, or its evidence is the
+    // scale's and not the effect's.
+    const auto is_noise = [&](CandidateResult& c) {
+        c.noise_consistent_after = std::abs(c.runs_z_after) <= opt.noise_runs_z &&
+                                   c.misfit <= opt.noise_variance_ratio * rep.misfit_noise;
+        return c.noise_consistent_after;
+    };
+    std::optional<Scored> scale_only;
+    if (opt.force_scale) {
+        scale_only = score_apparatus({}, g, opt);
+        CandidateResult& c = scale_only->result;
+        c.name = "force_scale";
+        const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
+        c.delta_bic = sp.delta_bic;
+        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
+        c.error_reduction = sp.reduction;
+        c.structure_removed = sp.removed;
+        c.note = "reference: the calibrated force level refitted, no effect";
+        rep.force_scale_reference = c;
+    }
+    const auto vs_scale = [&](CandidateResult& c) {
+        const bool has_scale = std::any_of(c.parameters.begin(), c.parameters.end(),
+                                           [](const FittedParameter& q) { return q.name == "force_scale"; });
+        c.beats_scale = true;
+        if (!has_scale || !scale_only) return true;
+        const CandidateResult& m = scale_only->result;
+        const Support vs = support(m.misfit, m.k, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
+        c.delta_bic_vs_scale = vs.delta_bic;
+        // Only the criterion: the scale may take most of the error, and what
+        // is left for the effect can be small against the noise yet certain.
+        c.beats_scale = vs.delta_bic >= opt.bic_threshold;
+        if (c.beats_scale) return true;
+        if (!c.note.empty()) c.note += "; ";
+        c.note += "not better than the force scale alone (Delta BIC ";
+        c.note += fmt(vs.delta_bic);
+        c.note += ")";
+        return false;
+    };
     for (Scored& s : scored) {
         if (!s.result.fitted) continue;
-        const Support sp = support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise, opt);
+        const Support sp =
+            support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise, is_noise(s.result), opt);
         s.result.delta_bic = sp.delta_bic;
         s.result.bic = ne * std::log(std::max(s.result.misfit, 1e-300)) + static_cast<double>(s.result.k) * std::log(ne);
         s.result.error_reduction = sp.reduction;
         s.result.structure_removed = sp.removed;
-        s.result.supported = sp.ok;
+        s.result.supported = vs_scale(s.result) && sp.ok;
     }
     // Pairs of the best apparatus singles better than the model as it is.
     std::vector<std::size_t> order;
@@ -562,15 +605,16 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             const EffectDefinition* ea = candidates[order[a]];
             const EffectDefinition* eb = candidates[order[b]];
             Scored s = score_apparatus({ea, eb}, g, opt);
-            const Support sp = support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise, opt);
+            const Support sp = support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise,
+                                       is_noise(s.result), opt);
             s.result.delta_bic = sp.delta_bic;
             s.result.bic = ne * std::log(std::max(s.result.misfit, 1e-300)) + static_cast<double>(s.result.k) * std::log(ne);
             s.result.error_reduction = sp.reduction;
             s.result.structure_removed = sp.removed;
             // Against its better member too.
             const CandidateResult& m = scored[order[a]].result;
-            const Support vs = support(m.misfit, m.k, s.result.misfit, s.result.k, ne, rep.misfit_noise, opt);
-            s.result.supported = sp.ok && vs.ok;
+            const Support vs =
+                support(m.misfit, m.k, s.result.misfit, s.result.k, ne, rep.misfit_noise, is_noise(s.result), opt);
             if (!vs.ok) {
                 s.result.note = "not better than ";
                 s.result.note += m.name;
@@ -578,6 +622,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 s.result.note += fmt(vs.delta_bic);
                 s.result.note += ")";
             }
+            s.result.supported = vs_scale(s.result) && sp.ok && vs.ok;
             scored.push_back(std::move(s));
         }
 
@@ -588,7 +633,42 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         if (best_any == nullptr || s.result.delta_bic > best_any->result.delta_bic) best_any = &s;
         if (s.result.supported && (win == nullptr || s.result.delta_bic > win->result.delta_bic)) win = &s;
     }
+    // Ambiguity: another candidate (not a pair holding the winner, nor a
+    // member of the winning pair, nor one whose evidence is the force scale's,
+    // nor a pair that is not supported against its better member)
+    // within ambiguity_margin of its Delta BIC explains the residual about as
+    // well: no name with confidence.
+    const Scored* rival = nullptr;
     if (win) {
+        const auto holds = [](const CandidateResult& a, const CandidateResult& b) {
+            return std::all_of(b.effects.begin(), b.effects.end(), [&a](const std::string& e) {
+                return std::find(a.effects.begin(), a.effects.end(), e) != a.effects.end();
+            });
+        };
+        for (const Scored& s : scored) {
+            // A pair that does not beat its better member is that member.
+            if (&s == win || !s.result.fitted || !s.result.beats_scale || holds(s.result, win->result) ||
+                holds(win->result, s.result) || (s.result.effects.size() > 1 && !s.result.supported))
+                continue;
+            if (s.result.delta_bic > win->result.delta_bic - opt.ambiguity_margin &&
+                (rival == nullptr || s.result.delta_bic > rival->result.delta_bic))
+                rival = &s;
+        }
+    }
+    if (win && rival) {
+        rep.error_after = rep.error_before;
+        rep.residual_after = rep.residual_before;
+        rep.decision = "unexplained";
+        rep.reason = "ambiguous: ";
+        rep.reason += win->result.name;
+        rep.reason += " (Delta BIC ";
+        rep.reason += fmt(win->result.delta_bic);
+        rep.reason += ") and ";
+        rep.reason += rival->result.name;
+        rep.reason += " (Delta BIC ";
+        rep.reason += fmt(rival->result.delta_bic);
+        rep.reason += ") explain the residual alike; neither is named";
+    } else if (win) {
         rep.decision = "effect";
         rep.effect = win->result.name;
         rep.effect_parameters = win->result.parameters;
@@ -663,13 +743,16 @@ nlohmann::json to_json(const SelectionReport& r) {
         e["fitted"] = x.fitted;
         if (!x.note.empty()) e["note"] = x.note;
         if (x.fitted) {
-            e["criterion"] = {{"bic", num(x.bic)}, {"delta_bic", num(x.delta_bic)}};
+            e["criterion"] = {{"bic", num(x.bic)},
+                              {"delta_bic", num(x.delta_bic)},
+                              {"delta_bic_vs_force_scale", num(x.delta_bic_vs_scale)}};
             e["parameters_added"] = x.k;
             e["parameters"] = params_json(x.parameters);
             e["misfit"] = num(x.misfit);
             e["error_reduction"] = num(x.error_reduction);
             e["structure_removed"] = num(x.structure_removed);
             e["supported"] = x.supported;
+            e["noise_consistent_after"] = x.noise_consistent_after;
             e["error_after"] = errors_json(x.error_after);
             e["residual_after"] = {{"n_eff", num(x.n_eff_after)}, {"runs_z", num(x.runs_z_after)}};
         }
@@ -693,7 +776,15 @@ nlohmann::json to_json(const SelectionReport& r) {
                         {"min_error_reduction", o.min_error_reduction},
                         {"min_structure_removed", o.min_structure_removed},
                         {"noise_runs_z", o.noise_runs_z},
-                        {"noise_variance_ratio", o.noise_variance_ratio}}}};
+                        {"noise_variance_ratio", o.noise_variance_ratio},
+                        {"ambiguity_margin", o.ambiguity_margin}}}};
+    if (r.force_scale_reference) {
+        const CandidateResult& f = *r.force_scale_reference;
+        j["criterion"]["force_scale_reference"] = {{"delta_bic", num(f.delta_bic)},
+                                                   {"misfit", num(f.misfit)},
+                                                   {"parameters", params_json(f.parameters)},
+                                                   {"error_after", errors_json(f.error_after)}};
+    }
     j["reason"] = r.reason;
     return j;
 }

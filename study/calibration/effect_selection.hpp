@@ -44,15 +44,27 @@
 // kinder to it). Delta BIC = BIC(model as is) - BIC(candidate).
 // A candidate is supported when all of
 //   Delta BIC >= bic_threshold (10: "very strong" on Kass & Raftery's scale),
-//   relative error reduction 1 - NRMSE_after / NRMSE_before >= min_error_reduction (0.3),
 //   structure removed (S_before - S_after) / (S_before - S_noise) >= min_structure_removed (0.75),
+//   relative error reduction 1 - NRMSE_after / NRMSE_before >= min_error_reduction (0.3),
+//     or, when the noise dominates the error, the residual after passes the
+//     noise check below (S_after <= noise_variance_ratio S_noise and
+//     |runs z| <= noise_runs_z): it removed all there was to remove,
 // with S_noise the noise's share of S: the seed band's mean square over R_t^2
 // when every test has one, else von Neumann's estimate (difference-based,
 // blind to smooth structure). A pair replaces its better member only when it
 // is supported against that member too (the same three tests with the member
-// as "before").
+// as "before"), and a candidate that carries the force scale only when its
+// Delta BIC against the force scale alone (fitted as a reference) reaches the
+// threshold too (else its evidence is a
+// recalibrated force level, which every such candidate shares, not the
+// effect's).
 // Decision:
-//   effect       the supported candidate with the largest Delta BIC;
+//   effect       the supported candidate with the largest Delta BIC, unless
+//                another candidate (not a pair holding it, nor a member of
+//                it, nor one that does not beat the force scale alone, nor a
+//                pair not supported against its member) comes within ambiguity_margin (6, "strong" on Kass &
+//                Raftery's scale) of its Delta BIC: then `unexplained`,
+//                "ambiguous", naming both;
 //   none         no candidate supported and the residual as it is is the
 //                model's noise: |runs z| <= noise_runs_z (3) and the variance
 //                ratio (seed band, else von Neumann) <= noise_variance_ratio (2);
@@ -64,6 +76,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -95,6 +108,7 @@ struct SelectionOptions {
     double min_structure_removed = 0.75;
     double noise_runs_z = 3.0;
     double noise_variance_ratio = 2.0;
+    double ambiguity_margin = 6.0;
     double peak_cutoff_m = 0.2e-3;  // low-pass before reading peaks
     ResidualOptions residual;
 };
@@ -137,8 +151,11 @@ struct CandidateResult {
     std::size_t k = 0;  // parameters added to the model
     double misfit = 0.0;
     double bic = 0.0, delta_bic = 0.0;
+    double delta_bic_vs_scale = std::numeric_limits<double>::quiet_NaN();  // NaN: no force scale in it
     double error_reduction = 0.0, structure_removed = 0.0;
     bool supported = false;
+    bool noise_consistent_after = false;
+    bool beats_scale = true;  // no force scale in it, or Delta BIC vs the scale alone >= the threshold
     ErrorSummary error_after;
     double n_eff_after = 0.0, runs_z_after = 0.0;
     std::size_t evaluations = 0, dem_runs = 0;
@@ -151,6 +168,7 @@ struct SelectionReport {
     std::vector<FittedParameter> effect_parameters;
     ErrorSummary error_before, error_after;
     std::vector<CandidateResult> candidates;
+    std::optional<CandidateResult> force_scale_reference;  // the force scale alone (with force_scale on)
     PooledResidualStats residual_before, residual_after;
     double n_eff_criterion = 0.0;
     double misfit_before = 0.0, misfit_noise = 0.0;

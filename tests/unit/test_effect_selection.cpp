@@ -227,7 +227,12 @@ TEST(EffectSelection, ConfusionMatrix) {
             ++total;
             const bool ok = r.decision == "effect" && *r.effect == e->name;
             right += ok ? 1 : 0;
-            log += e->name + " (" + std::to_string(p[0]) + ") -> " + r.decision + " " + r.effect.value_or("") + "\n";
+            log += e->name;
+            log += " (" + std::to_string(p[0]) + ") -> ";
+            log += r.decision;
+            log += ' ';
+            log += ok ? r.effect.value_or("") : r.reason;
+            log += '\n';
             if (ok) {
                 ++named;
                 const FittedParameter* f = find(r.effect_parameters, e->name + "." + e->parameters[0].name);
