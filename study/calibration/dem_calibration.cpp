@@ -100,46 +100,33 @@ struct BatchOutcome {
 
 BatchOutcome run_batch(const CalibrationDefinition& d, const std::vector<EvaluationRequest>& reqs,
                        const std::vector<std::size_t>& tests, const fs::path& dir, const DemCalibrationOptions& o) {
-    Study s;
-    s.file = d.file;
-    s.description = "calibration batch of " + d.file;
-    s.base_case_file = d.base_case_file;
-    s.base_doc = d.base_doc;
-    s.design = "list";
-    for (const auto& p : d.parameters) {
-        StudyParameter sp;
-        sp.name = p.name;
-        sp.paths = p.paths;
-        sp.unit = p.unit;
-        sp.spacing = p.log_scale ? "log" : "linear";
-        sp.min = p.lower;
-        sp.max = p.upper;
-        s.parameters.push_back(sp);
-    }
-    s.metrics = d.metrics;
+    // The batch as a study with an explicit case list (read back by the
+    // runner's collect step from study.json, so resuming needs the same runs).
+    nlohmann::json doc = {{"description", "calibration batch of " + d.file},
+                          {"base", d.base_doc},
+                          {"design", "list"},
+                          {"parameters", nlohmann::json::array()},
+                          {"cases", nlohmann::json::array()}};
+    if (d.source.contains("metrics")) doc["metrics"] = d.source["metrics"];
+    for (const auto& p : d.parameters)
+        doc["parameters"].push_back({{"name", p.name}, {"paths", p.paths}, {"unit", p.unit}});
     std::vector<RunRef> refs;
     for (std::size_t r = 0; r < reqs.size(); ++r) {
         const std::uint64_t seed = packing_seed(d, reqs[r]);
-        if (std::find(s.seeds.begin(), s.seeds.end(), seed) == s.seeds.end()) s.seeds.push_back(seed);
         for (std::size_t t : tests) {
-            StudyCase c;
             char id[96];
             std::snprintf(id, sizeof id, "e%04zu_a%d_%s", reqs[r].index, reqs[r].attempt, d.tests[t].name.c_str());
-            c.id = id;
-            c.values = reqs[r].values;
-            c.seed = seed;
-            c.doc = calibration_case_doc(d, reqs[r].values, d.tests[t], seed);
-            c.parsed = read_shear_case(c.doc, d.file + " [run " + c.id + "]");
-            c.key = c.doc;
-            s.box_area = sample_area(c.parsed.box);
-            s.cases.push_back(std::move(c));
+            const nlohmann::json run = calibration_case_doc(d, reqs[r].values, d.tests[t], seed);
+            doc["cases"].push_back({{"id", id},
+                                    {"values", reqs[r].values},
+                                    {"seed", seed},
+                                    {"set",
+                                     {{"protocol.normal_load", run["protocol"]["normal_load"]},
+                                      {"protocol.max_displacement", run["protocol"]["max_displacement"]}}}});
             refs.push_back({r, t, id});
         }
     }
-    // What identifies the batch (study.json): resuming needs the same runs.
-    s.source = {{"description", s.description}, {"design", s.design}, {"calibration", d.file},
-                {"cases", nlohmann::json::array()}};
-    for (const StudyCase& c : s.cases) s.source["cases"].push_back({{"id", c.id}, {"values", c.values}, {"seed", c.seed}});
+    const Study s = read_study(doc, (dir / "study.json").string(), ".");
     StudyRunOptions so;
     so.out_dir = dir.string();
     so.cache_dir = o.cache_dir;

@@ -1,6 +1,8 @@
 #include "study/io/study_definition.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <limits>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -129,7 +131,10 @@ StudyParameter read_parameter(const JsonReader& r, const std::string& design, co
             r.fail("unit", "expected a unit string (\"-\" for a dimensionless number) for case key '" +
                                p.paths.front() + "': it names the CSV column, got none");
     }
-    if (design == "latin_hypercube") {
+    if (design == "list") {
+        for (const char* k : {"values", "range"})
+            if (r.has(k)) r.fail(k, "a list design gives each case's values in \"cases\", not per parameter");
+    } else if (design == "latin_hypercube") {
         if (r.has("values"))
             r.fail("values", "a latin_hypercube design samples a range: give \"range\": {\"min\", \"max\"} instead");
         (void)range_values(r.at("range"), p.spacing, p.min, p.max, false);
@@ -187,6 +192,45 @@ StudyParameter read_parameter(const JsonReader& r, const std::string& design, co
                                                format_number(c.values[i]) + ") is not a valid shear case: " + e.what());
         }
     throw SpecError(s.file, "/base_case", "case " + c.id + " is not a valid shear case: " + std::string(e.what()));
+}
+
+// A list design: every case given with its id, parameter values, seed and
+// extra case keys ({"id", "values": [...], "seed", "set": {key: value}}).
+void expand_listed_cases(Study& s) {
+    const JsonReader root(s.source, s.file);
+    std::set<std::string> ids;
+    for (const JsonReader& e : root.array("cases", 1)) {
+        e.require_object();
+        e.only_keys({"id", "values", "seed", "set"});
+        StudyCase c;
+        c.id = e.string("id");
+        if (!ids.insert(c.id).second) e.fail("id", "expected a unique case id, got \"" + c.id + "\" twice");
+        for (char ch : c.id)
+            if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.'))
+                e.fail("id", "expected letters, digits, '_', '-' or '.' (it names files), got \"" + c.id + "\"");
+        const std::vector<JsonReader> vals = e.array("values");
+        if (vals.size() != s.parameters.size())
+            e.fail("values", "expected one value per parameter (" + std::to_string(s.parameters.size()) + "), got " +
+                                 std::to_string(vals.size()));
+        for (std::size_t i = 0; i < vals.size(); ++i) c.values.push_back(vals[i].as_number(Range::any(), s.parameters[i].unit));
+        c.seed = static_cast<std::uint64_t>(e.integer("seed", 0, std::numeric_limits<std::int64_t>::max()));
+        if (std::find(s.seeds.begin(), s.seeds.end(), c.seed) == s.seeds.end()) s.seeds.push_back(c.seed);
+        c.doc = s.base_doc;
+        try {
+            if (e.has("set")) {
+                e.at("set").require_object();
+                for (const auto& [key, v] : e.at("set").json().items()) set_case_value(c.doc, key, v, s.file);
+            }
+            for (std::size_t i = 0; i < s.parameters.size(); ++i)
+                for (const std::string& path : s.parameters[i].paths) set_case_value(c.doc, path, c.values[i], s.file);
+            set_case_value(c.doc, "sample.seed", c.seed, s.file);
+            c.parsed = read_shear_case(c.doc, s.file + " [case " + c.id + "]");
+        } catch (const SpecError& err) {
+            e.fail("values", std::string("the case is not valid: ") + err.what());
+        }
+        c.key = c.doc;
+        s.cases.push_back(std::move(c));
+    }
 }
 
 void expand_cases(Study& s) {
@@ -249,6 +293,10 @@ void expand_cases(Study& s) {
         }
     }
 
+    if (s.design == "list") {
+        expand_listed_cases(s);
+        return;
+    }
     std::map<std::pair<std::vector<double>, std::uint64_t>, std::size_t> index;
     for (const std::uint64_t seed : s.seeds)
         for (const Point& p : points) {
@@ -310,7 +358,7 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
     const JsonReader root(doc, file);
     root.require_object();
     root.only_keys({"description", "base_case", "base", "set", "design", "samples", "sample_seed", "seeds",
-                    "repetitions", "parameters", "metrics", "fits", "mohr_coulomb", "sensitivity"});
+                    "repetitions", "parameters", "metrics", "fits", "mohr_coulomb", "sensitivity", "cases"});
     Study s;
     s.file = file;
     s.source = doc;
@@ -341,7 +389,14 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
             root.fail(root.has("set") ? "set" : "base_case", std::string("the base case is not valid: ") + e.what());
         }
     }
-    s.design = root.choice("design", {"one_at_a_time", "grid", "latin_hypercube"});
+    s.design = root.choice("design", {"one_at_a_time", "grid", "latin_hypercube", "list"});
+    if (s.design == "list") {
+        for (const char* k : {"seeds", "repetitions", "mohr_coulomb"})
+            if (root.has(k)) root.fail(k, "a list design gives each case's seed in \"cases\"");
+        (void)root.array("cases", 1);
+    } else if (root.has("cases")) {
+        root.fail("cases", "only a list design takes \"cases\"");
+    }
     if (s.design == "latin_hypercube") {
         (void)root.integer("samples", 2, 100000);
         (void)root.integer_or("sample_seed", 1, 0, std::numeric_limits<std::int64_t>::max());
@@ -349,7 +404,9 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
         for (const char* k : {"samples", "sample_seed"})
             if (root.has(k)) root.fail(k, "only a latin_hypercube design takes \"" + std::string(k) + "\"");
     }
-    if (root.has("seeds") && root.has("repetitions")) root.fail("repetitions", "give \"seeds\" or \"repetitions\", not both");
+    if (s.design == "list") {
+        // seeds from the cases (read with them in expand_cases)
+    } else if (root.has("seeds") && root.has("repetitions")) root.fail("repetitions", "give \"seeds\" or \"repetitions\", not both");
     if (root.has("seeds")) {
         std::set<std::uint64_t> seen;
         for (const JsonReader& e : root.array("seeds", 1)) {
@@ -360,7 +417,7 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
             if (!seen.insert(static_cast<std::uint64_t>(v)).second) e.fail_expected("distinct seeds");
             s.seeds.push_back(static_cast<std::uint64_t>(v));
         }
-    } else {
+    } else if (s.design != "list") {
         const std::int64_t n = root.integer_or("repetitions", 1, 1, 1000);
         const nlohmann::json* b = find_case_value(s.base_doc, "sample.seed");
         const std::uint64_t first = b && b->is_number_unsigned() ? b->get<std::uint64_t>() : 1;

@@ -5,7 +5,7 @@
 //     "description": "...",
 //     "base_case": "../cases/calibrated.json",     // relative to the study file
 //     "set": {"protocol.max_displacement": 0.01},  // optional: applied to every case
-//     "design": "one_at_a_time" | "grid" | "latin_hypercube",
+//     "design": "one_at_a_time" | "grid" | "latin_hypercube" | "list",
 //     "samples": 20, "sample_seed": 7,             // latin_hypercube only
 //     "seeds": [1, 2, 3],                          // sample.seed of each repetition
 //     "parameters": [
@@ -25,6 +25,9 @@
 // base case's values (the method's sweeps). grid: every combination.
 // latin_hypercube: `samples` points, one per equal-probability stratum of
 // every parameter's range (uniform, or uniform in log for spacing "log").
+// list: the cases given one by one, {"id", "values": [one per parameter],
+// "seed", "set": {case key: value}} (the calibration's batches; the
+// parameters then take no values or range, and the tables are results.csv only).
 // Every design point runs once per seed. Points that resolve to the same case
 // (the base value appearing in several one-at-a-time sweeps) run once and
 // belong to every sweep that contains them.

@@ -1,0 +1,111 @@
+// The DEM calibration end to end on a tiny sample (about 150 spheres of 3-3.75 mm
+// in the 60 mm square box, ~2 s a run): "measured" curves made by shearlab
+// itself at a known particle friction, with a packing seed the fit never uses
+// and 2 % noise, are fitted for the friction. The truth must lie within the
+// reported 90 % interval, and the identified flag must agree with the width. A second
+// run of the same command in the same folder finds every run finished
+// (resume: nothing repeated, the same answer).
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <system_error>
+
+#include <nlohmann/json.hpp>
+
+#include "study/calibration/dem_calibration.hpp"
+#include "study/io/calibration_definition.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/io/shear_case.hpp"
+#include "study/protocol/direct_shear.hpp"
+
+namespace shearlab {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json tiny_case() {
+    nlohmann::json d = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
+    d["sample"]["radius"] = {{"distribution", "uniform"}, {"min", 3e-3}, {"max", 3.75e-3}};
+    d["box"]["upper_ring_height"] = 0.025;  // room for the rough top of a bed of 9 mm spheres
+    d["protocol"]["time_step"] = 1.5e-5;  // 0.28 of the Rayleigh step of a 3 mm sphere
+    d["protocol"]["settle_speed"] = 1e-3;
+    d["protocol"]["reequilibrate_time"] = 0.01;
+    d["protocol"]["load_hold_time"] = 0.005;
+    d["protocol"]["max_displacement"] = 0.004;
+    d["protocol"]["record_every"] = 1e-4;
+    d["protocol"]["normal_load"] = 300.0;
+    return d;
+}
+
+TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
+    const fs::path dir = fs::temp_directory_path() / ("shearlab_demcal_" + std::to_string(::getpid()));
+    fs::create_directories(dir);
+    const double truth = 0.6;
+    // the "measured" test: the truth, a seed outside the fit's pool, 2 % noise
+    nlohmann::json m = tiny_case();
+    m["contact"]["friction"] = truth;
+    m["sample"]["seed"] = 99;
+    {
+        std::ofstream f(dir / "tiny.json");
+        f << tiny_case().dump(2);
+    }
+    ShearRunOptions ro;
+    ro.quiet = true;
+    ro.cache_dir = (dir / "cache").string();
+    const ShearResult meas = run_direct_shear(read_shear_case(m, "measured"), ro);
+    double fmax = 0;
+    for (const CurvePoint& p : meas.curve) fmax = std::max(fmax, p.shear_force);
+    std::mt19937_64 gen(5);
+    std::normal_distribution<double> noise(0.0, 0.02 * fmax);
+    {
+        std::ofstream f(dir / "measured.csv");
+        f << "horizontal_displacement_mm,shear_force_N\n";
+        for (const CurvePoint& p : meas.curve) f << p.displacement * 1e3 << "," << p.shear_force + noise(gen) << "\n";
+    }
+    const nlohmann::json cal = {
+        {"base_case", "tiny.json"},
+        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
+        {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
+        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
+        {"seeds", {{"first", 1}, {"pool", 3}}},
+        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}}};
+    const CalibrationDefinition d = read_calibration(cal, (dir / "cal.json").string(), dir.string());
+    DemCalibrationOptions o;
+    o.out_dir = (dir / "out").string();
+    o.cache_dir = ro.cache_dir;
+    o.jobs = 2;
+    o.quiet = true;
+    const DemCalibrationReport r = run_dem_calibration(d, o);
+    ASSERT_EQ(r.result.parameters.size(), 1u);
+    const ParameterEstimate& p = r.result.parameters[0];
+    EXPECT_LE(r.result.points_used, 14u);
+    EXPECT_LE(p.lower, truth) << "estimate " << p.value << " [" << p.lower << ", " << p.upper << "]";
+    EXPECT_GE(p.upper, truth) << "estimate " << p.value << " [" << p.lower << ", " << p.upper << "]";
+    // Identified or not is the data's call: on ~150 spheres the seed scatter
+    // of the misfit is large (sd of ln S about 1 between packings at one
+    // point), and the fit then reports the friction as not identified rather
+    // than a false value. An interval it calls identified must be narrow.
+    if (p.unit.identified) EXPECT_LT(p.upper - p.lower, 0.3) << "interval " << p.lower << " .. " << p.upper;
+    else EXPECT_GT(p.upper - p.lower, 0.6 * (0.9 - 0.3)) << "not identified, yet a narrow interval";
+    const nlohmann::json out = load_json_file((dir / "out" / "calibration.json").string());
+    EXPECT_TRUE(out.contains("tests"));
+    EXPECT_LT(out["tests"][0]["nrmse"].get<double>(), 0.25);
+
+    // resume: the same calibration in the same folder runs nothing new
+    const auto stamp = fs::last_write_time(dir / "out" / "runs" / "batch_000" / "study.json");
+    const DemCalibrationReport again = run_dem_calibration(d, o);
+    EXPECT_EQ(fs::last_write_time(dir / "out" / "runs" / "batch_000" / "study.json"), stamp);
+    EXPECT_DOUBLE_EQ(again.result.parameters[0].value, p.value);
+
+    std::error_code ec;
+    if (!HasFailure()) fs::remove_all(dir, ec);  // kept for a look when the test fails
+}
+
+}  // namespace
+}  // namespace shearlab
