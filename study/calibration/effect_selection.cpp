@@ -537,32 +537,30 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         if (e->site == EffectSite::apparatus) scored.push_back(score_apparatus({e}, g, opt));
         else scored.push_back(score_dem(*e, g, opt, dem));
     }
-    // n_e: from the residual after the single with the smallest misfit.
-    const Scored* most = nullptr;
-    for (const Scored& s : scored)
-        if (s.result.fitted && (most == nullptr || s.result.misfit < most->result.misfit)) most = &s;
-    rep.n_eff_criterion = most ? most->result.n_eff_after : rep.residual_before.n_eff;
-    const double ne = std::max(rep.n_eff_criterion, 2.0);
-    // The force scale alone (the calibrated level refitted, no effect): a
-    // candidate carrying the scale must also beat it, or its evidence is the
-    // scale's and not the effect's.
+    // n_e: from the residual after the candidate with the smallest misfit.
+    // A first value from the singles ranks them for the pairs; the final one
+    // includes the pairs (when the truth is a pair, the best single leaves
+    // structure that would count as correlation and weaken every criterion).
+    const auto n_e_of = [&rep](const std::vector<Scored>& all) {
+        const Scored* most = nullptr;
+        for (const Scored& s : all)
+            if (s.result.fitted && (most == nullptr || s.result.misfit < most->result.misfit)) most = &s;
+        return most ? most->result.n_eff_after : rep.residual_before.n_eff;
+    };
+    double ne = std::max(n_e_of(scored), 2.0);
     const auto is_noise = [&](CandidateResult& c) {
         c.noise_consistent_after = std::abs(c.runs_z_after) <= opt.noise_runs_z &&
                                    c.misfit <= opt.noise_variance_ratio * rep.misfit_noise;
         return c.noise_consistent_after;
     };
+    // The force scale alone (the calibrated level refitted, no effect): a
+    // candidate carrying the scale must also beat it, or its evidence is the
+    // scale's and not the effect's.
     std::optional<Scored> scale_only;
     if (opt.force_scale) {
         scale_only = score_apparatus({}, g, opt);
-        CandidateResult& c = scale_only->result;
-        c.name = "force_scale";
-        const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
-        c.delta_bic = sp.delta_bic;
-        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
-        c.error_reduction = sp.reduction;
-        c.structure_removed = sp.removed;
-        c.note = "reference: the calibrated force level refitted, no effect";
-        rep.force_scale_reference = c;
+        scale_only->result.name = "force_scale";
+        scale_only->result.note = "reference: the calibrated force level refitted, no effect";
     }
     const auto vs_scale = [&](CandidateResult& c) {
         const bool has_scale = std::any_of(c.parameters.begin(), c.parameters.end(),
@@ -582,49 +580,68 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         c.note += ")";
         return false;
     };
-    for (Scored& s : scored) {
-        if (!s.result.fitted) continue;
-        const Support sp =
-            support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise, is_noise(s.result), opt);
-        s.result.delta_bic = sp.delta_bic;
-        s.result.bic = ne * std::log(std::max(s.result.misfit, 1e-300)) + static_cast<double>(s.result.k) * std::log(ne);
-        s.result.error_reduction = sp.reduction;
-        s.result.structure_removed = sp.removed;
-        s.result.supported = vs_scale(s.result) && sp.ok;
-    }
-    // Pairs of the best apparatus singles better than the model as it is.
-    std::vector<std::size_t> order;
-    for (std::size_t i = 0; i < scored.size(); ++i)
-        if (scored[i].result.fitted && scored[i].result.site == "apparatus" && scored[i].result.delta_bic > 0.0)
-            order.push_back(i);
-    std::sort(order.begin(), order.end(),
-              [&scored](std::size_t a, std::size_t b) { return scored[a].result.delta_bic > scored[b].result.delta_bic; });
-    if (order.size() > opt.pair_candidates) order.resize(opt.pair_candidates);
-    for (std::size_t a = 0; a < order.size(); ++a)
-        for (std::size_t b = a + 1; b < order.size(); ++b) {
-            const EffectDefinition* ea = candidates[order[a]];
-            const EffectDefinition* eb = candidates[order[b]];
-            Scored s = score_apparatus({ea, eb}, g, opt);
-            const Support sp = support(rep.misfit_before, 0, s.result.misfit, s.result.k, ne, rep.misfit_noise,
-                                       is_noise(s.result), opt);
-            s.result.delta_bic = sp.delta_bic;
-            s.result.bic = ne * std::log(std::max(s.result.misfit, 1e-300)) + static_cast<double>(s.result.k) * std::log(ne);
-            s.result.error_reduction = sp.reduction;
-            s.result.structure_removed = sp.removed;
-            // Against its better member too.
-            const CandidateResult& m = scored[order[a]].result;
-            const Support vs =
-                support(m.misfit, m.k, s.result.misfit, s.result.k, ne, rep.misfit_noise, is_noise(s.result), opt);
+    // member[i]: for a pair, the index of its better single; npos otherwise.
+    constexpr std::size_t npos = static_cast<std::size_t>(-1);
+    std::vector<std::size_t> member(scored.size(), npos);
+    const auto assess = [&](Scored& s, std::size_t m) {
+        CandidateResult& c = s.result;
+        if (!c.fitted) return;
+        c.note.clear();
+        const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, is_noise(c), opt);
+        c.delta_bic = sp.delta_bic;
+        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
+        c.error_reduction = sp.reduction;
+        c.structure_removed = sp.removed;
+        bool ok = sp.ok;
+        if (m != npos) {  // against its better member too
+            const CandidateResult& b = scored[m].result;
+            const Support vs = support(b.misfit, b.k, c.misfit, c.k, ne, rep.misfit_noise, is_noise(c), opt);
             if (!vs.ok) {
-                s.result.note = "not better than ";
-                s.result.note += m.name;
-                s.result.note += " alone (Delta BIC ";
-                s.result.note += fmt(vs.delta_bic);
-                s.result.note += ")";
+                c.note = "not better than ";
+                c.note += b.name;
+                c.note += " alone (Delta BIC ";
+                c.note += fmt(vs.delta_bic);
+                c.note += ")";
             }
-            s.result.supported = vs_scale(s.result) && sp.ok && vs.ok;
-            scored.push_back(std::move(s));
+            ok = ok && vs.ok;
         }
+        c.supported = vs_scale(c) && ok;
+    };
+    for (Scored& s : scored) assess(s, npos);
+    // Pairs: among the best apparatus singles better than the model as it is,
+    // and the best single with every other apparatus single (forward
+    // selection: the second effect of a pair may explain little alone, the
+    // part the first leaves).
+    std::vector<std::size_t> order, all;
+    for (std::size_t i = 0; i < scored.size(); ++i)
+        if (scored[i].result.fitted && scored[i].result.site == "apparatus") all.push_back(i);
+    std::sort(all.begin(), all.end(),
+              [&scored](std::size_t a, std::size_t b) { return scored[a].result.delta_bic > scored[b].result.delta_bic; });
+    for (const std::size_t i : all)
+        if (scored[i].result.delta_bic > 0.0 && order.size() < opt.pair_candidates) order.push_back(i);
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;  // (better, other) by Delta BIC
+    for (std::size_t a = 0; a < order.size(); ++a)
+        for (std::size_t b = a + 1; b < order.size(); ++b) pairs.emplace_back(order[a], order[b]);
+    if (!order.empty())
+        for (const std::size_t i : all)
+            if (i != order[0] && std::find(order.begin(), order.end(), i) == order.end()) pairs.emplace_back(order[0], i);
+    for (const auto& [a, b] : pairs) {
+        scored.push_back(score_apparatus({candidates[a], candidates[b]}, g, opt));
+        member.push_back(a);
+    }
+    // The final n_e, and every candidate judged with it.
+    ne = std::max(n_e_of(scored), 2.0);
+    rep.n_eff_criterion = ne;
+    for (std::size_t i = 0; i < scored.size(); ++i) assess(scored[i], member[i]);
+    if (scale_only) {
+        CandidateResult& c = scale_only->result;
+        const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
+        c.delta_bic = sp.delta_bic;
+        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
+        c.error_reduction = sp.reduction;
+        c.structure_removed = sp.removed;
+        rep.force_scale_reference = c;
+    }
 
     const Scored* win = nullptr;
     const Scored* best_any = nullptr;

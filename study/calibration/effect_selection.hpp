@@ -14,9 +14,10 @@
 // grid), S = mean over tests of mean_i e_ti^2 (NRMSE^2 pooled, every test
 // weighing alike: the calibration's objective).
 //
-// Candidates. Each candidate alone, then pairs of the `pair_candidates` best
-// single apparatus candidates (by the criterion, only those better than the
-// model as it is). An apparatus candidate is refitted on the fixed simulated
+// Candidates. Each candidate alone, then pairs of apparatus candidates: among
+// the `pair_candidates` best singles (by the criterion, only those better than
+// the model as it is), and the best single with every other apparatus single
+// (forward selection: the second effect may explain little on its own). An apparatus candidate is refitted on the fixed simulated
 // curves, no DEM run: its parameters, plus an overall force scale s in
 // [scale_lower, scale_upper] standing in for the calibrated parameters the
 // effect interacts with (friction and stiffness set the force level; s is not
@@ -38,10 +39,11 @@
 // k the parameters added to the calibrated model (0 for the model as it is),
 // n_e one number for every candidate: the summed per-test n_eff
 // (residual_analysis.hpp) of the residual after the candidate with the
-// smallest S (the most complete description, so its residual is the closest
-// to the noise; taking the least fitted residual would count structure as
-// correlation and the most fitted candidate's own makes the criterion no
-// kinder to it). Delta BIC = BIC(model as is) - BIC(candidate).
+// smallest S, pairs included (the most complete description, so its residual
+// is the closest to the noise; taking the least fitted residual would count
+// structure as correlation and the most fitted candidate's own makes the
+// criterion no kinder to it). The singles are ranked for the pairs with a
+// first n_e from the singles alone. Delta BIC = BIC(model as is) - BIC(candidate).
 // A candidate is supported when all of
 //   Delta BIC >= bic_threshold (10: "very strong" on Kass & Raftery's scale),
 //   structure removed (S_before - S_after) / (S_before - S_noise) >= min_structure_removed (0.75),

@@ -153,6 +153,26 @@ TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
     EXPECT_EQ(unfitted, 3u);
 }
 
+TEST(EffectSelection, NamesAHiddenPair) {
+    // Compliance 5e-7 m/N and a -12 N load-cell offset together: the offset
+    // alone explains little (the force scale takes part of it), so the pair
+    // is found by pairing the best single with every other one.
+    LoopTest t = make_test("", {}, 7);
+    SignalCurve truth = apply_effect(*select_effects({"load_train_compliance"}).front(), t.model, {5e-7}, t.context);
+    truth = apply_effect(*select_effects({"load_cell_offset"}).front(), truth, {-12.0}, t.context);
+    Gauss g(57);
+    for (std::size_t i = 0; i < t.measured.x_m.size(); ++i) t.measured.force_N[i] = at(truth, t.measured.x_m[i]) + k_noise * g();
+    const SelectionReport r = select_effect({t}, apparatus());
+    ASSERT_EQ(r.decision, "effect") << r.reason;
+    ASSERT_EQ(*r.effect, "load_train_compliance+load_cell_offset");
+    const FittedParameter* c = find(r.effect_parameters, "load_train_compliance.compliance");
+    const FittedParameter* o = find(r.effect_parameters, "load_cell_offset.offset");
+    ASSERT_TRUE(c != nullptr && o != nullptr);
+    EXPECT_LE(std::abs(c->value - 5e-7), 2.0 * c->stderr_value) << c->value << " +- " << c->stderr_value;
+    EXPECT_LE(std::abs(o->value + 12.0), 2.0 * o->stderr_value) << o->value << " +- " << o->stderr_value;
+    EXPECT_LE(r.error_after.nrmse, 0.5 * r.error_before.nrmse);
+}
+
 TEST(EffectSelection, NoiseOnlyIsNone) {
     for (std::uint64_t seed : {21u, 22u, 23u}) {
         const SelectionReport r = select_effect({make_test("", {}, seed)}, apparatus());
