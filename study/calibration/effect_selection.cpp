@@ -460,7 +460,7 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
     {
         std::string s = "runs test z = ";
         s += fmt(p.runs_z);
-        s += std::abs(p.runs_z) > opt.noise_runs_z ? " (long runs: structure)" : " (consistent with noise)";
+        s += p.runs_z < -opt.noise_runs_z ? " (long runs: structure)" : " (consistent with noise)";
         d.push_back(s);
     }
     {
@@ -528,7 +528,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     {
         const PooledResidualStats& p = rep.residual_before;
         const double ratio = std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn;
-        rep.noise_consistent_before = std::abs(p.runs_z) <= opt.noise_runs_z && ratio <= opt.noise_variance_ratio;
+        rep.noise_consistent_before = p.runs_z >= -opt.noise_runs_z && ratio <= opt.noise_variance_ratio;
     }
 
     // Singles.
@@ -549,7 +549,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     };
     double ne = std::max(n_e_of(scored), 2.0);
     const auto is_noise = [&](CandidateResult& c) {
-        c.noise_consistent_after = std::abs(c.runs_z_after) <= opt.noise_runs_z &&
+        c.noise_consistent_after = c.runs_z_after >= -opt.noise_runs_z &&
                                    c.misfit <= opt.noise_variance_ratio * rep.misfit_noise;
         return c.noise_consistent_after;
     };

@@ -50,7 +50,7 @@
 //   relative error reduction 1 - NRMSE_after / NRMSE_before >= min_error_reduction (0.3),
 //     or, when the noise dominates the error, the residual after passes the
 //     noise check below (S_after <= noise_variance_ratio S_noise and
-//     |runs z| <= noise_runs_z): it removed all there was to remove,
+//     runs z >= -noise_runs_z): it removed all there was to remove,
 // with S_noise the noise's share of S: the seed band's mean square over R_t^2
 // when every test has one, else von Neumann's estimate (difference-based,
 // blind to smooth structure). A pair replaces its better member only when it
@@ -68,7 +68,9 @@
 //                Raftery's scale) of its Delta BIC: then `unexplained`,
 //                "ambiguous", naming both;
 //   none         no candidate supported and the residual as it is is the
-//                model's noise: |runs z| <= noise_runs_z (3) and the variance
+//                model's noise: runs z >= -noise_runs_z (3; one-sided: a
+//                missing effect leaves long runs, too many runs is noise
+//                with negative correlation, or chance) and the variance
 //                ratio (seed band, else von Neumann) <= noise_variance_ratio (2);
 //   unexplained  otherwise: structure remains that no candidate removes; the
 //                report describes it (runs, dominant wavelength and share,

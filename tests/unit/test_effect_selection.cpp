@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <fstream>
 #include <numbers>
 #include <random>
 #include <string>
@@ -24,6 +25,7 @@
 
 #include "study/calibration/effect_selection.hpp"
 #include "study/io/measured_curve.hpp"
+#include "tests/temp_dir.hpp"
 
 namespace shearlab {
 namespace {
@@ -230,6 +232,25 @@ TEST(EffectSelection, ReportJsonHasTheIssueKeys) {
     EXPECT_EQ(j["effect_parameters"]["logger_lag.lag_length"]["unit"], "m");
     for (const char* k : {"nrmse", "peak_error_rel", "tests"}) EXPECT_TRUE(j["error_after"].contains(k)) << k;
     EXPECT_TRUE(j["candidates"][0]["criterion"].contains("delta_bic"));
+}
+
+TEST(EffectSelection, ReportFileReadsBack) {
+    // report.json as written is the JSON of the report, and says the same
+    // (nulls for non-finite numbers: an unfitted dem row has no criterion).
+    // Seed 8 has runs z = +3.02 (too many runs, a 0.1 % event for white
+    // noise): it must still be `none`, the runs check is one-sided.
+    const test::TempDir dir("effect_report");
+    const SelectionReport r = select_effect({make_test("", {}, 8)}, select_effects({"load_cell_offset", "ring_gap"}));
+    const std::string path = (dir / "report.json").string();
+    write_selection_report(r, path);
+    std::ifstream in(path);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j, to_json(r));
+    EXPECT_EQ(j["decision"], "none") << r.reason << " runs z " << r.residual_before.runs_z;
+    EXPECT_TRUE(j["effect"].is_null());
+    EXPECT_TRUE(j["effect_parameters"].empty());
+    EXPECT_FALSE(j["candidates"][1]["fitted"]);
+    EXPECT_EQ(j["error_before"]["nrmse"], j["error_after"]["nrmse"]);
 }
 
 TEST(EffectSelection, ConfusionMatrix) {
