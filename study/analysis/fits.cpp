@@ -6,18 +6,7 @@
 #include <stdexcept>
 #include <string>
 
-// GCC 12 with -march=native (AVX-512) reports -Wmaybe-uninitialized inside
-// its own intrinsics headers (`__m256d __Y = __Y;` in _mm256_undefined_pd) once
-// Eigen's vectorised dynamic-size kernels are inlined: a known false positive.
-// The headers are first included here, so the suppression covers only them.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
-#include <Eigen/Dense>
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+#include "core/eigen_dense.hpp"  // before any other Eigen header: see there
 
 #include "core/vec.hpp"
 

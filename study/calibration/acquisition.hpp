@@ -19,7 +19,7 @@
 #include <cstddef>
 #include <vector>
 
-#include "study/calibration/eigen_dense.hpp"
+#include "core/eigen_dense.hpp"
 
 #include "study/calibration/gaussian_process.hpp"
 

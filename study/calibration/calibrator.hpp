@@ -69,7 +69,7 @@
 #include <string>
 #include <vector>
 
-#include "study/calibration/eigen_dense.hpp"
+#include "core/eigen_dense.hpp"
 
 #include "study/calibration/acquisition.hpp"
 #include "study/calibration/parameter_space.hpp"

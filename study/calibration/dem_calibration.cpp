@@ -8,7 +8,6 @@
 #include <fstream>
 #include <limits>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 
 #include "study/analysis/curve_metrics.hpp"
@@ -33,39 +32,17 @@ std::uint64_t packing_seed(const CalibrationDefinition& d, const EvaluationReque
     return d.first_seed + (r.seed - d.first_seed) % d.seed_pool;
 }
 
-// The columns the calibration reads from a study curve (curves/<id>.csv).
+// The simulated curve of a run (curves/<id>.csv), read by the measured-curve
+// CSV reader: the same checks (every value finite, the displacement
+// increasing) make a diverged or truncated run an error, not data.
 SimulatedCurve read_study_curve(const fs::path& path) {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error("cannot read the simulated curve '" + path.string() + "'");
-    std::string header;
-    std::getline(in, header);
-    std::vector<std::string> cols;
-    {
-        std::stringstream ss(header);
-        std::string c;
-        while (std::getline(ss, c, ',')) cols.push_back(c);
-    }
-    auto col = [&](const std::string& name) {
-        const auto it = std::find(cols.begin(), cols.end(), name);
-        if (it == cols.end()) throw std::runtime_error(path.string() + ": no column '" + name + "'");
-        return static_cast<std::size_t>(it - cols.begin());
-    };
-    const std::size_t cd = col("shear_displacement_mm"), cf = col("shear_force_N"), cv = col("vertical_displacement_mm");
-    SimulatedCurve s;
-    std::string line;
-    while (std::getline(in, line)) {
-        if (line.empty()) continue;
-        std::vector<double> v;
-        std::stringstream ss(line);
-        std::string c;
-        while (std::getline(ss, c, ',')) v.push_back(std::strtod(c.c_str(), nullptr));
-        if (v.size() != cols.size()) throw std::runtime_error(path.string() + ": a row with " + std::to_string(v.size()) +
-                                                              " values for " + std::to_string(cols.size()) + " columns");
-        s.displacement_m.push_back(v[cd] * 1e-3);
-        s.shear_force_N.push_back(v[cf]);
-        s.vertical_displacement_m.push_back(v[cv] * 1e-3);
-    }
-    return s;
+    CsvReadOptions o;
+    o.columns.displacement = "shear_displacement_mm";
+    o.columns.shear_force = "shear_force_N";
+    o.columns.vertical_displacement = "vertical_displacement_mm";
+    o.min_points = 2;
+    MeasuredTest t = read_measured_csv(path.string(), o);
+    return {std::move(t.displacement_m), std::move(t.shear_force_N), std::move(t.vertical_displacement_m)};
 }
 
 std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d) {

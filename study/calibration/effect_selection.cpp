@@ -1,4 +1,4 @@
-#include "study/calibration/eigen_dense.hpp"
+#include "core/eigen_dense.hpp"
 
 #include "study/calibration/effect_selection.hpp"
 

@@ -28,7 +28,7 @@
 #include <functional>
 #include <vector>
 
-#include "study/calibration/eigen_dense.hpp"
+#include "core/eigen_dense.hpp"
 
 namespace shearlab {
 

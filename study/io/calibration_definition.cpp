@@ -16,13 +16,6 @@ namespace {
 
 constexpr double k_g = 9.81;  // m/s^2, as the DST-1 software turns the weight applied into a load
 
-bool is_identifier(const std::string& s) {
-    if (s.empty()) return false;
-    for (char ch : s)
-        if (!((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_')) return false;
-    return true;
-}
-
 CsvColumns read_columns(const JsonReader& r) {
     r.require_object();
     r.only_keys({"displacement", "shear_force", "vertical_displacement", "displacement_unit", "force_unit",
@@ -57,7 +50,7 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
     r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out"});
     CalibrationTestSpec t;
     t.name = r.string("name");
-    if (!is_identifier(t.name))
+    if (!is_column_name(t.name))
         r.fail("name", "expected an identifier of lower-case letters, digits and '_' (it names files and columns), "
                        "got \"" + t.name + "\"");
     const std::string file = r.string("file");
@@ -96,7 +89,7 @@ CalibrationParameterSpec read_parameter(const JsonReader& r) {
     r.only_keys({"name", "path", "paths", "min", "max", "scale", "unit"});
     CalibrationParameterSpec p;
     p.name = r.string("name");
-    if (!is_identifier(p.name))
+    if (!is_column_name(p.name))
         r.fail("name", "expected an identifier of lower-case letters, digits and '_', got \"" + p.name + "\"");
     const std::string which = r.one_of_keys({"path", "paths"});
     if (which == "path") p.paths = {r.string("path")};

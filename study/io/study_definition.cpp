@@ -508,6 +508,8 @@ namespace shearlab {
 
 std::string case_key_unit(const std::string& dotted_path) { return known_unit(dotted_path); }
 
+bool is_column_name(const std::string& s) { return is_identifier(s); }
+
 MetricOptions read_metric_options_at(const JsonReader& r) { return read_metric_options(r); }
 
 }  // namespace shearlab

@@ -108,6 +108,8 @@ struct Study {
 
 // The unit of a usual case key (material.shear_modulus -> "Pa"), "" if unknown.
 [[nodiscard]] std::string case_key_unit(const std::string& dotted_path);
+// True for a name of lower-case letters, digits and '_' (it names CSV columns and files).
+[[nodiscard]] bool is_column_name(const std::string& s);
 // A "metrics" object (study and calibration files); throws SpecError.
 [[nodiscard]] MetricOptions read_metric_options_at(const JsonReader& r);
 

@@ -6,7 +6,7 @@
 // inert one in [0, 1] that the curve does not depend on.
 #pragma once
 
-#include "study/calibration/eigen_dense.hpp"
+#include "core/eigen_dense.hpp"
 
 #include <cmath>
 #include <cstdint>

@@ -10,7 +10,7 @@
 #include <random>
 #include <vector>
 
-#include "study/calibration/eigen_dense.hpp"
+#include "core/eigen_dense.hpp"
 
 #include "study/calibration/acquisition.hpp"
 #include "study/calibration/gaussian_process.hpp"
