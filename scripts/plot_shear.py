@@ -298,8 +298,8 @@ def make(a):
     smooth, w = savgol(d, force, a.window_mm)
     smooth_label = f"Savitzky-Golay, quadratic, {w} points" if w else "too short to smooth"
 
-    peak = number(summary, summary_path, "peak_shear_force_N")
-    peak_at = number(summary, summary_path, "displacement_at_peak_mm")
+    peak = number(summary, summary_path, "raw_peak_shear_force_N")
+    peak_at = number(summary, summary_path, "displacement_at_raw_peak_mm")
     if peak is None and np.isfinite(force).any():
         i = int(np.nanargmax(force))
         peak, peak_at = float(force[i]), float(d[i])
@@ -318,7 +318,7 @@ def make(a):
         if col in c:
             ax.plot(d, savgol(d, c[col], a.window_mm)[0], color=colour, linewidth=1.0, label=f"{label}, smoothed")
     if peak is not None and peak_at is not None:
-        ax.plot([peak_at], [peak], "v", color="tab:red", label=f"peak {peak:.4g} N at {peak_at:.3g} mm")
+        ax.plot([peak_at], [peak], "v", color="tab:red", label=f"raw peak {peak:.4g} N at {peak_at:.3g} mm")
     if measured:
         ax.plot(measured[1], measured[2], color="black", linewidth=1.2, label=f"measured ({measured[0]})")
     ax.set_ylabel("shear force (N)")
@@ -363,7 +363,7 @@ def make(a):
     if target is not None:
         facts.append(f"normal load {target:.4g} N")
     if peak is not None:
-        facts.append(f"peak {peak:.4g} N" + (f" at {peak_at:.3g} mm" if peak_at is not None else ""))
+        facts.append(f"raw peak {peak:.4g} N" + (f" at {peak_at:.3g} mm" if peak_at is not None else ""))
     if measured:
         i = int(np.argmax(measured[2]))
         facts.append(f"measured peak {measured[2][i]:.4g} N at {measured[1][i]:.3g} mm")

@@ -1,5 +1,6 @@
 // shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet]
 //                          [--cache DIR | --no-cache] [--vtk]
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -48,13 +49,12 @@ int cmd_shear(const std::vector<std::string>& args) {
     try {
         const ShearCase c = load_shear_case(case_file, sets);
         const ShearResult r = run_direct_shear(c, o);
-        const auto& s = r.summary;
-        std::printf("peak shear force %.2f N at %.2f mm; force at 10 mm %s N; %d particles, %d of %d bonds broken; "
-                    "wall time %.1f s -> %s\n",
-                    s["peak_shear_force_N"].get<double>(), s["displacement_at_peak_mm"].get<double>(),
-                    s["force_at_10mm_N"].is_null() ? "n/a" : format_number(s["force_at_10mm_N"].get<double>(), 5).c_str(),
-                    s["particles"].get<int>(), s["bonds"]["broken"].get<int>(), s["bonds"]["total"].get<int>(),
-                    s["wall_time_s"].get<double>(), o.out_dir.c_str());
+        const ShearSummary& s = r.summary;
+        const std::string f10 = std::isfinite(s.force_at_10mm_N) ? format_number(s.force_at_10mm_N, 5) : "n/a";
+        std::printf("peak shear force %.2f N at %.2f mm (raw); force at 10 mm %s N; %zu particles, %zu of %zu bonds "
+                    "broken; wall time %.1f s -> %s\n",
+                    s.raw_peak_force_N, s.displacement_at_raw_peak_m * 1e3, f10.c_str(), s.particles, s.bonds.broken,
+                    s.bonds.total, s.wall_time_s, o.out_dir.c_str());
         return 0;
     } catch (const std::exception& e) {
         std::cerr << "shearlab shear: " << e.what() << "\n";

@@ -5,304 +5,17 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 
+#include "core/exec/parallel.hpp"
 #include "study/io/bond_output.hpp"
 #include "study/io/bond_parameters.hpp"
-#include "core/exec/parallel.hpp"
-#include "core/simulation.hpp"
+#include "study/io/json_reader.hpp"
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
-#include "study/io/json_reader.hpp"
 
 namespace shearlab {
-
-namespace {
-
-constexpr double k_g = 9.81;  // m/s^2
-
-constexpr std::uint64_t k_fnv_basis = 1469598103934665603ULL;
-
-// FNV-1a over bytes, continuing from `h`.
-std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = k_fnv_basis) {
-    for (std::size_t q = 0; q < n; ++q) {
-        h ^= static_cast<unsigned char>(data[q]);
-        h *= 1099511628211ULL;
-    }
-    return h;
-}
-std::uint64_t fnv1a(const std::string& s) { return fnv1a(s.data(), s.size()); }
-
-// The build that settles: a hash of the running executable (Linux
-// /proc/self/exe), so a packing settled by another build of the engine, whose
-// arithmetic may differ in the last bits (and a settled packing is chaotic in
-// them), is never taken for this build's. Where the executable cannot be
-// read, the version string stands in.
-const std::string& engine_build_id() {
-    static const std::string id = [] {
-        std::ifstream in("/proc/self/exe", std::ios::binary);
-        if (!in) return std::string(SHEARLAB_VERSION);
-        std::uint64_t h = k_fnv_basis;
-        std::vector<char> buf(1 << 16);
-        while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0)
-            h = fnv1a(buf.data(), static_cast<std::size_t>(in.gcount()), h);
-        char hex[17];
-        std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-        return std::string(hex);
-    }();
-    return id;
-}
-
-nlohmann::json radius_json(const RadiusSpec& r) {
-    nlohmann::json j;
-    j["kind"] = r.kind == RadiusSpec::Kind::constant ? "constant" : r.kind == RadiusSpec::Kind::uniform ? "uniform" : "discrete";
-    j["min_m"] = r.min;
-    j["max_m"] = r.max;
-    j["values_m"] = r.values;
-    j["weights"] = r.weights;
-    return j;
-}
-
-nlohmann::json box_json(const ShearBoxSpec& b) {
-    return {{"shape", b.shape == ShearBoxSpec::Shape::cylinder ? "cylinder" : "square"},
-            {"width_m", b.width},
-            {"ring_height_m", b.ring_height},
-            {"upper_ring_height_m", b.upper_ring_height},
-            {"gap_m", b.gap},
-            {"wall_thickness_m", b.wall_thickness}};
-}
-
-std::int64_t particle_count(const ShearCase& c) {
-    if (c.sample.count) return *c.sample.count;
-    const double v = c.sample.radius.mean_volume();
-    return static_cast<std::int64_t>(std::llround(*c.sample.height * sample_area(c.box) * c.sample.solid_fraction_guess / v));
-}
-
-nlohmann::json material_json(const Material& m) {
-    return {{"shear_modulus_Pa", m.shear_modulus}, {"poisson_ratio", m.poisson_ratio},
-            {"density_kg_per_m3", m.density}};
-}
-
-// Every field of the interaction, the linear law's stiffnesses included.
-nlohmann::json interaction_json(const InteractionProps& p) {
-    return {{"restitution", p.restitution},
-            {"friction", p.friction},
-            {"rolling_friction", p.rolling_friction},
-            {"normal_stiffness_N_per_m", p.normal_stiffness},
-            {"tangential_stiffness_N_per_m", p.tangential_stiffness}};
-}
-
-// The packing is settled with the case's contact law and friction (they shape
-// the packing) but with the protocol's reference elastic material, so sweeps
-// of shear modulus, Poisson ratio, density, bonds and load share one packing.
-// The key holds everything the settling used: the law, every particle, ring
-// and plate property as the settling simulation resolves it (case_materials:
-// the plates default to the rings), and the engine (revision, version, build).
-// `c.material` must already be the settling material.
-nlohmann::json settling_key(const ShearCase& c, std::int64_t count) {
-    const Material plate = c.plate_material.value_or(Material{"plate", c.wall_material.shear_modulus,
-                                                              c.wall_material.poisson_ratio,
-                                                              c.wall_material.density});
-    return {{"format", k_packing_revision},
-            {"version", SHEARLAB_VERSION},
-            {"engine_build", engine_build_id()},
-            {"box", box_json(c.box)},
-            {"radius", radius_json(c.sample.radius)},
-            {"count", count},
-            {"seed", c.sample.seed},
-            {"time_step_s", c.protocol.time_step},
-            {"settle_speed_m_per_s", c.protocol.settle_speed},
-            {"settle_check_every_s", c.protocol.settle_check_every},
-            {"settle_damping", c.protocol.settle_damping},
-            {"settling", {{"law", {{"normal", c.law.normal}, {"tangential", c.law.tangential}, {"rolling", c.law.rolling}}},
-                          {"particle", material_json(c.material)},
-                          {"contact", interaction_json(c.contact)},
-                          {"ring", material_json(c.wall_material)},
-                          {"ring_contact", interaction_json(c.wall_contact)},
-                          {"plate", material_json(plate)},
-                          {"plate_contact", interaction_json(c.plate_contact.value_or(c.wall_contact))}}}};
-}
-
-// A simulation of the case's box with the case's materials and law.
-Simulation make_box_simulation(const ShearCase& c, ShearBox& box, double lid_height) {
-    Simulation sim;
-    sim.materials = case_materials(c);
-    sim.set_contact_model(make_contact_model(c.law));
-    sim.gravity = Vec3(0, 0, -k_g);
-    box.install(sim, c.box, lid_height);
-    return sim;
-}
-
-void write_packing(const std::string& path, const std::vector<SphereRow>& rows) {
-    AtomicFile f(path);
-    f.stream() << "id radius x y z\n";
-    char buf[160];
-    for (const SphereRow& r : rows) {
-        std::snprintf(buf, sizeof buf, "%lld %.17g %.17g %.17g %.17g\n", static_cast<long long>(r.id), r.radius,
-                      r.x.x(), r.x.y(), r.x.z());
-        f.stream() << buf;
-    }
-    f.commit();
-}
-
-// Removes (deactivates) the particles that left the box; returns how many.
-std::size_t remove_lost(Simulation& sim, const ShearBox& box, double margin) {
-    const double off = box.offset(sim), lid_z = box.lid_height(sim);
-    std::size_t gone = 0;
-    for (std::size_t i = 0; i < sim.particles.size(); ++i)
-        if (sim.particles.active[i] && !box.contains(sim.particles.x[i], off, lid_z, margin)) {
-            sim.particles.active[i] = 0;
-            sim.particles.v[i].setZero();
-            ++gone;
-        }
-    if (gone) sim.rebuild();
-    return gone;
-}
-
-double top_of(const Particles& p) {
-    double top = 0.0;
-    for (std::size_t i = 0; i < p.size(); ++i)
-        if (p.active[i]) top = std::max(top, p.x[i].z() + p.radius[i]);
-    return top;
-}
-
-}  // namespace
-
-namespace {
-// The case as it is settled: the protocol's reference elastic material.
-ShearCase settling_case(const ShearCase& run_case) {
-    ShearCase c = run_case;
-    c.material = run_case.protocol.settle_material;
-    c.material.name = run_case.material.name;
-    if (run_case.protocol.settle_friction) c.contact.friction = *run_case.protocol.settle_friction;
-    if (run_case.protocol.settle_rolling_friction) c.contact.rolling_friction = *run_case.protocol.settle_rolling_friction;
-    return c;
-}
-
-std::string hash_of(const nlohmann::json& key) {
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(key.dump())));
-    return hex;
-}
-}  // namespace
-
-nlohmann::json packing_key(const ShearCase& run_case) {
-    const ShearCase c = settling_case(run_case);
-    return settling_key(c, particle_count(c));
-}
-
-std::string packing_hash(const ShearCase& run_case) { return hash_of(packing_key(run_case)); }
-
-std::vector<SphereRow> settled_packing(const ShearCase& run_case, const ShearRunOptions& o, nlohmann::json& info) {
-    const ShearCase c = settling_case(run_case);
-    const std::int64_t count = particle_count(c);
-    const nlohmann::json key = settling_key(c, count);
-    const std::string hex = hash_of(key);
-    info["key"] = key;
-    info["hash"] = hex;
-    std::string cache_file;
-    if (!o.cache_dir.empty()) {
-        cache_file = (std::filesystem::path(o.cache_dir) / (std::string("packing_") + hex + ".txt")).string();
-        if (std::filesystem::exists(cache_file)) {
-            info["source"] = "cache";
-            info["file"] = cache_file;
-            return read_sphere_file(cache_file);
-        }
-    }
-    Progress progress(o.quiet);
-    // Generation region: tall enough for random sequential insertion at a
-    // solid fraction of 0.3 (RSA jams near 0.38).
-    const double v_solid = static_cast<double>(count) * c.sample.radius.mean_volume();
-    const double region_h = std::max(v_solid / (0.3 * sample_area(c.box)), 4.0 * c.sample.radius.max);
-    const double lid_h = region_h + 2.0 * c.sample.radius.max;
-    ShearBox box;
-    Simulation sim = make_box_simulation(c, box, lid_h);
-    GenerateSpec g;
-    g.file = c.file;
-    g.path = "/sample";
-    g.material = c.material.name;
-    g.radius = c.sample.radius;
-    if (c.box.shape == ShearBoxSpec::Shape::cylinder) {
-        g.region.kind = RegionSpec::Kind::cylinder;
-        g.region.centre = Vec3::Zero();
-        g.region.radius = 0.5 * c.box.width;
-    } else {
-        g.region.kind = RegionSpec::Kind::box;
-        g.region.min = Vec3(-0.5 * c.box.width, -0.5 * c.box.width, 0.0);
-        g.region.max = Vec3(0.5 * c.box.width, 0.5 * c.box.width, region_h);
-    }
-    g.region.zmin = 0.0;
-    g.region.zmax = region_h;
-    g.count = count;
-    g.seed = c.sample.seed;
-    std::vector<SphereRow> rows = generate_spheres(g, {}, sim.walls);
-    sim.particles.reserve(rows.size());
-    for (std::size_t i = 0; i < rows.size(); ++i)
-        sim.particles.add(static_cast<std::int64_t>(i + 1), 0, rows[i].radius, c.material.density, rows[i].x);
-    sim.set_time_step(c.protocol.time_step);
-    sim.local_damping = c.protocol.settle_damping;
-    sim.initialize();
-    // Settled: the fastest particle is slower than settle_speed, checked every
-    // settle_check_every once the particles have had time to fall.
-    const double t_fall = 2.0 * std::sqrt(2.0 * region_h / k_g);
-    const auto chunk = static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.settle_check_every / sim.dt())));
-    progress.start_stage("settle");
-    bool settled = false;
-    double vmax = 0.0;
-    std::size_t lost_settling = 0;
-    while (sim.time() < c.protocol.settle_max_time) {
-        sim.run(chunk);
-        lost_settling += remove_lost(sim, box, 2.0 * c.sample.radius.max);
-        vmax = sim.particles.max_speed();
-        char d[96];
-        std::snprintf(d, sizeof d, "max speed %.3g mm/s (target %.3g)", vmax * 1e3, c.protocol.settle_speed * 1e3);
-        progress.update(sim.steps(), sim.time(), sim.time() / c.protocol.settle_max_time, d);
-        if (sim.time() >= t_fall && vmax < c.protocol.settle_speed) {
-            settled = true;
-            break;
-        }
-    }
-    if (!settled) {
-        std::size_t fast = 0;
-        for (std::size_t i = 0; i < sim.particles.size(); ++i)
-            if (sim.particles.v[i].squaredNorm() > sim.particles.v[fast].squaredNorm()) fast = i;
-        const Vec3 xf = sim.particles.x[fast] * 1e3;
-        char msg[480];
-        std::snprintf(msg, sizeof msg,
-                      "%s: /protocol/settle_max_time: the sample did not settle within %.3g s (fastest particle "
-                      "%.3g mm/s, id %lld, radius %.2f mm, at (%.1f, %.1f, %.1f) mm; target /protocol/settle_speed "
-                      "%.3g mm/s); raise settle_max_time or settle_speed",
-                      c.file.c_str(), c.protocol.settle_max_time, vmax * 1e3,
-                      static_cast<long long>(sim.particles.id[fast]), sim.particles.radius[fast] * 1e3, xf.x(), xf.y(),
-                      xf.z(), c.protocol.settle_speed * 1e3);
-        throw std::runtime_error(msg);
-    }
-    std::vector<SphereRow> out;
-    for (std::size_t i = 0; i < sim.particles.size(); ++i)
-        if (sim.particles.active[i])
-            out.push_back({sim.particles.id[i], sim.particles.radius[i], sim.particles.x[i]});
-    char d[128];
-    std::snprintf(d, sizeof d, "%zu particles, top %.2f mm, max speed %.3g mm/s", out.size(),
-                  top_of(sim.particles) * 1e3, vmax * 1e3);
-    progress.finish_stage(d);
-    info["source"] = "settled";
-    info["particles_generated"] = rows.size();
-    info["particles_lost_settling"] = lost_settling;
-    info["settle_time_s"] = sim.time();
-    info["settle_steps"] = sim.steps();
-    if (!cache_file.empty()) {
-        std::filesystem::create_directories(o.cache_dir);
-        write_packing(cache_file, out);
-        AtomicFile meta(cache_file + ".json");
-        meta.stream() << info.dump(2) << "\n";
-        meta.commit();
-        info["file"] = cache_file;
-    }
-    return out;
-}
 
 void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& curve) {
     AtomicFile f(path);
@@ -440,11 +153,8 @@ void write_boundary_csv(const std::string& path, const std::vector<BoundarySplit
     f.commit();
 }
 
-// The shares of the mean load-cell force over the records from `from` m of
-// displacement on, and the lid's mean moment and the eccentricity of its
-// normal force there.
-nlohmann::json late_boundary_summary(const std::vector<BoundarySplit>& rows, const std::vector<CurvePoint>& curve,
-                                     double from) {
+// The boundaries from `from` m of displacement on (LateBoundary).
+LateBoundary late_boundary(const std::vector<BoundarySplit>& rows, const std::vector<CurvePoint>& curve, double from) {
     BoundarySplit m;
     std::size_t n = 0;
     for (const BoundarySplit& b : rows)
@@ -468,28 +178,28 @@ nlohmann::json late_boundary_summary(const std::vector<BoundarySplit>& rows, con
             normal += p.normal_force;
             ++nc;
         }
-    nlohmann::json j;
-    j["from_mm"] = from * 1e3;
-    j["records"] = n;
+    LateBoundary j;
+    j.from_m = from;
+    j.records = n;
     if (n == 0 || nc == 0) return j;
+    const double nan = std::nan("");
     const double t = m.total();
-    auto share = [&](double x) { return t != 0.0 ? nlohmann::json(x / t) : nlohmann::json(nullptr); };
-    j["mean_total_N"] = t / static_cast<double>(n);
-    j["share_ring_rear_side"] = share(m.rear_side);
-    j["share_ring_front_side"] = share(m.front_side);
-    j["share_ring_rear_rim"] = share(m.rear_rim);
-    j["share_ring_front_rim"] = share(m.front_rim);
-    j["share_lid"] = share(m.lid);
+    auto share = [&](double x) { return t != 0.0 ? x / t : nan; };
+    j.mean_total_N = t / static_cast<double>(n);
+    j.share_ring_rear_side = share(m.rear_side);
+    j.share_ring_front_side = share(m.front_side);
+    j.share_ring_rear_rim = share(m.rear_rim);
+    j.share_ring_front_rim = share(m.front_rim);
+    j.share_lid = share(m.lid);
     const double tl = m.lower_total();
-    auto lower_share = [&](double x) { return tl != 0.0 ? nlohmann::json(x / tl) : nlohmann::json(nullptr); };
-    j["mean_lower_total_N"] = tl / static_cast<double>(n);
-    j["lower_share_rear_side"] = lower_share(m.lower_rear_side);
-    j["lower_share_front_side"] = lower_share(m.lower_front_side);
-    j["lower_share_rear_rim"] = lower_share(m.lower_rear_rim);
-    j["lower_share_front_rim"] = lower_share(m.lower_front_rim);
-    j["lid_tilt_moment_N_m"] = moment / static_cast<double>(nc);
-    // where the lid's normal force acts, relative to its centre (> 0: ahead)
-    j["lid_normal_eccentricity_mm"] = normal != 0.0 ? nlohmann::json(-moment / normal * 1e3) : nlohmann::json(nullptr);
+    auto lower_share = [&](double x) { return tl != 0.0 ? x / tl : nan; };
+    j.mean_lower_total_N = tl / static_cast<double>(n);
+    j.lower_share_rear_side = lower_share(m.lower_rear_side);
+    j.lower_share_front_side = lower_share(m.lower_front_side);
+    j.lower_share_rear_rim = lower_share(m.lower_rear_rim);
+    j.lower_share_front_rim = lower_share(m.lower_front_rim);
+    j.lid_tilt_moment_N_m = moment / static_cast<double>(nc);
+    j.lid_normal_eccentricity_m = normal != 0.0 ? -moment / normal : nan;
     return j;
 }
 
@@ -504,23 +214,35 @@ double interp_at(const std::vector<CurvePoint>& c, double x) {
 
 nlohmann::json finite_or_null(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); }
 
-}  // namespace
+// One run: the case, its box and simulation, and what the stages share. It
+// stays where it is built (the servo controller holds references into it).
+struct ShearRun {
+    const ShearCase& c;
+    ShearBox box;
+    Simulation sim;
+    double top;                // m, the settled sample's top
+    double rmax;               // m, the largest radius
+    double sample_mass = 0.0;  // kg, for the horizontal momentum bound of the force balance
+    std::size_t packing_count = 0;
+    TimeStepReport time_step;  // as the run starts
+    std::size_t lost = 0;      // particles that left the box (removed and counted)
+    std::shared_ptr<BondModel> bonds;
+    std::shared_ptr<LoadState> load = std::make_shared<LoadState>();
 
-ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
-    const auto wall0 = std::chrono::steady_clock::now();
-    set_thread_count(o.threads);
-    Progress progress(o.quiet);
-    for (const std::string& w : c.warnings)
-        if (!o.quiet) std::fprintf(stderr, "warning: %s: %s\n", c.file.c_str(), w.c_str());
-    nlohmann::json packing_info;
-    const std::vector<SphereRow> rows = settled_packing(c, o, packing_info);
+    ShearRun(const ShearCase& c_, double top_, double rmax_)
+        : c(c_), sim(make_box_simulation(c_, box, top_ + 2.0 * rmax_)), top(top_), rmax(rmax_) {}
+    ShearRun(const ShearRun&) = delete;
+    ShearRun& operator=(const ShearRun&) = delete;
 
-    // --- the run's own simulation, from the settled positions at rest -------
-    double top = 0.0, rmax = 0.0;
-    for (const SphereRow& r : rows) {
-        top = std::max(top, r.x.z() + r.radius);
-        rmax = std::max(rmax, r.radius);
+    void remove_lost_particles() { lost += remove_lost(sim, box, 2.0 * rmax); }
+    [[nodiscard]] std::size_t active() const {
+        return static_cast<std::size_t>(std::count(sim.particles.active.begin(), sim.particles.active.end(), 1));
     }
+};
+
+// The settled sample must fit under the top of the upper ring and reach one
+// particle diameter above the shear plane.
+void check_sample_height(const ShearCase& c, double top, double rmax) {
     const double box_top = c.box.ring_height + c.box.gap + c.box.upper_ring_height;
     if (top > box_top)
         throw std::runtime_error(c.file + ": /sample: the settled sample (top " + format_number(top * 1e3, 6) +
@@ -529,35 +251,59 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     if (top < c.box.ring_height + c.box.gap + 2.0 * rmax)
         throw std::runtime_error(c.file + ": /sample: the settled sample (top " + format_number(top * 1e3, 6) +
                                  " mm) does not reach one particle diameter above the shear plane; raise /sample/height or /sample/count");
-    ShearBox box;
-    Simulation sim = make_box_simulation(c, box, top + 2.0 * rmax);
+}
+
+// Stage 2 starts: the packing's spheres at rest, with the run's own material.
+std::unique_ptr<ShearRun> place_sample(const ShearCase& c, const std::vector<SphereRow>& rows) {
+    double top = 0.0, rmax = 0.0;
+    for (const SphereRow& r : rows) {
+        top = std::max(top, r.x.z() + r.radius);
+        rmax = std::max(rmax, r.radius);
+    }
+    check_sample_height(c, top, rmax);
+    auto run = std::make_unique<ShearRun>(c, top, rmax);
+    Simulation& sim = run->sim;
     sim.particles.reserve(rows.size());
     for (const SphereRow& r : rows) sim.particles.add(r.id, 0, r.radius, c.material.density, r.x);
-    double sample_mass = 0.0;  // kg, for the horizontal momentum bound of the force balance
-    for (const double m : sim.particles.mass) sample_mass += m;
+    for (const double m : sim.particles.mass) run->sample_mass += m;
+    run->packing_count = rows.size();
     sim.set_time_step(c.protocol.time_step);
     sim.initialize();
-    const TimeStepReport ts = sim.time_step_report();
+    run->time_step = sim.time_step_report();
+    return run;
+}
 
+// Stage 2: re-equilibrate for reequilibrate_time.
+void reequilibrate(ShearRun& run, Progress& progress) {
+    Simulation& sim = run.sim;
     progress.start_stage("re-equilibrate");
-    const auto n_eq = static_cast<std::uint64_t>(std::llround(c.protocol.reequilibrate_time / sim.dt()));
-    std::size_t lost = 0;  // particles that left the box (removed and counted)
+    const auto n_eq = static_cast<std::uint64_t>(std::llround(run.c.protocol.reequilibrate_time / sim.dt()));
     for (std::uint64_t s = 0; s < n_eq; ++s) {
         sim.step();
-        if ((s & 255) == 255) lost += remove_lost(sim, box, 2.0 * rmax);
+        if ((s & 255) == 255) run.remove_lost_particles();
         if ((s & 1023) == 0)
             progress.update(sim.steps(), sim.time(), static_cast<double>(s) / static_cast<double>(n_eq), "");
     }
     progress.finish_stage("max speed " + format_number(sim.particles.max_speed() * 1e3, 6) + " mm/s");
+}
 
-    std::shared_ptr<BondModel> bonds;
-    if (c.bonded) {
-        bonds = make_bond_model(c.bonds, sim.materials);
-        attach_bonds(sim, bonds, sim.time());
-    }
+// Stage 3: the parallel bonds between the particles in contact now.
+void install_bonds(ShearRun& run) {
+    if (!run.c.bonded) return;
+    run.bonds = make_bond_model(run.c.bonds, run.sim.materials);
+    attach_bonds(run.sim, run.bonds, run.sim.time());
+}
 
-    // --- lid and servo --------------------------------------------------------
-    auto st = std::make_shared<LoadState>();
+// Stage 4: the lid comes down under the servo until its force has stayed
+// within load_tolerance of the target for load_hold_time. Installs the
+// controller that drives the servo and sums the wall forces of every step for
+// the records. Returns the wall forces over the hold window (the steps since
+// the lid force last left the tolerance band): the loaded state.
+IntervalSums load_sample(ShearRun& run, Progress& progress) {
+    const ShearCase& c = run.c;
+    Simulation& sim = run.sim;
+    ShearBox& box = run.box;
+    auto st = run.load;
     st->servo = c.protocol.servo;
     st->target = c.protocol.normal_load;
     const double dt = sim.dt();
@@ -568,7 +314,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
             box.set_lid_velocity(s, -v);
         }
     });
-    const double lid_start = top_of(sim.particles) + 0.25 * rmax;
+    const double lid_start = top_of(sim.particles) + 0.25 * run.rmax;
     sim.walls[static_cast<std::size_t>(box.lid())].origin.z() = lid_start;
     sim.rebuild();
 
@@ -576,8 +322,6 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     st->servo_on = true;
     const double F0 = c.protocol.normal_load;
     double held = 0.0;
-    // the wall forces over the hold window (the steps since the lid force last
-    // left the tolerance band): the loaded state, the curve's first point
     IntervalSums hold;
     const double t_load0 = sim.time();
     bool loaded = false;
@@ -591,7 +335,7 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
             held = 0.0;
             hold.reset();
         }
-        if ((sim.steps() & 255) == 0) lost += remove_lost(sim, box, 2.0 * rmax);
+        if ((sim.steps() & 255) == 0) run.remove_lost_particles();
         if ((sim.steps() & 1023) == 0) {
             char d[96];
             std::snprintf(d, sizeof d, "lid force %.1f N (target %.1f N)", F, F0);
@@ -609,140 +353,236 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
                                  format_number(box.normal_force(sim), 6) + " N); raise load_max_time or check the servo");
     progress.finish_stage("lid force " + format_number(box.normal_force(sim), 6) + " N at height " +
                           format_number(box.lid_height(sim) * 1e3, 6) + " mm");
+    return hold;
+}
 
-    // --- shear ----------------------------------------------------------------
-    const double lid_ref = box.lid_height(sim);
+// What the shear stage recorded.
+struct ShearRecords {
+    std::vector<CurvePoint> curve;
+    std::vector<BoundarySplit> boundary;  // one per record after point 0
+    double lid_ref = 0.0;                 // m, the lid's height when shearing starts
+    double max_deviation = 0.0;           // largest |F - F0| / F0 of the interval means
+    std::uint64_t first_step = 0;         // the step count when shearing starts
+};
+
+// One record of the curve from the interval sums.
+CurvePoint curve_point(ShearRun& run, const IntervalSums& sums, double lid_ref, double t0) {
+    const Simulation& sim = run.sim;
+    CurvePoint p;
+    p.displacement = run.box.offset(sim);
+    const WallForces m = sums.mean();
+    // the load cell holds the upper ring, and the lid sits in the ring and
+    // rides with it: the cell measures both (docs/shear_protocol.md)
+    p.shear_force = m.ring + m.lid;
+    p.ring_shear_force = m.ring;
+    p.lid_shear_force = m.lid;
+    p.lower_ring_force = m.lower;
+    p.bottom_shear_force = m.bottom;
+    p.normal_force = m.normal;
+    p.lid_tilt_moment = m.lid_moment;
+    p.lid_displacement = run.box.lid_height(sim) - lid_ref;
+    if (run.bonds) {
+        p.bonds_intact = run.bonds->counts().intact;
+        p.bonds_broken = run.bonds->counts().broken;
+    }
+    p.lost = run.lost;
+    p.active = run.active();
+    p.time = sim.time() - t0;
+    return p;
+}
+
+// Stage 5: the upper ring (and the lid with it) moves along +x at
+// shear_speed to max_displacement; every record_every of displacement, the
+// interval means of the wall forces, and the boundary split of the interval's
+// last step. Point 0 is the loaded state (`hold`).
+ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRunOptions& o, Progress& progress) {
+    const ShearCase& c = run.c;
+    Simulation& sim = run.sim;
+    ShearBox& box = run.box;
+    const double dt = sim.dt();
+    const double F0 = c.protocol.normal_load;
+    ShearRecords rec;
+    rec.lid_ref = box.lid_height(sim);
     box.set_shear_velocity(sim, c.protocol.shear_speed);
     if (o.shear_parallel_threshold) sim.parallel_threshold = *o.shear_parallel_threshold;
     progress.start_stage("shear");
-    ShearResult res;
-    double dev_max = 0.0;  // largest |F - F0| / F0 of the interval means during shearing
     const auto steps_per_record =
         static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.record_every / (c.protocol.shear_speed * dt))));
     const auto n_records =
         static_cast<std::uint64_t>(std::llround(c.protocol.max_displacement / c.protocol.record_every));
-    const std::uint64_t shear_step0 = sim.steps();
+    rec.first_step = sim.steps();
     const double t_shear0 = sim.time();
-    auto record = [&](const IntervalSums& sums) {
-        CurvePoint p;
-        p.displacement = box.offset(sim);
-        const WallForces m = sums.mean();
-        // the load cell holds the upper ring, and the lid sits in the ring
-        // and rides with it: the cell measures both (docs/shear_protocol.md)
-        p.shear_force = m.ring + m.lid;
-        p.ring_shear_force = m.ring;
-        p.lid_shear_force = m.lid;
-        p.lower_ring_force = m.lower;
-        p.bottom_shear_force = m.bottom;
-        p.normal_force = m.normal;
-        p.lid_tilt_moment = m.lid_moment;
-        p.lid_displacement = box.lid_height(sim) - lid_ref;
-        if (bonds) {
-            p.bonds_intact = bonds->counts().intact;
-            p.bonds_broken = bonds->counts().broken;
-        }
-        p.lost = lost;
-        p.active = static_cast<std::size_t>(std::count(sim.particles.active.begin(), sim.particles.active.end(), 1));
-        p.time = sim.time() - t_shear0;
-        res.curve.push_back(p);
-    };
-    record(hold);  // displacement 0: the loaded state, means over the hold window
-    std::vector<BoundarySplit> boundary;
+    rec.curve.push_back(curve_point(run, hold, rec.lid_ref, t_shear0));
     for (std::uint64_t r = 0; r < n_records; ++r) {
-        st->interval.reset();
+        run.load->interval.reset();
         // the interval's last step with its contacts kept, for the boundary
         // split (the same arithmetic: run(n) is n steps, bit for bit)
         sim.run(steps_per_record - 1);
         sim.contact_model().record_contacts(true);
         sim.step();
-        boundary.push_back(boundary_split(sim, box));
+        rec.boundary.push_back(boundary_split(sim, box));
         sim.contact_model().record_contacts(false);
         // particles that left the box are removed and counted
         const double off = box.offset(sim);
-        lost += remove_lost(sim, box, 2.0 * rmax);
-        record(st->interval);
-        dev_max = std::max(dev_max, std::abs(res.curve.back().normal_force - F0) / F0);
+        run.remove_lost_particles();
+        rec.curve.push_back(curve_point(run, run.load->interval, rec.lid_ref, t_shear0));
+        rec.max_deviation = std::max(rec.max_deviation, std::abs(rec.curve.back().normal_force - F0) / F0);
         char d[128];
         std::snprintf(d, sizeof d, "shear %.2f / %.2f mm  force %.1f N", off * 1e3, c.protocol.max_displacement * 1e3,
-                      res.curve.back().shear_force);
+                      rec.curve.back().shear_force);
         progress.update(sim.steps(), sim.time(), static_cast<double>(r + 1) / static_cast<double>(n_records), d);
     }
-    progress.finish_stage(std::to_string(res.curve.size()) + " points");
+    progress.finish_stage(std::to_string(rec.curve.size()) + " points");
+    return rec;
+}
 
-    // --- summary ----------------------------------------------------------------
+// The run's summary from its records.
+ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const ShearRunOptions& o) {
+    const ShearCase& c = run.c;
+    const Simulation& sim = run.sim;
+    const std::vector<CurvePoint>& curve = rec.curve;
+    ShearSummary s;
     std::size_t ipk = 0;
-    for (std::size_t i = 0; i < res.curve.size(); ++i)
-        if (res.curve[i].shear_force > res.curve[ipk].shear_force) ipk = i;
-    const double grad_range = std::min(5e-4, c.protocol.max_displacement);
-    const double f_grad = interp_at(res.curve, grad_range);
-    nlohmann::json s;
-    s["peak_shear_force_N"] = res.curve[ipk].shear_force;
-    s["displacement_at_peak_mm"] = res.curve[ipk].displacement * 1e3;
-    s["initial_gradient_N_per_mm"] = finite_or_null((f_grad - res.curve.front().shear_force) / (grad_range * 1e3));
-    s["initial_gradient_range_mm"] = {0.0, grad_range * 1e3};
-    s["force_at_10mm_N"] = finite_or_null(interp_at(res.curve, 0.010));
-    s["final_vertical_displacement_mm"] = res.curve.back().lid_displacement * 1e3;
-    s["normal_force_target_N"] = F0;
-    s["normal_force_max_deviation_pct"] = dev_max * 100.0;
-    s["particles"] = sim.particles.size();
-    s["sample_mass_kg"] = sample_mass;
-    s["particles_lost"] = lost;
-    s["particles_in_packing"] = rows.size();
-    s["particles_active_at_end"] =
-        static_cast<std::size_t>(std::count(sim.particles.active.begin(), sim.particles.active.end(), 1));
-    if (bonds) {
-        const BondCounts bc = bonds->counts();
-        s["bonds"] = {{"total", bc.total}, {"intact", bc.intact}, {"broken", bc.broken},
-                      {"broken_tension", bc.broken_tension}, {"broken_shear", bc.broken_shear}};
-    } else {
-        s["bonds"] = {{"total", 0}, {"intact", 0}, {"broken", 0}, {"broken_tension", 0}, {"broken_shear", 0}};
-    }
-    s["steps"] = sim.steps();
-    s["shear_steps"] = sim.steps() - shear_step0;
-    s["time_step_s"] = ts.dt;
-    s["rayleigh_time_step_s"] = ts.rayleigh;
-    s["rayleigh_fraction"] = ts.fraction;
-    s["sample_top_before_load_mm"] = top * 1e3;
-    s["lid_height_at_shear_start_mm"] = lid_ref * 1e3;
-    s["threads"] = o.threads;
-    s["version"] = SHEARLAB_VERSION;
-    s["packing"] = packing_info;
+    for (std::size_t i = 0; i < curve.size(); ++i)
+        if (curve[i].shear_force > curve[ipk].shear_force) ipk = i;
+    s.raw_peak_force_N = curve[ipk].shear_force;
+    s.displacement_at_raw_peak_m = curve[ipk].displacement;
+    s.initial_gradient_range_m = std::min(5e-4, c.protocol.max_displacement);
+    s.initial_gradient_N_per_m =
+        (interp_at(curve, s.initial_gradient_range_m) - curve.front().shear_force) / s.initial_gradient_range_m;
+    s.force_at_10mm_N = interp_at(curve, 0.010);
+    s.final_vertical_displacement_m = curve.back().lid_displacement;
+    s.normal_force_target_N = c.protocol.normal_load;
+    s.normal_force_max_deviation = rec.max_deviation;
+    s.particles = sim.particles.size();
+    s.sample_mass_kg = run.sample_mass;
+    s.particles_lost = run.lost;
+    s.particles_in_packing = run.packing_count;
+    s.particles_active_at_end = run.active();
+    if (run.bonds) s.bonds = run.bonds->counts();
+    s.steps = sim.steps();
+    s.shear_steps = sim.steps() - rec.first_step;
+    s.time_step = run.time_step;
+    s.sample_top_before_load_m = run.top;
+    s.lid_height_at_shear_start_m = rec.lid_ref;
+    s.threads = o.threads;
     // A sample squashed below the shear plane (very soft particles under a
     // high load) leaves the upper ring empty: the curve then measures only
     // lid friction, not the shear strength of the sample.
-    std::vector<std::string> warnings = c.warnings;
-    double lid_min = lid_ref;
-    for (const CurvePoint& p : res.curve) lid_min = std::min(lid_min, lid_ref + p.lid_displacement);
-    s["lowest_lid_height_mm"] = lid_min * 1e3;
-    if (lid_min <= box.shear_plane()) {
-        warnings.push_back("the lid came down to " + format_number(lid_min * 1e3, 4) + " mm, at or below the shear plane (" +
-                           format_number(box.shear_plane() * 1e3, 4) +
-                           " mm): the sample does not reach into the upper ring, so the shear force is not the "
-                           "sample's shear resistance");
-        if (!o.quiet) std::fprintf(stderr, "warning: %s\n", warnings.back().c_str());
+    s.warnings = c.warnings;
+    double lid_min = rec.lid_ref;
+    for (const CurvePoint& p : curve) lid_min = std::min(lid_min, rec.lid_ref + p.lid_displacement);
+    s.lowest_lid_height_m = lid_min;
+    if (lid_min <= run.box.shear_plane()) {
+        s.warnings.push_back("the lid came down to " + format_number(lid_min * 1e3, 4) +
+                             " mm, at or below the shear plane (" + format_number(run.box.shear_plane() * 1e3, 4) +
+                             " mm): the sample does not reach into the upper ring, so the shear force is not the "
+                             "sample's shear resistance");
+        if (!o.quiet) std::fprintf(stderr, "warning: %s\n", s.warnings.back().c_str());
     }
-    s["warnings"] = warnings;
     // the boundaries late in the test: the last fifth of the travel
-    s["boundary_late"] = late_boundary_summary(boundary, res.curve, 0.8 * c.protocol.max_displacement);
-    s["input"] = c.resolved;
-    s["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    res.summary = s;
+    s.boundary_late = late_boundary(rec.boundary, curve, 0.8 * c.protocol.max_displacement);
+    s.input = c.resolved;
+    return s;
+}
 
-    if (!o.out_dir.empty()) {
-        std::filesystem::create_directories(o.out_dir);
-        write_curve_csv((std::filesystem::path(o.out_dir) / "curve.csv").string(), res.curve);
-        write_boundary_csv((std::filesystem::path(o.out_dir) / "boundary.csv").string(), boundary);
-        if (bonds) write_csv_break_events((std::filesystem::path(o.out_dir) / "bond_breaks.csv").string(), *bonds);
-        if (o.vtk) {
-            write_vtk_particles((std::filesystem::path(o.out_dir) / "particles_final.vtk").string(), sim.particles, sim.time());
-            if (bonds)
-                write_vtk_bonds((std::filesystem::path(o.out_dir) / "bonds_final.vtk").string(), sim.particles,
-                                sim.domain, *bonds, sim.time());
-        }
-        AtomicFile f((std::filesystem::path(o.out_dir) / "summary.json").string());
-        f.stream() << s.dump(2) << "\n";
-        f.commit();
+void write_outputs(const ShearRun& run, const ShearRecords& rec, const ShearSummary& s, const ShearRunOptions& o) {
+    const std::filesystem::path dir(o.out_dir);
+    std::filesystem::create_directories(dir);
+    write_curve_csv((dir / "curve.csv").string(), rec.curve);
+    write_boundary_csv((dir / "boundary.csv").string(), rec.boundary);
+    if (run.bonds) write_csv_break_events((dir / "bond_breaks.csv").string(), *run.bonds);
+    if (o.vtk) {
+        write_vtk_particles((dir / "particles_final.vtk").string(), run.sim.particles, run.sim.time());
+        if (run.bonds)
+            write_vtk_bonds((dir / "bonds_final.vtk").string(), run.sim.particles, run.sim.domain, *run.bonds,
+                            run.sim.time());
     }
+    AtomicFile f((dir / "summary.json").string());
+    f.stream() << to_json(s).dump(2) << "\n";
+    f.commit();
+}
+
+}  // namespace
+
+nlohmann::json to_json(const LateBoundary& b) {
+    nlohmann::json j;
+    j["from_mm"] = b.from_m * 1e3;
+    j["records"] = b.records;
+    if (b.records == 0) return j;
+    j["mean_total_N"] = finite_or_null(b.mean_total_N);
+    j["share_ring_rear_side"] = finite_or_null(b.share_ring_rear_side);
+    j["share_ring_front_side"] = finite_or_null(b.share_ring_front_side);
+    j["share_ring_rear_rim"] = finite_or_null(b.share_ring_rear_rim);
+    j["share_ring_front_rim"] = finite_or_null(b.share_ring_front_rim);
+    j["share_lid"] = finite_or_null(b.share_lid);
+    j["mean_lower_total_N"] = finite_or_null(b.mean_lower_total_N);
+    j["lower_share_rear_side"] = finite_or_null(b.lower_share_rear_side);
+    j["lower_share_front_side"] = finite_or_null(b.lower_share_front_side);
+    j["lower_share_rear_rim"] = finite_or_null(b.lower_share_rear_rim);
+    j["lower_share_front_rim"] = finite_or_null(b.lower_share_front_rim);
+    j["lid_tilt_moment_N_m"] = finite_or_null(b.lid_tilt_moment_N_m);
+    j["lid_normal_eccentricity_mm"] = finite_or_null(b.lid_normal_eccentricity_m * 1e3);
+    return j;
+}
+
+nlohmann::json to_json(const ShearSummary& s) {
+    nlohmann::json j;
+    j["raw_peak_shear_force_N"] = s.raw_peak_force_N;
+    j["displacement_at_raw_peak_mm"] = s.displacement_at_raw_peak_m * 1e3;
+    j["initial_gradient_N_per_mm"] = finite_or_null(s.initial_gradient_N_per_m * 1e-3);
+    j["initial_gradient_range_mm"] = {0.0, s.initial_gradient_range_m * 1e3};
+    j["force_at_10mm_N"] = finite_or_null(s.force_at_10mm_N);
+    j["final_vertical_displacement_mm"] = s.final_vertical_displacement_m * 1e3;
+    j["normal_force_target_N"] = s.normal_force_target_N;
+    j["normal_force_max_deviation_pct"] = s.normal_force_max_deviation * 100.0;
+    j["particles"] = s.particles;
+    j["sample_mass_kg"] = s.sample_mass_kg;
+    j["particles_lost"] = s.particles_lost;
+    j["particles_in_packing"] = s.particles_in_packing;
+    j["particles_active_at_end"] = s.particles_active_at_end;
+    j["bonds"] = {{"total", s.bonds.total},
+                  {"intact", s.bonds.intact},
+                  {"broken", s.bonds.broken},
+                  {"broken_tension", s.bonds.broken_tension},
+                  {"broken_shear", s.bonds.broken_shear}};
+    j["steps"] = s.steps;
+    j["shear_steps"] = s.shear_steps;
+    j["time_step_s"] = s.time_step.dt;
+    j["rayleigh_time_step_s"] = s.time_step.rayleigh;
+    j["rayleigh_fraction"] = s.time_step.fraction;
+    j["sample_top_before_load_mm"] = s.sample_top_before_load_m * 1e3;
+    j["lid_height_at_shear_start_mm"] = s.lid_height_at_shear_start_m * 1e3;
+    j["lowest_lid_height_mm"] = s.lowest_lid_height_m * 1e3;
+    j["threads"] = s.threads;
+    j["version"] = SHEARLAB_VERSION;
+    j["packing"] = s.packing;
+    j["warnings"] = s.warnings;
+    j["boundary_late"] = to_json(s.boundary_late);
+    j["input"] = s.input;
+    j["wall_time_s"] = s.wall_time_s;
+    return j;
+}
+
+ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
+    const auto wall0 = std::chrono::steady_clock::now();
+    set_thread_count(o.threads);
+    Progress progress(o.quiet);
+    for (const std::string& w : c.warnings)
+        if (!o.quiet) std::fprintf(stderr, "warning: %s: %s\n", c.file.c_str(), w.c_str());
+    nlohmann::json packing_info;
+    const std::vector<SphereRow> rows = settled_packing(c, o.cache_dir, o.quiet, packing_info);
+    const std::unique_ptr<ShearRun> run = place_sample(c, rows);
+    reequilibrate(*run, progress);
+    install_bonds(*run);
+    const IntervalSums hold = load_sample(*run, progress);
+    ShearRecords rec = shear_sample(*run, hold, o, progress);
+    ShearResult res;
+    res.summary = summarise(*run, rec, o);
+    res.summary.packing = packing_info;
+    res.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    if (!o.out_dir.empty()) write_outputs(*run, rec, res.summary, o);
+    res.curve = std::move(rec.curve);
     return res;
 }
 

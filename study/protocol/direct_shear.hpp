@@ -17,6 +17,7 @@
 // Particles that leave the box are removed and counted, never silently lost.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -24,8 +25,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "study/io/scene_particles.hpp"
+#include "bond/bond_model.hpp"
+#include "core/simulation.hpp"
 #include "study/io/shear_case.hpp"
+#include "study/protocol/packing.hpp"
 
 namespace shearlab {
 
@@ -67,34 +70,70 @@ struct CurvePoint {
     double time = 0.0;              // s
 };
 
-struct ShearResult {
-    std::vector<CurvePoint> curve;
-    nlohmann::json summary;
+// Where the load cell's force came from late in the test: the means over the
+// records from `from_m` on of the upper ring's x resistance split by half
+// (rear, front: behind or ahead of the ring's centre) and part (side: the
+// inner face; rim: the bottom end face and edge), of the lid's share, and of
+// the lower ring's x force split the same way; the lid's mean tilt moment and
+// where its normal force acts. Shares are fractions of the total (undefined,
+// NaN, when the total is 0); `records` 0 leaves every mean undefined.
+struct LateBoundary {
+    double from_m = 0.0;
+    std::size_t records = 0;
+    double mean_total_N = std::nan("");
+    double share_ring_rear_side = std::nan(""), share_ring_front_side = std::nan("");
+    double share_ring_rear_rim = std::nan(""), share_ring_front_rim = std::nan(""), share_lid = std::nan("");
+    double mean_lower_total_N = std::nan("");
+    double lower_share_rear_side = std::nan(""), lower_share_front_side = std::nan("");
+    double lower_share_rear_rim = std::nan(""), lower_share_front_rim = std::nan("");
+    double lid_tilt_moment_N_m = std::nan("");
+    double lid_normal_eccentricity_m = std::nan("");  // > 0: ahead of the lid's centre
 };
 
-// The packing cache. A settled packing is stored under the hash of its key,
-// which holds everything that shapes it: box, radius distribution, count,
-// seed, time step, settling criterion and damping, the contact law, and every
-// particle (the protocol's settle_material), ring and plate property, the
-// linear law's stiffnesses included; and the engine that settled it: the
-// version, the exact build (a hash of the running executable) and
-// k_packing_revision.
+// The summary of one run, written to summary.json by to_json (the one place
+// that names its keys; SI inside, mm in the JSON keys that say so).
 //
-// k_packing_revision: the revision of the settling procedure and of the
-// packing file. Bump it in the same commit as any change that would settle
-// another packing from the same inputs (the generator, the settling loop or its
-// stop criterion, a contact law or the integrator, the file columns), so that
-// a packing settled before the change is never reused, even by a build whose
-// executable hash happens to be unavailable (it then falls back to the
-// version; see docs/shear_protocol.md).
-inline constexpr int k_packing_revision = 3;
-// The key of a case's packing, and its hash (the cache name; cases with the
-// same hash share the packing).
-[[nodiscard]] nlohmann::json packing_key(const ShearCase& c);
-[[nodiscard]] std::string packing_hash(const ShearCase& c);
-// Settles (or loads from the cache) the packing of a case.
-[[nodiscard]] std::vector<SphereRow> settled_packing(const ShearCase& c, const ShearRunOptions& o,
-                                                     nlohmann::json& info);
+// The peak here is the raw peak: the largest recorded shear force, no
+// smoothing. The study metrics (study/analysis/curve_metrics.hpp) report the
+// smoothed peak as peak_shear_force_N and this one as raw_peak_shear_force_N.
+struct ShearSummary {
+    double raw_peak_force_N = 0.0;
+    double displacement_at_raw_peak_m = 0.0;
+    // secant of the shear force from point 0 (the loaded state) to
+    // initial_gradient_range_m of displacement; NaN when the curve is shorter
+    double initial_gradient_N_per_m = std::nan("");
+    double initial_gradient_range_m = 0.0;
+    double force_at_10mm_N = std::nan("");        // NaN when the travel ends before 10 mm
+    double final_vertical_displacement_m = 0.0;   // lid, > 0 dilation
+    double normal_force_target_N = 0.0;
+    double normal_force_max_deviation = 0.0;      // largest |F - F0| / F0 of the interval means while shearing
+    std::size_t particles = 0;                    // in the simulation (the packing's count)
+    double sample_mass_kg = 0.0;
+    std::size_t particles_lost = 0;
+    std::size_t particles_in_packing = 0;
+    std::size_t particles_active_at_end = 0;
+    BondCounts bonds;                             // all 0 for a cohesionless case
+    std::uint64_t steps = 0;
+    std::uint64_t shear_steps = 0;
+    TimeStepReport time_step;
+    double sample_top_before_load_m = 0.0;
+    double lid_height_at_shear_start_m = 0.0;
+    double lowest_lid_height_m = 0.0;
+    int threads = 1;
+    std::vector<std::string> warnings;
+    LateBoundary boundary_late;                   // the last fifth of the travel
+    nlohmann::json packing;                       // the packing's key, hash and source (packing.hpp)
+    nlohmann::json input;                         // the case as resolved (ShearCase::resolved)
+    double wall_time_s = 0.0;
+};
+[[nodiscard]] nlohmann::json to_json(const ShearSummary& s);
+[[nodiscard]] nlohmann::json to_json(const LateBoundary& b);
+
+struct ShearResult {
+    std::vector<CurvePoint> curve;
+    ShearSummary summary;
+};
+
 [[nodiscard]] ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o);
 // Writes curve.csv (units in the column names) atomically.
 void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& curve);

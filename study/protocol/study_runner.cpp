@@ -157,7 +157,7 @@ nlohmann::json run_case(const Study& s, const StudyCase& c, const StudyRunOption
         const double dx = (d.back() - d.front()) / static_cast<double>(d.size() - 1);
         write_study_curve(dir / "curves" / (c.id + ".csv"), res.curve,
                           spectral_lowpass(f, dx, s.metrics.cutoff_wavelength_m));
-        nlohmann::json summary = res.summary;
+        nlohmann::json summary = to_json(res.summary);
         summary.erase("input");  // it is the key
         r["status"] = "ok";
         r["metrics"] = to_json(m);
@@ -263,7 +263,7 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
                 std::string err;
                 try {
                     nlohmann::json info;
-                    (void)settled_packing(c.parsed, case_options(o), info);
+                    (void)settled_packing(c.parsed, o.cache_dir, true, info);
                 } catch (const std::exception& e) {
                     err = e.what();
                 }

@@ -85,8 +85,8 @@ def shear_curve(n=121, ring=True, travel=6.0):
 SUMMARY = {
     "input": {"description": "a tiny synthetic test of the figure script", "protocol": {"normal_load": 400}},
     "normal_force_target_N": 400.0,
-    "peak_shear_force_N": 245.3,
-    "displacement_at_peak_mm": 2.1,
+    "raw_peak_shear_force_N": 245.3,
+    "displacement_at_raw_peak_mm": 2.1,
 }
 
 
@@ -230,7 +230,7 @@ class PlotShear(Base):
             ([PLOT_SHEAR, self.broken("empty", "curve.csv", "")], ["empty/curve.csv", "empty"]),
             ([PLOT_SHEAR, self.broken("header", "curve.csv", CURVE_HEADER + "\n")],
              ["header/curve.csv", "no data rows"]),
-            ([PLOT_SHEAR, self.broken("json", "summary.json", '{"peak_shear_force_N": 12,')],
+            ([PLOT_SHEAR, self.broken("json", "summary.json", '{"raw_peak_shear_force_N": 12,')],
              ["json/summary.json", "malformed JSON"]),
         ])
 

@@ -39,16 +39,16 @@ ShearResult run(nlohmann::json d) {
     return run_direct_shear(read_shear_case(d, "small_case.json"), o);
 }
 
-double peak(const ShearResult& r) { return r.summary["peak_shear_force_N"].get<double>(); }
+double peak(const ShearResult& r) { return r.summary.raw_peak_force_N; }
 
 TEST(ShearSmall, CohesionlessServoAndDeterminism) {
     auto d = small_case();
     d["bond"]["enabled"] = false;
     const ShearResult a = run(d);
     // the servo holds the lid force within +-2 % (interval means) while shearing
-    EXPECT_LT(a.summary["normal_force_max_deviation_pct"].get<double>(), 2.0);
+    EXPECT_LT(a.summary.normal_force_max_deviation * 100.0, 2.0);
     // nothing leaves the box; every particle is accounted for
-    EXPECT_EQ(a.summary["particles_lost"].get<int>(), 0);
+    EXPECT_EQ(a.summary.particles_lost, 0u);
     // same input, same thread count: the same curve, bit for bit
     const ShearResult b = run(d);
     ASSERT_EQ(a.curve.size(), b.curve.size());
@@ -155,18 +155,18 @@ TEST(ShearSmall, ParticlesThroughALeakyGapAreCounted) {
     d["box"]["upper_ring_height"] = 0.035;
     try {
         const ShearResult r = run(d);
-        const int lost = r.summary["particles_lost"].get<int>();
-        EXPECT_GT(lost, 0);
+        const std::size_t lost = r.summary.particles_lost;
+        EXPECT_GT(lost, 0u);
         EXPECT_EQ(r.curve.back().lost, static_cast<std::size_t>(lost));
         // every particle is accounted for at every stage: counted in the box
         // (independently of the loss counter) or counted lost. Point 0 closes
         // re-equilibration and loading, the others each interval of shearing.
-        const auto n0 = r.summary["particles_in_packing"].get<std::size_t>();
+        const std::size_t n0 = r.summary.particles_in_packing;
         for (std::size_t i = 0; i < r.curve.size(); ++i)
             EXPECT_EQ(r.curve[i].active + r.curve[i].lost, n0) << "point " << i;
-        EXPECT_EQ(r.summary["particles_active_at_end"].get<std::size_t>() + static_cast<std::size_t>(lost), n0);
+        EXPECT_EQ(r.summary.particles_active_at_end + lost, n0);
         // and settling: generated = kept in the packing + lost while settling
-        const auto& pk = r.summary["packing"];
+        const auto& pk = r.summary.packing;
         EXPECT_EQ(pk["particles_generated"].get<std::size_t>(),
                   n0 + pk["particles_lost_settling"].get<std::size_t>());
         EXPECT_EQ(pk["particles_generated"].get<std::int64_t>(), pk["key"]["count"].get<std::int64_t>());
@@ -199,18 +199,18 @@ TEST(ShearSmall, PackingCacheIsReusedAndChangesNothing) {
     o.cache_dir = dir.string();
     const ShearResult fresh = run_direct_shear(read_shear_case(d, "small_case.json"), o);
     const ShearResult hit = run_direct_shear(read_shear_case(d, "small_case.json"), o);
-    EXPECT_EQ(fresh.summary["packing"]["source"], "settled");
-    EXPECT_EQ(hit.summary["packing"]["source"], "cache");
+    EXPECT_EQ(fresh.summary.packing["source"], "settled");
+    EXPECT_EQ(hit.summary.packing["source"], "cache");
     ASSERT_EQ(fresh.curve.size(), hit.curve.size());
     for (std::size_t i = 0; i < fresh.curve.size(); ++i) ASSERT_EQ(fresh.curve[i].shear_force, hit.curve[i].shear_force);
     auto stiffer = d;
     stiffer["material"]["shear_modulus"] = 3e7;
     const ShearResult other = run_direct_shear(read_shear_case(stiffer, "small_case.json"), o);
-    EXPECT_EQ(other.summary["packing"]["source"], "cache");
+    EXPECT_EQ(other.summary.packing["source"], "cache");
     auto rougher = d;
     rougher["contact"]["friction"] = 0.3;  // friction shapes the packing: a new one
     const ShearResult resettled = run_direct_shear(read_shear_case(rougher, "small_case.json"), o);
-    EXPECT_EQ(resettled.summary["packing"]["source"], "settled");
+    EXPECT_EQ(resettled.summary.packing["source"], "settled");
 }
 
 // The cache key names the build that settled (FNV-1a of the running
@@ -230,7 +230,7 @@ TEST(ShearSmall, PackingCacheKeyNamesTheBuild) {
     d["bond"]["enabled"] = false;
     d["protocol"]["max_displacement"] = 0.0005;
     const ShearResult r = run(d);
-    EXPECT_EQ(r.summary["packing"]["key"]["engine_build"].get<std::string>(), std::string(hex));
+    EXPECT_EQ(r.summary.packing["key"]["engine_build"].get<std::string>(), std::string(hex));
 }
 
 }  // namespace
@@ -248,13 +248,13 @@ TEST(ShearSmall, SampleSquashedBelowTheShearPlaneIsFlagged) {
     d["protocol"]["load_max_time"] = 3.0;
     d["protocol"]["max_displacement"] = 0.001;
     const ShearResult r = run(d);
-    EXPECT_LT(r.summary["lowest_lid_height_mm"].get<double>(), 12.7);
-    ASSERT_EQ(r.summary["warnings"].size(), 1u);
-    EXPECT_NE(r.summary["warnings"][0].get<std::string>().find("below the shear plane"), std::string::npos);
+    EXPECT_LT(r.summary.lowest_lid_height_m * 1e3, 12.7);
+    ASSERT_EQ(r.summary.warnings.size(), 1u);
+    EXPECT_NE(r.summary.warnings[0].find("below the shear plane"), std::string::npos);
     // the calibrated-stiffness sample stays above it and carries no warning
     const ShearResult ok = run(small_case());
-    EXPECT_GT(ok.summary["lowest_lid_height_mm"].get<double>(), 12.7);
-    EXPECT_TRUE(ok.summary["warnings"].empty());
+    EXPECT_GT(ok.summary.lowest_lid_height_m * 1e3, 12.7);
+    EXPECT_TRUE(ok.summary.warnings.empty());
 }
 
 }  // namespace
@@ -302,7 +302,7 @@ namespace {
 // it, for both box shapes (each term is checked to be larger than the tolerance
 // somewhere, so that dropping it cannot pass).
 void expect_horizontal_balance(const ShearResult& r, const nlohmann::json& d) {
-    const double m = r.summary["sample_mass_kg"].get<double>();
+    const double m = r.summary.sample_mass_kg;
     const double v = d["protocol"]["shear_speed"].get<double>();
     const double hold = d["protocol"]["load_hold_time"].get<double>();
     ASSERT_GT(m, 0.0);
@@ -343,7 +343,7 @@ TEST(ShearSmall, HorizontalForceBalanceSquareBox) {
     const double ratio = peak(r) / 400.0;  // same bounds and reason as the ring box
     EXPECT_GT(ratio, 0.2);
     EXPECT_LT(ratio, 1.0);
-    EXPECT_EQ(r.summary["particles_lost"].get<int>(), 0);
+    EXPECT_EQ(r.summary.particles_lost, 0u);
 }
 
 }  // namespace
@@ -381,8 +381,8 @@ TEST(ShearSmall, TwoThreadsGiveTheBitsOfOne) {
         EXPECT_EQ(a.lid_displacement, b.lid_displacement) << i;
         EXPECT_EQ(a.bonds_broken, b.bonds_broken) << i;
     }
-    EXPECT_EQ(one.summary["steps"], two.summary["steps"]);
-    EXPECT_EQ(two.summary["threads"].get<int>(), 2);
+    EXPECT_EQ(one.summary.steps, two.summary.steps);
+    EXPECT_EQ(two.summary.threads, 2);
 }
 
 }  // namespace
