@@ -214,14 +214,17 @@ void prepare_dir(const Study& s, const fs::path& dir) {
 
 void request_study_stop() { g_stop.store(true); }
 
-StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
-    if (o.out_dir.empty()) throw std::invalid_argument("a study needs an output directory");
-    if (o.shards < 1 || o.shard < 0 || o.shard >= o.shards) throw std::invalid_argument("bad shard");
-    g_stop.store(false);
-    const fs::path dir(o.out_dir);
-    prepare_dir(s, dir);
-    StudyRunReport rep;
-    rep.total = s.cases.size();
+namespace {
+
+// A progress line on stderr (none with quiet).
+void say(const StudyRunOptions& o, const std::string& line) {
+    if (!o.quiet) std::fprintf(stderr, "[study] %s\n", line.c_str());
+}
+
+// The cases of this shard that have no current result in DIR (indices into
+// s.cases); counts the shard's cases and the finished ones in `rep`.
+std::vector<std::size_t> cases_to_run(const Study& s, const StudyRunOptions& o, const fs::path& dir,
+                                      StudyRunReport& rep) {
     std::vector<std::size_t> todo;
     for (std::size_t i = 0; i < s.cases.size(); ++i) {
         if (static_cast<int>(i % static_cast<std::size_t>(o.shards)) != o.shard) continue;
@@ -230,71 +233,69 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
         if (result_is_current(read_json_or_null(dir / "cases" / (c.id + ".json")), c, dir)) ++rep.already_done;
         else todo.push_back(i);
     }
-    auto say = [&](const std::string& line) {
-        if (!o.quiet) std::fprintf(stderr, "[study] %s\n", line.c_str());
-    };
-    say(std::to_string(rep.total) + " cases" +
-        (o.shards > 1 ? ", share " + std::to_string(o.shard + 1) + "/" + std::to_string(o.shards) + ": " +
-                            std::to_string(rep.selected)
-                      : std::string()) +
-        "; " + std::to_string(rep.already_done) + " already finished in " + dir.string() + ", " +
-        std::to_string(todo.size()) + " to run with " + std::to_string(o.jobs) + " job(s) x " +
-        std::to_string(o.threads) + " thread(s)");
-    const auto t0 = Clock::now();
+    return todo;
+}
 
-    // 1. settle every distinct packing once (only with a cache to share them)
+// Settles every distinct packing of the cases in `todo` once (only with a
+// cache to share them), `jobs` at a time. A case whose packing cannot be
+// settled gets a failed record with the settling's error and leaves `todo`.
+void settle_packings(const Study& s, const StudyRunOptions& o, const fs::path& dir, std::vector<std::size_t>& todo,
+                     StudyRunReport& rep, Clock::time_point t0) {
+    if (o.cache_dir.empty() || todo.empty()) return;
     std::map<std::string, std::string> settle_error;  // packing hash -> error
-    if (!o.cache_dir.empty() && !todo.empty()) {
-        std::map<std::string, std::size_t> first;  // hash -> case index
-        std::map<std::size_t, std::string> hash_of_case;
-        for (std::size_t i : todo) {
-            const std::string h = packing_hash(s.cases[i].parsed);
-            first.emplace(h, i);
-            hash_of_case[i] = h;
-        }
-        std::vector<std::pair<std::string, std::size_t>> groups(first.begin(), first.end());
-        std::mutex m;
-        std::size_t settled = 0;
-        say("settling " + std::to_string(groups.size()) + " distinct packing(s) (cached ones load at once)");
-        run_pool(
-            groups.size(), o.jobs,
-            [&](std::size_t g) {
-                const StudyCase& c = s.cases[groups[g].second];
-                std::string err;
-                try {
-                    nlohmann::json info;
-                    (void)settled_packing(c.parsed, o.cache_dir, true, info);
-                } catch (const std::exception& e) {
-                    err = e.what();
-                }
-                std::lock_guard<std::mutex> lk(m);
-                ++settled;
-                if (!err.empty()) settle_error[groups[g].first] = err;
-            },
-            [&] {
-                std::lock_guard<std::mutex> lk(m);
-                say("packings " + std::to_string(settled) + "/" + std::to_string(groups.size()) + ", elapsed " +
-                    duration_text(seconds_since(t0)));
-            },
-            o.progress_interval_s);
-        // cases on a packing that could not be settled fail with its error
-        for (auto& [i, h] : hash_of_case)
-            if (auto it = settle_error.find(h); it != settle_error.end()) {
-                const StudyCase& c = s.cases[i];
-                nlohmann::json r = record_head(s, c);
-                r["status"] = "failed";
-                r["error"] = "settling the packing failed: " + it->second;
-                r["wall_time_s"] = 0.0;
-                write_text_atomic((dir / "cases" / (c.id + ".json")).string(), r.dump(1) + "\n");
-                ++rep.ran;
-                ++rep.failed;
-            }
-        todo.erase(std::remove_if(todo.begin(), todo.end(),
-                                  [&](std::size_t i) { return settle_error.count(hash_of_case[i]) > 0; }),
-                   todo.end());
+    std::map<std::string, std::size_t> first;         // hash -> case index
+    std::map<std::size_t, std::string> hash_of_case;
+    for (std::size_t i : todo) {
+        const std::string h = packing_hash(s.cases[i].parsed);
+        first.emplace(h, i);
+        hash_of_case[i] = h;
     }
+    std::vector<std::pair<std::string, std::size_t>> groups(first.begin(), first.end());
+    std::mutex m;
+    std::size_t settled = 0;
+    say(o, "settling " + std::to_string(groups.size()) + " distinct packing(s) (cached ones load at once)");
+    run_pool(
+        groups.size(), o.jobs,
+        [&](std::size_t g) {
+            const StudyCase& c = s.cases[groups[g].second];
+            std::string err;
+            try {
+                nlohmann::json info;
+                (void)settled_packing(c.parsed, o.cache_dir, true, info);
+            } catch (const std::exception& e) {
+                err = e.what();
+            }
+            std::lock_guard<std::mutex> lk(m);
+            ++settled;
+            if (!err.empty()) settle_error[groups[g].first] = err;
+        },
+        [&] {
+            std::lock_guard<std::mutex> lk(m);
+            say(o, "packings " + std::to_string(settled) + "/" + std::to_string(groups.size()) + ", elapsed " +
+                       duration_text(seconds_since(t0)));
+        },
+        o.progress_interval_s);
+    for (auto& [i, h] : hash_of_case)
+        if (auto it = settle_error.find(h); it != settle_error.end()) {
+            const StudyCase& c = s.cases[i];
+            nlohmann::json r = record_head(s, c);
+            r["status"] = "failed";
+            r["error"] = "settling the packing failed: " + it->second;
+            r["wall_time_s"] = 0.0;
+            write_text_atomic((dir / "cases" / (c.id + ".json")).string(), r.dump(1) + "\n");
+            ++rep.ran;
+            ++rep.failed;
+        }
+    todo.erase(std::remove_if(todo.begin(), todo.end(),
+                              [&](std::size_t i) { return settle_error.count(hash_of_case[i]) > 0; }),
+               todo.end());
+}
 
-    // 2. the cases
+// Runs the cases in `todo`, `jobs` at a time, each result written atomically
+// as it finishes; progress with an ETA every progress_interval_s. Stops
+// taking new cases after request_study_stop().
+void run_cases(const Study& s, const StudyRunOptions& o, const fs::path& dir, const std::vector<std::size_t>& todo,
+               StudyRunReport& rep) {
     std::mutex m;
     std::size_t done = 0, failed = 0;
     double case_time = 0.0;
@@ -324,11 +325,11 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
             if (!ok) ++failed;
             if (ok) {
                 const auto& mt = r["metrics"];
-                say("ok " + c.id + " (" + duration_text(r["wall_time_s"].get<double>()) + "): peak " +
-                    format_number(mt["peak_shear_force_N"].get<double>(), 4) + " N at " +
-                    format_number(mt["displacement_at_peak_mm"].get<double>(), 3) + " mm");
+                say(o, "ok " + c.id + " (" + duration_text(r["wall_time_s"].get<double>()) + "): peak " +
+                           format_number(mt["peak_shear_force_N"].get<double>(), 4) + " N at " +
+                           format_number(mt["displacement_at_peak_mm"].get<double>(), 3) + " mm");
             } else {
-                say("FAILED " + c.id + ": " + (err.empty() ? r["error"].get<std::string>() : err));
+                say(o, "FAILED " + c.id + ": " + (err.empty() ? r["error"].get<std::string>() : err));
             }
         },
         [&] {
@@ -342,22 +343,45 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
                 const double left = static_cast<double>(todo.size() - done);
                 line += ", ETA " + duration_text(per_case * left / static_cast<double>(std::max(1, o.jobs)));
             }
-            say(line);
+            say(o, line);
         },
         o.progress_interval_s);
     rep.ran += done;
     rep.failed += failed;
     rep.interrupted = g_stop.load() && done < todo.size();
     if (rep.interrupted)
-        say("interrupted: " + std::to_string(done) + " case(s) finished and kept; run the same command again to resume");
+        say(o, "interrupted: " + std::to_string(done) +
+                   " case(s) finished and kept; run the same command again to resume");
+}
 
+}  // namespace
+
+StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
+    if (o.out_dir.empty()) throw std::invalid_argument("a study needs an output directory");
+    if (o.shards < 1 || o.shard < 0 || o.shard >= o.shards) throw std::invalid_argument("bad shard");
+    g_stop.store(false);
+    const fs::path dir(o.out_dir);
+    prepare_dir(s, dir);
+    StudyRunReport rep;
+    rep.total = s.cases.size();
+    std::vector<std::size_t> todo = cases_to_run(s, o, dir, rep);
+    say(o, std::to_string(rep.total) + " cases" +
+               (o.shards > 1 ? ", share " + std::to_string(o.shard + 1) + "/" + std::to_string(o.shards) + ": " +
+                                   std::to_string(rep.selected)
+                             : std::string()) +
+               "; " + std::to_string(rep.already_done) + " already finished in " + dir.string() + ", " +
+               std::to_string(todo.size()) + " to run with " + std::to_string(o.jobs) + " job(s) x " +
+               std::to_string(o.threads) + " thread(s)");
+    const auto t0 = Clock::now();
+    settle_packings(s, o, dir, todo, rep, t0);  // 1. every distinct packing once
+    run_cases(s, o, dir, todo, rep);            // 2. the cases
     // 3. tables from every finished case (all shards' when they share DIR)
     const CollectReport col = collect_study(dir.string(), {}, true);
     rep.aggregated = col.missing == 0;
-    say("tables written to " + dir.string() + " from " + std::to_string(col.ok) + " finished case(s)" +
-        (col.missing ? "; " + std::to_string(col.missing) + " not finished yet" : std::string()) +
-        (col.failed ? "; " + std::to_string(col.failed) + " failed" : std::string()) + ", total " +
-        duration_text(seconds_since(t0)));
+    say(o, "tables written to " + dir.string() + " from " + std::to_string(col.ok) + " finished case(s)" +
+               (col.missing ? "; " + std::to_string(col.missing) + " not finished yet" : std::string()) +
+               (col.failed ? "; " + std::to_string(col.failed) + " failed" : std::string()) + ", total " +
+               duration_text(seconds_since(t0)));
     return rep;
 }
 
