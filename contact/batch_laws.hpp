@@ -1,14 +1,25 @@
 // Lane-parallel forms of contact laws for PairBatch (pair_batch.hpp).
 //
-// A law's sub-models (contact/*.hpp) are written for one contact with Eigen
-// vectors and early exits; GCC does not vectorise that across contacts. For
-// the laws the engine spends its time on, BatchLaw<Law> restates the same
-// arithmetic on plain doubles over structure-of-arrays columns, with every
-// branch turned into a select, so that one `omp simd` loop evaluates 4 or 8
-// contacts per instruction. Each statement mirrors the scalar sub-model, in
-// the same order (tests/unit/test_batch_laws.cpp compares the two on random
-// contacts, sticking and sliding). A law without a BatchLaw specialisation is
-// evaluated lane by lane with its scalar code: new laws plug in unchanged.
+// A sub-model's arithmetic is written once, as a kernel on one contact's
+// plain doubles with selects where it would branch (contact_motion and
+// rotate_rescale in contact_geometry.hpp, HertzNormal::kernel,
+// RestitutionDamping::kernel, MindlinTangential::stiffness,
+// coulomb_spring_kernel, EpsdRolling::kernel), as LAMMPS'
+// gran_sub_mod_*_kernel.h serve its host and accelerator code. The scalar
+// sub-models call the kernels with a ContactGeometry's components;
+// BatchLaw<Law> calls them per lane inside one vector loop (simd_for) over
+// structure-of-arrays columns, which GCC turns into 4 contacts per AVX2
+// instruction (8 per AVX-512 instruction). Eigen vectors and early exits, as
+// the scalar interface has them, do not vectorise across contacts.
+//
+// What the lane form has of its own: the gather of each lane's inputs; the
+// overlap, normal, R* and m* from one division instead of three; c_t from c_n
+// times a loop constant when every lane has the same material pair; and the
+// few lines of ContactLaw::evaluate that assemble the force and torques. The
+// single division and the c_t shortcut move results by a few ulp from the
+// scalar form; tests/unit/test_batch_laws.cpp compares the two forms on random contacts,
+// sticking and sliding. A law without a BatchLaw specialisation is evaluated
+// lane by lane with its scalar code: new laws plug in unchanged.
 #pragma once
 
 #include <algorithm>
@@ -73,34 +84,11 @@ struct BatchLaw {
     static constexpr bool available = false;
 };
 
-// rotate_rescale_into_plane (contact_geometry.hpp) on plain doubles: (x, y, z)
-// turned by `twist` about n, projected into the tangent plane, its length
-// restored; a zero vector stays as it is. Selects only, no branches.
-inline void rotate_rescale_lane(double& x, double& y, double& z, double nx, double ny, double nz, double twist) {
-    const double s0x = x, s0y = y, s0z = z;
-    const double len2 = s0x * s0x + s0y * s0y + s0z * s0z;
-    double xx = s0x + twist * (ny * s0z - nz * s0y);
-    double xy = s0y + twist * (nz * s0x - nx * s0z);
-    double xz = s0z + twist * (nx * s0y - ny * s0x);
-    const double xdn = xx * nx + xy * ny + xz * nz;
-    xx -= xdn * nx;
-    xy -= xdn * ny;
-    xz -= xdn * nz;
-    const double new2 = xx * xx + xy * xy + xz * xz;
-    const double keep = std::sqrt(len2 / (new2 > 0.0 ? new2 : 1.0));
-    const bool rescale = (len2 != 0.0) & (new2 > 0.0);
-    const bool empty = len2 == 0.0;
-    const double kx = xx * keep, ky = xy * keep, kz = xz * keep;
-    x = rescale ? kx : (empty ? s0x : xx);
-    y = rescale ? ky : (empty ? s0y : xy);
-    z = rescale ? kz : (empty ? s0z : xz);
-}
-
 // Hertz normal + restitution damping + Mindlin tangential with the Coulomb
 // cap, with no rolling resistance or with the EPSD rolling spring:
-// ContactLaw<HertzNormal, MindlinTangential, Rolling>::evaluate, statement by
-// statement (every value is computed unconditionally and branches become
-// selects, so the loop vectorises without masked arithmetic).
+// ContactLaw<HertzNormal, MindlinTangential, Rolling>::evaluate through the
+// sub-models' kernels (every value is computed unconditionally and branches
+// are selects, so the loop vectorises without masked arithmetic).
 template <class Rolling>
 struct HertzMindlinLanes {
     static_assert(std::is_same_v<Rolling, NoRolling> || std::is_same_v<Rolling, EpsdRolling>);
@@ -200,52 +188,27 @@ struct HertzMindlinLanes {
                 li = ri - 0.5 * delta;
                 lj = rj - 0.5 * delta;
             }
-            // w x n
-            const double cix = wiy * nz - wiz * ny, ciy = wiz * nx - wix * nz, ciz = wix * ny - wiy * nx;
-            const double cjx = wjy * nz - wjz * ny, cjy = wjz * nx - wjx * nz, cjz = wjx * ny - wjy * nx;
-            const double vrx = (vix - li * cix) - (vjx + lj * cjx);
-            const double vry = (viy - li * ciy) - (vjy + lj * cjy);
-            const double vrz = (viz - li * ciz) - (vjz + lj * cjz);
-            const double spin_n = 0.5 * ((wix + wjx) * nx + (wiy + wjy) * ny + (wiz + wjz) * nz);
-            const double vn = vrx * nx + vry * ny + vrz * nz;
-            const double vtx = vrx - vn * nx, vty = vry - vn * ny, vtz = vrz - vn * nz;
-            const double twist = spin_n * dt;
+            const ContactMotion cm =
+                contact_motion(nx, ny, nz, li, lj, vix, viy, viz, vjx, vjy, vjz, wix, wiy, wiz, wjx, wjy, wjz);
+            const double vn = cm.vn;
+            const double twist = cm.spin_n * dt;
             // HertzNormal + RestitutionDamping
-            const double a = std::sqrt(r_eff * delta);
-            const double force_e = 4.0 / 3.0 * e_star * a * delta;
-            const double kn = 2.0 * e_star * a;
-            const double c_n = gamma * std::sqrt(kn * m_eff);
-            const double fn = force_e - c_n * vn;
+            const NormalOut nf = HertzNormal::kernel(e_star, r_eff, delta);
+            const double kn = nf.stiffness;
+            const double c_n = RestitutionDamping::kernel(gamma, kn, m_eff);
+            const double fn = nf.force - c_n * vn;
             const double fn_crit = std::max(fn, 0.0);
             // MindlinTangential (a > 0 here: the spheres overlap)
-            const double k_t = 8.0 * g_star * a;
-            // gamma sqrt(St m*) (one sqrt fewer when the ratio is a loop constant)
-            const double c_t = Uniform ? c_n * u_ct_cn : gamma * std::sqrt(k_t * m_eff);
-            double xx = sx[l], xy = sy[l], xz = sz[l];
-            rotate_rescale_lane(xx, xy, xz, nx, ny, nz, twist);
-            // coulomb_spring_update
-            xx += vtx * dt;
-            xy += vty * dt;
-            xz += vtz * dt;
-            const double f_max = mu * fn_crit;
-            const double fe2 = k_t * k_t * (xx * xx + xy * xy + xz * xz);
-            const bool slide = fe2 > f_max * f_max;
-            // sliding: the spring force -St xi is brought to f_max (and xi
-            // with it); sticking: -St xi - ct vt, scaled onto f_max if the
-            // viscous part takes it over. One scale factor serves either case.
-            const double ftx = slide ? -k_t * xx : -k_t * xx - c_t * vtx;
-            const double fty = slide ? -k_t * xy : -k_t * xy - c_t * vty;
-            const double ftz = slide ? -k_t * xz : -k_t * xz - c_t * vtz;
-            const double f2 = ftx * ftx + fty * fty + ftz * ftz;
-            const double u2 = slide ? fe2 : f2;
-            const bool cap = slide | (f2 > f_max * f_max);
-            const double cut = f_max / std::sqrt(cap ? u2 : 1.0);
-            const double tx = cap ? ftx * cut : ftx;
-            const double ty = cap ? fty * cut : fty;
-            const double tz = cap ? ftz * cut : ftz;
-            sx[l] = slide ? xx * cut : xx;
-            sy[l] = slide ? xy * cut : xy;
-            sz[l] = slide ? xz * cut : xz;
+            const double k_t = MindlinTangential::stiffness(g_star, nf.contact_radius);
+            // gamma sqrt(St m*) (one sqrt fewer when the ratio is a loop
+            // constant: the one lane-only shortcut, a few ulp from the scalar form)
+            const double c_t = Uniform ? c_n * u_ct_cn : RestitutionDamping::kernel(gamma, k_t, m_eff);
+            double xx = sx[l], xy = sy[l], xz = sz[l], tx, ty, tz;
+            coulomb_spring_kernel(xx, xy, xz, nx, ny, nz, twist, cm.tx, cm.ty, cm.tz, k_t, c_t, mu * fn_crit, dt, tx, ty,
+                                  tz);
+            sx[l] = xx;
+            sy[l] = xy;
+            sz[l] = xz;
             // ContactLaw::evaluate
             fx[l] = fn * nx + tx;
             fy[l] = fn * ny + ty;
@@ -256,23 +219,9 @@ struct HertzMindlinLanes {
                               h_r == at_offset(offsetof(History, rolling.spring)));
                 // EpsdRolling: rolling spring M, capped at mu_r R* Fn; tau_i = M, tau_j = -M
                 const double mu_r = Uniform ? u_mur : tab[pb + o_mur];
-                const double k_r = 2.25 * kn * mu_r * mu_r * r_eff * r_eff;
                 double mx = rx[l], my = ry[l], mz = rz[l];
-                rotate_rescale_lane(mx, my, mz, nx, ny, nz, twist);
-                const double orx = wix - wjx, ory = wiy - wjy, orz = wiz - wjz;
-                const double odn = orx * nx + ory * ny + orz * nz;
-                const double wrx = orx - odn * nx, wry = ory - odn * ny, wrz = orz - odn * nz;
-                mx -= k_r * wrx * dt;
-                my -= k_r * wry * dt;
-                mz -= k_r * wrz * dt;
-                const double m_max = mu_r * r_eff * fn_crit;
-                const double m2 = mx * mx + my * my + mz * mz;
-                const bool mcap = m2 > m_max * m_max;
-                const double mcut = m_max / std::sqrt(mcap ? m2 : 1.0);
-                const double cmx = mx * mcut, cmy = my * mcut, cmz = mz * mcut;
-                mx = mcap ? cmx : mx;
-                my = mcap ? cmy : my;
-                mz = mcap ? cmz : mz;
+                EpsdRolling::kernel(mx, my, mz, nx, ny, nz, twist, wix - wjx, wiy - wjy, wiz - wjz, kn, mu_r, r_eff,
+                                    fn_crit, dt);
                 rx[l] = mx;
                 ry[l] = my;
                 rz[l] = mz;

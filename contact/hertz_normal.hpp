@@ -26,8 +26,16 @@ struct HertzNormal {
     };
     [[nodiscard]] static Params mix(const PairInput& in) { return {effective_youngs(in.a, in.b)}; }
     [[nodiscard]] static NormalOut evaluate(const ContactGeometry& g, const Params& p) {
-        const double a = std::sqrt(g.r_eff * g.delta);  // contact radius
-        return {4.0 / 3.0 * p.e_star * a * g.delta, 2.0 * p.e_star * a, a};
+        return kernel(p.e_star, g.r_eff, g.delta);
+    }
+    // The contact radius a = sqrt(R* delta), m.
+    [[nodiscard, gnu::always_inline]] static double contact_radius(double r_eff, double delta) {
+        return std::sqrt(r_eff * delta);
+    }
+    // Fn, Sn and a on plain doubles, for one contact or per lane (batch_laws.hpp).
+    [[nodiscard, gnu::always_inline]] static NormalOut kernel(double e_star, double r_eff, double delta) {
+        const double a = contact_radius(r_eff, delta);
+        return {4.0 / 3.0 * e_star * a * delta, 2.0 * e_star * a, a};
     }
 };
 

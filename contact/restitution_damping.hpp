@@ -30,7 +30,11 @@ struct RestitutionDamping {
     }
     // Viscous coefficient c (N s/m) for a spring of stiffness k and mass m*.
     [[nodiscard]] static double coefficient(const Params& p, double k, double m_eff) {
-        return p.gamma * std::sqrt(k * m_eff);
+        return kernel(p.gamma, k, m_eff);
+    }
+    // The same on plain doubles, for one contact or per lane (batch_laws.hpp).
+    [[nodiscard, gnu::always_inline]] static double kernel(double gamma, double k, double m_eff) {
+        return gamma * std::sqrt(k * m_eff);
     }
 };
 

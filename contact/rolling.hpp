@@ -27,8 +27,11 @@ struct RollingTorque {
     Vec3 on_j = Vec3::Zero();
 };
 
+// w_r, the part of w_i - w_j in the tangent plane.
 [[nodiscard]] inline Vec3 rolling_velocity(const ContactGeometry& g) {
-    return g.omega_rel - g.omega_rel.dot(g.n) * g.n;
+    Vec3 wr;
+    split_normal(g.omega_rel[0], g.omega_rel[1], g.omega_rel[2], g.n[0], g.n[1], g.n[2], wr[0], wr[1], wr[2]);
+    return wr;
 }
 
 struct NoRolling {
@@ -71,13 +74,35 @@ struct EpsdRolling {
     [[nodiscard]] static Params mix(const PairInput& in) { return {in.props.rolling_friction}; }
     [[nodiscard]] static RollingTorque evaluate(const ContactGeometry& g, const Params& p, const NormalOut& nf,
                                                 History& h, double fn_crit, double dt) {
-        const double k_r = 2.25 * nf.stiffness * p.mu_r * p.mu_r * g.r_eff * g.r_eff;
-        rotate_rescale_into_plane(h.spring, g.n, g.spin_n * dt);
-        h.spring -= k_r * rolling_velocity(g) * dt;
-        const double m_max = p.mu_r * g.r_eff * fn_crit;
-        const double m2 = h.spring.squaredNorm();
-        if (m2 > m_max * m_max) h.spring *= m_max / std::sqrt(m2);
-        return {h.spring, -h.spring};
+        Vec3& m = h.spring;
+        kernel(m[0], m[1], m[2], g.n[0], g.n[1], g.n[2], g.spin_n * dt, g.omega_rel[0], g.omega_rel[1],
+               g.omega_rel[2], nf.stiffness, p.mu_r, g.r_eff, fn_crit, dt);
+        return {m, -m};
+    }
+    // The spring (x, y, z) of one contact on plain doubles, updated in place
+    // (tau_i = M, tau_j = -M): n the unit normal, `twist` the spin about n
+    // times dt, w the relative angular velocity w_i - w_j, `k_n` the normal
+    // stiffness Sn. Selects for branches, so that the lane form
+    // (batch_laws.hpp) calls it per lane inside one vector loop.
+    [[gnu::always_inline]] static void kernel(double& x, double& y, double& z, double nx, double ny, double nz,
+                                              double twist, double wx, double wy, double wz, double k_n,
+                                              double mu_r, double r_eff, double fn_crit, double dt) {
+        const double k_r = 2.25 * k_n * mu_r * mu_r * r_eff * r_eff;
+        double mx = x, my = y, mz = z;
+        rotate_rescale(mx, my, mz, nx, ny, nz, twist);
+        double wrx, wry, wrz;  // the rolling velocity w_r
+        split_normal(wx, wy, wz, nx, ny, nz, wrx, wry, wrz);
+        mx -= k_r * wrx * dt;
+        my -= k_r * wry * dt;
+        mz -= k_r * wrz * dt;
+        const double m_max = mu_r * r_eff * fn_crit;
+        const double m2 = mx * mx + my * my + mz * mz;
+        const bool cap = m2 > m_max * m_max;
+        const double cut = m_max / std::sqrt(cap ? m2 : 1.0);
+        const double cmx = mx * cut, cmy = my * cut, cmz = mz * cut;
+        x = cap ? cmx : mx;
+        y = cap ? cmy : my;
+        z = cap ? cmz : mz;
     }
 };
 

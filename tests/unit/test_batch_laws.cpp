@@ -1,12 +1,14 @@
-// The batched (SIMD) contact evaluation against the scalar law it restates.
+// The batched (SIMD) contact evaluation against the scalar law.
 //
-// BatchLaw<HertzMindlin> (contact/batch_laws.hpp) repeats HertzMindlin's
-// arithmetic statement by statement on plain doubles; the only freedom the
-// compiler keeps is where it fuses a multiply and an add (FMA), which moves a
-// result by at most a few ulp. Tolerance: 1e-12 relative to the contact's force
-// scale (or to the history length), i.e. ~5000 ulp, far below any physical
-// effect and far above contraction noise; a wrong sign, a missing term or a
-// swapped branch gives O(1) errors. The contacts are random and cover
+// BatchLaw<HertzMindlin> (contact/batch_laws.hpp) calls the same sub-model
+// kernels as the scalar law, per lane; what differs is its own contact
+// geometry (1/dist, R* and m* from one division), c_t from a loop constant for
+// a single material pair, and the assembly of force and torques, which move a
+// result by a few ulp (a compiler that fuses multiplies and adds differently
+// in the two forms adds a few more). Tolerance: 1e-12 relative to the
+// contact's force scale (or to the history length), i.e. ~5000 ulp, far below
+// any physical effect and far above that rounding; a wrong sign, a missing
+// term or a swapped branch gives O(1) errors. The contacts are random and cover
 // sticking, the viscous cap and sliding, zero and non-zero histories, spin
 // about the normal, and several material pairs.
 //

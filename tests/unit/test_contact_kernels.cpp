@@ -321,6 +321,28 @@ TEST(MindlinTangential, SpringIsRotatedIntoTheNewTangentPlane) {
     }
 }
 
+TEST(ContactGeometry, RotateRescaleKeepsZeroAndNormalOnlyVectors) {
+    // The spring rotation computes every case and selects: a zero spring stays
+    // zero (no 0/0), a spring along the normal projects to exactly zero and is
+    // not rescaled, and a tangential one turned by `twist` about n keeps its
+    // length and turns by atan(twist) (the first-order rotation s + twist n x s,
+    // rescaled).
+    const Vec3 n = Vec3(1, -1, 2).normalized();
+    for (const double twist : {0.0, 0.3}) {
+        Vec3 zero = Vec3::Zero();
+        rotate_rescale_into_plane(zero, n, twist);
+        EXPECT_EQ(zero, Vec3::Zero());
+        Vec3 along(0.0, 0.0, 3e-7);
+        rotate_rescale_into_plane(along, Vec3::UnitZ(), twist);
+        EXPECT_EQ(along.norm(), 0.0);
+        const Vec3 t0 = 2e-7 * n.unitOrthogonal();
+        Vec3 t = t0;
+        rotate_rescale_into_plane(t, n, twist);
+        expect_rel(t.norm(), t0.norm(), k_exact, "length");
+        EXPECT_NEAR(std::atan2(t0.cross(t).dot(n), t0.dot(t)), std::atan(twist), 1e-14);
+    }
+}
+
 // ---------------------------------------------------------------- rolling
 ContactGeometry spinning_geometry(const Vec3& wi, const Vec3& wj) {
     const double ri = 2e-3, rj = 1.5e-3, delta = 1e-5, dist = ri + rj - delta;
