@@ -14,6 +14,7 @@ int cmd_verify(const std::vector<std::string>& args);  // cmd_verify.cpp: verifi
 int cmd_shear(const std::vector<std::string>& args);   // cmd_shear.cpp: the direct shear test
 int cmd_study(const std::vector<std::string>& args);   // cmd_study.cpp: sensitivity studies
 int cmd_calibrate(const std::vector<std::string>& args);  // cmd_calibrate.cpp: calibration against measured curves
+int cmd_explain(const std::vector<std::string>& args);    // cmd_explain.cpp: the closing loop (residual -> effect)
 
 // The packing cache: $SHEARLAB_CACHE, else $XDG_CACHE_HOME/shearlab/packings,
 // else ~/.cache/shearlab/packings (cmd_shear.cpp).

@@ -15,6 +15,8 @@ void usage(std::ostream& os) {
           "  study collect DIR [SHARD_DIR...]                  merge shards, write the study tables\n"
           "  calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T] [--cache DIR|--no-cache] [--quiet]\n"
           "                                                    fit case parameters to measured curves\n"
+          "  explain LOOP.json --out DIR [--from CALIBRATION_DIR] [--jobs N] [--threads T] [--cache DIR|--no-cache]\n"
+          "          [--quiet]                                  residual -> the effect the model lacks, error before/after\n"
           "  run SCENE.json --out DIR [--threads T] [--quiet]   run a scene file\n"
           "  verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n"
           "                                                    verification suite: computed vs analytic\n"
@@ -40,6 +42,7 @@ int dispatch(const std::vector<std::string>& args) {
     if (cmd == "verify") return cmd_verify(rest);
     if (cmd == "study") return cmd_study(rest);
     if (cmd == "calibrate") return cmd_calibrate(rest);
+    if (cmd == "explain") return cmd_explain(rest);
     std::cerr << "shearlab: unknown command '" << cmd << "'\n";
     usage(std::cerr);
     return 2;

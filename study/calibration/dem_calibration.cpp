@@ -223,7 +223,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
 
     nlohmann::json tests = nlohmann::json::array();
     std::string fit_csv = "test,held_out,shear_displacement_mm,measured_shear_force_N,simulated_mean_shear_force_N,"
-                          "simulated_min_shear_force_N,simulated_max_shear_force_N,replicates\n";
+                          "simulated_min_shear_force_N,simulated_max_shear_force_N,simulated_sd_shear_force_N,replicates\n";
     std::vector<double> sig, tau_meas;
     std::vector<std::vector<double>> tau_sim_sets(nrep);
     for (std::size_t t = 0; t < d.tests.size(); ++t) {
@@ -264,24 +264,45 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
         j["dilation_error_rel"] = nd ? nlohmann::json(de / static_cast<double>(nd)) : nlohmann::json(nullptr);
         tests.push_back(j);
         // fit.csv on the measured points inside every replicate's range
+        BestPointCurve bc;
+        bc.test = ts.name;
+        bc.held_out = ts.held_out;
+        bc.replicates = ok_reps.size();
+        bool vertical = true;
+        for (std::size_t k : ok_reps) vertical = vertical && !fin.curves[k][t].vertical_displacement_m.empty();
         for (std::size_t i = 0; i < m.size(); ++i) {
             const double x = m.displacement_m[i];
-            double sum = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
-            std::size_t cnt = 0;
+            bool inside = true;
             for (std::size_t k : ok_reps) {
                 const SimulatedCurve& s = fin.curves[k][t];
-                if (x < s.displacement_m.front() || x > s.displacement_m.back()) continue;
+                inside = inside && x >= s.displacement_m.front() && x <= s.displacement_m.back();
+            }
+            if (!inside) continue;
+            double sum = 0, sum_v = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
+            std::vector<double> fs;
+            for (std::size_t k : ok_reps) {
+                const SimulatedCurve& s = fin.curves[k][t];
                 const double f = interpolate_linear(s.displacement_m, s.shear_force_N, x);
+                if (vertical) sum_v += interpolate_linear(s.displacement_m, s.vertical_displacement_m, x);
                 sum += f;
                 lo = std::min(lo, f);
                 hi = std::max(hi, f);
-                ++cnt;
+                fs.push_back(f);
             }
-            if (cnt == 0) continue;
+            const double cnt = static_cast<double>(fs.size());
+            const double mean = sum / cnt;
+            double ss = 0.0;
+            for (double f : fs) ss += (f - mean) * (f - mean);
+            const double sd = fs.size() > 1 ? std::sqrt(ss / (cnt - 1.0)) : 0.0;
+            bc.x_m.push_back(x);
+            bc.mean_force_N.push_back(mean);
+            bc.sd_force_N.push_back(sd);
+            if (vertical) bc.mean_vertical_m.push_back(sum_v / cnt);
             fit_csv += ts.name + "," + (ts.held_out ? "1" : "0") + "," + csv_number(x * 1e3) + "," +
-                       csv_number(m.shear_force_N[i]) + "," + csv_number(sum / static_cast<double>(cnt)) + "," +
-                       csv_number(lo) + "," + csv_number(hi) + "," + std::to_string(cnt) + "\n";
+                       csv_number(m.shear_force_N[i]) + "," + csv_number(mean) + "," + csv_number(lo) + "," +
+                       csv_number(hi) + "," + csv_number(sd) + "," + std::to_string(fs.size()) + "\n";
         }
+        report.best_curves.push_back(std::move(bc));
         // peaks for the strength envelope (stresses on the initial area)
         if (m.specimen_width_m) {
             const double a0 = shear_plane_area(m.box_shape, *m.specimen_width_m, 0.0);

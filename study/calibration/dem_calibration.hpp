@@ -18,13 +18,16 @@
 //                     from measured and simulated peaks with several loads;
 //                     points used, failures, wall time
 //   fit.csv           per test and measured point: displacement, measured
-//                     force, simulated mean and seed band (min, max over the
-//                     replicates) at the best point
+//                     force, simulated mean, seed band (min, max over the
+//                     replicates) and the replicates' standard deviation at
+//                     the best point
 //   history.csv       every evaluation: index, kind, round, seed, attempts,
 //                     status, parameter values, misfit
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include "study/calibration/calibrator.hpp"
 #include "study/io/calibration_definition.hpp"
@@ -39,8 +42,20 @@ struct DemCalibrationOptions {
     bool quiet = false;
 };
 
+// The best point's replicates on one test's measured displacements (those
+// inside every finished replicate's range): the mean and the sample standard
+// deviation over the replicates (0 with one), force and, when every replicate
+// has it, vertical displacement.
+struct BestPointCurve {
+    std::string test;
+    bool held_out = false;
+    std::vector<double> x_m, mean_force_N, sd_force_N, mean_vertical_m;
+    std::size_t replicates = 0;
+};
+
 struct DemCalibrationReport {
     CalibrationResult result;
+    std::vector<BestPointCurve> best_curves;  // one per test that has a finished replicate, in file order
     double wall_time_s = 0.0;
     bool interrupted = false;
 };

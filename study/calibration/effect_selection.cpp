@@ -720,6 +720,15 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         }
     }
     rep.structure = describe(rep.decision == "effect" ? rep.residual_after : rep.residual_before, opt);
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        LoopCurves lc;
+        lc.name = g[t].name;
+        lc.x_m = g[t].x;
+        lc.measured_N = g[t].measured;
+        lc.before_N = base.force[t];
+        lc.after_N = rep.decision == "effect" && win ? win->curves.force[t] : base.force[t];
+        rep.curves.push_back(std::move(lc));
+    }
     for (Scored& s : scored) rep.candidates.push_back(std::move(s.result));
     return rep;
 }

@@ -166,6 +166,14 @@ struct CandidateResult {
     double wall_time_s = 0.0;
 };
 
+// One test on its common grid: the measured force, the model as calibrated
+// and the model with the decided effect (the same as before unless the
+// decision is `effect`), N.
+struct LoopCurves {
+    std::string name;
+    std::vector<double> x_m, measured_N, before_N, after_N;
+};
+
 struct SelectionReport {
     std::string decision;  // effect | none | unexplained
     std::optional<std::string> effect;
@@ -178,6 +186,7 @@ struct SelectionReport {
     double misfit_before = 0.0, misfit_noise = 0.0;
     bool noise_consistent_before = false;
     std::vector<std::string> structure;  // what remains, in words
+    std::vector<LoopCurves> curves;      // per test
     std::string reason;
     SelectionOptions options;
 };

@@ -1,0 +1,380 @@
+#include "study/calibration/explain.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "study/calibration/dem_calibration.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/io/output.hpp"
+#include "study/io/shear_case.hpp"
+
+namespace shearlab {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// z of the central 90 % interval of a normal distribution: the calibration's
+// 90 % interval half-width / k_z90 is the standard error it implies.
+constexpr double k_z90 = 1.6448536269514722;
+
+std::vector<const EffectDefinition*> read_effects(const JsonReader& root) {
+    const JsonReader e = root.at("effects");
+    std::vector<std::string> names;
+    if (e.json().is_string()) {
+        names.push_back(e.as_string());
+    } else if (e.json().is_array()) {
+        for (const JsonReader& x : e.elements(1)) names.push_back(x.as_string());
+    } else {
+        root.fail("effects", "expected \"all\" or an array of effect names, got " + describe_json(e.json()));
+    }
+    try {
+        return select_effects(names);
+    } catch (const std::invalid_argument& ex) {
+        root.fail("effects", ex.what());
+    }
+    return {};
+}
+
+SelectionOptions read_selection(const JsonReader& root) {
+    SelectionOptions o;
+    if (!root.has("selection")) return o;
+    const JsonReader s = root.at("selection");
+    s.require_object();
+    s.only_keys({"bic_threshold", "min_error_reduction", "min_structure_removed", "ambiguity_margin", "noise_runs_z",
+                 "noise_variance_ratio", "force_scale", "scale_min", "scale_max", "starts", "pair_candidates"});
+    o.bic_threshold = s.number_or("bic_threshold", o.bic_threshold, Range::non_negative(), "-");
+    o.min_error_reduction = s.number_or("min_error_reduction", o.min_error_reduction, Range::closed(0, 1), "-");
+    o.min_structure_removed = s.number_or("min_structure_removed", o.min_structure_removed, Range::closed(0, 1), "-");
+    o.ambiguity_margin = s.number_or("ambiguity_margin", o.ambiguity_margin, Range::non_negative(), "-");
+    o.noise_runs_z = s.number_or("noise_runs_z", o.noise_runs_z, Range::positive(), "-");
+    o.noise_variance_ratio = s.number_or("noise_variance_ratio", o.noise_variance_ratio, Range::at_least(1.0), "-");
+    o.force_scale = s.boolean_or("force_scale", o.force_scale);
+    o.scale_lower = s.number_or("scale_min", o.scale_lower, Range::open(0.0, 1.0), "-");
+    o.scale_upper = s.number_or("scale_max", o.scale_upper, Range::at_least(1.0), "-");
+    if (!(o.scale_upper > 1.0 || o.scale_lower < 1.0) && o.force_scale)
+        s.fail("scale_max", "expected a range of the force scale around 1, got [" + format_number(o.scale_lower) +
+                                ", " + format_number(o.scale_upper) + "]");
+    o.starts = static_cast<std::size_t>(s.integer_or("starts", static_cast<std::int64_t>(o.starts), 1, 100));
+    o.pair_candidates =
+        static_cast<std::size_t>(s.integer_or("pair_candidates", static_cast<std::int64_t>(o.pair_candidates), 0, 50));
+    return o;
+}
+
+// The automatic budget of a dem refit over `dims` parameters: the initial
+// design (as the calibrator makes it), 4 refinement points, the replicates.
+std::size_t auto_dem_points(std::size_t dims, std::size_t replicates) {
+    return std::max<std::size_t>(4 * dims, dims + 3) + 4 + replicates;
+}
+
+// The calibration of a dem effect: the calibrated parameters and the
+// effect's case keys fitted together. Empty `error`: ok; else why it is not
+// refitted (the effect is already a calibrated parameter).
+struct DemRefitDefinition {
+    CalibrationDefinition d;
+    std::string error;
+};
+
+DemRefitDefinition dem_refit_definition(const LoopDefinition& l, const EffectDefinition& e) {
+    DemRefitDefinition r;
+    r.d = l.calibration;
+    std::set<std::string> calibrated;
+    for (const CalibrationParameterSpec& p : r.d.parameters)
+        for (const std::string& path : p.paths) calibrated.insert(path);
+    for (std::size_t i = 0; i < e.parameters.size(); ++i) {
+        const std::string& key = e.case_keys.at(i);
+        if (calibrated.count(key)) {
+            r.error = "its case key '" + key + "' is already a calibrated parameter: the model has this effect";
+            return r;
+        }
+        CalibrationParameterSpec p;
+        p.name = e.name + "_" + e.parameters[i].name;
+        p.paths = {key};
+        p.lower = e.parameters[i].lower;
+        p.upper = e.parameters[i].upper;
+        p.unit = e.parameters[i].unit;
+        r.d.parameters.push_back(p);
+    }
+    r.d.replicates = l.dem_replicates;
+    r.d.batch = l.dem_batch;
+    r.d.initial_points = 0;
+    r.d.budget = l.dem_points ? l.dem_points : auto_dem_points(r.d.parameters.size(), r.d.replicates);
+    return r;
+}
+
+// The fitted tests' best-point curves, in the order of the definition.
+std::vector<const BestPointCurve*> fitted_curves(const CalibrationDefinition& d, const DemCalibrationReport& rep) {
+    std::vector<const BestPointCurve*> out;
+    for (const CalibrationTestSpec& t : d.tests) {
+        if (t.held_out) continue;
+        const BestPointCurve* found = nullptr;
+        for (const BestPointCurve& c : rep.best_curves)
+            if (c.test == t.name) found = &c;
+        if (found == nullptr || found->x_m.size() < 2)
+            throw std::runtime_error("test '" + t.name + "': no replicate of the calibration's best point finished");
+        out.push_back(found);
+    }
+    return out;
+}
+
+SignalCurve signal_of(const BestPointCurve& c) { return {c.x_m, c.mean_force_N, c.mean_vertical_m}; }
+
+nlohmann::json calibration_json(const CalibrationDefinition& d, const DemCalibrationReport& rep) {
+    nlohmann::json ps = nlohmann::json::array();
+    for (std::size_t i = 0; i < rep.result.parameters.size(); ++i) {
+        const ParameterEstimate& p = rep.result.parameters[i];
+        ps.push_back({{"name", p.name},
+                      {"unit", d.parameters[i].unit},
+                      {"value", p.value},
+                      {"interval_90", {p.lower, p.upper}},
+                      {"identified", p.unit.identified}});
+    }
+    return {{"parameters", ps}, {"points_used", rep.result.points_used}, {"failed", rep.result.failed}};
+}
+
+void write_curves_csv(const SelectionReport& r, const fs::path& path) {
+    std::string s =
+        "test,shear_displacement_mm,measured_shear_force_N,model_before_shear_force_N,model_after_shear_force_N,"
+        "residual_before_N,residual_after_N\n";
+    for (const LoopCurves& c : r.curves)
+        for (std::size_t i = 0; i < c.x_m.size(); ++i) {
+            s += c.name;
+            for (double v : {c.x_m[i] * 1e3, c.measured_N[i], c.before_N[i], c.after_N[i],
+                             c.measured_N[i] - c.before_N[i], c.measured_N[i] - c.after_N[i]}) {
+                s += ',';
+                append_number(s, v);
+            }
+            s += '\n';
+        }
+    write_text_atomic(path.string(), s);
+}
+
+std::string pct(double v) {
+    if (!std::isfinite(v)) return "n/a";
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f %%", 100.0 * v);
+    return b;
+}
+
+std::string num(double v, int digits = 4) { return std::isfinite(v) ? format_number(v, digits) : "n/a"; }
+
+}  // namespace
+
+LoopDefinition read_loop(const nlohmann::json& doc, const std::string& file, const std::string& base_dir) {
+    const JsonReader root(doc, file);
+    root.require_object();
+    LoopDefinition l;
+    if (!root.has("effects")) root.fail("effects", "expected \"all\" or an array of effect names, got none");
+    l.effects = read_effects(root);
+    l.selection = read_selection(root);
+    if (root.has("dem_refit")) {
+        const JsonReader r = root.at("dem_refit");
+        r.require_object();
+        r.only_keys({"points", "batch", "replicates"});
+        l.dem_points = static_cast<std::size_t>(r.integer_or("points", 0, 0, 10000));
+        l.dem_batch = static_cast<std::size_t>(r.integer_or("batch", 2, 1, 256));
+        l.dem_replicates = static_cast<std::size_t>(r.integer_or("replicates", 3, 1, 100));
+    }
+    nlohmann::json cal = doc;
+    for (const char* k : {"effects", "selection", "dem_refit"}) cal.erase(k);
+    l.calibration = read_calibration(cal, file, base_dir);
+    // every dem refit must be a valid calibration too, before any run
+    for (const EffectDefinition* e : l.effects) {
+        if (e->site != EffectSite::dem) continue;
+        const DemRefitDefinition r = dem_refit_definition(l, *e);
+        if (!r.error.empty()) continue;
+        const std::size_t n0 = std::max<std::size_t>(4 * r.d.parameters.size(), r.d.parameters.size() + 3);
+        if (r.d.budget < n0 + r.d.replicates)
+            root.fail("dem_refit", "expected points >= " + std::to_string(n0 + r.d.replicates) + " for effect '" +
+                                       e->name + "' (" + std::to_string(r.d.parameters.size()) +
+                                       " parameters: the initial design plus the replicates), got " +
+                                       std::to_string(r.d.budget));
+        if (r.d.seed_pool != 0 && r.d.seed_pool < r.d.replicates)
+            root.fail("dem_refit", "expected replicates <= the seed pool (" + std::to_string(r.d.seed_pool) +
+                                       "), got " + std::to_string(r.d.replicates));
+    }
+    return l;
+}
+
+LoopDefinition load_loop(const std::string& path) {
+    const std::string dir = fs::path(path).parent_path().string();
+    return read_loop(load_json_file(path), path, dir.empty() ? "." : dir);
+}
+
+ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
+    if (o.out_dir.empty()) throw std::invalid_argument("explain needs an output directory");
+    const auto t0 = Clock::now();
+    const fs::path dir(o.out_dir);
+    fs::create_directories(dir);
+    const CalibrationDefinition& d = l.calibration;
+    ExplainReport rep;
+    auto say = [&](const std::string& line) {
+        if (!o.quiet) std::fprintf(stderr, "[explain] %s\n", line.c_str());
+    };
+
+    // 1. the calibration (reused from --from, or run / resumed in DIR/calibration)
+    DemCalibrationOptions co;
+    co.out_dir = o.from_dir.empty() ? (dir / "calibration").string() : o.from_dir;
+    co.cache_dir = o.cache_dir;
+    co.jobs = o.jobs;
+    co.threads = o.threads;
+    co.quiet = o.quiet;
+    if (!o.from_dir.empty() && !fs::exists(fs::path(o.from_dir) / "calibration.json"))
+        throw std::runtime_error(o.from_dir + ": not a finished calibration (no calibration.json); run shearlab "
+                                              "calibrate first, or leave out --from");
+    say("stage calibration: " + co.out_dir);
+    const DemCalibrationReport cal = run_dem_calibration(d, co);
+    if (cal.interrupted) {
+        rep.interrupted = true;
+        return rep;
+    }
+    const std::vector<const BestPointCurve*> best = fitted_curves(d, cal);
+
+    // 2. the tests: measured, the calibrated model's mean and seed band
+    double case_width = 0.06;
+    try {
+        case_width = read_shear_case(d.base_doc, d.base_case_file).box.width;
+    } catch (const std::exception&) {
+    }
+    std::vector<LoopTest> tests;
+    std::size_t k = 0;
+    for (const CalibrationTestSpec& t : d.tests) {
+        if (t.held_out) continue;
+        LoopTest lt;
+        lt.name = t.name;
+        lt.measured = {t.measured.displacement_m, t.measured.shear_force_N, t.measured.vertical_displacement_m};
+        lt.model = signal_of(*best[k]);
+        if (lt.model.vertical_m.empty() || lt.measured.vertical_m.empty()) {
+            lt.model.vertical_m.clear();
+            lt.measured.vertical_m.clear();
+        }
+        if (best[k]->replicates > 1) lt.model_sd_N = best[k]->sd_force_N;
+        lt.context.width_m = t.measured.specimen_width_m.value_or(case_width);
+        lt.context.normal_load_N = t.normal_load;
+        tests.push_back(std::move(lt));
+        ++k;
+    }
+
+    // 3. the candidates; a dem one through a second calibration in DIR/dem/<name>
+    const DemRefit refit = [&](const EffectDefinition& e) {
+        DemRefitResult r;
+        const DemRefitDefinition rd = dem_refit_definition(l, e);
+        if (!rd.error.empty()) {
+            r.error = rd.error;
+            return r;
+        }
+        say("stage dem refit '" + e.name + "': " + std::to_string(rd.d.budget) + " points over " +
+            std::to_string(rd.d.parameters.size()) + " parameters");
+        DemCalibrationOptions eo = co;
+        eo.out_dir = (dir / "dem" / e.name).string();
+        DemCalibrationReport er;
+        try {
+            er = run_dem_calibration(rd.d, eo);
+        } catch (const std::exception& ex) {
+            r.error = ex.what();
+            return r;
+        }
+        if (er.interrupted) {
+            rep.interrupted = true;
+            r.error = "interrupted";
+            return r;
+        }
+        r.runs = er.result.points_used * d.fitted_tests() + rd.d.replicates * d.tests.size();
+        rep.dem_runs += r.runs;
+        const std::size_t first = d.parameters.size();
+        for (std::size_t i = 0; i < e.parameters.size(); ++i) {
+            const ParameterEstimate& p = er.result.parameters.at(first + i);
+            r.values.push_back(p.value);
+            r.stderrs.push_back(p.unit.identified ? (p.upper - p.lower) / (2.0 * k_z90)
+                                                  : std::numeric_limits<double>::infinity());
+        }
+        try {
+            for (const BestPointCurve* c : fitted_curves(rd.d, er)) {
+                SignalCurve s = signal_of(*c);
+                r.model.push_back(s);
+                r.model_sd_N.push_back(c->sd_force_N);
+            }
+        } catch (const std::exception& ex) {
+            r.error = ex.what();
+            return r;
+        }
+        // the selection compares on the vertical only when the model before had it
+        for (std::size_t t = 0; t < r.model.size(); ++t)
+            if (tests[t].model.vertical_m.empty()) r.model[t].vertical_m.clear();
+        r.ok = true;
+        return r;
+    };
+    say("stage selection: " + std::to_string(l.effects.size()) + " candidate(s) on " + std::to_string(tests.size()) +
+        " test(s)");
+    rep.selection = select_effect(tests, l.effects, l.selection, refit);
+    if (rep.interrupted) return rep;
+    rep.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+
+    // 4. the report
+    nlohmann::json j = to_json(rep.selection);
+    j["loop"] = d.file;
+    j["calibration"] = calibration_json(d, cal);
+    j["calibration_dir"] = co.out_dir;
+    j["dem_runs"] = rep.dem_runs;
+    j["wall_time_s"] = rep.wall_time_s;
+    j["shearlab_version"] = SHEARLAB_VERSION;
+    write_text_atomic((dir / "report.json").string(), j.dump(2) + "\n");
+    write_text_atomic((dir / "report.md").string(), loop_report_markdown(rep.selection, j["calibration"]));
+    write_curves_csv(rep.selection, dir / "curves.csv");
+    say("decision: " + rep.selection.decision + (rep.selection.effect ? " (" + *rep.selection.effect + ")" : "") +
+        "; pooled NRMSE " + pct(rep.selection.error_before.nrmse) + " -> " + pct(rep.selection.error_after.nrmse));
+    return rep;
+}
+
+std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json& calibration) {
+    std::string s = "# Closing the loop\n\n";
+    s += "**Decision: " + r.decision + "**";
+    if (r.effect) s += " — " + *r.effect;
+    s += ".\n\n" + r.reason + ".\n\n";
+    s += "## Calibrated parameters\n\n| parameter | value | 90 % interval | identified |\n|---|---|---|---|\n";
+    for (const auto& p : calibration.at("parameters"))
+        s += "| " + p.at("name").get<std::string>() + " (" + p.at("unit").get<std::string>() + ") | " +
+             num(p.at("value").get<double>()) + " | " + num(p.at("interval_90")[0].get<double>()) + " – " +
+             num(p.at("interval_90")[1].get<double>()) + " | " + (p.at("identified").get<bool>() ? "yes" : "no") +
+             " |\n";
+    if (!r.effect_parameters.empty()) {
+        s += "\n## The effect's parameters\n\n| parameter | value | standard error | unit |\n|---|---|---|---|\n";
+        for (const FittedParameter& p : r.effect_parameters)
+            s += "| " + p.name + " | " + num(p.value) + " | " + num(p.stderr_value, 2) + " | " + p.unit + " |\n";
+    }
+    s += "\n## Error before and after\n\n| test | NRMSE before | NRMSE after | peak error before | peak error after "
+         "|\n|---|---|---|---|---|\n";
+    for (std::size_t t = 0; t < r.error_before.names.size(); ++t)
+        s += "| " + r.error_before.names[t] + " | " + pct(r.error_before.test_nrmse[t]) + " | " +
+             pct(t < r.error_after.test_nrmse.size() ? r.error_after.test_nrmse[t] : NAN) + " | " +
+             pct(r.error_before.test_peak_error_rel[t]) + " | " +
+             pct(t < r.error_after.test_peak_error_rel.size() ? r.error_after.test_peak_error_rel[t] : NAN) + " |\n";
+    s += "| pooled | " + pct(r.error_before.nrmse) + " | " + pct(r.error_after.nrmse) + " | " +
+         pct(r.error_before.peak_error_rel) + " | " + pct(r.error_after.peak_error_rel) + " |\n";
+    s += "\n## Candidates\n\nBIC on the effective sample size n_e = " + num(r.n_eff_criterion, 3) +
+         "; supported: Delta BIC >= " + num(r.options.bic_threshold, 3) + ", error reduced by >= " +
+         pct(r.options.min_error_reduction) + " (or noise left), structure removed >= " +
+         pct(r.options.min_structure_removed) + ".\n\n";
+    s += "| candidate | site | k | Delta BIC | error reduction | structure removed | supported | note |\n"
+         "|---|---|---|---|---|---|---|---|\n";
+    for (const CandidateResult& c : r.candidates)
+        s += "| " + c.name + " | " + c.site + " | " + std::to_string(c.k) + " | " +
+             (c.fitted ? num(c.delta_bic, 3) : "—") + " | " + (c.fitted ? pct(c.error_reduction) : "—") + " | " +
+             (c.fitted ? pct(c.structure_removed) : "—") + " | " + (c.supported ? "yes" : "no") + " | " + c.note +
+             " |\n";
+    s += "\n## What the residual shows\n\n";
+    for (const std::string& line : r.structure) s += "- " + line + "\n";
+    s += "\nFigures: `scripts/plot_loop.py DIR` (measured, model before and after; residual before and after; its "
+         "spectrum). Data: `curves.csv`; everything above: `report.json`.\n";
+    return s;
+}
+
+}  // namespace shearlab

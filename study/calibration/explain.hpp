@@ -1,0 +1,84 @@
+// The closing loop, `shearlab explain LOOP.json --out DIR`: calibrate (or
+// take a finished calibration), analyse the residual, try the effects of the
+// catalogue (effects.hpp) that the calibrated model may lack, and decide
+// (effect_selection.hpp): effect, none or unexplained, with the error before
+// and after.
+//
+// LOOP.json is a calibration definition (calibration_definition.hpp) plus
+//   "effects": ["load_train_compliance", "wall_friction", ...] or "all",
+//   "selection": {"bic_threshold": 10, "min_error_reduction": 0.3,
+//                 "min_structure_removed": 0.75, "ambiguity_margin": 6,
+//                 "noise_runs_z": 3, "noise_variance_ratio": 2,
+//                 "force_scale": true, "scale_min": 0.8, "scale_max": 1.25,
+//                 "starts": 3, "pair_candidates": 3},          // optional
+//   "dem_refit": {"points": 0, "batch": 2, "replicates": 3}    // optional
+//
+// The calibration runs in DIR/calibration (or, with --from, in that finished
+// calibration's directory: it must have been made from the same definition,
+// and its finished runs are reused, none repeated). Apparatus effects are
+// refitted on the calibrated simulated curves (no DEM run). A re-simulated
+// (dem) effect is a second calibration in DIR/dem/<effect>: the calibrated
+// parameters and the effect's case keys fitted together (bounds from the
+// catalogue), `dem_refit.points` evaluations (0: the initial design of the
+// enlarged space plus 4 refinement points plus the replicates); its best
+// point's replicate mean is the model after. An effect whose case key is
+// already a calibrated parameter is in the model already and is listed, not
+// refitted. Everything is resumable: the same command after an interruption
+// finds every finished run.
+//
+// Output: DIR/report.json (effect_selection.hpp's to_json, plus the
+// calibration's parameters and the runs used), DIR/report.md (the same for a
+// person), DIR/curves.csv (per test on its common grid: measured, model
+// before and after, residual before and after), and, from
+// scripts/plot_loop.py, the figures.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "study/calibration/effect_selection.hpp"
+#include "study/calibration/effects.hpp"
+#include "study/io/calibration_definition.hpp"
+
+namespace shearlab {
+
+struct LoopDefinition {
+    CalibrationDefinition calibration;
+    std::vector<const EffectDefinition*> effects;
+    SelectionOptions selection;
+    std::size_t dem_points = 0;  // 0: automatic (see above)
+    std::size_t dem_batch = 2, dem_replicates = 3;
+};
+
+// Reads, resolves and validates (every entry before any run); throws
+// SpecError naming the file and the JSON path.
+[[nodiscard]] LoopDefinition load_loop(const std::string& path);
+[[nodiscard]] LoopDefinition read_loop(const nlohmann::json& doc, const std::string& file,
+                                       const std::string& base_dir);
+
+struct ExplainOptions {
+    std::string out_dir;
+    std::string from_dir;   // a finished calibration of the same definition; empty: calibrate in DIR/calibration
+    std::string cache_dir;  // packing cache; empty: none
+    int jobs = 1;
+    int threads = 1;
+    bool quiet = false;
+};
+
+struct ExplainReport {
+    SelectionReport selection;
+    std::size_t dem_runs = 0;  // DEM runs made or reused by the effect refits
+    double wall_time_s = 0.0;
+    bool interrupted = false;
+};
+
+[[nodiscard]] ExplainReport run_explain(const LoopDefinition& d, const ExplainOptions& o);
+
+// report.md for a person: the decision and why, the errors before and after
+// per test, the candidates, the residual's structure.
+[[nodiscard]] std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json& calibration);
+
+}  // namespace shearlab

@@ -1,0 +1,145 @@
+// `shearlab explain` end to end on the tiny sample of the DEM calibration test
+// (about 150 spheres, ~2 s a run): a "measured" curve made by shearlab at a
+// known friction (a packing seed the fit never uses), recorded through a
+// seating slack of 0.4 mm (the box travels 0.4 mm before the shear plane is
+// engaged) with 2 % noise. The loop calibrates the friction, finds the
+// residual's structure and must name the slack among three apparatus
+// candidates, with the slack recovered within two of its standard errors (or
+// 0.1 mm, one record spacing, whichever is larger: the slack is read off a
+// curve sampled every 0.1 mm) and the error after below the error before. report.json, report.md and curves.csv
+// are read back; a second run in the same folder reuses every DEM run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "study/calibration/effects.hpp"
+#include "study/calibration/explain.hpp"
+#include "study/io/json_reader.hpp"
+#include "study/io/shear_case.hpp"
+#include "study/protocol/direct_shear.hpp"
+#include "tests/temp_dir.hpp"
+
+namespace shearlab {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json tiny_case() {
+    nlohmann::json d = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
+    d["sample"]["radius"] = {{"distribution", "uniform"}, {"min", 3e-3}, {"max", 3.75e-3}};
+    d["box"]["upper_ring_height"] = 0.025;
+    d["protocol"]["time_step"] = 1.5e-5;
+    d["protocol"]["settle_speed"] = 1e-3;
+    d["protocol"]["reequilibrate_time"] = 0.01;
+    d["protocol"]["load_hold_time"] = 0.005;
+    d["protocol"]["max_displacement"] = 0.005;
+    d["protocol"]["record_every"] = 1e-4;
+    d["protocol"]["normal_load"] = 300.0;
+    return d;
+}
+
+const EffectDefinition& effect(const std::string& name) {
+    for (const EffectDefinition& e : effect_registry())
+        if (e.name == name) return e;
+    throw std::runtime_error("no effect " + name);
+}
+
+TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
+    const test::TempDir dir("explain");
+    const double slack = 0.4e-3;  // m, within the catalogue's bounds (0 .. 0.5 mm)
+    nlohmann::json m = tiny_case();
+    m["contact"]["friction"] = 0.6;
+    m["sample"]["seed"] = 99;
+    {
+        std::ofstream f(dir / "tiny.json");
+        f << tiny_case().dump(2);
+    }
+    ShearRunOptions ro;
+    ro.quiet = true;
+    ro.cache_dir = (dir / "cache").string();
+    const ShearResult meas = run_direct_shear(read_shear_case(m, "measured"), ro);
+    SignalCurve truth;
+    for (const CurvePoint& p : meas.curve) {
+        truth.x_m.push_back(p.displacement);
+        truth.force_N.push_back(p.shear_force);
+    }
+    const SignalCurve recorded = apply_effect(effect("seating_slack"), truth, {slack}, ApparatusContext{0.06, 300.0});
+    double fmax = 0;
+    for (double f : recorded.force_N) fmax = std::max(fmax, f);
+    std::mt19937_64 gen(11);
+    std::normal_distribution<double> noise(0.0, 0.02 * fmax);
+    {
+        std::ofstream f(dir / "measured.csv");
+        f << "horizontal_displacement_mm,shear_force_N\n";
+        for (std::size_t i = 0; i < recorded.x_m.size(); ++i)
+            if (recorded.x_m[i] <= 0.005) f << recorded.x_m[i] * 1e3 << "," << recorded.force_N[i] + noise(gen) << "\n";
+    }
+    const nlohmann::json loop = {
+        {"base_case", "tiny.json"},
+        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
+        {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
+        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
+        {"seeds", {{"first", 1}, {"pool", 3}}},
+        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}},
+        {"effects", {"load_train_compliance", "seating_slack", "load_cell_offset"}}};
+    const LoopDefinition l = read_loop(loop, (dir / "loop.json").string(), dir.path().string());
+    ExplainOptions o;
+    o.out_dir = (dir / "out").string();
+    o.cache_dir = ro.cache_dir;
+    o.jobs = 2;
+    o.quiet = true;
+    const ExplainReport r = run_explain(l, o);
+    ASSERT_FALSE(r.interrupted);
+    const SelectionReport& s = r.selection;
+    ASSERT_EQ(s.decision, "effect") << s.reason;
+    ASSERT_TRUE(s.effect.has_value());
+    EXPECT_EQ(*s.effect, "seating_slack") << s.reason;
+    bool found = false;
+    for (const FittedParameter& p : s.effect_parameters)
+        if (p.name == "seating_slack.slack") {
+            found = true;
+            const double tol = std::max(2.0 * p.stderr_value, 0.1e-3);
+            EXPECT_NEAR(p.value, slack, tol) << "stderr " << p.stderr_value;
+            std::printf("seating slack %.4g mm (stderr %.3g mm, truth %.4g mm); NRMSE %.4g %% -> %.4g %%\n",
+                        p.value * 1e3, p.stderr_value * 1e3, slack * 1e3, 100 * s.error_before.nrmse,
+                        100 * s.error_after.nrmse);
+        }
+    EXPECT_TRUE(found) << "no seating_slack.slack among the effect's parameters";
+    EXPECT_LT(s.error_after.nrmse, s.error_before.nrmse);
+
+    // the files say the same
+    const nlohmann::json j = load_json_file((dir / "out" / "report.json").string());
+    EXPECT_EQ(j.at("decision"), "effect");
+    EXPECT_EQ(j.at("effect"), "seating_slack");
+    EXPECT_DOUBLE_EQ(j.at("error_before").at("nrmse").get<double>(), s.error_before.nrmse);
+    EXPECT_DOUBLE_EQ(j.at("error_after").at("nrmse").get<double>(), s.error_after.nrmse);
+    EXPECT_EQ(j.at("calibration").at("parameters")[0].at("name"), "friction");
+    std::ifstream csv(dir / "out" / "curves.csv");
+    std::string line;
+    std::getline(csv, line);
+    EXPECT_EQ(line.rfind("test,shear_displacement_mm,measured_shear_force_N,model_before_shear_force_N,", 0), 0u);
+    std::size_t rows = 0;
+    while (std::getline(csv, line)) ++rows;
+    ASSERT_EQ(s.curves.size(), 1u);
+    EXPECT_EQ(rows, s.curves[0].x_m.size());
+    std::ifstream md(dir / "out" / "report.md");
+    const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("Decision: effect"), std::string::npos);
+
+    // resume: nothing re-run, the same decision
+    const auto stamp = fs::last_write_time(dir / "out" / "calibration" / "runs" / "batch_000" / "study.json");
+    const ExplainReport again = run_explain(l, o);
+    EXPECT_EQ(fs::last_write_time(dir / "out" / "calibration" / "runs" / "batch_000" / "study.json"), stamp);
+    EXPECT_EQ(again.selection.decision, s.decision);
+    EXPECT_DOUBLE_EQ(again.selection.error_after.nrmse, s.error_after.nrmse);
+}
+
+}  // namespace
+}  // namespace shearlab

@@ -1,0 +1,114 @@
+// The loop file (`shearlab explain`): a calibration definition plus the
+// effects to try. Each bad entry is refused before any run with the file and
+// the JSON path in the message; the effects resolve to the catalogue's rows.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "study/calibration/explain.hpp"
+#include "study/io/json_reader.hpp"
+#include "tests/temp_dir.hpp"
+
+namespace shearlab {
+namespace {
+
+// The scratch folder of these tests, with a measured curve that peaks at 1 mm.
+struct Scratch {
+    test::TempDir dir{"loopdef"};
+    Scratch() {
+        std::ofstream f(dir / "lab.csv");
+        f << "d_mm,F_N\n";
+        for (int i = 0; i < 60; ++i) {
+            const double x = 0.05 * i;
+            f << x << "," << 300.0 * x / (1.0 + x * x) << "\n";
+        }
+    }
+};
+
+const test::TempDir& scratch() {
+    static const Scratch s;
+    return s.dir;
+}
+
+nlohmann::json good() {
+    return {{"base_case", std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json"},
+            {"tests",
+             {{{"name", "lab"},
+               {"file", "lab.csv"},
+               {"format", "csv"},
+               {"columns", {{"displacement", "d_mm"}, {"shear_force", "F_N"}}},
+               {"normal_load", 441.0}}}},
+            {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.2}, {"max", 0.9}}}},
+            {"budget", {{"points", 12}, {"batch", 2}, {"replicates", 3}}},
+            {"effects", {"load_train_compliance", "seating_slack", "wall_friction"}}};
+}
+
+LoopDefinition read(const nlohmann::json& j) { return read_loop(j, "loop.json", scratch().path().string()); }
+
+std::string error_of(const nlohmann::json& j) {
+    try {
+        (void)read(j);
+    } catch (const SpecError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+TEST(LoopDefinition, ReadsTheCalibrationAndTheEffects) {
+    const LoopDefinition l = read(good());
+    ASSERT_EQ(l.effects.size(), 3u);
+    EXPECT_EQ(l.effects[0]->name, "load_train_compliance");
+    EXPECT_EQ(l.effects[2]->site, EffectSite::dem);
+    ASSERT_EQ(l.calibration.parameters.size(), 1u);
+    EXPECT_EQ(l.calibration.parameters[0].name, "friction");
+    nlohmann::json all = good();
+    all["effects"] = "all";
+    all["selection"] = {{"bic_threshold", 12.0}, {"force_scale", false}};
+    const LoopDefinition a = read(all);
+    EXPECT_EQ(a.effects.size(), effect_registry().size());
+    EXPECT_DOUBLE_EQ(a.selection.bic_threshold, 12.0);
+    EXPECT_FALSE(a.selection.force_scale);
+}
+
+TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
+    auto expect = [](nlohmann::json j, const std::string& path, const std::string& what) {
+        const std::string e = error_of(j);
+        EXPECT_NE(e.find("loop.json"), std::string::npos) << e;
+        EXPECT_NE(e.find(path), std::string::npos) << "expected path " << path << " in: " << e;
+        EXPECT_NE(e.find(what), std::string::npos) << "expected '" << what << "' in: " << e;
+    };
+    nlohmann::json j = good();
+    j.erase("effects");
+    expect(j, "/effects", "effect names");
+    j = good();
+    j["effects"] = {"load_train_compliance", "grain_crushing"};
+    expect(j, "/effects", "grain_crushing");
+    j = good();
+    j["effects"] = 3;
+    expect(j, "/effects", "expected \"all\" or an array");
+    j = good();
+    j["selection"] = {{"bic_treshold", 10}};
+    expect(j, "/selection", "bic_treshold");
+    j = good();
+    j["selection"] = {{"min_error_reduction", 1.5}};
+    expect(j, "/selection/min_error_reduction", "1.5");
+    j = good();
+    // wall_friction adds 1 parameter to the calibrated 1: the refit needs at
+    // least max(4 * 2, 2 + 3) = 8 initial points plus 3 replicates
+    j["dem_refit"] = {{"points", 10}};
+    expect(j, "/dem_refit", "points >= 11");
+    j = good();
+    j["dem_refit"] = {{"points", 11}, {"sweeps", 2}};
+    expect(j, "/dem_refit", "sweeps");
+    // a calibration entry is still checked by the calibration's reader
+    j = good();
+    j["budget"] = {{"points", 12}, {"replicaets", 3}};
+    expect(j, "/budget", "replicaets");
+    EXPECT_EQ(error_of(good()), "");
+}
+
+}  // namespace
+}  // namespace shearlab
