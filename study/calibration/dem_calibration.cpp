@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <stdexcept>
 
 #include "study/analysis/curve_metrics.hpp"
@@ -152,27 +153,20 @@ double peak_of(const std::vector<double>& x, const std::vector<double>& f, const
     return curve_metrics(x, f, zero, empty, m).peak_force_N;
 }
 
-}  // namespace
 
-DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const DemCalibrationOptions& o) {
-    if (o.out_dir.empty()) throw std::invalid_argument("a calibration needs an output directory");
-    const auto t0 = Clock::now();
-    const fs::path dir(o.out_dir);
-    fs::create_directories(dir / "runs");
-    const std::vector<CalibrationParameter> params = calibration_parameters(d);
-    std::vector<std::size_t> fitted, held;
-    for (std::size_t t = 0; t < d.tests.size(); ++t) (d.tests[t].held_out ? held : fitted).push_back(t);
+// The calibrator's evaluations as batches of shear tests: batch k is a study
+// in DIR/runs/batch_<k>; every fitted test of a point, its pooled misfit.
+BatchEvaluator batch_evaluator(const CalibrationDefinition& d, const std::vector<std::size_t>& fitted,
+                               const fs::path& dir, const DemCalibrationOptions& o, bool& interrupted) {
+    auto batch_no = std::make_shared<std::size_t>(0);
     std::vector<MeasuredTest> fitted_measured;
     for (std::size_t t : fitted) fitted_measured.push_back(d.tests[t].measured);
     const ObjectiveWeights w = weights_of(d);
-
-    DemCalibrationReport report;
-    std::size_t batch_no = 0;
-    BatchEvaluator evaluate = [&](const std::vector<EvaluationRequest>& reqs) {
+    return [&d, fitted, fitted_measured, w, dir, &o, &interrupted, batch_no](const std::vector<EvaluationRequest>& reqs) {
         char name[32];
-        std::snprintf(name, sizeof name, "batch_%03zu", batch_no++);
+        std::snprintf(name, sizeof name, "batch_%03zu", (*batch_no)++);
         const BatchOutcome b = run_batch(d, reqs, fitted, dir / "runs" / name, o);
-        if (b.interrupted) report.interrupted = true;
+        if (b.interrupted) interrupted = true;
         std::vector<EvaluationResult> res(reqs.size());
         for (std::size_t r = 0; r < reqs.size(); ++r) {
             if (!b.error[r].empty()) {
@@ -193,7 +187,9 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
         }
         return res;
     };
+}
 
+CalibrationOptions calibrator_options(const CalibrationDefinition& d) {
     CalibrationOptions co;
     co.budget = d.budget;
     co.initial_points = d.initial_points;
@@ -202,12 +198,13 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     co.stop_ei = d.stop_expected_improvement;
     co.stop_patience = d.stop_patience;
     co.first_seed = d.first_seed;
-    report.result = calibrate(params, evaluate, co);
-    const CalibrationResult& cr = report.result;
+    return co;
+}
 
-    // The best point once more, every test (the held-out ones predicted), one
-    // run per replicate seed: the simulated mean and its seed band.
-    const std::size_t nrep = std::max<std::size_t>(d.replicates, 1);
+// The best point once more, every test (the held-out ones predicted), one
+// run per replicate seed, in DIR/runs/best: the simulated mean and its band.
+BatchOutcome replicate_best(const CalibrationDefinition& d, const CalibrationResult& cr, std::size_t nrep,
+                            const fs::path& dir, const DemCalibrationOptions& o) {
     std::vector<EvaluationRequest> final_reqs;
     for (std::size_t k = 0; k < nrep; ++k) {
         EvaluationRequest q;
@@ -219,13 +216,26 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     }
     std::vector<std::size_t> all(d.tests.size());
     for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
-    const BatchOutcome fin = run_batch(d, final_reqs, all, dir / "runs" / "best", o);
+    return run_batch(d, final_reqs, all, dir / "runs" / "best", o);
+}
 
+// What the best point's replicates give on every test: calibration.json's
+// "tests", fit.csv's rows, the curves for the loop, and the peak stresses of
+// the strength envelope (measured and one set per replicate).
+struct BestPointReport {
     nlohmann::json tests = nlohmann::json::array();
-    std::string fit_csv = "test,held_out,shear_displacement_mm,measured_shear_force_N,simulated_mean_shear_force_N,"
-                          "simulated_min_shear_force_N,simulated_max_shear_force_N,simulated_sd_shear_force_N,replicates\n";
-    std::vector<double> sig, tau_meas;
-    std::vector<std::vector<double>> tau_sim_sets(nrep);
+    std::string fit_csv;
+    std::vector<BestPointCurve> curves;
+    std::vector<double> sigma, tau_measured;
+    std::vector<std::vector<double>> tau_simulated_sets;
+};
+
+BestPointReport best_point_report(const CalibrationDefinition& d, const BatchOutcome& fin, std::size_t nrep) {
+    const ObjectiveWeights w = weights_of(d);
+    BestPointReport out;
+    out.fit_csv = "test,held_out,shear_displacement_mm,measured_shear_force_N,simulated_mean_shear_force_N,"
+                  "simulated_min_shear_force_N,simulated_max_shear_force_N,simulated_sd_shear_force_N,replicates\n";
+    out.tau_simulated_sets.resize(nrep);
     for (std::size_t t = 0; t < d.tests.size(); ++t) {
         const CalibrationTestSpec& ts = d.tests[t];
         const MeasuredTest& m = ts.measured;
@@ -243,7 +253,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
                             {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()}};
         if (tm.empty()) {
             j["error"] = "no replicate at the best point finished";
-            tests.push_back(j);
+            out.tests.push_back(j);
             continue;
         }
         double nrmse = 0, pe = 0, xe = 0, de = 0;
@@ -262,7 +272,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
         j["peak_force_error_rel"] = pe / n;
         j["displacement_at_peak_error_rel"] = xe / n;
         j["dilation_error_rel"] = nd ? nlohmann::json(de / static_cast<double>(nd)) : nlohmann::json(nullptr);
-        tests.push_back(j);
+        out.tests.push_back(j);
         // fit.csv on the measured points inside every replicate's range
         BestPointCurve bc;
         bc.test = ts.name;
@@ -298,94 +308,59 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
             bc.mean_force_N.push_back(mean);
             bc.sd_force_N.push_back(sd);
             if (vertical) bc.mean_vertical_m.push_back(sum_v / cnt);
-            fit_csv += ts.name + "," + (ts.held_out ? "1" : "0") + "," + csv_number(x * 1e3) + "," +
+            out.fit_csv += ts.name + "," + (ts.held_out ? "1" : "0") + "," + csv_number(x * 1e3) + "," +
                        csv_number(m.shear_force_N[i]) + "," + csv_number(mean) + "," + csv_number(lo) + "," +
                        csv_number(hi) + "," + csv_number(sd) + "," + std::to_string(fs.size()) + "\n";
         }
-        report.best_curves.push_back(std::move(bc));
+        out.curves.push_back(std::move(bc));
         // peaks for the strength envelope (stresses on the initial area)
         if (m.specimen_width_m) {
             const double a0 = shear_plane_area(m.box_shape, *m.specimen_width_m, 0.0);
-            sig.push_back(ts.normal_load / a0);
-            tau_meas.push_back(peak_of(m.displacement_m, m.shear_force_N, d.metrics) / a0);
+            out.sigma.push_back(ts.normal_load / a0);
+            out.tau_measured.push_back(peak_of(m.displacement_m, m.shear_force_N, d.metrics) / a0);
             for (std::size_t k = 0; k < nrep; ++k) {
                 const bool ok = std::find(ok_reps.begin(), ok_reps.end(), k) != ok_reps.end();
-                tau_sim_sets[k].push_back(ok ? peak_of(fin.curves[k][t].displacement_m, fin.curves[k][t].shear_force_N,
+                out.tau_simulated_sets[k].push_back(ok ? peak_of(fin.curves[k][t].displacement_m, fin.curves[k][t].shear_force_N,
                                                        d.metrics) / a0
                                              : std::numeric_limits<double>::quiet_NaN());
             }
         }
     }
 
-    nlohmann::json out;
-    out["calibration"] = d.file;
-    out["description"] = d.description;
-    nlohmann::json pj = nlohmann::json::array();
-    for (std::size_t i = 0; i < cr.parameters.size(); ++i) {
-        const ParameterEstimate& p = cr.parameters[i];
-        pj.push_back({{"name", p.name},
-                      {"unit", params[i].unit},
-                      {"value", p.value},
-                      {"posterior_median", p.median},
-                      {"interval_90", {p.lower, p.upper}},
-                      {"identified", p.unit.identified},
-                      {"at_lower_bound", p.unit.at_lower_bound},
-                      {"at_upper_bound", p.unit.at_upper_bound},
-                      {"bounds", {params[i].lower, params[i].upper}}});
-    }
-    out["parameters"] = pj;
-    std::vector<std::vector<double>> corr;
-    for (Eigen::Index r = 0; r < cr.correlation.rows(); ++r) {
-        corr.emplace_back();
-        for (Eigen::Index c = 0; c < cr.correlation.cols(); ++c) corr.back().push_back(cr.correlation(r, c));
-    }
-    out["correlation"] = corr;
-    out["uncertainty_method"] = cr.uncertainty_method;
-    out["noise"] = {{"seed_noise_sd_log_misfit", cr.seed_noise_sd_log},
-                    {"surrogate_noise_sd_log_misfit", cr.gp_noise_sd_log},
-                    {"sigma2", cr.sigma2},
-                    {"sigma2_sim", cr.sigma2_sim},
-                    {"n_eff", cr.n_eff},
-                    {"posterior_ess", cr.posterior_ess}};
-    out["predicted_misfit"] = cr.predicted_misfit;
-    out["tests"] = tests;
-    if (sig.size() >= 2) {
-        try {
-            const StrengthEnvelope me = strength_envelope(sig, tau_meas);
-            nlohmann::json env = {{"measured",
-                                   {{"cohesion_Pa", me.fit.cohesion_Pa},
-                                    {"cohesion_interval_90_Pa", {me.cohesion_lower_Pa, me.cohesion_upper_Pa}},
-                                    {"friction_angle_deg", me.fit.friction_angle_deg},
-                                    {"friction_angle_interval_90_deg",
-                                     {me.friction_angle_lower_deg, me.friction_angle_upper_deg}}}}};
-            std::vector<std::vector<double>> sets;
-            for (const auto& s : tau_sim_sets)
-                if (std::all_of(s.begin(), s.end(), [](double v) { return std::isfinite(v); })) sets.push_back(s);
-            if (sets.size() >= 2) {
-                const StrengthEnvelope se = strength_envelope_from_sets(sig, sets);
-                env["simulated"] = {{"cohesion_Pa", se.fit.cohesion_Pa},
-                                    {"cohesion_interval_90_Pa", {se.cohesion_lower_Pa, se.cohesion_upper_Pa}},
-                                    {"friction_angle_deg", se.fit.friction_angle_deg},
-                                    {"friction_angle_interval_90_deg",
-                                     {se.friction_angle_lower_deg, se.friction_angle_upper_deg}},
-                                    {"seed_sets", sets.size()}};
-            }
-            out["strength_envelope"] = env;
-        } catch (const std::exception& e) {
-            out["strength_envelope"] = {{"error", e.what()}};
-        }
-    }
-    out["points_used"] = cr.points_used;
-    out["failed"] = cr.failed;
-    out["rounds"] = cr.rounds;
-    out["stop_reason"] = cr.stop_reason;
-    out["dem_runs"] = (cr.points_used)*fitted.size() + nrep * d.tests.size();
-    report.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
-    out["wall_time_s"] = report.wall_time_s;
-    out["shearlab_version"] = SHEARLAB_VERSION;
-    write_text_atomic((dir / "calibration.json").string(), out.dump(2) + "\n");
-    write_text_atomic((dir / "fit.csv").string(), fit_csv);
+    return out;
+}
 
+// c and phi from the measured peaks and from each replicate's simulated ones.
+nlohmann::json envelope_json(const BestPointReport& b) {
+    try {
+        const StrengthEnvelope me = strength_envelope(b.sigma, b.tau_measured);
+        nlohmann::json env = {{"measured",
+                               {{"cohesion_Pa", me.fit.cohesion_Pa},
+                                {"cohesion_interval_90_Pa", {me.cohesion_lower_Pa, me.cohesion_upper_Pa}},
+                                {"friction_angle_deg", me.fit.friction_angle_deg},
+                                {"friction_angle_interval_90_deg",
+                                 {me.friction_angle_lower_deg, me.friction_angle_upper_deg}}}}};
+        std::vector<std::vector<double>> sets;
+        for (const auto& s : b.tau_simulated_sets)
+            if (std::all_of(s.begin(), s.end(), [](double v) { return std::isfinite(v); })) sets.push_back(s);
+        if (sets.size() >= 2) {
+            const StrengthEnvelope se = strength_envelope_from_sets(b.sigma, sets);
+            env["simulated"] = {{"cohesion_Pa", se.fit.cohesion_Pa},
+                                {"cohesion_interval_90_Pa", {se.cohesion_lower_Pa, se.cohesion_upper_Pa}},
+                                {"friction_angle_deg", se.fit.friction_angle_deg},
+                                {"friction_angle_interval_90_deg",
+                                 {se.friction_angle_lower_deg, se.friction_angle_upper_deg}},
+                                {"seed_sets", sets.size()}};
+        }
+        return env;
+    } catch (const std::exception& e) {
+        return {{"error", e.what()}};
+    }
+}
+
+// history.csv: every evaluation with its packing seed, values and misfit.
+std::string history_csv(const CalibrationDefinition& d, const std::vector<CalibrationParameter>& params,
+                        const CalibrationResult& cr) {
     std::string hist = "index,kind,round,packing_seed,attempts,status";
     for (const auto& p : params) {
         hist += ',';
@@ -411,7 +386,77 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
         if (e.ok) append_number(hist, e.misfit);
         hist += '\n';
     }
-    write_text_atomic((dir / "history.csv").string(), hist);
+    return hist;
+}
+
+nlohmann::json parameters_json(const std::vector<CalibrationParameter>& params, const CalibrationResult& cr) {
+    nlohmann::json pj = nlohmann::json::array();
+    for (std::size_t i = 0; i < cr.parameters.size(); ++i) {
+        const ParameterEstimate& p = cr.parameters[i];
+        pj.push_back({{"name", p.name},
+                      {"unit", params[i].unit},
+                      {"value", p.value},
+                      {"posterior_median", p.median},
+                      {"interval_90", {p.lower, p.upper}},
+                      {"identified", p.unit.identified},
+                      {"at_lower_bound", p.unit.at_lower_bound},
+                      {"at_upper_bound", p.unit.at_upper_bound},
+                      {"bounds", {params[i].lower, params[i].upper}}});
+    }
+    return pj;
+}
+
+}  // namespace
+
+DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const DemCalibrationOptions& o) {
+    if (o.out_dir.empty()) throw std::invalid_argument("a calibration needs an output directory");
+    const auto t0 = Clock::now();
+    const fs::path dir(o.out_dir);
+    fs::create_directories(dir / "runs");
+    const std::vector<CalibrationParameter> params = calibration_parameters(d);
+    std::vector<std::size_t> fitted;
+    for (std::size_t t = 0; t < d.tests.size(); ++t)
+        if (!d.tests[t].held_out) fitted.push_back(t);
+
+    DemCalibrationReport report;
+    report.result = calibrate(params, batch_evaluator(d, fitted, dir, o, report.interrupted), calibrator_options(d));
+    const CalibrationResult& cr = report.result;
+    const std::size_t nrep = std::max<std::size_t>(d.replicates, 1);
+    BestPointReport best = best_point_report(d, replicate_best(d, cr, nrep, dir, o), nrep);
+    report.best_curves = std::move(best.curves);
+
+    nlohmann::json out;
+    out["calibration"] = d.file;
+    out["description"] = d.description;
+    out["parameters"] = parameters_json(params, cr);
+    std::vector<std::vector<double>> corr;
+    for (Eigen::Index r = 0; r < cr.correlation.rows(); ++r) {
+        corr.emplace_back();
+        for (Eigen::Index c = 0; c < cr.correlation.cols(); ++c) corr.back().push_back(cr.correlation(r, c));
+    }
+    out["correlation"] = corr;
+    out["uncertainty_method"] = cr.uncertainty_method;
+    out["noise"] = {{"seed_noise_sd_log_misfit", cr.seed_noise_sd_log},
+                    {"surrogate_noise_sd_log_misfit", cr.gp_noise_sd_log},
+                    {"sigma2", cr.sigma2},
+                    {"sigma2_sim", cr.sigma2_sim},
+                    {"n_eff", cr.n_eff},
+                    {"posterior_ess", cr.posterior_ess}};
+    out["predicted_misfit"] = cr.predicted_misfit;
+    out["tests"] = best.tests;
+    if (best.sigma.size() >= 2) out["strength_envelope"] = envelope_json(best);
+    out["points_used"] = cr.points_used;
+    out["failed"] = cr.failed;
+    out["rounds"] = cr.rounds;
+    out["stop_reason"] = cr.stop_reason;
+    out["dem_runs"] = (cr.points_used)*fitted.size() + nrep * d.tests.size();
+    report.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    out["wall_time_s"] = report.wall_time_s;
+    out["shearlab_version"] = SHEARLAB_VERSION;
+    write_text_atomic((dir / "calibration.json").string(), out.dump(2) + "\n");
+    write_text_atomic((dir / "fit.csv").string(), best.fit_csv);
+
+    write_text_atomic((dir / "history.csv").string(), history_csv(d, params, cr));
     return report;
 }
 

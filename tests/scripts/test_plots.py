@@ -23,6 +23,7 @@ import unittest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PLOT_SHEAR = os.path.join(ROOT, "scripts", "plot_shear.py")
 PLOT_CALIBRATION = os.path.join(ROOT, "scripts", "plot_calibration.py")
+PLOT_LOOP = os.path.join(ROOT, "scripts", "plot_loop.py")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 CURVE_HEADER = ("shear_displacement_mm,shear_force_N,normal_force_N,vertical_displacement_mm,bonds_intact,"
@@ -316,6 +317,71 @@ class PlotCalibration(Base):
              ["params/calibration.json", "parameters"]),
             ([PLOT_CALIBRATION, self.edited("envelope", "calibration.json", envelope)],
              ["envelope/calibration.json", "cohesion_Pa"]),
+        ]
+        self.assert_all_fail(cases)
+
+
+def loop_files(folder, decision="effect"):
+    """report.json and curves.csv of a synthetic loop: two tests, the model
+    before missing a seating slack of 0.4 mm, the model after with it."""
+    import math as m
+    rows = ["test,shear_displacement_mm,measured_shear_force_N,model_before_shear_force_N,"
+            "model_after_shear_force_N,residual_before_N,residual_after_N"]
+    for name, scale in (("t1_180n", 1.0), ("t2_450n", 2.2)):
+        for i in range(80):
+            x = 0.05 * i
+            true = scale * 150.0 * (1.0 - m.exp(-x / 0.6))
+            meas = scale * 150.0 * (1.0 - m.exp(-max(0.0, x - 0.4) / 0.6)) + 2.0 * m.sin(7.0 * i)
+            after = scale * 150.0 * (1.0 - m.exp(-max(0.0, x - 0.38) / 0.6))
+            rows.append(f"{name},{x:.4f},{meas:.6g},{true:.6g},{after:.6g},{meas - true:.6g},{meas - after:.6g}")
+    write(os.path.join(folder, "curves.csv"), "\n".join(rows) + "\n")
+    report = {"decision": decision, "effect": "seating_slack" if decision == "effect" else None,
+              "error_before": {"nrmse": 0.086}, "error_after": {"nrmse": 0.028 if decision == "effect" else 0.086}}
+    write(os.path.join(folder, "report.json"), json.dumps(report))
+
+
+class PlotLoop(Base):
+    def make_dir(self, name, **kw):
+        d = self.path(name)
+        os.makedirs(d)
+        loop_files(d, **kw)
+        return d
+
+    def test_draws_the_figures(self):
+        full = self.make_dir("full")
+        none = self.make_dir("none", decision="none")
+        figs = self.path("figs")
+        for r in run_all([PLOT_LOOP, full, "--out-dir", figs], [PLOT_LOOP, none]):
+            self.assertEqual(r.returncode, 0, f"{r.args}: {r.stderr}")
+        for name in ("loop_curves.png", "loop_residual.png"):
+            self.assert_png(os.path.join(figs, name))
+            self.assert_png(os.path.join(none, name))
+
+    def edited(self, name, file, edit):
+        d = self.make_dir(name)
+        with open(os.path.join(d, file)) as f:
+            text = f.read()
+        write(os.path.join(d, file), edit(text))
+        return d
+
+    def test_bad_inputs(self):
+        missing = self.path("nowhere")
+        def not_increasing(t):
+            lines = t.split("\n")
+            lines[3], lines[4] = lines[4], lines[3]
+            return "\n".join(lines)
+        cases = [
+            ([PLOT_LOOP, missing], ["nowhere", "no such folder"]),
+            ([PLOT_LOOP, self.edited("decision", "report.json", lambda t: t.replace('"effect"', '"maybe"', 1))],
+             ["decision/report.json", "maybe"]),
+            ([PLOT_LOOP, self.edited("nrmse", "report.json", lambda t: t.replace('"nrmse": 0.086', '"nrmse": "x"', 1))],
+             ["nrmse/report.json", "error_before.nrmse"]),
+            ([PLOT_LOOP, self.edited("col", "curves.csv", lambda t: t.replace("residual_after_N", "r_after", 1))],
+             ["col/curves.csv", "residual_after_N"]),
+            ([PLOT_LOOP, self.edited("order", "curves.csv", not_increasing)],
+             ["order/curves.csv", "t1_180n", "increase"]),
+            ([PLOT_LOOP, self.edited("text", "curves.csv", lambda t: t.replace(",0.0500,", ",zero.05,", 1))],
+             ["text/curves.csv:3", "zero.05"]),
         ]
         self.assert_all_fail(cases)
 
