@@ -3,6 +3,7 @@
 // the JSON path in the message; the effects resolve to the catalogue's rows.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -108,6 +109,29 @@ TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
     j["budget"] = {{"points", 12}, {"replicaets", 3}};
     expect(j, "/budget", "replicaets");
     EXPECT_EQ(error_of(good()), "");
+}
+
+// The shipped loop files read (they name the measured Enschede files, which
+// are not part of the repository: skipped, saying so, where they are absent)
+// and hold the calibration of enschede_loose.json unchanged, so that `--from`
+// a calibration made with it reuses its runs.
+TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
+    const std::string dir = std::string(SHEARLAB_DATA_DIR) + "/calibrations/";
+    const std::string measured = std::string(SHEARLAB_SOURCE_DIR) + "/../shared/research/measured/enschede_sand_utwente_ASM";
+    if (!std::filesystem::exists(measured))
+        GTEST_SKIP() << "the measured Enschede files are not at " << measured
+                     << " (../shared/research/measured is not part of the repository)";
+    const nlohmann::json cal = load_json_file(dir + "enschede_loose.json");
+    for (const char* name : {"enschede_loose_loop.json", "enschede_loose_loop_apparatus.json"}) {
+        const LoopDefinition l = load_loop(dir + name);
+        EXPECT_FALSE(l.effects.empty()) << name;
+        nlohmann::json doc = load_json_file(dir + name);
+        for (const char* k : {"effects", "selection", "dem_refit", "description"}) doc.erase(k);
+        nlohmann::json c = cal;
+        c.erase("description");
+        EXPECT_EQ(doc, c) << name << ": the calibration part differs from enschede_loose.json";
+    }
+    EXPECT_EQ(load_loop(dir + "enschede_loose_loop.json").effects.size(), effect_registry().size());
 }
 
 }  // namespace
