@@ -66,4 +66,21 @@ private:
     std::size_t i_ = static_cast<std::size_t>(-1);
 };
 
+// "K/N" of --shard (1 <= K <= N) into k = K and n = N; std::invalid_argument
+// naming the option and the value otherwise.
+inline void parse_shard(const std::string& s, int& k, int& n) {
+    const auto slash = s.find('/');
+    try {
+        if (slash == std::string::npos) throw std::invalid_argument("");
+        std::size_t a = 0, b = 0;
+        k = std::stoi(s.substr(0, slash), &a);
+        n = std::stoi(s.substr(slash + 1), &b);
+        if (a != slash || b != s.size() - slash - 1) throw std::invalid_argument("");
+    } catch (const std::exception&) {
+        throw std::invalid_argument("--shard expects K/N with integers 1 <= K <= N, got '" + s + "'");
+    }
+    if (n < 1 || k < 1 || k > n)
+        throw std::invalid_argument("--shard expects K/N with 1 <= K <= N, got '" + s + "'");
+}
+
 }  // namespace shearlab::app

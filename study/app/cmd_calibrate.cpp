@@ -1,5 +1,8 @@
 // shearlab calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T]
-//                    [--cache DIR | --no-cache] [--quiet]
+//                    [--shard K/N] [--cache DIR | --no-cache] [--quiet]
+// With --shard, the N shares (a job array on one shared file system) run the
+// same calibration in the same DIR, each its share of every batch's runs,
+// waiting at most --shard-wait seconds (default 6 h) for the others' runs.
 // Exit codes: 0 calibrated; 1 bad input, or interrupted (finished runs are
 // kept: the same command resumes); 2 usage error.
 #include <csignal>
@@ -18,8 +21,8 @@ namespace shearlab::app {
 namespace {
 
 const char* k_usage =
-    "usage: shearlab calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T] [--cache DIR | --no-cache] "
-    "[--quiet]\n";
+    "usage: shearlab calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T] [--shard K/N [--shard-wait S]] "
+    "[--cache DIR | --no-cache] [--quiet]\n";
 
 extern "C" void on_calibration_signal(int sig) {
     request_study_stop();
@@ -39,6 +42,14 @@ int cmd_calibrate(const std::vector<std::string>& args) {
             else if (r.is("--jobs")) o.jobs = static_cast<int>(r.integer(1, 4096));
             else if (r.is("--threads")) o.threads = static_cast<int>(r.integer(1, 4096));
             else if (r.is("--quiet")) o.quiet = true;
+            else if (r.is("--shard")) {
+                int k = 1, n = 1;
+                parse_shard(r.value(), k, n);
+                o.shard = k - 1;
+                o.shards = n;
+            } else if (r.is("--shard-wait")) {
+                o.shard_wait_s = static_cast<double>(r.integer(1, 1'000'000'000));
+            }
             else if (r.is("--cache")) o.cache_dir = r.value();
             else if (r.is("--no-cache")) o.cache_dir.clear();
             else if (file.empty()) file = r.positional();

@@ -27,21 +27,6 @@ extern "C" void on_stop_signal(int sig) {
     std::signal(sig, SIG_DFL);  // a second signal ends the process at once
 }
 
-void parse_shard(const std::string& s, int& k, int& n) {
-    const auto slash = s.find('/');
-    try {
-        if (slash == std::string::npos) throw std::invalid_argument("");
-        std::size_t a = 0, b = 0;
-        k = std::stoi(s.substr(0, slash), &a);
-        n = std::stoi(s.substr(slash + 1), &b);
-        if (a != slash || b != s.size() - slash - 1) throw std::invalid_argument("");
-    } catch (const std::exception&) {
-        throw std::invalid_argument("--shard expects K/N with integers 1 <= K <= N, got '" + s + "'");
-    }
-    if (n < 1 || k < 1 || k > n)
-        throw std::invalid_argument("--shard expects K/N with 1 <= K <= N, got '" + s + "'");
-}
-
 int cmd_collect(const std::vector<std::string>& args) {
     std::vector<std::string> dirs;
     bool quiet = false;

@@ -13,7 +13,7 @@ void usage(std::ostream& os) {
           "  study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N] [--cache DIR|--no-cache] [--quiet]\n"
           "                                                    a sensitivity study (batch of shear tests)\n"
           "  study collect DIR [SHARD_DIR...]                  merge shards, write the study tables\n"
-          "  calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T] [--cache DIR|--no-cache] [--quiet]\n"
+          "  calibrate CALIBRATION.json --out DIR [--jobs N] [--threads T] [--shard K/N] [--cache DIR|--no-cache] [--quiet]\n"
           "                                                    fit case parameters to measured curves\n"
           "  explain LOOP.json --out DIR [--from CALIBRATION_DIR] [--jobs N] [--threads T] [--cache DIR|--no-cache]\n"
           "          [--quiet]                                  residual -> the effect the model lacks, error before/after\n"

@@ -8,7 +8,9 @@
 // atomic case results, --jobs side by side, the packing cache), so a killed
 // calibration, started again with the same command, replays its deterministic
 // sequence of requests and finds every finished case in its batch folder: no
-// evaluation is lost or repeated.
+// evaluation is lost or repeated. With shards (DemCalibrationOptions), the
+// shares of a job array split every batch's runs between them on a shared
+// file system.
 //
 // Output (DIR):
 //   calibration.json  best parameters with 90 % intervals, correlation and how
@@ -40,6 +42,15 @@ struct DemCalibrationOptions {
     int jobs = 1;
     int threads = 1;
     bool quiet = false;
+    // --shard K/N: this process runs the runs i of each batch with
+    // i % shards == shard and waits for the others' results in the shared
+    // DIR (every share runs the same deterministic sequence of batches, so
+    // all compute the same next points); it gives up after shard_wait_s with
+    // an error naming the runs still missing.
+    int shard = 0;
+    int shards = 1;
+    double shard_wait_s = 6.0 * 3600.0;
+    double shard_poll_s = 2.0;
 };
 
 // The best point's replicates on one test's measured displacements (those

@@ -70,9 +70,10 @@ SelectionOptions read_selection(const JsonReader& root) {
 }
 
 // The automatic budget of a dem refit over `dims` parameters: the initial
-// design (as the calibrator makes it), 4 refinement points, the replicates.
+// design (as the calibrator makes it), 4 acquisition points, the refinement
+// steps and the replicates.
 std::size_t auto_dem_points(std::size_t dims, std::size_t replicates) {
-    return std::max<std::size_t>(4 * dims, dims + 3) + 4 + replicates;
+    return std::max<std::size_t>(4 * dims, dims + 3) + 4 + k_calibration_refine_steps + replicates;
 }
 
 // The calibration of a dem effect: the calibrated parameters and the
@@ -192,11 +193,12 @@ LoopDefinition read_loop(const nlohmann::json& doc, const std::string& file, con
         const DemRefitDefinition r = dem_refit_definition(l, *e);
         if (!r.error.empty()) continue;
         const std::size_t n0 = std::max<std::size_t>(4 * r.d.parameters.size(), r.d.parameters.size() + 3);
-        if (r.d.budget < n0 + r.d.replicates)
-            root.fail("dem_refit", "expected points >= " + std::to_string(n0 + r.d.replicates) + " for effect '" +
-                                       e->name + "' (" + std::to_string(r.d.parameters.size()) +
-                                       " parameters: the initial design plus the replicates), got " +
-                                       std::to_string(r.d.budget));
+        const std::size_t least = n0 + k_calibration_refine_steps + r.d.replicates;
+        if (r.d.budget < least)
+            root.fail("dem_refit", "expected points >= " + std::to_string(least) + " for effect '" + e->name + "' (" +
+                                       std::to_string(r.d.parameters.size()) +
+                                       " parameters: the initial design, the refinement steps and the replicates), "
+                                       "got " + std::to_string(r.d.budget));
         if (r.d.seed_pool != 0 && r.d.seed_pool < r.d.replicates)
             root.fail("dem_refit", "expected replicates <= the seed pool (" + std::to_string(r.d.seed_pool) +
                                        "), got " + std::to_string(r.d.replicates));

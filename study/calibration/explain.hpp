@@ -20,7 +20,8 @@
 // (dem) effect is a second calibration in DIR/dem/<effect>: the calibrated
 // parameters and the effect's case keys fitted together (bounds from the
 // catalogue), `dem_refit.points` evaluations (0: the initial design of the
-// enlarged space plus 4 refinement points plus the replicates); its best
+// enlarged space, 4 acquisition points, the refinement steps and the
+// replicates); its best
 // point's replicate mean is the model after. An effect whose case key is
 // already a calibrated parameter is in the model already and is listed, not
 // refitted. Everything is resumable: the same command after an interruption

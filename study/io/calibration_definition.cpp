@@ -218,9 +218,12 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
                                    "), got " + std::to_string(d.seed_pool));
         const std::size_t n0 = d.initial_points ? d.initial_points
                                                 : std::max<std::size_t>(4 * d.parameters.size(), d.parameters.size() + 3);
-        if (d.budget < n0 + d.replicates)
-            b.fail("points", "expected a budget of at least the initial design plus the replicates (" +
-                                 std::to_string(n0 + d.replicates) + " points), got " + std::to_string(d.budget));
+        const std::size_t least = n0 + k_calibration_refine_steps + d.replicates;
+        if (d.budget < least)
+            b.fail("points", "expected a budget of at least the initial design (" + std::to_string(n0) + "), " +
+                                 std::to_string(k_calibration_refine_steps) + " refinement steps and the replicates (" +
+                                 std::to_string(d.replicates) + "): " + std::to_string(least) + " points, got " +
+                                 std::to_string(d.budget));
     }
     if (root.has("stop")) {
         const JsonReader s = root.at("stop");

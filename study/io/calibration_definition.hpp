@@ -52,6 +52,11 @@
 
 namespace shearlab {
 
+// The calibrator's Gauss-Newton refinement steps at the end of the search,
+// one evaluation each: the budget must hold the initial design, these and the
+// replicates.
+inline constexpr std::size_t k_calibration_refine_steps = 3;
+
 struct CalibrationTestSpec {
     std::string name;
     std::string file;    // resolved path

@@ -213,6 +213,7 @@ void prepare_dir(const Study& s, const fs::path& dir) {
 }  // namespace
 
 void request_study_stop() { g_stop.store(true); }
+bool study_stop_requested() { return g_stop.load(); }
 
 namespace {
 

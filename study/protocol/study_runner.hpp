@@ -71,5 +71,7 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
 
 // Asks a running study to stop dispatching new cases (signal-safe).
 void request_study_stop();
+// Whether request_study_stop() was called since the last run_study began.
+[[nodiscard]] bool study_stop_requested();
 
 }  // namespace shearlab

@@ -143,6 +143,14 @@ TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {
         nlohmann::json j = good();
         j["budget"]["points"] = 5;  // less than 8 design points + 3 replicates
         EXPECT_NE(error_of(j).find("/budget/points"), std::string::npos);
+        // 8 design points and 3 replicates fit, the calibrator's 3 refinement
+        // steps do not: refused here, with the path, not later by the calibrator
+        j["budget"]["points"] = 13;
+        const std::string e = error_of(j);
+        EXPECT_NE(e.find("/budget/points"), std::string::npos) << e;
+        EXPECT_NE(e.find("14 points"), std::string::npos) << e;
+        j["budget"]["points"] = 14;
+        EXPECT_EQ(error_of(j), "");
     }
     {
         nlohmann::json j = good();

@@ -98,11 +98,12 @@ TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
     expect(j, "/selection/min_error_reduction", "1.5");
     j = good();
     // wall_friction adds 1 parameter to the calibrated 1: the refit needs at
-    // least max(4 * 2, 2 + 3) = 8 initial points plus 3 replicates
-    j["dem_refit"] = {{"points", 10}};
-    expect(j, "/dem_refit", "points >= 11");
+    // least max(4 * 2, 2 + 3) = 8 initial points, 3 refinement steps and 3
+    // replicates
+    j["dem_refit"] = {{"points", 13}};
+    expect(j, "/dem_refit", "points >= 14");
     j = good();
-    j["dem_refit"] = {{"points", 11}, {"sweeps", 2}};
+    j["dem_refit"] = {{"points", 14}, {"sweeps", 2}};
     expect(j, "/dem_refit", "sweeps");
     // a calibration entry is still checked by the calibration's reader
     j = good();
