@@ -1,6 +1,7 @@
 // Chung & Ooi (2011) normal-impact benchmarks (tests 1-3, different sizes and
-// materials) against Hertz theory and the input restitution; the rows and their
-// tolerances are those of `shearlab verify` (study/verify/verify_impacts.cpp).
+// materials) against Hertz theory and the input restitution. The cases are
+// those of `shearlab verify` (study/verify/verify_impacts.cpp); the bounds are
+// this test's own (testing_util::RowBound), each with its reason.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,7 +14,26 @@ namespace shearlab {
 namespace {
 
 using Impacts = testing_util::OneThread;
-using testing_util::expect_rows_pass;
+using testing_util::expect_rows_within;
+using testing_util::RowBound;
+
+// The elastic Hertz impact at 100 steps per contact (the cases' step). The
+// Hertz impact ODE is scale free: at a fixed number of steps per contact its
+// relative discretisation error is the same for every material, size and
+// speed, and velocity Verlet makes it second order. The step convergence case
+// measures it: 3.5e-3 (contact time) and 5.3e-3 (force) at 12.5 steps, so
+// ~(12.5/100)^2 of that, <= 1e-4, at 100 steps. 1e-3 leaves a factor 10 and
+// still catches an E* wrong by 0.5 % (t_c ~ E*^-2/5 and F_max ~ E*^2/5 move by 0.2 %).
+// The rebound of an e = 1 contact: the free flight after the contact is exact,
+// so the energy error is what the last, partly overlapping step leaves,
+// O((dt/t_c)^(5/2)) = 1e-5 at 100 steps per contact; 1e-4 fails a damping
+// leak as small as e = 0.9998.
+std::vector<RowBound> hertz_bounds() {
+    return {{"contact duration", 1e-3},
+            {"maximum overlap", 1e-3},
+            {"maximum normal force", 1e-3},
+            {"rebound velocity ratio (e = 1)", 1e-4}};
+}
 
 TEST_F(Impacts, HertzTheoryMatchesChungOoiClosedForm) {
     // t_c = 2.87 (m*^2 / (R* E*^2 v))^(1/5) (the paper's rounded constant):
@@ -25,14 +45,52 @@ TEST_F(Impacts, HertzTheoryMatchesChungOoiClosedForm) {
     EXPECT_NEAR(h.max_force, 4.0 / 3.0 * es * std::sqrt(rs) * std::pow(h.max_overlap, 1.5), 1e-9 * h.max_force);
 }
 
-TEST_F(Impacts, Test1GlassTwoSpheres) { expect_rows_pass(case_two_sphere_impact("glass")); }
-TEST_F(Impacts, Test1LimestoneTwoSpheres) { expect_rows_pass(case_two_sphere_impact("limestone")); }
-TEST_F(Impacts, Test2AluminiumAlloyWall) { expect_rows_pass(case_sphere_wall_impact("aluminium_alloy")); }
-TEST_F(Impacts, Test2MagnesiumAlloyWall) { expect_rows_pass(case_sphere_wall_impact("magnesium_alloy")); }
-TEST_F(Impacts, DifferentSizesAndMaterials) { expect_rows_pass(case_mixed_impacts()); }
-TEST_F(Impacts, Test3RestitutionSphereSphere) { expect_rows_pass(case_restitution(false)); }
-TEST_F(Impacts, Test3RestitutionSphereWall) { expect_rows_pass(case_restitution(true)); }
-TEST_F(Impacts, RestitutionIndependentOfSpeed) { expect_rows_pass(case_restitution_speed()); }
+TEST_F(Impacts, Test1GlassTwoSpheres) { expect_rows_within(case_two_sphere_impact("glass"), hertz_bounds(), 4); }
+TEST_F(Impacts, Test1LimestoneTwoSpheres) {
+    expect_rows_within(case_two_sphere_impact("limestone"), hertz_bounds(), 4);
+}
+TEST_F(Impacts, Test2AluminiumAlloyWall) {
+    expect_rows_within(case_sphere_wall_impact("aluminium_alloy"), hertz_bounds(), 4);
+}
+TEST_F(Impacts, Test2MagnesiumAlloyWall) {
+    expect_rows_within(case_sphere_wall_impact("magnesium_alloy"), hertz_bounds(), 4);
+}
+
+TEST_F(Impacts, DifferentSizesAndMaterials) {
+    // Hertz rows as above (R*, m* and E* mixed from both spheres). Sphere a's
+    // rebound velocity against the elastic two-body result, relative to the
+    // impact speed of each pair (va' may be near zero): exact up to the same
+    // O((dt/t_c)^(5/2)) ~ 1e-5 as the rebound ratio, bound 1e-4.
+    std::vector<RowBound> b = {{"contact duration", 1e-3}, {"maximum overlap", 1e-3}, {"maximum normal force", 1e-3}};
+    b.push_back({"rebound velocity of a", 1e-4, 10.0, "glass R=10mm"});
+    b.push_back({"rebound velocity of a", 1e-4, 0.2, "aluminium_alloy R=100mm"});
+    b.push_back({"rebound velocity of a", 1e-4, 3.9, "alumina R=2.5mm"});
+    expect_rows_within(case_mixed_impacts(), b, 12);
+}
+
+// The damped rebound converges at first order in the step (the damping acts
+// on the half-step velocity and the contact ends inside a step while pulling;
+// StepConvergence measures the order, 0.97-1.0), so its error is c(e) dt/t_c.
+// At 100 steps per contact c(e)/100 is largest for strong damping: 1.7e-2 at
+// e = 0.1, below 1e-3 for e >= 0.3. Bounds: 2.5e-2 for e = 0.1, 2e-3 above; a
+// damping coefficient off by 1 % moves e = 0.5 by about 0.7 % and fails.
+std::vector<RowBound> restitution_bounds() {
+    return {{"rebound velocity ratio, e = 0.10", 2.5e-2}, {"rebound velocity ratio, e = 0.30", 2e-3},
+            {"rebound velocity ratio, e = 0.50", 2e-3},  {"rebound velocity ratio, e = 0.70", 2e-3},
+            {"rebound velocity ratio, e = 0.90", 2e-3},  {"rebound velocity ratio, e = 0.99", 2e-3}};
+}
+TEST_F(Impacts, Test3RestitutionSphereSphere) { expect_rows_within(case_restitution(false), restitution_bounds(), 6); }
+TEST_F(Impacts, Test3RestitutionSphereWall) { expect_rows_within(case_restitution(true), restitution_bounds(), 6); }
+
+TEST_F(Impacts, RestitutionIndependentOfSpeed) {
+    // e = 0.5 at three speeds over two decades: each as the restitution rows
+    // (2e-3). The damping grows as delta^(1/4) like sqrt(Sn), so the contact
+    // ODE is scale free and e cannot depend on the speed: the spread max - min
+    // of the three ratios, relative to e, must stay below 1e-3 (a dashpot
+    // without the delta^(1/4), a speed-dependent e, spreads it by > 10 %).
+    expect_rows_within(case_restitution_speed(),
+                       {{"rebound velocity ratio at", 2e-3}, {"spread max-min of the ratio", 1e-3, 0.5}}, 4);
+}
 
 TEST_F(Impacts, WrongTheoryWouldFail) {
     // Negative control: the same measurement against a theory with the wall

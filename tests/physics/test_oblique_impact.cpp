@@ -1,6 +1,7 @@
 // Chung & Ooi (2011) test 4: oblique impact on a plane over 0-85 degrees,
 // sliding regime against the Coulomb-impulse closed form, sticking regime
 // against the reduced-coordinate RK4 reference (study/verify/verify_oblique.cpp).
+// The bounds are this test's own (testing_util::RowBound).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,9 +14,44 @@ namespace shearlab {
 namespace {
 
 using Oblique = testing_util::OneThread;
+using testing_util::format_g;
+using testing_util::RowBound;
 
-TEST_F(Oblique, Test4Alumina) { testing_util::expect_rows_pass(case_oblique_impact("alumina")); }
-TEST_F(Oblique, Test4AluminiumAlloy) { testing_util::expect_rows_pass(case_oblique_impact("aluminium_alloy")); }
+// Test 4: R = 2.5 mm, V = 3.9 m/s, mu = 0.092, e = 1, angles 0-85 degrees.
+// Rigid-body gross sliding needs tan(theta) >= 7/2 mu (1 + e) = 0.644; the
+// closed form is used from 1.25 times that (theta >= 38.8 deg: 40-85 here),
+// the RK4 reference below it (0-30).
+//   sliding, v_t': the tangential impulse is mu times the normal impulse for
+//     the whole contact, and the normal rebound is exact to ~1e-5 (e = 1), so
+//     v_t' = v_t - 2 mu v_n holds to that; bound 1e-4 (a friction coefficient
+//     off by 0.1 % moves v_t' at 40 deg by 2.8e-4).
+//   sliding, omega': the engine's lever is R - delta/2 (mid-lens) where the
+//     closed form takes R: delta_max/R <= 0.7 %, so omega' is up to 0.35 % low,
+//     plus the O(dt^2) error (< 1e-4 at 100 steps per contact); bound 5e-3.
+//   sticking, relative to the incident v_t (v_t/R for the spin), since v_t'
+//     passes through zero: the stick-slip switches are resolved to one step
+//     (1 % of t_c) by the engine and to 0.005 % by the reference; bound 2e-2.
+//     A Mindlin stiffness wrong by 20 % moves v_t' by 1.3-3.8 % of v_t and
+//     omega' by 3-9 % of v_t/R (5-20 deg), beyond it.
+std::vector<RowBound> oblique_bounds() {
+    const double V = 3.9, R = 0.0025;
+    std::vector<RowBound> b;
+    for (double a : {0.0, 2.0, 5.0, 10.0, 20.0, 30.0}) {
+        const double vt = a > 0.0 ? V * std::sin(a * k_pi / 180.0) : V;
+        b.push_back({"v_t' at " + format_g("%g", a) + " deg, stick", 2e-2, vt});
+        b.push_back({"omega' at " + format_g("%g", a) + " deg, stick", 2e-2, vt / R});
+    }
+    for (double a : {40.0, 50.0, 60.0, 70.0, 80.0, 85.0}) {
+        b.push_back({"v_t' at " + format_g("%g", a) + " deg, sliding", 1e-4});
+        b.push_back({"omega' at " + format_g("%g", a) + " deg, sliding", 5e-3});
+    }
+    return b;
+}
+
+TEST_F(Oblique, Test4Alumina) { testing_util::expect_rows_within(case_oblique_impact("alumina"), oblique_bounds(), 24); }
+TEST_F(Oblique, Test4AluminiumAlloy) {
+    testing_util::expect_rows_within(case_oblique_impact("aluminium_alloy"), oblique_bounds(), 24);
+}
 
 TEST_F(Oblique, ReferenceAgreesWithClosedFormWhenSliding) {
     // The reference itself must reproduce the rigid-body sliding result

@@ -35,7 +35,22 @@ TEST_F(StepConvergence, HertzErrorsShrinkWithTheStep) {
     EXPECT_LT(c.back().err_max_force, 0.01);
 }
 
-TEST_F(StepConvergence, VerifyRows) { testing_util::expect_rows_pass(case_step_convergence()); }
+// The rows of `shearlab verify`'s step convergence case, against this test's
+// own bounds: every Hertz error <= 1 % at 12.5-100 steps per contact (the
+// issue's bound: the O(dt^2) error is 0.5 % at 12.5 steps), and the observed
+// order p = log2(err(dt)/err(dt/2)) of the elastic impact within 0.5 of 2
+// (velocity Verlet; a force lagging one step gives p ~ 1 and fails), of the
+// damped rebound (e = 0.1) within 0.25 of 1 (the damping's first-order
+// error, which vanishes with the step as the restitution bounds assume).
+TEST_F(StepConvergence, VerifyRows) {
+    testing_util::expect_rows_within(case_step_convergence(),
+                                     {{"contact duration, ", 1e-2},
+                                      {"maximum overlap, ", 1e-2},
+                                      {"maximum force, ", 1e-2},
+                                      {"observed order, rebound ratio e=0.1", 0.25, 1.0},
+                                      {"observed order, ", 0.5, 1.0}},
+                                     12 + 6 + 2);
+}
 
 }  // namespace
 }  // namespace shearlab
