@@ -176,6 +176,17 @@ bool result_is_current(const nlohmann::json& r, const StudyCase& c, const fs::pa
            fs::exists(dir / "curves" / (c.id + ".csv"));
 }
 
+// A failed result of this case input (a rerun retries it; the tables report it).
+bool result_is_failed(const nlohmann::json& r, const StudyCase& c) {
+    return r.is_object() && r.value("status", "") == "failed" && r.contains("key") && r["key"] == c.key;
+}
+
+// A study output directory has its study.json; anything else is an error naming it.
+void require_study_file(const fs::path& dir) {
+    if (!fs::exists(dir / "study.json"))
+        throw std::runtime_error((dir / "study.json").string() + ": not found (not a study output directory)");
+}
+
 nlohmann::json study_record(const Study& s) {
     nlohmann::json rec;
     rec["format"] = 1;
@@ -389,8 +400,7 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
 CollectReport collect_study(const std::string& out_dir, const std::vector<std::string>& shard_dirs, bool quiet) {
     const fs::path dir(out_dir);
     if (!fs::exists(dir / "study.json")) {
-        if (shard_dirs.empty())
-            throw std::runtime_error((dir / "study.json").string() + ": not found (not a study output directory)");
+        require_study_file(shard_dirs.empty() ? dir : fs::path(shard_dirs.front()));
         fs::create_directories(dir);
         fs::copy_file(fs::path(shard_dirs.front()) / "study.json", dir / "study.json");
     }
@@ -402,18 +412,25 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
     fs::create_directories(dir / "curves");
     for (const std::string& sd : shard_dirs) {
         const fs::path sp(sd);
+        require_study_file(sp);
         const nlohmann::json other = read_json_or_null(sp / "study.json");
         if (!other.is_object() || other.value("study", nlohmann::json()) != rec["study"])
-            throw std::runtime_error((sp / "study.json").string() + ": missing or a different study than " +
+            throw std::runtime_error((sp / "study.json").string() + ": not a study record or a different study than " +
                                      (dir / "study.json").string());
         if (fs::equivalent(sp, dir)) continue;
         for (const StudyCase& c : s.cases) {
+            // a finished case: ok (with its curve), or failed (with its error,
+            // which the tables report), unless DIR has as much already
             const nlohmann::json r = read_json_or_null(sp / "cases" / (c.id + ".json"));
-            if (!result_is_current(r, c, sp)) continue;
-            if (result_is_current(read_json_or_null(dir / "cases" / (c.id + ".json")), c, dir)) continue;
-            std::ifstream in(sp / "curves" / (c.id + ".csv"), std::ios::binary);
-            const std::string curve((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-            write_text_atomic((dir / "curves" / (c.id + ".csv")).string(), curve);
+            const bool ok = result_is_current(r, c, sp);
+            if (!ok && !result_is_failed(r, c)) continue;
+            const nlohmann::json mine = read_json_or_null(dir / "cases" / (c.id + ".json"));
+            if (result_is_current(mine, c, dir) || (!ok && result_is_failed(mine, c))) continue;
+            if (ok) {
+                std::ifstream in(sp / "curves" / (c.id + ".csv"), std::ios::binary);
+                const std::string curve((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+                write_text_atomic((dir / "curves" / (c.id + ".csv")).string(), curve);
+            }
             write_text_atomic((dir / "cases" / (c.id + ".json")).string(), r.dump(1) + "\n");
         }
     }
@@ -425,7 +442,7 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
         if (result_is_current(r, c, dir)) {
             ++rep.ok;
             results[i] = std::move(r);
-        } else if (r.is_object() && r.value("status", "") == "failed" && r.contains("key") && r["key"] == c.key) {
+        } else if (result_is_failed(r, c)) {
             ++rep.failed;
             results[i] = std::move(r);
         } else {
