@@ -24,6 +24,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 PLOT_SHEAR = os.path.join(ROOT, "scripts", "plot_shear.py")
 PLOT_CALIBRATION = os.path.join(ROOT, "scripts", "plot_calibration.py")
 PLOT_LOOP = os.path.join(ROOT, "scripts", "plot_loop.py")
+PLOT_BOND_REGIME = os.path.join(ROOT, "scripts", "plot_bond_regime.py")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 CURVE_HEADER = ("shear_displacement_mm,shear_force_N,normal_force_N,vertical_displacement_mm,bonds_intact,"
@@ -384,6 +385,121 @@ class PlotLoop(Base):
              ["text/curves.csv:3", "zero.05"]),
         ]
         self.assert_all_fail(cases)
+
+
+def bond_regime_dir(folder, seeds=(1, 2, 3)):
+    """study.json, results.csv and curves/ of a synthetic 3 x 2 x 2 grid over
+    bond radius x strength x stiffness. At the high strength the peak force
+    grows with the radius squared (a clear effect, small seed noise); at the
+    low strength it does not depend on the radius (seed noise only). The
+    stiffness changes nothing but the broken bonds."""
+    radii, strengths, stiffnesses = [5e-4, 1e-3, 1.5e-3], [1e4, 1e8], [9.5e6, 7e9]
+    params = [{"name": "bond_radius", "unit": "m"}, {"name": "bond_strength", "unit": "Pa"},
+              {"name": "bond_stiffness", "unit": "N/m^3"}]
+    os.makedirs(os.path.join(folder, "curves"))
+    head = ("case_id,status,seed,bond_radius_m,bond_strength_Pa,bond_stiffness_N_per_m3,peak_shear_force_N,"
+            "displacement_at_peak_mm,bonds_broken,bonds_total,curve_type")
+    rows, cases = [head], []
+    noise = {1: -1.0, 2: 0.3, 3: 0.7}
+    for k in stiffnesses:
+        for st in strengths:
+            for i_r, rb in enumerate(radii):
+                for sd in seeds:
+                    cid = f"r{rb:g}_s{st:g}_k{k:g}_s{sd}"
+                    peak = (150.0 + 4e7 * rb * rb + 2.0 * noise[sd]) if st > 1e6 else 200.0 + 15.0 * noise[sd] + 2.0 * (i_r % 2)
+                    broken = 0 if st > 1e6 else (1500 if k > 1e9 else 700)
+                    peaked = st > 1e6
+                    d_peak = 6.0 if peaked else 15.0
+                    rows.append(f"{cid},ok,{sd},{rb},{st},{k},{peak:.6g},{d_peak},{broken},1550,"
+                                f"{'peaked' if peaked else 'asymptotic'}")
+                    cases.append({"id": cid, "seed": sd, "sweeps": [], "values": [rb, st, k]})
+                    lines = ["shear_displacement_mm,shear_force_N,shear_force_smoothed_N"]
+                    for i in range(61):
+                        d = 0.25 * i
+                        f = peak * (1.0 - math.exp(-d / 1.5))
+                        if peaked:
+                            f *= 1.0 - 0.2 * max(0.0, d - d_peak) / 9.0
+                        lines.append(f"{d:.3f},{f + 3.0 * math.sin(3.1 * i):.5g},{f:.5g}")
+                    write(os.path.join(folder, "curves", cid + ".csv"), "\n".join(lines) + "\n")
+    rows.append("r_failed,failed,1,5e-4,1e4,9.5e6,,,,,")
+    write(os.path.join(folder, "results.csv"), "\n".join(rows) + "\n")
+    write(os.path.join(folder, "study.json"), json.dumps({"design": "grid", "parameters": params, "cases": cases}))
+
+
+class PlotBondRegime(Base):
+    def make_dir(self, name):
+        d = self.path(name)
+        os.makedirs(d)
+        bond_regime_dir(d)
+        return d
+
+    def test_draws_the_map_and_its_tables(self):
+        d = self.make_dir("regime")
+        figs, table = self.path("figs"), self.path("regime.md")
+        r = run(PLOT_BOND_REGIME, d, "--out", figs, "--table", table)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("bond_regime_peak_vs_x.png", "bond_regime_curves.png"):
+            self.assert_png(os.path.join(figs, name), (800, 2600), (600, 3000))
+        self.assert_png(os.path.join(figs, "bond_regime_maps.png"), (600, 2600), (400, 3000))
+        with open(table) as f:
+            text = f.read()
+        regions = {}
+        for line in text.splitlines():
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if len(cells) == 11 and cells[2] == "9":
+                regions[(cells[0], cells[1])] = cells
+        self.assertEqual(len(regions), 4, text)
+        for k in ("9.5e6 N/m^3", "7e9 N/m^3"):
+            strong, weak = regions[("1e8 Pa", k)], regions[("1e4 Pa", k)]
+            # the radius effect is found where it is, and not where it is not
+            self.assertEqual(strong[6], "significant", strong)
+            self.assertGreater(float(strong[7]), 0.99, strong)
+            self.assertEqual(strong[8], "9/9")
+            self.assertEqual(weak[6], "negligible", weak)
+            self.assertLess(float(weak[7]), 0.2, weak)
+            self.assertEqual(weak[8], "0/9")
+        self.assertTrue(regions[("1e4 Pa", "7e9 N/m^3")][10].startswith("97 %"), regions)
+        self.assertTrue(regions[("1e8 Pa", "7e9 N/m^3")][10].startswith("0 %"), regions)
+
+    def test_anova_p_value(self):
+        # one-way ANOVA of {1: [1, 2, 3], 2: [4, 5, 6]}: F(1, 4) = 13.5, p = 0.0213116 (the two-sample t-test)
+        import importlib.util
+        spec = importlib.util.spec_from_file_location("plot_bond_regime", PLOT_BOND_REGIME)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        a = mod.anova({1.0: [1.0, 2.0, 3.0], 2.0: [4.0, 5.0, 6.0]}, 0.05, 2.0)
+        self.assertAlmostEqual(a["p"], 0.021311641128756, places=9)
+        self.assertAlmostEqual(a["ratio"], 3.0, places=12)
+        self.assertEqual(a["verdict"], "significant")
+        self.assertAlmostEqual(mod.f_sf(3.0, 2.0, 6.0), 0.125, places=12)  # P(F(2, 6) > 3) = (1 + 2*3/6)^-3
+        # detectable (p < 0.05) but small next to the scatter (ratio ~1.2 < 2): negligible, both parts count
+        small = mod.anova({1.0: [0.0, 1.0] * 10, 2.0: [0.6, 1.6] * 10}, 0.05, 2.0)
+        self.assertLess(small["p"], 0.01)
+        self.assertLess(small["ratio"], 2.0)
+        self.assertEqual(small["verdict"], "negligible")
+
+    def test_bad_inputs(self):
+        missing = self.path("nowhere")
+        no_results = self.make_dir("no_results")
+        os.remove(os.path.join(no_results, "results.csv"))
+
+        def edited(name, file, edit):
+            d = self.make_dir(name)
+            with open(os.path.join(d, file)) as f:
+                text = f.read()
+            write(os.path.join(d, file), edit(text))
+            return d
+
+        self.assert_all_fail([
+            ([PLOT_BOND_REGIME, missing], [missing, "no such folder"]),
+            ([PLOT_BOND_REGIME, no_results], ["no_results/results.csv", "no such file"]),
+            ([PLOT_BOND_REGIME, edited("col", "results.csv", lambda t: t.replace("bonds_total", "bonds", 1))],
+             ["col/results.csv", "bonds_total"]),
+            ([PLOT_BOND_REGIME, edited("text", "results.csv", lambda t: t.replace(",ok,1,0.0005,", ",ok,1,half,", 1))],
+             ["text/results.csv:2", "half"]),
+            ([PLOT_BOND_REGIME, edited("json", "study.json", lambda t: t[:-3])], ["json/study.json", "malformed JSON"]),
+            ([PLOT_BOND_REGIME, self.make_dir("param"), "--x", "bond_width"], ["param/study.json", "bond_width"]),
+        ])
 
 
 if __name__ == "__main__":
