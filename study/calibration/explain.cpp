@@ -216,7 +216,17 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
     const auto t0 = Clock::now();
     const fs::path dir(o.out_dir);
     fs::create_directories(dir);
-    const CalibrationDefinition& d = l.calibration;
+    // With --from, the calibration is the one that made that folder: its
+    // batches are named after its own file (calibration.json "calibration"),
+    // which a loop file holding the same definition takes over.
+    CalibrationDefinition from_def;
+    if (!o.from_dir.empty() && fs::exists(fs::path(o.from_dir) / "calibration.json")) {
+        from_def = l.calibration;
+        const nlohmann::json made = load_json_file((fs::path(o.from_dir) / "calibration.json").string());
+        if (made.contains("calibration") && made["calibration"].is_string())
+            from_def.file = made["calibration"].get<std::string>();
+    }
+    const CalibrationDefinition& d = o.from_dir.empty() ? l.calibration : from_def;
     ExplainReport rep;
     auto say = [&](const std::string& line) {
         if (!o.quiet) std::fprintf(stderr, "[explain] %s\n", line.c_str());
