@@ -5,8 +5,10 @@ usage: scripts/study_report.py STUDY_OUT_DIR [--metrics M1,M2,...]
 
 Reads sensitivity.csv and fits.json (written by `shearlab study`) and prints, on
 stdout, a Markdown table per parameter with the change of each metric over the
-parameter's range, the seed-to-seed scatter, their ratio, the ANOVA p-value and
-the verdict, then the polynomial fits (coefficients with standard errors, R²)
+parameter's range, the seed-to-seed scatter, their ratio, the minimum detectable
+effect (power 0.8 at the study's alpha, in % of the metric's mean; "–" in the
+tables of older runs, which do not have the column), the ANOVA p-value and the
+verdict, then the polynomial fits (coefficients with standard errors, R²)
 and the Mohr-Coulomb fit if the study made one.
 """
 import argparse
@@ -30,6 +32,14 @@ def fmt(x, digits=3):
     return f"{v:.{digits}g}"
 
 
+def mde(r):
+    """The minimum detectable effect as '% of the mean (absolute in the metric's unit)'."""
+    pct = r.get("min_detectable_effect_pct", "")
+    if pct in ("", None):
+        return "–"
+    return f"{fmt(pct, 2)} % ({fmt(r.get('min_detectable_effect_metric_unit', ''), 3)})"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study_dir")
@@ -48,8 +58,8 @@ def main():
     for r in rows:
         if r["parameter"] not in params:
             params.append(r["parameter"])
-    print("| parameter | range | metric | mean at min → max | change over range | seed scatter | ratio | p (ANOVA) | verdict |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| parameter | range | metric | mean at min → max | change over range | seed scatter | ratio | min. detectable effect | p (ANOVA) | verdict |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for p in params:
         for m in metrics:
             for r in rows:
@@ -59,7 +69,8 @@ def main():
                 rng = f"{fmt(r['parameter_min'])}–{fmt(r['parameter_max'])} {unit}".strip()
                 print(f"| {p} | {rng} | {m} | {fmt(r['mean_at_min'])} → {fmt(r['mean_at_max'])} "
                       f"| {fmt(r['relative_change_pct'], 2)} % | {fmt(r['seed_scatter_pct'], 2)} % "
-                      f"| {fmt(r['effect_to_scatter_ratio'], 2)} | {fmt(r['p_value'], 2)} | {r['verdict']} |")
+                      f"| {fmt(r['effect_to_scatter_ratio'], 2)} | {mde(r)} "
+                      f"| {fmt(r['p_value'], 2)} | {r['verdict']} |")
     print()
     print("| fit | degree | n | coefficients c0, c1, … (± standard error) | R² |")
     print("|---|---|---|---|---|")

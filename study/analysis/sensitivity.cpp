@@ -7,6 +7,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "core/vec.hpp"
 #include "study/io/json_reader.hpp"
 
 namespace shearlab {
@@ -95,6 +96,61 @@ double regularized_incomplete_beta(double a, double b, double x) {
     return 1.0 - std::exp(log_front) / b * beta_continued_fraction(b, a, 1.0 - x);
 }
 
+double normal_quantile(double p) {
+    if (!(p > 0.0 && p < 1.0))
+        throw std::invalid_argument("normal_quantile: p must be in (0, 1), got " + format_number(p));
+    // Acklam's coefficients.
+    static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
+                                   1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
+    static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
+                                   6.680131188771972e+01,  -1.328068155288572e+01};
+    static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
+                                   -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
+    static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
+                                   3.754408661907416e+00};
+    constexpr double p_low = 0.02425;
+    auto tail = [&](double q) {  // q = sqrt(-2 ln(tail probability)); returns the lower-tail z
+        return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
+               ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0);
+    };
+    double x;
+    if (p < p_low) {
+        x = tail(std::sqrt(-2.0 * std::log(p)));
+    } else if (p > 1.0 - p_low) {
+        x = -tail(std::sqrt(-2.0 * std::log1p(-p)));
+    } else {
+        const double q = p - 0.5;
+        const double r = q * q;
+        x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
+            (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
+    }
+    // One Halley step on e = Phi(x) - p, Phi(x) = erfc(-x / sqrt 2) / 2: with
+    // u = e / phi(x), x - u / (1 + x u / 2). For p > 0.5, e is computed as
+    // (1 - p) - (1 - Phi(x)), 1 - Phi(x) = erfc(x / sqrt 2) / 2, so that the
+    // upper tail keeps its digits.
+    const double sqrt2 = std::sqrt(2.0);
+    const double e = p > 0.5 ? (1.0 - p) - 0.5 * std::erfc(x / sqrt2) : 0.5 * std::erfc(-x / sqrt2) - p;
+    const double u = e * std::sqrt(2.0 * k_pi) * std::exp(0.5 * x * x);
+    return x - u / (1.0 + 0.5 * x * u);
+}
+
+double minimum_detectable_difference(double sd, double n, double alpha, double power) {
+    if (!(std::isfinite(sd) && sd >= 0.0))
+        throw std::invalid_argument("minimum_detectable_difference: sd must be finite and >= 0, got " +
+                                    format_number(sd));
+    if (!(std::isfinite(n) && n > 0.0))
+        throw std::invalid_argument("minimum_detectable_difference: n must be finite and > 0, got " +
+                                    format_number(n));
+    if (!(alpha > 0.0 && alpha < 1.0))
+        throw std::invalid_argument("minimum_detectable_difference: alpha must be in (0, 1), got " +
+                                    format_number(alpha));
+    if (!(power > 0.0 && power < 1.0))
+        throw std::invalid_argument("minimum_detectable_difference: power must be in (0, 1), got " +
+                                    format_number(power));
+    const double z = normal_quantile(1.0 - 0.5 * alpha) + normal_quantile(power);
+    return z * sd * std::sqrt(2.0 / n);
+}
+
 double f_distribution_sf(double f, double d1, double d2) {
     if (!(std::isfinite(d1) && d1 > 0.0 && std::isfinite(d2) && d2 > 0.0))
         throw std::invalid_argument("f_distribution_sf: the degrees of freedom must be finite and > 0, got " +
@@ -112,6 +168,8 @@ SensitivityRow sensitivity_row(const std::string& parameter, const std::string& 
         throw std::invalid_argument(where + "alpha must be in (0, 1), got " + format_number(opt.alpha));
     if (!(std::isfinite(opt.min_ratio) && opt.min_ratio >= 0.0))
         throw std::invalid_argument(where + "min_ratio must be finite and >= 0, got " + format_number(opt.min_ratio));
+    if (!(opt.power > 0.0 && opt.power < 1.0))
+        throw std::invalid_argument(where + "power must be in (0, 1), got " + format_number(opt.power));
     if (obs.empty()) throw std::invalid_argument(where + "no observations");
     for (std::size_t i = 0; i < obs.size(); ++i)
         if (!std::isfinite(obs[i].parameter_value) || !std::isfinite(obs[i].value))
@@ -148,6 +206,8 @@ SensitivityRow sensitivity_row(const std::string& parameter, const std::string& 
     const double g = total / static_cast<double>(n);  // about y_ref
     double ssb = 0.0, ssw = 0.0;
     double mean_lo = levels.front().mean, mean_hi = levels.front().mean;
+    std::size_t smallest_level = n;
+    for (const Level& l : levels) smallest_level = std::min(smallest_level, l.end - l.begin);
     for (const Level& l : levels) {
         ssb += static_cast<double>(l.end - l.begin) * (l.mean - g) * (l.mean - g);
         for (std::size_t i = l.begin; i < l.end; ++i) {
@@ -180,9 +240,14 @@ SensitivityRow sensitivity_row(const std::string& parameter, const std::string& 
         const double pooled_sd = std::sqrt(ssw / static_cast<double>(n - k));
         row.seed_scatter = relative(pooled_sd, row.grand_mean);
         row.ratio = pooled_sd > 0.0 ? range / pooled_sd : (range > 0.0 ? k_inf : 0.0);
+        row.min_detectable_effect =
+            minimum_detectable_difference(pooled_sd, static_cast<double>(smallest_level), opt.alpha, opt.power);
+        row.min_detectable_effect_rel = relative(row.min_detectable_effect, row.grand_mean);
     } else {
         row.seed_scatter = k_nan;
         row.ratio = k_nan;
+        row.min_detectable_effect = k_nan;
+        row.min_detectable_effect_rel = k_nan;
     }
     if (replicated && k >= 2) {
         if (ssb == 0.0) {  // no difference between the level means (includes all values equal)
@@ -211,7 +276,8 @@ std::vector<std::string> sensitivity_csv_header() {
     return {"parameter",          "metric",           "levels",         "seeds",
             "observations",       "parameter_min",    "parameter_max",  "mean_at_min",
             "mean_at_max",        "grand_mean",       "relative_change_pct", "signed_change_pct",
-            "seed_scatter_pct",   "effect_to_scatter_ratio", "f_statistic", "p_value",
+            "seed_scatter_pct",   "min_detectable_effect_metric_unit", "min_detectable_effect_pct",
+            "effect_to_scatter_ratio", "f_statistic", "p_value",
             "verdict"};
 }
 
@@ -229,6 +295,8 @@ std::vector<std::string> sensitivity_csv_fields(const SensitivityRow& r) {
             csv_number(100.0 * r.relative_change),
             csv_number(100.0 * r.signed_change),
             csv_number(100.0 * r.seed_scatter),
+            csv_number(r.min_detectable_effect),
+            csv_number(100.0 * r.min_detectable_effect_rel),
             csv_number(r.ratio),
             csv_number(r.f_statistic),
             csv_number(r.p_value),

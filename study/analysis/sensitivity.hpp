@@ -12,6 +12,25 @@
 //   ratio            (max_i m_i - min_i m_i) / pooled_sd = relative_change / seed_scatter
 //   f_statistic      (SSB / (k - 1)) / (SSW / (N - k)), SSB = sum n_i (m_i - G)^2
 //   p_value          P(F(k-1, N-k) > f_statistic)
+//   min_detectable_effect
+//                    the smallest difference between two level means (so also
+//                    the smallest range of the level means) that the design
+//                    detects with probability `power` (default 0.8) at level
+//                    alpha, by the two-sample normal approximation for the
+//                    comparison of two levels:
+//                      delta = (z_{1-alpha/2} + z_power) * pooled_sd * sqrt(2 / n),
+//                    n = the number of runs in the smallest level (the seeds per
+//                    level in a balanced design), z_q the standard normal
+//                    quantile. With alpha 0.05 and power 0.8 the factor is
+//                    2.801585 * sqrt(2 / n): 2.29 pooled sd at 3 seeds, 1.77 at 5.
+//                    The normal approximation ignores the t distribution of the
+//                    estimated sd (N - k degrees of freedom), so it is slightly
+//                    optimistic for few degrees of freedom (t_{0.975} = 2.12 on 16).
+//   min_detectable_effect_rel  min_detectable_effect / |G|
+// The verdict below also asks ratio > min_ratio, i.e. a range of more than
+// min_ratio pooled sd (the scatter of one run, not of a level mean); more seeds
+// lower min_detectable_effect but not that floor, so an effect below
+// min_ratio * seed_scatter is never "significant" whatever the seed count.
 // Verdict -- one criterion, both parts required:
 //   "significant"   p_value < alpha  AND  ratio > min_ratio (default 2: the
 //                   spread of the level means exceeds twice the seed-to-seed
@@ -31,6 +50,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -41,6 +61,22 @@ namespace shearlab {
 // I_x(a, b) = 1 - I_{1-x}(b, a) where that converges faster. Relative accuracy
 // ~1e-14. Throws std::invalid_argument outside the domain.
 [[nodiscard]] double regularized_incomplete_beta(double a, double b, double x);
+
+// The standard normal quantile z_p (P(Z <= z_p) = p) for p in (0, 1): Acklam's
+// rational approximation (relative error < 1.15e-9; central region
+// |p - 0.5| <= 0.47575, tails by q = sqrt(-2 ln p)), refined by one Halley step
+// on std::erfc, which brings it to ~1e-15 (P. J. Acklam, "An algorithm for
+// computing the inverse normal cumulative distribution function", 2003). The
+// libraries the project uses (Eigen, FFTW) have no normal quantile and
+// Boost.Math is not a dependency. Throws std::invalid_argument outside (0, 1).
+[[nodiscard]] double normal_quantile(double p);
+
+// The minimum detectable difference of two group means of n runs each with a
+// common standard deviation sd, two-sided test at level alpha, with the given
+// power: (z_{1-alpha/2} + z_power) * sd * sqrt(2 / n). Throws
+// std::invalid_argument for sd < 0 or non-finite, n <= 0, alpha or power
+// outside (0, 1).
+[[nodiscard]] double minimum_detectable_difference(double sd, double n, double alpha, double power = 0.8);
 
 // Survival function of the F distribution with (d1, d2) degrees of freedom:
 // P(F > f) = I_{d2 / (d2 + d1 f)}(d2 / 2, d1 / 2); 1 for f <= 0, 0 for f = +inf.
@@ -55,6 +91,7 @@ struct SensitivityObservation {
 struct SensitivityOptions {
     double alpha = 0.05;     // significance level of the ANOVA
     double min_ratio = 2.0;  // effect / seed-scatter ratio needed for "significant"
+    double power = 0.8;      // power of the minimum detectable effect
 };
 
 struct SensitivityRow {
@@ -71,18 +108,23 @@ struct SensitivityRow {
     double ratio = 0.0;
     double f_statistic = 0.0;
     double p_value = 0.0;
+    // NaN without replication, and for rows made elsewhere that do not set it
+    // (the Latin-hypercube trend rows of study_tables.cpp).
+    double min_detectable_effect = std::numeric_limits<double>::quiet_NaN();      // the metric's unit
+    double min_detectable_effect_rel = std::numeric_limits<double>::quiet_NaN();  // fraction (CSV: percent)
     std::string verdict;  // "significant" | "negligible" | "undetermined"
 };
 
 // Throws std::invalid_argument for no observations, a non-finite value, or
-// options outside alpha in (0, 1), min_ratio >= 0.
+// options outside alpha in (0, 1), min_ratio >= 0, power in (0, 1).
 [[nodiscard]] SensitivityRow sensitivity_row(const std::string& parameter, const std::string& metric,
                                              const std::vector<SensitivityObservation>& obs,
                                              const SensitivityOptions& opt = {});
 
 // parameter, metric, levels, seeds, observations, parameter_min, parameter_max,
 // mean_at_min, mean_at_max, grand_mean, relative_change_pct, signed_change_pct,
-// seed_scatter_pct, effect_to_scatter_ratio, f_statistic, p_value, verdict.
+// seed_scatter_pct, min_detectable_effect_metric_unit, min_detectable_effect_pct,
+// effect_to_scatter_ratio, f_statistic, p_value, verdict.
 // The parameter range is in the parameter's SI unit and the means in the
 // metric's (which the metric name carries, e.g. peak_shear_force_N).
 [[nodiscard]] std::vector<std::string> sensitivity_csv_header();

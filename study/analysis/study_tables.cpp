@@ -116,7 +116,9 @@ double metric_of(const nlohmann::json& r, const std::string& name) {
 }
 
 // Latin hypercube: the linear trend over the range, tested by its slope; the
-// seed scatter pooled over the repetitions of each design point.
+// seed scatter pooled over the repetitions of each design point. The minimum
+// detectable effect (sensitivity.hpp) is a two-level comparison and is left
+// undefined (NaN, empty in the CSV) for the trend.
 SensitivityRow trend_row(const Study& s, std::size_t p, const std::string& metric, const std::vector<double>& x,
                          const std::vector<double>& y, const std::vector<std::vector<double>>& reps) {
     SensitivityRow row;

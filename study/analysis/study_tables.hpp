@@ -11,7 +11,9 @@
 //                  the seed scatter from the repetitions of each point.
 // The sensitivity criterion (study/analysis/sensitivity.hpp): significant when the
 // ANOVA (or slope) p-value is below the study's alpha and the change exceeds
-// twice the seed-to-seed scatter.
+// twice the seed-to-seed scatter. Each row also carries the minimum detectable
+// effect of its design (the seeds per level, the pooled seed sd, alpha, power
+// 0.8), absolute and in % of the grand mean; empty for Latin-hypercube rows.
 #pragma once
 
 #include <string>

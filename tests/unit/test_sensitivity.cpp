@@ -1,7 +1,8 @@
 // Sensitivity rows: the regularized incomplete beta function against closed
 // forms and tabulated F critical values, the one-way ANOVA against a hand
 // calculation, and the verdict rule (both parts of the criterion, and no
-// verdict without replication).
+// verdict without replication); the normal quantile against tabulated values
+// and the minimum detectable effect against a hand calculation.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -240,6 +241,84 @@ TEST(Sensitivity, InvalidInputsThrow) {
     EXPECT_THROW((void)sensitivity_row("p", "m", ok, {0.05, -1.0}), std::invalid_argument);
 }
 
+TEST(Sensitivity, NormalQuantileTabulated) {
+    // Tables give z to 6 decimals: z_0.975 = 1.959964, z_0.8 = 0.841621, so
+    // they are met to their rounding (5e-7); a tolerance of 1e-6.
+    EXPECT_NEAR(normal_quantile(0.975), 1.959964, 1e-6);
+    EXPECT_NEAR(normal_quantile(0.8), 0.841621, 1e-6);
+    // More digits (the inverse of erfc to double precision, e.g. R's qnorm):
+    // the Halley-refined approximation holds them to 1e-12.
+    EXPECT_NEAR(normal_quantile(0.975), 1.959963984540054, 1e-12);
+    EXPECT_NEAR(normal_quantile(0.8), 0.8416212335729143, 1e-12);
+    EXPECT_NEAR(normal_quantile(0.995), 2.5758293035489, 1e-12);   // upper tail region (p > 0.97575)
+    EXPECT_NEAR(normal_quantile(0.999), 3.090232306167813, 1e-12);
+    EXPECT_NEAR(normal_quantile(0.01), -2.3263478740408408, 1e-12);  // lower tail region
+    EXPECT_NEAR(normal_quantile(1e-10), -6.361340902404056, 1e-10);
+    EXPECT_EQ(normal_quantile(0.5), 0.0);
+    for (const double p : {1e-8, 0.001, 0.02425, 0.1, 0.3, 0.6, 0.9, 0.97575, 0.9999}) {
+        EXPECT_NEAR(normal_quantile(p), -normal_quantile(1.0 - p), 1e-9 * (1.0 + std::abs(normal_quantile(p)))) << p;
+        EXPECT_NEAR(0.5 * std::erfc(-normal_quantile(p) / std::sqrt(2.0)), p, 1e-14 + 1e-12 * p) << p;
+    }
+    for (const double p : std::vector<double>{0.0, 1.0, -0.1, 1.5, std::nan("")}) EXPECT_THROW((void)normal_quantile(p), std::invalid_argument) << p;
+}
+
+TEST(Sensitivity, MinimumDetectableDifferenceFormula) {
+    // (z_0.975 + z_0.8) = 2.801585218112968; sd 1, n 2: 2.801585 * sqrt(2 / 2).
+    const double z = 1.959963984540054 + 0.8416212335729143;
+    EXPECT_NEAR(minimum_detectable_difference(1.0, 2.0, 0.05), z, 1e-12);
+    EXPECT_NEAR(minimum_detectable_difference(1.0, 2.0, 0.05, 0.8), z, 1e-12);
+    // The sd enters linearly and the seeds per level as 1 / sqrt(n): dropping
+    // either from the formula breaks these.
+    EXPECT_NEAR(minimum_detectable_difference(3.0, 2.0, 0.05), 3.0 * z, 1e-12);
+    EXPECT_NEAR(minimum_detectable_difference(1.0, 8.0, 0.05), 0.5 * z, 1e-12);
+    EXPECT_NEAR(minimum_detectable_difference(2.5, 18.0, 0.05), 2.5 * z / 3.0, 1e-12);
+    EXPECT_EQ(minimum_detectable_difference(0.0, 3.0, 0.05), 0.0);
+    // alpha 0.01, power 0.9: z_0.995 + z_0.9 = 2.5758293035489 + 1.2815515655446004
+    EXPECT_NEAR(minimum_detectable_difference(1.0, 2.0, 0.01, 0.9), 2.5758293035489 + 1.2815515655446004, 1e-12);
+    EXPECT_THROW((void)minimum_detectable_difference(-1.0, 3.0, 0.05), std::invalid_argument);
+    EXPECT_THROW((void)minimum_detectable_difference(1.0, 0.0, 0.05), std::invalid_argument);
+    EXPECT_THROW((void)minimum_detectable_difference(1.0, 3.0, 0.0), std::invalid_argument);
+    EXPECT_THROW((void)minimum_detectable_difference(1.0, 3.0, 0.05, 1.0), std::invalid_argument);
+}
+
+TEST(Sensitivity, MinimumDetectableEffectHandComputed) {
+    // The table of HandComputedAnova: pooled sd 1, 3 seeds per level, grand
+    // mean 5: MDE = 2.801585218 * 1 * sqrt(2/3) = 2.287484752 (45.75 % of 5).
+    const SensitivityRow r = sensitivity_row("p", "m", table({1e-3, 2e-3, 3e-3}, {{2, 3, 4}, {4, 5, 6}, {6, 7, 8}}));
+    EXPECT_NEAR(r.min_detectable_effect, 2.287484751766896, 1e-9);
+    EXPECT_NEAR(r.min_detectable_effect_rel, 2.287484751766896 / 5.0, 1e-10);
+    // Same means, the seeds doubled in spread: sd 2, MDE doubles.
+    const SensitivityRow wide = sensitivity_row("p", "m", table({1e-3, 2e-3, 3e-3}, {{1, 3, 5}, {3, 5, 7}, {5, 7, 9}}));
+    EXPECT_NEAR(wide.min_detectable_effect, 2.0 * 2.287484751766896, 1e-9);
+    // Same sd (1), 12 seeds per level instead of 3: MDE halves (sqrt(2/12) = sqrt(2/3) / 2).
+    std::vector<double> lo, mid, hi;
+    for (int i = 0; i < 4; ++i)
+        for (const double d : {-1.0, 0.0, 1.0}) {
+            lo.push_back(3.0 + d);
+            mid.push_back(5.0 + d);
+            hi.push_back(7.0 + d);
+        }
+    const SensitivityRow many = sensitivity_row("p", "m", table({1e-3, 2e-3, 3e-3}, {lo, mid, hi}));
+    // pooled sd with 12 per level: SSW = 3 * 4 * 2 = 24 on 33 dof
+    const double sd12 = std::sqrt(24.0 / 33.0);
+    EXPECT_NEAR(many.min_detectable_effect, 2.801585218112968 * sd12 * std::sqrt(2.0 / 12.0), 1e-9);
+    EXPECT_LT(many.min_detectable_effect, 0.5 * r.min_detectable_effect);
+    // Unequal levels {2,3,4} {6,8}: the smallest level (2 runs) sets n; SSW = 2 + 2
+    // on 3 dof, sd = sqrt(4/3): MDE = 2.801585218 * sqrt(4/3) * sqrt(2/2) = 3.234991960.
+    const SensitivityRow u = sensitivity_row("p", "m", table({1.0, 2.0}, {{2, 3, 4}, {6, 8}}));
+    EXPECT_NEAR(u.min_detectable_effect, 3.234991959670397, 1e-9);
+    // A stricter alpha and a higher power widen it: z_0.995 + z_0.9 over z_0.975 + z_0.8.
+    const SensitivityRow strict =
+        sensitivity_row("p", "m", table({1e-3, 2e-3, 3e-3}, {{2, 3, 4}, {4, 5, 6}, {6, 7, 8}}), {0.01, 2.0, 0.9});
+    EXPECT_NEAR(strict.min_detectable_effect, (2.5758293035489 + 1.2815515655446004) * std::sqrt(2.0 / 3.0), 1e-9);
+    // No replication: undefined.
+    const SensitivityRow none = sensitivity_row("p", "m", table({1.0, 2.0}, {{1.0}, {2.0}}));
+    EXPECT_TRUE(std::isnan(none.min_detectable_effect));
+    EXPECT_TRUE(std::isnan(none.min_detectable_effect_rel));
+    EXPECT_THROW((void)sensitivity_row("p", "m", table({1.0, 2.0}, {{1, 2}, {3, 4}}), {0.05, 2.0, 1.0}),
+                 std::invalid_argument);
+}
+
 TEST(Sensitivity, CsvFields) {
     const auto header = sensitivity_csv_header();
     const SensitivityRow r =
@@ -257,6 +336,8 @@ TEST(Sensitivity, CsvFields) {
     EXPECT_EQ(field("parameter_min"), "0.001");
     EXPECT_EQ(std::stod(field("relative_change_pct")), 80.0);
     EXPECT_NEAR(std::stod(field("seed_scatter_pct")), 20.0, 1e-12);
+    EXPECT_NEAR(std::stod(field("min_detectable_effect_metric_unit")), 2.287484751766896, 1e-9);
+    EXPECT_NEAR(std::stod(field("min_detectable_effect_pct")), 100.0 * 2.287484751766896 / 5.0, 1e-8);
     EXPECT_EQ(field("f_statistic"), "12");
     EXPECT_EQ(field("verdict"), "significant");
     // NaN -> empty field, text with a comma -> quoted
@@ -264,7 +345,8 @@ TEST(Sensitivity, CsvFields) {
     const auto uf = sensitivity_csv_fields(u);
     EXPECT_EQ(uf[0], "\"a,b\"");
     for (std::size_t i = 0; i < header.size(); ++i) {
-        if (header[i] == "p_value" || header[i] == "seed_scatter_pct") {
+        if (header[i] == "p_value" || header[i] == "seed_scatter_pct" ||
+            header[i] == "min_detectable_effect_metric_unit" || header[i] == "min_detectable_effect_pct") {
             EXPECT_EQ(uf[i], "") << header[i];
         }
     }
