@@ -23,24 +23,14 @@
 #include "study/io/json_reader.hpp"
 #include "tests/temp_dir.hpp"
 
+#include "tests/slow/tiny_enschede.hpp"
+
 namespace shearlab {
 namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json tiny_case() {
-    nlohmann::json d = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
-    d["sample"]["radius"] = {{"distribution", "uniform"}, {"min", 3e-3}, {"max", 3.75e-3}};
-    d["box"]["upper_ring_height"] = 0.025;
-    d["protocol"]["time_step"] = 1.5e-5;
-    d["protocol"]["settle_speed"] = 1e-3;
-    d["protocol"]["reequilibrate_time"] = 0.01;
-    d["protocol"]["load_hold_time"] = 0.005;
-    d["protocol"]["max_displacement"] = 0.003;
-    d["protocol"]["record_every"] = 1e-4;
-    d["protocol"]["normal_load"] = 300.0;
-    return d;
-}
+nlohmann::json tiny_case() { return test::tiny_enschede_case(0.003); }
 
 // id -> last write time of every case result under DIR/runs
 std::map<std::string, fs::file_time_type> results(const fs::path& dir) {

@@ -24,24 +24,14 @@
 #include "study/io/shear_case.hpp"
 #include "study/protocol/direct_shear.hpp"
 
+#include "tests/slow/tiny_enschede.hpp"
+
 namespace shearlab {
 namespace {
 
 namespace fs = std::filesystem;
 
-nlohmann::json tiny_case() {
-    nlohmann::json d = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
-    d["sample"]["radius"] = {{"distribution", "uniform"}, {"min", 3e-3}, {"max", 3.75e-3}};
-    d["box"]["upper_ring_height"] = 0.025;  // room for the rough top of a bed of 9 mm spheres
-    d["protocol"]["time_step"] = 1.5e-5;  // 0.28 of the Rayleigh step of a 3 mm sphere
-    d["protocol"]["settle_speed"] = 1e-3;
-    d["protocol"]["reequilibrate_time"] = 0.01;
-    d["protocol"]["load_hold_time"] = 0.005;
-    d["protocol"]["max_displacement"] = 0.004;
-    d["protocol"]["record_every"] = 1e-4;
-    d["protocol"]["normal_load"] = 300.0;
-    return d;
-}
+nlohmann::json tiny_case() { return test::tiny_enschede_case(0.004); }
 
 TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
     const fs::path dir = fs::temp_directory_path() / ("shearlab_demcal_" + std::to_string(::getpid()));
