@@ -40,7 +40,7 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(Scripts.Plots PROPERTIES LABELS unit TIMEOUT 120)
 endif()
 
-# The only writer of the golden reference (scripts/regen_golden.sh runs it);
+# The only writer of the golden references, data/golden/*.json (scripts/regen_golden.sh runs it);
 # not a test.
 add_executable(regen_golden ${CMAKE_CURRENT_SOURCE_DIR}/tools/regen_golden.cpp)
 target_link_libraries(regen_golden PRIVATE shearlab_lib shearlab_warnings)
