@@ -12,6 +12,7 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -95,6 +96,38 @@ TEST(Study, FullRunAndShardsPlusCollectGiveTheSameTables) {
     EXPECT_NE(sens.find("shear_modulus,Pa,peak_shear_force_N"), std::string::npos);
     EXPECT_NE(sens.find("bond_radius,m,peak_shear_force_N"), std::string::npos);
     EXPECT_TRUE(fs::exists(a / "fits.json"));
+    {
+        // the effect itself, from results.csv: at each bond radius (the same
+        // packing seed, so the pair differs only in the modulus) the peak at
+        // 3e7 Pa exceeds the one at 1e7 Pa by more than 30 % (measured +64 %
+        // and +65 %; a modulus that did not reach the contacts gives +0 %)
+        std::ifstream in(a / "results.csv");
+        std::vector<std::vector<std::string>> table;
+        for (std::string line; std::getline(in, line);) {
+            std::vector<std::string> f;
+            std::stringstream ss(line);
+            for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+            table.push_back(f);
+        }
+        ASSERT_EQ(table.size(), 5u);
+        std::size_t col_g = 0, col_r = 0, col_peak = 0;
+        for (std::size_t i = 0; i < table[0].size(); ++i) {
+            if (table[0][i].rfind("shear_modulus", 0) == 0) col_g = i;
+            if (table[0][i].rfind("bond_radius", 0) == 0) col_r = i;
+            if (table[0][i] == "peak_shear_force_N") col_peak = i;
+        }
+        ASSERT_TRUE(col_g && col_r && col_peak) << "results.csv header lacks a parameter or the peak column";
+        std::map<std::string, std::map<double, double>> peak;  // bond radius -> modulus -> peak
+        for (std::size_t r = 1; r < table.size(); ++r)
+            peak[table[r][col_r]][std::stod(table[r][col_g])] = std::stod(table[r][col_peak]);
+        ASSERT_EQ(peak.size(), 2u);
+        for (const auto& [radius, by_g] : peak) {
+            ASSERT_EQ(by_g.size(), 2u) << radius;
+            EXPECT_GT(by_g.rbegin()->second, 1.3 * by_g.begin()->second)
+                << "bond radius " << radius << ": peak " << by_g.begin()->second << " N at 1e7 Pa, "
+                << by_g.rbegin()->second << " N at 3e7 Pa";
+        }
+    }
 
     // two shares in separate directories, merged by collect
     StudyRunOptions o1 = options(b1, cache), o2 = options(b2, cache);
