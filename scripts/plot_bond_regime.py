@@ -125,7 +125,7 @@ def anova(groups, alpha, min_ratio):
     ratio = spread / sd if sd > 0.0 else (math.inf if spread > 0.0 else 0.0)
     out.update(ratio=ratio, p=p, scatter=sd / abs(grand) if grand else float("nan"),
                change=spread / abs(grand) if grand else float("nan"),
-               verdict="significant" if (p < alpha and ratio > min_ratio) else "negligible")
+               verdict=("negligible" if not p < alpha else "significant" if ratio > min_ratio else "small"))
     return out
 
 

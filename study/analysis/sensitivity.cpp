@@ -161,6 +161,11 @@ double f_distribution_sf(double f, double d1, double d2) {
     return regularized_incomplete_beta(0.5 * d2, 0.5 * d1, d2 / (d2 + d1 * f));
 }
 
+std::string sensitivity_verdict(double p_value, double ratio, const SensitivityOptions& opt) {
+    if (!(p_value < opt.alpha)) return "negligible";
+    return ratio > opt.min_ratio ? "significant" : "small";
+}
+
 SensitivityRow sensitivity_row(const std::string& parameter, const std::string& metric,
                                const std::vector<SensitivityObservation>& obs, const SensitivityOptions& opt) {
     const std::string where = "sensitivity of " + metric + " to " + parameter + ": ";
@@ -262,8 +267,7 @@ SensitivityRow sensitivity_row(const std::string& parameter, const std::string& 
             row.f_statistic = (ssb / df_b) / (ssw / df_w);
             row.p_value = f_distribution_sf(row.f_statistic, df_b, df_w);
         }
-        const bool significant = row.p_value < opt.alpha && row.ratio > opt.min_ratio;
-        row.verdict = significant ? "significant" : "negligible";
+        row.verdict = sensitivity_verdict(row.p_value, row.ratio, opt);
     } else {
         row.f_statistic = k_nan;
         row.p_value = k_nan;

@@ -27,16 +27,19 @@
 //                    estimated sd (N - k degrees of freedom), so it is slightly
 //                    optimistic for few degrees of freedom (t_{0.975} = 2.12 on 16).
 //   min_detectable_effect_rel  min_detectable_effect / |G|
-// The verdict below also asks ratio > min_ratio, i.e. a range of more than
-// min_ratio pooled sd (the scatter of one run, not of a level mean); more seeds
-// lower min_detectable_effect but not that floor, so an effect below
-// min_ratio * seed_scatter is never "significant" whatever the seed count.
-// Verdict -- one criterion, both parts required:
+// Verdict -- detection and size are reported apart, so that more seeds can
+// show a small effect instead of hiding it under a floor:
 //   "significant"   p_value < alpha  AND  ratio > min_ratio (default 2: the
 //                   spread of the level means exceeds twice the seed-to-seed
-//                   scatter, so the effect is both detectable and large next to
+//                   scatter, so the effect is both detected and large next to
 //                   the noise of a single run);
-//   "negligible"    replicated but not significant;
+//   "small"         p_value < alpha  AND  ratio <= min_ratio: detected by the
+//                   ANOVA, but the spread of the level means is at most
+//                   min_ratio times the scatter of one run. With few seeds this
+//                   cannot happen (the detectable effect is above the floor,
+//                   2.29 pooled sd at 3 seeds); from 4 seeds on it can;
+//   "negligible"    replicated and p_value >= alpha: not detected (an effect
+//                   below min_detectable_effect may still exist);
 //   "undetermined"  no replication (N == k: every level has one run, so the
 //                   seed scatter and the ANOVA are undefined) or fewer than 2
 //                   levels. A large relative_change without replication is NOT
@@ -112,8 +115,11 @@ struct SensitivityRow {
     // (the Latin-hypercube trend rows of study_tables.cpp).
     double min_detectable_effect = std::numeric_limits<double>::quiet_NaN();      // the metric's unit
     double min_detectable_effect_rel = std::numeric_limits<double>::quiet_NaN();  // fraction (CSV: percent)
-    std::string verdict;  // "significant" | "negligible" | "undetermined"
+    std::string verdict;  // "significant" | "small" | "negligible" | "undetermined"
 };
+
+// The verdict rule above for a replicated row with at least two levels.
+[[nodiscard]] std::string sensitivity_verdict(double p_value, double ratio, const SensitivityOptions& opt);
 
 // Throws std::invalid_argument for no observations, a non-finite value, or
 // options outside alpha in (0, 1), min_ratio >= 0, power in (0, 1).

@@ -16,6 +16,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
+SensitivityOptions sensitivity_options(const Study& s) {
+    SensitivityOptions opt;
+    opt.alpha = s.alpha;
+    opt.min_ratio = s.min_ratio;
+    return opt;
+}
+
 std::string csv_quote(const std::string& s) {
     if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
     std::string out = "\"";
@@ -155,7 +162,7 @@ SensitivityRow trend_row(const Study& s, std::size_t p, const std::string& metri
     row.p_value = std::isfinite(row.f_statistic) ? f_distribution_sf(row.f_statistic, 1.0, static_cast<double>(x.size() - 2))
                                                  : (f.coef[1] != 0.0 ? 0.0 : 1.0);
     if (!dof || x.size() < 3) row.verdict = "undetermined";
-    else row.verdict = row.p_value < s.alpha && row.ratio > 2.0 ? "significant" : "negligible";
+    else row.verdict = sensitivity_verdict(row.p_value, row.ratio, sensitivity_options(s));
     return row;
 }
 
@@ -164,8 +171,7 @@ void write_sensitivity_csv(const Study& s, const std::vector<nlohmann::json>& re
     head.insert(head.begin() + 1, "parameter_unit");
     AtomicFile f(path.string());
     f.stream() << join(head);
-    SensitivityOptions opt;
-    opt.alpha = s.alpha;
+    const SensitivityOptions opt = sensitivity_options(s);
     for (std::size_t p = 0; p < s.parameters.size(); ++p) {
         const std::vector<std::size_t> idx = cases_for(s, results, p);
         for (const std::string& metric : study_metric_names(s.metrics)) {

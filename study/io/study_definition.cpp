@@ -476,8 +476,9 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
     if (root.has("sensitivity")) {
         const JsonReader r = root.at("sensitivity");
         r.require_object();
-        r.only_keys({"alpha"});
+        r.only_keys({"alpha", "min_ratio"});
         s.alpha = r.number_or("alpha", s.alpha, Range::open(0.0, 1.0), "-");
+        s.min_ratio = r.number_or("min_ratio", s.min_ratio, Range::at_least(0.0), "-");
     }
     s.box_area = sample_area(read_shear_case(s.base_doc, base_name).box);
     expand_cases(s);

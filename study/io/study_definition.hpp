@@ -18,7 +18,7 @@
 //                 "force_at": [0.005, 0.010], "residual_window": 1e-3, "peaked_drop": 0.05},
 //     "fits": [{"parameter": "bond_radius", "metric": "peak_shear_force_N", "degree": 2}],
 //     "mohr_coulomb": {"parameter": "normal_load"},
-//     "sensitivity": {"alpha": 0.05}
+//     "sensitivity": {"alpha": 0.05, "min_ratio": 2}
 //   }
 //
 // Designs. one_at_a_time: each parameter's values in turn, the others at the
@@ -94,6 +94,7 @@ struct Study {
     std::vector<StudyFit> fits;
     std::string mohr_coulomb_parameter;  // empty: none
     double alpha = 0.05;             // significance level of the sensitivity verdict
+    double min_ratio = 2.0;          // range / seed sd above which a detected effect is "significant", else "small"
     double box_area = 0.0;           // m^2, for stresses
     std::vector<StudyCase> cases;
     nlohmann::json source;           // the study JSON as read

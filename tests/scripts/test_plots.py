@@ -472,11 +472,13 @@ class PlotBondRegime(Base):
         self.assertAlmostEqual(a["ratio"], 3.0, places=12)
         self.assertEqual(a["verdict"], "significant")
         self.assertAlmostEqual(mod.f_sf(3.0, 2.0, 6.0), 0.125, places=12)  # P(F(2, 6) > 3) = (1 + 2*3/6)^-3
-        # detectable (p < 0.05) but small next to the scatter (ratio ~1.2 < 2): negligible, both parts count
+        # detected (p < 0.05) but small next to the scatter (ratio ~1.2 < 2): "small", as sensitivity.hpp
         small = mod.anova({1.0: [0.0, 1.0] * 10, 2.0: [0.6, 1.6] * 10}, 0.05, 2.0)
         self.assertLess(small["p"], 0.01)
         self.assertLess(small["ratio"], 2.0)
-        self.assertEqual(small["verdict"], "negligible")
+        self.assertEqual(small["verdict"], "small")
+        self.assertEqual(mod.anova({1.0: [0.0, 1.0] * 10, 2.0: [0.6, 1.6] * 10}, 0.05, 1.0)["verdict"], "significant")
+        self.assertEqual(mod.anova({1.0: [1.0, 2.0, 3.0], 2.0: [1.5, 2.5, 3.5]}, 0.05, 2.0)["verdict"], "negligible")
 
     def test_bad_inputs(self):
         missing = self.path("nowhere")

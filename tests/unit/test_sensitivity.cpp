@@ -179,7 +179,7 @@ TEST(Sensitivity, PureNoiseHasALargePValue) {
 TEST(Sensitivity, VerdictNeedsBothSignificanceAndSize) {
     // Detectable but small: 2 levels x 50 seeds, effect 0.6 against a scatter
     // of 1 (alternating +-1): t = 0.6 / sqrt(2/50) = 3, p ~ 0.003, but
-    // ratio 0.6 < 2 -> negligible.
+    // ratio 0.6 < 2 -> "small": detected, but small next to one run's scatter.
     std::vector<SensitivityObservation> obs;
     for (std::uint64_t s = 0; s < 50; ++s) {
         const double e = (s % 2 == 0) ? 1.0 : -1.0;
@@ -189,7 +189,14 @@ TEST(Sensitivity, VerdictNeedsBothSignificanceAndSize) {
     SensitivityRow r = sensitivity_row("p", "m", obs);
     EXPECT_LT(r.p_value, 0.05);
     EXPECT_LT(r.ratio, 2.0);
-    EXPECT_EQ(r.verdict, "negligible");
+    EXPECT_EQ(r.verdict, "small");
+    // The floor is an option: with min_ratio 0.5 the same row is significant,
+    // and with 0 every detected effect is.
+    EXPECT_EQ(sensitivity_row("p", "m", obs, {0.05, 0.5}).verdict, "significant");
+    EXPECT_EQ(sensitivity_verdict(r.p_value, r.ratio, {0.05, 0.0}), "significant");
+    // Not detected is "negligible" whatever its ratio.
+    EXPECT_EQ(sensitivity_verdict(0.2, 10.0, {}), "negligible");
+    EXPECT_EQ(sensitivity_verdict(0.05, 10.0, {}), "negligible");  // p < alpha is strict
     // Large but not detectable: 2 x 2, ratio 2.47, F = ratio^2 = 6.125 on
     // (1, 2) df: p = 1 - sqrt(f / (2 + f)) = 0.1318.
     r = sensitivity_row("p", "m", table({1.0, 2.0}, {{10.0, 12.0}, {13.5, 15.5}}));
@@ -199,7 +206,7 @@ TEST(Sensitivity, VerdictNeedsBothSignificanceAndSize) {
     // A stricter alpha turns a significant row negligible.
     const auto hand = table({1.0, 2.0, 3.0}, {{2, 3, 4}, {4, 5, 6}, {6, 7, 8}});
     EXPECT_EQ(sensitivity_row("p", "m", hand, {0.005, 2.0}).verdict, "negligible");  // p = 0.008
-    EXPECT_EQ(sensitivity_row("p", "m", hand, {0.05, 5.0}).verdict, "negligible");   // ratio 4
+    EXPECT_EQ(sensitivity_row("p", "m", hand, {0.05, 5.0}).verdict, "small");        // ratio 4 <= 5
 }
 
 TEST(Sensitivity, NoReplicationIsUndetermined) {

@@ -170,6 +170,20 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
         d["mohr_coulomb"] = {{"parameter", "shear_modulus"}};
         expect_error(d, "/mohr_coulomb/parameter", "protocol.normal_load");
     }
+    {  // the verdict's options: alpha in (0, 1), min_ratio >= 0, nothing else
+        nlohmann::json d = oat();
+        d["sensitivity"] = {{"alpha", 0.01}, {"min_ratio", 0.0}};
+        const Study s = read(d);
+        EXPECT_EQ(s.alpha, 0.01);
+        EXPECT_EQ(s.min_ratio, 0.0);
+        EXPECT_EQ(read(oat()).min_ratio, 2.0);
+        d["sensitivity"] = {{"min_ratio", -1.0}};
+        expect_error(d, "/sensitivity/min_ratio", ">= 0");
+        d["sensitivity"] = {{"min_ratio", "two"}};
+        expect_error(d, "/sensitivity/min_ratio", "number");
+        d["sensitivity"] = {{"minratio", 1.0}};
+        expect_error(d, "/sensitivity/minratio", "min_ratio");
+    }
 }
 
 TEST(StudySpec, ShippedStudiesRead) {

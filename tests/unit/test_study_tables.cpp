@@ -179,7 +179,7 @@ TEST(StudyTables, LatinHypercubeTrendRowByHand) {
             const double rel = std::abs(at_max - at_min) / std::abs(g);
             const double t = l.b / l.se_b;
             const double pv = t_two_sided(t, 4);  // n - 2 = 4
-            const std::string verdict = pv < 0.05 && rel / scatter > 2.0 ? "significant" : "negligible";
+            const std::string verdict = !(pv < 0.05) ? "negligible" : rel / scatter > 2.0 ? "significant" : "small";
 
             const auto& r = row_of(rows, s.parameters[p].name, metric);
             const std::string what = s.parameters[p].name + " / " + metric;
