@@ -37,7 +37,9 @@ if(Python3_Interpreter_FOUND)
     message(WARNING "no Python 3 with matplotlib and numpy (scripts/deps.sh installs them): Scripts.Plots will fail")
   endif()
   add_test(NAME Scripts.Plots COMMAND ${SHEARLAB_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/scripts/test_plots.py)
-  set_tests_properties(Scripts.Plots PROPERTIES LABELS unit TIMEOUT 120)
+  # the tiny shear runs of ShearRunFigures (shearlab shear --vtk-every --plot)
+  set_tests_properties(Scripts.Plots PROPERTIES LABELS unit TIMEOUT 180
+    ENVIRONMENT "SHEARLAB_BINARY=$<TARGET_FILE:shearlab>")
 endif()
 
 # The only writer of the golden references, data/golden/*.json (scripts/regen_golden.sh runs it);

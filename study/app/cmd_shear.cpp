@@ -1,13 +1,20 @@
 // shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet]
-//                          [--cache DIR | --no-cache] [--vtk]
+//                          [--cache DIR | --no-cache] [--vtk] [--vtk-every MM]
+//                          [--plot [--measured FILE]]
+// --plot runs scripts/plot_shear.py on DIR after the run (DIR/shear.png) and,
+// for a bonded case, scripts/render_bonds.py on DIR/bonds_at_peak.vtp
+// (DIR/bonds_at_peak.png); a missing interpreter or script is an error after
+// the run, whose outputs stay.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
+#include "study/app/figure_scripts.hpp"
 #include "study/protocol/direct_shear.hpp"
 #include "study/io/json_reader.hpp"
 
@@ -20,8 +27,39 @@ std::string default_cache_dir() {
     return ".shearlab_cache";
 }
 
+namespace {
+
+// The figures of a finished run; 0, or 1 after a message naming what failed.
+int draw_figures(const std::string& out_dir, const std::string& measured, bool bonded) {
+    const std::filesystem::path dir(out_dir);
+    try {
+        const std::string py = find_plot_python();
+        std::vector<std::string> plot = {py, find_script("plot_shear.py"), out_dir};
+        if (!measured.empty()) {
+            plot.emplace_back("--measured");
+            plot.push_back(measured);
+        }
+        std::vector<std::vector<std::string>> jobs = {plot};
+        const std::string peak = (dir / "bonds_at_peak.vtp").string();
+        if (bonded && std::filesystem::exists(peak))
+            jobs.push_back({py, find_script("render_bonds.py"), peak, "--out", (dir / "bonds_at_peak.png").string()});
+        for (const auto& job : jobs) {
+            const int rc = run_program(job);
+            if (rc != 0)
+                throw std::runtime_error(job[1] + " exited with status " + std::to_string(rc));
+        }
+        return 0;
+    } catch (const std::exception& e) {
+        std::cerr << "shearlab shear: --plot: " << e.what() << "; the run's outputs are in " << out_dir << "\n";
+        return 1;
+    }
+}
+
+}  // namespace
+
 int cmd_shear(const std::vector<std::string>& args) {
-    std::string case_file;
+    std::string case_file, measured;
+    bool plot = false;
     std::vector<std::string> sets;
     ShearRunOptions o;
     o.cache_dir = default_cache_dir();
@@ -35,15 +73,22 @@ int cmd_shear(const std::vector<std::string>& args) {
             else if (r.is("--cache")) o.cache_dir = r.value();
             else if (r.is("--no-cache")) o.cache_dir.clear();
             else if (r.is("--vtk")) o.vtk = true;
+            else if (r.is("--vtk-every")) o.vtk_every = r.number_positive() * 1e-3;  // mm -> m
+            else if (r.is("--plot")) plot = true;
+            else if (r.is("--measured")) measured = r.value();
             else if (case_file.empty()) case_file = r.positional();
             else throw std::invalid_argument("more than one case file given ('" + case_file + "', '" + r.current() + "')");
         }
         if (case_file.empty()) throw std::invalid_argument("no case file given");
         if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
+        if (!measured.empty() && !plot) throw std::invalid_argument("--measured FILE is for the figure: give --plot too");
+        if (!measured.empty() && !std::filesystem::is_regular_file(measured))
+            throw std::invalid_argument("--measured " + measured + ": no such file");
+        o.peak_frames = plot;
     } catch (const std::exception& e) {
         std::cerr << "shearlab shear: " << e.what()
                   << "\nusage: shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] "
-                     "[--cache DIR | --no-cache] [--vtk]\n";
+                     "[--cache DIR | --no-cache] [--vtk] [--vtk-every MM] [--plot [--measured FILE]]\n";
         return 2;
     }
     try {
@@ -55,7 +100,8 @@ int cmd_shear(const std::vector<std::string>& args) {
                     "broken; wall time %.1f s -> %s\n",
                     s.raw_peak_force_N, s.displacement_at_raw_peak_m * 1e3, f10.c_str(), s.particles, s.bonds.broken,
                     s.bonds.total, s.wall_time_s, o.out_dir.c_str());
-        return 0;
+        std::fflush(stdout);
+        return plot ? draw_figures(o.out_dir, measured, s.bonds.total > 0) : 0;
     } catch (const std::exception& e) {
         std::cerr << "shearlab shear: " << e.what() << "\n";
         return 1;

@@ -14,6 +14,7 @@
 #include "study/io/json_reader.hpp"
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
+#include "study/protocol/shear_frames.hpp"
 
 namespace shearlab {
 
@@ -395,7 +396,8 @@ CurvePoint curve_point(ShearRun& run, const IntervalSums& sums, double lid_ref, 
 // shear_speed to max_displacement; every record_every of displacement, the
 // interval means of the wall forces, and the boundary split of the interval's
 // last step. Point 0 is the loaded state (`hold`).
-ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRunOptions& o, Progress& progress) {
+ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRunOptions& o, ShearFrames& frames,
+                          Progress& progress) {
     const ShearCase& c = run.c;
     Simulation& sim = run.sim;
     ShearBox& box = run.box;
@@ -413,6 +415,7 @@ ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRu
     rec.first_step = sim.steps();
     const double t_shear0 = sim.time();
     rec.curve.push_back(curve_point(run, hold, rec.lid_ref, t_shear0));
+    frames.record(sim, run.bonds.get(), rec.curve.back().displacement, rec.curve.back().shear_force);
     for (std::uint64_t r = 0; r < n_records; ++r) {
         run.load->interval.reset();
         // the interval's last step with its contacts kept, for the boundary
@@ -427,6 +430,7 @@ ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRu
         run.remove_lost_particles();
         rec.curve.push_back(curve_point(run, run.load->interval, rec.lid_ref, t_shear0));
         rec.max_deviation = std::max(rec.max_deviation, std::abs(rec.curve.back().normal_force - F0) / F0);
+        frames.record(sim, run.bonds.get(), rec.curve.back().displacement, rec.curve.back().shear_force);
         char d[128];
         std::snprintf(d, sizeof d, "shear %.2f / %.2f mm  force %.1f N", off * 1e3, c.protocol.max_displacement * 1e3,
                       rec.curve.back().shear_force);
@@ -498,6 +502,7 @@ void write_outputs(const ShearRun& run, const ShearRecords& rec, const ShearSumm
             write_vtk_bonds((dir / "bonds_final.vtk").string(), run.sim.particles, run.sim.domain, *run.bonds,
                             run.sim.time());
     }
+    // bonds_at_peak.vtp and the frames' report come before summary.json, which names them
     AtomicFile f((dir / "summary.json").string());
     f.stream() << to_json(s).dump(2) << "\n";
     f.commit();
@@ -560,12 +565,19 @@ nlohmann::json to_json(const ShearSummary& s) {
     j["warnings"] = s.warnings;
     j["boundary_late"] = to_json(s.boundary_late);
     j["input"] = s.input;
+    if (!s.frames.is_null()) j["vtk_frames"] = s.frames;
     j["wall_time_s"] = s.wall_time_s;
     return j;
 }
 
 ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     const auto wall0 = std::chrono::steady_clock::now();
+    if (o.vtk_every != 0.0 && !(std::isfinite(o.vtk_every) && o.vtk_every >= c.protocol.record_every * (1 - 1e-9)))
+        throw std::invalid_argument("--vtk-every " + format_number(o.vtk_every * 1e3, 6) +
+                                    " mm: expected a finite number of mm at least the curve interval "
+                                    "/protocol/record_every of " + c.file + " (" +
+                                    format_number(c.protocol.record_every * 1e3, 6) +
+                                    " mm): frames are taken at the records");
     set_thread_count(o.threads);
     Progress progress(o.quiet);
     for (const std::string& w : c.warnings)
@@ -576,10 +588,15 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     reequilibrate(*run, progress);
     install_bonds(*run);
     const IntervalSums hold = load_sample(*run, progress);
-    ShearRecords rec = shear_sample(*run, hold, o, progress);
+    const bool writes = !o.out_dir.empty();
+    ShearFrames frames(o.out_dir, writes ? o.vtk_every : 0.0, writes && (o.peak_frames || o.vtk || o.vtk_every > 0.0),
+                       run->box.shear_plane(), c.box.width);
+    ShearRecords rec = shear_sample(*run, hold, o, frames, progress);
     ShearResult res;
     res.summary = summarise(*run, rec, o);
     res.summary.packing = packing_info;
+    if (writes) frames.write_peak();
+    res.summary.frames = frames.report();
     res.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     if (!o.out_dir.empty()) write_outputs(*run, rec, res.summary, o);
     res.curve = std::move(rec.curve);

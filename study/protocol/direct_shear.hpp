@@ -37,7 +37,12 @@ struct ShearRunOptions {
     std::string cache_dir;  // empty: no packing cache
     int threads = 1;
     bool quiet = false;
-    bool vtk = false;       // final particle and bond snapshots
+    bool vtk = false;       // final particle and bond snapshots (legacy VTK) and the peak frames
+    // the VTK series every this many m of shear displacement (0: none); at
+    // least /protocol/record_every (frames are taken at the records);
+    // study/protocol/shear_frames.hpp
+    double vtk_every = 0.0;
+    bool peak_frames = false;  // DIR/particles_at_peak.vtp, bonds_at_peak.vtp (also with vtk or vtk_every)
     // the shear stage takes its threads from this many particles on (empty:
     // the engine's default, Simulation::parallel_threshold); the results are
     // the same bits either way. Lets a test run the threaded shear stage on a
@@ -124,6 +129,7 @@ struct ShearSummary {
     LateBoundary boundary_late;                   // the last fifth of the travel
     nlohmann::json packing;                       // the packing's key, hash and source (packing.hpp)
     nlohmann::json input;                         // the case as resolved (ShearCase::resolved)
+    nlohmann::json frames;                        // the VTK frames written (ShearFrames::report), or null
     double wall_time_s = 0.0;
 };
 [[nodiscard]] nlohmann::json to_json(const ShearSummary& s);

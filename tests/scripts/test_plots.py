@@ -5,8 +5,16 @@ Each script is run with this interpreter (sys.executable; ctest passes the one
 CMake found with matplotlib) on inputs written to a temporary folder: it exits
 0 and writes PNG files of sensible size (signature, > 10 kB, width and height
 from the IHDR chunk within bounds). Bad inputs (missing folder or file, missing
-column, text in a number, empty CSV, malformed JSON or .ini) exit non-zero with
-a message naming the file.
+column, text in a number, empty CSV, malformed JSON or .ini, truncated or
+malformed .vtp) exit non-zero with a message naming the file.
+
+ShearRunFigures runs a tiny shear test through $SHEARLAB_BINARY (ctest passes
+the build's shearlab; without it those tests are skipped, saying so) with
+--vtk-every and --plot: both figures (shear.png, bonds_at_peak.png) are drawn
+from a real run, and --plot without a usable Python fails after the run with
+the outputs kept. When VTK's Python module (Debian python3-vtk9) is there, the
+series is also read with VTK's own vtkXMLPolyDataReader and compared with
+render_bonds.py's decoder; without it that test is skipped, saying so.
 
 usage: python3 tests/scripts/test_plots.py [-v]
 """
@@ -25,6 +33,9 @@ PLOT_SHEAR = os.path.join(ROOT, "scripts", "plot_shear.py")
 PLOT_CALIBRATION = os.path.join(ROOT, "scripts", "plot_calibration.py")
 PLOT_LOOP = os.path.join(ROOT, "scripts", "plot_loop.py")
 PLOT_BOND_REGIME = os.path.join(ROOT, "scripts", "plot_bond_regime.py")
+RENDER_BONDS = os.path.join(ROOT, "scripts", "render_bonds.py")
+# the shearlab executable for the tiny runs (ctest sets it; see ShearRunFigures)
+SHEARLAB = os.environ.get("SHEARLAB_BINARY", "")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 CURVE_HEADER = ("shear_displacement_mm,shear_force_N,normal_force_N,vertical_displacement_mm,bonds_intact,"
@@ -502,6 +513,241 @@ class PlotBondRegime(Base):
             ([PLOT_BOND_REGIME, edited("json", "study.json", lambda t: t[:-3])], ["json/study.json", "malformed JSON"]),
             ([PLOT_BOND_REGIME, self.make_dir("param"), "--x", "bond_width"], ["param/study.json", "bond_width"]),
         ])
+
+
+def vtp_bytes(points, lines, cells, header="UInt64", order="<", field=None, drop=None):
+    """A VTK XML PolyData file written here, independently of the C++ writer:
+    points (n, 3), lines [(a, b)], cells {name: (vtk type, values)}; every array
+    appended raw with a size header of the given type and byte order."""
+    codes = {"Float64": "d", "Int64": "q", "UInt8": "B", "Int32": "i"}
+    hcode = {"UInt64": "Q", "UInt32": "I"}[header]
+    block = b""
+    tags = {}
+
+    def add(name, vtk_type, values, comps=1):
+        nonlocal block
+        data = struct.pack(order + codes[vtk_type] * len(values), *values)
+        tags[name] = (f'<DataArray type="{vtk_type}" Name="{name}" NumberOfComponents="{comps}" '
+                      f'format="appended" offset="{len(block)}"/>')
+        block += struct.pack(order + hcode, len(data)) + data
+
+    for name, (t, v) in cells.items():
+        add(name, t, v)
+    add("Points", "Float64", [c for p in points for c in p], 3)
+    add("connectivity", "Int64", [i for ln in lines for i in ln])
+    add("offsets", "Int64", [2 * (k + 1) for k in range(len(lines))])
+    for name in drop or ():
+        tags.pop(name, None)
+    fd = "".join(f'<DataArray type="Float64" Name="{k}" NumberOfTuples="1" format="ascii">{v!r}</DataArray>'
+                 for k, v in (field or {}).items())
+    head = (f'<?xml version="1.0"?>\n<VTKFile type="PolyData" version="1.0" '
+            f'byte_order="{"LittleEndian" if order == "<" else "BigEndian"}" header_type="{header}">\n'
+            f'<PolyData><FieldData>{fd}</FieldData>'
+            f'<Piece NumberOfPoints="{len(points)}" NumberOfVerts="0" NumberOfLines="{len(lines)}" '
+            f'NumberOfStrips="0" NumberOfPolys="0"><PointData></PointData><CellData>'
+            + "".join(tags[n] for n in cells if n in tags) + "</CellData><Points>" + tags.get("Points", "")
+            + "</Points><Lines>" + tags.get("connectivity", "") + tags.get("offsets", "")
+            + '</Lines></Piece></PolyData>\n<AppendedData encoding="raw">\n_')
+    return head.encode() + block + b"\n</AppendedData>\n</VTKFile>\n"
+
+
+def bond_field(n=400, seed=3):
+    """Points and lines of n bonds in a 60 x 30 mm box, forces largest near the
+    shear plane (z = 12.7 mm), a third of the bonds there broken."""
+    import random
+
+    rng = random.Random(seed)
+    pts, lines, fn, ft, intact = [], [], [], [], []
+    for k in range(n):
+        x, y, z = rng.uniform(-28e-3, 28e-3), rng.uniform(-28e-3, 28e-3), rng.uniform(2e-3, 26e-3)
+        d = [rng.uniform(-4e-3, 4e-3) for _ in range(3)]
+        pts += [(x, y, z), (x + d[0], y + d[1], z + d[2])]
+        lines.append((2 * k, 2 * k + 1))
+        near = math.exp(-((z - 12.7e-3) / 3e-3) ** 2)
+        broken = near > 0.5 and rng.random() < 0.6
+        intact.append(0 if broken else 1)
+        fn.append(0.0 if broken else rng.gauss(5.0, 20.0) * (0.2 + near))
+        ft.append(0.0 if broken else abs(rng.gauss(0.0, 10.0)) * (0.2 + near))
+    cells = {"bond_id": ("Int64", list(range(n))), "intact": ("UInt8", intact), "normal_force_N": ("Float64", fn),
+             "shear_force_N": ("Float64", ft)}
+    return pts, lines, cells
+
+
+class RenderBonds(Base):
+    FIELD = {"TIME": 0.71, "shear_displacement_m": 0.0021, "shear_force_N": 245.3, "shear_plane_z_m": 0.0127}
+
+    def make_vtp(self, name, **kw):
+        pts, lines, cells = bond_field()
+        path = self.path(name)
+        with open(path, "wb") as f:
+            f.write(vtp_bytes(pts, lines, cells, field=self.FIELD, **kw))
+        return path
+
+    def test_draws_the_figures(self):
+        le = self.make_vtp("le.vtp")
+        be = self.make_vtp("be32.vtp", header="UInt32", order=">")  # big-endian, UInt32 headers
+        hidden = self.path("figs", "hidden.png")
+        results = run_all([RENDER_BONDS, le], [RENDER_BONDS, be, "--broken", "hide", "--out", hidden],
+                          [RENDER_BONDS, le, "--slab-mm", "20", "--out", self.path("slab.png")])
+        for r, png in zip(results, [self.path("le.png"), hidden, self.path("slab.png")]):
+            self.assertEqual(r.returncode, 0, f"{r.args}: {r.stderr}")
+            self.assertIn(png, r.stdout)
+            self.assert_png(png, (900, 1300), (450, 1400))
+        # the decoder reads both byte orders and header types to the same values
+        sys.path.insert(0, os.path.join(ROOT, "scripts"))
+        import render_bonds
+
+        a, b = render_bonds.read_vtp(le), render_bonds.read_vtp(be)
+        pts, lines, cells = bond_field()
+        self.assertEqual(a["points"].shape, (2 * len(lines), 3))
+        self.assertEqual(a["points"].tolist(), [list(p) for p in pts])
+        self.assertEqual(b["points"].tolist(), a["points"].tolist())
+        for name, (_, values) in cells.items():
+            self.assertEqual(a["cell"][name].tolist(), [float(v) for v in values], name)
+            self.assertEqual(b["cell"][name].tolist(), a["cell"][name].tolist(), name)
+        self.assertEqual(a["field"], self.FIELD)
+
+    def test_bad_inputs(self):
+        good = self.make_vtp("good.vtp")
+        with open(good, "rb") as f:
+            raw = f.read()
+        trunc = self.path("trunc.vtp")
+        with open(trunc, "wb") as f:
+            f.write(raw[:len(raw) // 2])
+        garbage = self.path("garbage.vtp")
+        write(garbage, "this is not XML <<<")
+        no_fn = self.make_vtp("no_fn.vtp", drop=["normal_force_N"])
+        no_lines = self.make_vtp("no_lines.vtp", drop=["connectivity", "offsets"])
+        bad_header = self.path("bad_header.vtp")
+        with open(bad_header, "wb") as f:
+            f.write(raw.replace(b'header_type="UInt64"', b'header_type="UInt16"'))
+        wrong_count = self.path("wrong_count.vtp")
+        with open(wrong_count, "wb") as f:
+            f.write(raw.replace(b'NumberOfLines="400"', b'NumberOfLines="401"'))
+        missing = self.path("nowhere.vtp")
+        self.assert_all_fail([
+            ([RENDER_BONDS, missing], [missing, "no such file"]),
+            ([RENDER_BONDS, trunc], ["trunc.vtp", "truncated"]),
+            ([RENDER_BONDS, garbage], ["garbage.vtp", "malformed"]),
+            ([RENDER_BONDS, no_fn], ["no_fn.vtp", "normal_force_N"]),
+            ([RENDER_BONDS, no_lines], ["no_lines.vtp", "Lines"]),
+            ([RENDER_BONDS, bad_header], ["bad_header.vtp", "header_type"]),
+            ([RENDER_BONDS, wrong_count], ["wrong_count.vtp", "NumberOfLines"]),
+            ([RENDER_BONDS, good, "--broken", "grey"], ["--broken", "grey"]),
+        ])
+
+
+# A tiny bonded run: 91 spheres of 4-5 mm, 2 mm of travel recorded every 0.1 mm (about 1 s).
+TINY = ["--set", "sample.radius.min=4e-3", "--set", "sample.radius.max=5e-3", "--set", "sample.height=0.025",
+        "--set", "box.upper_ring_height=0.025", "--set", "protocol.time_step=2e-5",
+        "--set", "protocol.settle_speed=1e-3", "--set", "protocol.reequilibrate_time=0.01",
+        "--set", "protocol.load_hold_time=0.005", "--set", "protocol.max_displacement=0.002",
+        "--set", "protocol.record_every=1e-4"]
+
+
+@unittest.skipUnless(SHEARLAB and os.path.isfile(SHEARLAB),
+                     "SHEARLAB_BINARY is not the shearlab executable (ctest sets it): no tiny run")
+class ShearRunFigures(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="shearlab_run_figures_")
+        cls.out = os.path.join(cls.tmp, "run")
+        cls.bad = os.path.join(cls.tmp, "no_python")
+        case = os.path.join(ROOT, "data", "cases", "calibrated.json")
+        env = dict(os.environ, SHEARLAB_PYTHON=sys.executable)
+        nopy = dict(os.environ, SHEARLAB_PYTHON=os.path.join(cls.tmp, "no-such-python3"))
+        base = [SHEARLAB, "shear", case, "--quiet", "--no-cache", "--threads", "1"] + TINY
+        procs = [subprocess.Popen(base + ["--out", cls.out, "--vtk-every", "0.5", "--plot"], env=env,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
+                 subprocess.Popen(base + ["--out", cls.bad, "--plot"], env=nopy,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)]
+        cls.results = [p.communicate(timeout=120) + (p.returncode,) for p in procs]
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def test_plot_draws_both_figures(self):
+        out, err, rc = self.results[0]
+        self.assertEqual(rc, 0, err)
+        for png, size in (("shear.png", ((1000, 2000), (700, 1500))), ("bonds_at_peak.png", ((900, 1300), (450, 1400)))):
+            path = os.path.join(self.out, png)
+            self.assertTrue(os.path.isfile(path), f"{path} was not drawn: {err}")
+            self.assertGreater(os.path.getsize(path), 10_000, path)
+            w, h = png_size(path)
+            self.assertTrue(size[0][0] <= w <= size[0][1] and size[1][0] <= h <= size[1][1], f"{path}: {w} x {h}")
+
+    def test_plot_without_python_keeps_the_outputs(self):
+        out, err, rc = self.results[1]
+        self.assertEqual(rc, 1, err)
+        self.assertIn("--plot", err)
+        self.assertIn("no-such-python3", err)
+        self.assertIn("python3-matplotlib", err)
+        self.assertIn(self.bad, err)
+        for f in ("curve.csv", "summary.json", "bonds_at_peak.vtp"):
+            self.assertTrue(os.path.isfile(os.path.join(self.bad, f)), f)
+        self.assertFalse(os.path.exists(os.path.join(self.bad, "shear.png")))
+
+    def series(self):
+        """[(timestep, path)] of bonds.pvd."""
+        import xml.etree.ElementTree as ET
+
+        root = ET.parse(os.path.join(self.out, "bonds.pvd")).getroot()
+        return [(float(d.get("timestep")), os.path.join(self.out, d.get("file"))) for d in root.iter("DataSet")]
+
+    def test_series_and_peak(self):
+        sys.path.insert(0, os.path.join(ROOT, "scripts"))
+        import render_bonds
+
+        frames = self.series()
+        self.assertEqual([round(t, 9) for t, _ in frames], [0.0, 0.5, 1.0, 1.5, 2.0])
+        with open(os.path.join(self.out, "summary.json")) as f:
+            summary = json.load(f)
+        for t, path in frames:
+            v = render_bonds.read_vtp(path)
+            self.assertEqual(v["field"]["shear_displacement_m"] * 1e3, t)
+            self.assertEqual(len(v["offsets"]), summary["bonds"]["total"])
+        last = render_bonds.read_vtp(frames[-1][1])
+        self.assertEqual(int(last["cell"]["intact"].sum()), summary["bonds"]["intact"])
+        peak = render_bonds.read_vtp(os.path.join(self.out, "bonds_at_peak.vtp"))
+        self.assertEqual(peak["field"]["shear_force_N"], summary["raw_peak_shear_force_N"])
+        self.assertEqual(peak["field"]["shear_displacement_m"] * 1e3, summary["displacement_at_raw_peak_mm"])
+
+    def test_vtk_reads_the_series(self):
+        try:
+            import vtk
+            from vtk.util.numpy_support import vtk_to_numpy
+        except ImportError:
+            self.skipTest("no VTK Python module (Debian python3-vtk9): the series is not read with VTK's reader")
+        sys.path.insert(0, os.path.join(ROOT, "scripts"))
+        import render_bonds
+
+        for _, path in self.series() + [(0, os.path.join(self.out, "bonds_at_peak.vtp"))]:
+            r = vtk.vtkXMLPolyDataReader()
+            r.SetFileName(path)
+            r.Update()
+            self.assertEqual(r.GetErrorCode(), 0, path)
+            d = r.GetOutput()
+            mine = render_bonds.read_vtp(path)
+            self.assertEqual(d.GetNumberOfLines(), len(mine["offsets"]), path)
+            self.assertEqual(vtk_to_numpy(d.GetPoints().GetData()).tolist(), mine["points"].tolist(), path)
+            for name in ("normal_force_N", "shear_force_N", "intact", "bond_radius_m"):
+                self.assertEqual(vtk_to_numpy(d.GetCellData().GetArray(name)).astype(float).tolist(),
+                                 mine["cell"][name].tolist(), f"{path}: {name}")
+            self.assertEqual(d.GetFieldData().GetArray("TIME").GetValue(0), mine["field"]["TIME"], path)
+        particles = os.path.join(self.out, "frames", "particles_000004.vtp")
+        r = vtk.vtkXMLPolyDataReader()
+        r.SetFileName(particles)
+        r.Update()
+        d = r.GetOutput()
+        self.assertGreater(d.GetNumberOfPoints(), 50)
+        self.assertEqual(d.GetNumberOfVerts(), d.GetNumberOfPoints())
+        for name, comps in (("radius", 1), ("velocity", 3), ("force", 3), ("angular_velocity", 3), ("id", 1)):
+            a = d.GetPointData().GetArray(name)
+            self.assertIsNotNone(a, name)
+            self.assertEqual(a.GetNumberOfComponents(), comps, name)
+        radius = vtk_to_numpy(d.GetPointData().GetArray("radius"))
+        self.assertTrue(((radius >= 4e-3) & (radius <= 5e-3)).all())
 
 
 if __name__ == "__main__":
