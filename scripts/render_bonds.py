@@ -10,11 +10,12 @@ block, decoded here with numpy (UInt64 or UInt32 size headers, little- or
 big-endian as the file says). Draws every bond as a line between the two
 particle centres, seen from the side: x (the shear direction) against z
 (height), looking along y, so the shear zone shows as the band around the
-shear plane (dashed) where bonds carry the largest forces and break. Two
+shear plane (dashed) where bonds carry the largest forces and break. Three
 panels: bonds coloured by their normal force (> 0 compression, red; < 0
 tension, blue; the colour scale is symmetric, to the 98th percentile of |Fn|)
 and by their shear force |Ft| (to its 98th percentile; larger values take the
-top colour). Broken bonds are drawn thin and grey (--broken show, the
+top colour), and the fraction of bonds broken per 2.5 mm of height (also
+printed, one line per band). Broken bonds are drawn thin and grey (--broken show, the
 default) or left out (--broken hide). --slab-mm MM keeps only the bonds whose
 midpoint lies within MM/2 of the box's centre plane y = 0 (a section; default:
 all bonds, projected).
@@ -204,7 +205,11 @@ def make(a):
     span_x = max(float(np.ptp(ext[:, :, 0])) + 4.0, 1.0)
     span_z = max(float(np.ptp(ext[:, :, 1])) + 4.0, 1.0)
     panel_h = min(max(7.5 * span_z / span_x, 1.5), 6.0)
-    fig, axs = plt.subplots(2, 1, figsize=(10, 2 * (panel_h + 0.9) + 0.6), sharex=True)
+    fig = plt.figure(figsize=(10, 2 * (panel_h + 0.9) + 2.6))
+    grid = fig.add_gridspec(3, 1, height_ratios=[panel_h, panel_h, 1.6])
+    axs = [fig.add_subplot(grid[0])]
+    axs.append(fig.add_subplot(grid[1], sharex=axs[0]))
+    prof = fig.add_subplot(grid[2])
     fn_max = float(np.percentile(np.abs(fn[live]), 98)) if live.any() else 1.0
     ft_max = float(np.percentile(ft[live], 98)) if live.any() else 1.0
     panels = ((axs[0], fn, Normalize(-fn_max or -1.0, fn_max or 1.0), "RdBu_r",
@@ -232,6 +237,28 @@ def make(a):
     axs[1].set_title("bonds by shear force", fontsize=10)
     axs[1].set_xlabel("x, shear direction (mm); seen along y" +
                       (f", slab |y| <= {a.slab_mm / 2:g} mm" if a.slab_mm > 0 else ", all bonds projected"))
+    # where the bonds broke: the broken fraction per 2.5 mm of height (bond midpoints)
+    zmid = seg[:, :, 2].mean(axis=1)
+    rows = []
+    if keep.any():
+        lo = np.floor(zmid[keep].min() / 2.5) * 2.5
+        edges = np.arange(lo, zmid[keep].max() + 2.5, 2.5)
+        for z0, z1 in zip(edges[:-1], edges[1:]):
+            m = keep & (zmid >= z0) & (zmid < z1)
+            if m.any():
+                rows.append((z0, z1, int(m.sum()), float((~intact[m]).mean())))
+    if rows:
+        prof.bar([0.5 * (r[0] + r[1]) for r in rows], [100 * r[3] for r in rows], width=2.3, color="0.55")
+        for z0, z1, n, fr in rows:
+            prof.text(0.5 * (z0 + z1), 100 * fr + 2, f"{n}", ha="center", fontsize=7)
+    if plane is not None:
+        prof.axvline(plane * 1e3, color="black", linestyle="--", linewidth=0.8, label="shear plane")
+        prof.legend(fontsize=7, loc="upper left")
+    prof.set_ylim(0, 110)
+    prof.set_xlabel("z, height of the bond's midpoint (mm)")
+    prof.set_ylabel("broken (%)")
+    prof.set_title("broken bonds by height (bars: % of the bonds in each 2.5 mm; numbers: bonds)", fontsize=10)
+    prof.grid(alpha=0.25)
     facts = [os.path.basename(a.vtp)]
     if "shear_displacement_m" in field:
         facts.append(f"shear displacement {field['shear_displacement_m'] * 1e3:.3g} mm")
@@ -244,10 +271,12 @@ def make(a):
     try:
         if os.path.dirname(out):
             os.makedirs(os.path.dirname(out), exist_ok=True)
-        fig.savefig(out, dpi=110)
+        fig.savefig(out, dpi=90)
     except OSError as e:
         raise InputError(f"{out}: cannot write the figure ({e})")
     plt.close(fig)
+    for z0, z1, n, fr in rows:
+        print(f"z {z0:.1f}-{z1:.1f} mm: {n} bonds, {100 * fr:.1f} % broken")
     print(out)
 
 

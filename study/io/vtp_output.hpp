@@ -9,9 +9,9 @@
 // page specifies); the offset attribute of each DataArray counts bytes from
 // the first byte after the '_' that opens the block. Field data (TIME in s and
 // the caller's scalars) is written as ASCII in the header so a reader sees it
-// without decoding the block. Binary rather than ASCII: a frame of 580
-// particles and 1,550 bonds is a quarter of the ASCII size and written without
-// number formatting (docs/performance.md, "VTK series").
+// without decoding the block. Binary rather than ASCII: about half the bytes
+// of the legacy ASCII snapshot per particle or bond, and no number formatting
+// (docs/performance.md, "VTK series").
 //
 // Arrays (SI units; the unit is in the name where it has one):
 //   particles (particle_frame), point data:

@@ -592,7 +592,7 @@ class RenderBonds(Base):
         for r, png in zip(results, [self.path("le.png"), hidden, self.path("slab.png")]):
             self.assertEqual(r.returncode, 0, f"{r.args}: {r.stderr}")
             self.assertIn(png, r.stdout)
-            self.assert_png(png, (900, 1300), (450, 1400))
+            self.assert_png(png, (800, 1300), (500, 1500))
         # the decoder reads both byte orders and header types to the same values
         sys.path.insert(0, os.path.join(ROOT, "scripts"))
         import render_bonds
@@ -670,7 +670,7 @@ class ShearRunFigures(unittest.TestCase):
     def test_plot_draws_both_figures(self):
         out, err, rc = self.results[0]
         self.assertEqual(rc, 0, err)
-        for png, size in (("shear.png", ((1000, 2000), (700, 1500))), ("bonds_at_peak.png", ((900, 1300), (450, 1400)))):
+        for png, size in (("shear.png", ((1000, 2000), (700, 1500))), ("bonds_at_peak.png", ((800, 1300), (500, 1500)))):
             path = os.path.join(self.out, png)
             self.assertTrue(os.path.isfile(path), f"{path} was not drawn: {err}")
             self.assertGreater(os.path.getsize(path), 10_000, path)
