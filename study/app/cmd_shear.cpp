@@ -91,6 +91,16 @@ int cmd_shear(const std::vector<std::string>& args) {
                      "[--cache DIR | --no-cache] [--vtk] [--vtk-every MM] [--plot [--measured FILE]]\n";
         return 2;
     }
+    if (plot) {
+        // say at once when the figures cannot be drawn; the run still goes ahead
+        try {
+            (void)find_plot_python();
+            (void)find_script("plot_shear.py");
+        } catch (const std::exception& e) {
+            std::cerr << "shearlab shear: warning: --plot: " << e.what()
+                      << "; the run goes ahead, its figures will not be drawn\n";
+        }
+    }
     try {
         const ShearCase c = load_shear_case(case_file, sets);
         const ShearResult r = run_direct_shear(c, o);

@@ -684,9 +684,50 @@ class ShearRunFigures(unittest.TestCase):
         self.assertIn("no-such-python3", err)
         self.assertIn("python3-matplotlib", err)
         self.assertIn(self.bad, err)
+        self.assertIn("warning: --plot", err)  # said before the run too
+        self.assertLess(err.index("warning: --plot"), err.index("the run's outputs are in"))
         for f in ("curve.csv", "summary.json", "bonds_at_peak.vtp"):
             self.assertTrue(os.path.isfile(os.path.join(self.bad, f)), f)
         self.assertFalse(os.path.exists(os.path.join(self.bad, "shear.png")))
+
+    def test_stopped_run_leaves_a_valid_series(self):
+        # frames every record of a longer tiny run, killed (SIGKILL) once bonds.pvd
+        # lists 3 frames: both .pvd files parse and list only complete frames
+        import signal
+        import time
+        import xml.etree.ElementTree as ET
+
+        sys.path.insert(0, os.path.join(ROOT, "scripts"))
+        import render_bonds
+
+        out = os.path.join(self.tmp, "stopped")
+        case = os.path.join(ROOT, "data", "cases", "calibrated.json")
+        longer = [a.replace("max_displacement=0.002", "max_displacement=0.012") for a in TINY]
+        p = subprocess.Popen([SHEARLAB, "shear", case, "--quiet", "--no-cache", "--threads", "1", "--out", out,
+                              "--vtk-every", "0.1"] + longer, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        pvd = os.path.join(out, "bonds.pvd")
+        t0 = time.monotonic()
+        try:
+            while time.monotonic() - t0 < 60 and p.poll() is None:
+                if os.path.isfile(pvd):
+                    with open(pvd) as f:
+                        if f.read().count("<DataSet") >= 3:
+                            break
+                time.sleep(0.005)
+        finally:
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+        self.assertEqual(p.returncode, -signal.SIGKILL, "the run ended before it could be stopped")
+        for name in ("bonds.pvd", "particles.pvd"):
+            root = ET.parse(os.path.join(out, name)).getroot()
+            files = [os.path.join(out, d.get("file")) for d in root.iter("DataSet")]
+            self.assertGreaterEqual(len(files), 2 if name == "particles.pvd" else 3, name)
+            for path in files:
+                v = render_bonds.read_vtp(path) if name == "bonds.pvd" else None
+                if v is not None:
+                    self.assertGreater(len(v["offsets"]), 0, path)
+                self.assertTrue(os.path.isfile(path), path)
+        self.assertFalse(os.path.exists(os.path.join(out, "summary.json")))
 
     def series(self):
         """[(timestep, path)] of bonds.pvd."""
