@@ -690,6 +690,22 @@ class ShearRunFigures(unittest.TestCase):
             self.assertTrue(os.path.isfile(os.path.join(self.bad, f)), f)
         self.assertFalse(os.path.exists(os.path.join(self.bad, "shear.png")))
 
+    def test_bad_figure_options(self):
+        # usage errors, before any run: exit 2 naming the option
+        case = os.path.join(ROOT, "data", "cases", "calibrated.json")
+        out = os.path.join(self.tmp, "never")
+        missing = os.path.join(self.tmp, "no_such_test.ini")
+        for extra, names in ((["--measured", missing], ["--measured", "--plot"]),
+                             (["--plot", "--measured", missing], [missing, "no such file"]),
+                             (["--vtk-every", "0"], ["--vtk-every", "> 0"]),
+                             (["--vtk-every", "inf"], ["--vtk-every", "inf"])):
+            r = subprocess.run([SHEARLAB, "shear", case, "--out", out] + extra, capture_output=True, text=True,
+                               timeout=30)
+            self.assertEqual(r.returncode, 2, f"{extra}: {r.stderr}")
+            for n in names:
+                self.assertIn(n, r.stderr, f"{extra}: {r.stderr}")
+        self.assertFalse(os.path.exists(out))
+
     def test_stopped_run_leaves_a_valid_series(self):
         # frames every record of a longer tiny run, killed (SIGKILL) once bonds.pvd
         # lists 3 frames: both .pvd files parse and list only complete frames
