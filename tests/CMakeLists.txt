@@ -1,6 +1,7 @@
 # One executable per test folder; the folder name is the CTest label
 # (unit, physics, regression, slow). Tests register individually through
-# gtest_discover_tests so that `ctest -L physics` selects them.
+# gtest_discover_tests so that `ctest -L physics` selects them. The Slurm
+# test (tests/cluster/) is a script, labelled cluster.
 foreach(label unit physics regression slow)
   file(GLOB_RECURSE _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${label}/*.cpp)
   if(_srcs)
@@ -40,6 +41,17 @@ if(Python3_Interpreter_FOUND)
   # the tiny shear runs of ShearRunFigures (shearlab shear --vtk-every --plot)
   set_tests_properties(Scripts.Plots PROPERTIES LABELS unit TIMEOUT 180
     ENVIRONMENT "SHEARLAB_BINARY=$<TARGET_FILE:shearlab>")
+  # Studies and calibrations on a real single-node Slurm cluster: the harness
+  # installs slurm-wlm and munge (scripts/deps_cluster.sh), starts munged,
+  # slurmctld and slurmd in a temporary folder and stops them afterwards, also
+  # on failure; it bounds the test to 200 s itself (under TIMEOUT, which would
+  # kill it without its clean-up), and exits 77 (skipped) where Slurm cannot
+  # start: not root, no packages.
+  add_test(NAME Cluster.Slurm
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_harness.sh ${Python3_EXECUTABLE}
+            ${CMAKE_CURRENT_SOURCE_DIR}/cluster/test_slurm.py $<TARGET_FILE:shearlab>)
+  set_tests_properties(Cluster.Slurm PROPERTIES LABELS cluster SKIP_RETURN_CODE 77 TIMEOUT 300
+    ENVIRONMENT SHEARLAB_CLUSTER_TIMEOUT=200)
 endif()
 
 # The only writer of the golden references, data/golden/*.json (scripts/regen_golden.sh runs it);

@@ -9,14 +9,27 @@
 //         else if (r.is("--quiet")) quiet = true;
 //         else positional.push_back(r.positional());  // throws on an unknown option
 //     }
+//
+// The batch commands (study, calibrate, explain) share one shape, written
+// once in run_batch_command(): a definition file, --out DIR, the batch options
+// (batch_option()), SIGINT/SIGTERM asking the run to stop (finished cases are
+// kept), usage errors with exit code 2 and run errors with exit code 1.
 #pragma once
 
 #include <charconv>
+#include <csignal>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <iostream>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "study/protocol/batch_executor.hpp"
 
 namespace shearlab::app {
 
@@ -81,6 +94,87 @@ inline void parse_shard(const std::string& s, int& k, int& n) {
     }
     if (n < 1 || k < 1 || k > n)
         throw std::invalid_argument("--shard expects K/N with 1 <= K <= N, got '" + s + "'");
+}
+
+// The batch options every batch command takes, into `e`; true when the
+// current argument was one of them:
+//   --jobs N --threads T --cache DIR --no-cache --quiet --progress-every S
+//   --shard K/N --shard-wait S       this process is share K of N
+//   --slurm N                        every batch as a Slurm job array of N tasks
+// With --slurm, sbatch options from $SHEARLAB_SBATCH_ARGS (split on spaces:
+// "--time=02:00:00 --mem-per-cpu=2G -p short") and the tasks' binary from
+// $SHEARLAB (default: this executable).
+inline bool batch_option(ArgReader& r, BatchExecution& e) {
+    if (r.is("--jobs")) e.jobs = static_cast<int>(r.integer(1, 4096));
+    else if (r.is("--threads")) e.threads = static_cast<int>(r.integer(1, 4096));
+    else if (r.is("--cache")) e.cache_dir = r.value();
+    else if (r.is("--no-cache")) e.cache_dir.clear();
+    else if (r.is("--quiet")) e.quiet = true;
+    else if (r.is("--progress-every")) e.progress_interval_s = r.number_positive();
+    else if (r.is("--shard")) {
+        if (e.mode == BatchMode::slurm) throw std::invalid_argument("--shard and --slurm exclude each other");
+        int k = 1, n = 1;
+        parse_shard(r.value(), k, n);
+        e.shard = k - 1;
+        e.shards = n;
+        e.mode = n > 1 ? BatchMode::shard : BatchMode::local;
+    } else if (r.is("--shard-wait")) e.wait_s = static_cast<double>(r.integer(1, 1'000'000'000));
+    else if (r.is("--slurm")) {
+        if (e.shards > 1) throw std::invalid_argument("--shard and --slurm exclude each other");
+        e.mode = BatchMode::slurm;
+        e.slurm.array = static_cast<int>(r.integer(1, 100000));
+        if (const char* a = std::getenv("SHEARLAB_SBATCH_ARGS")) {
+            std::istringstream in(a);
+            std::string w;
+            while (in >> w) e.slurm.sbatch_args.push_back(w);
+        }
+    } else return false;
+    return true;
+}
+
+extern "C" inline void on_batch_stop_signal(int sig) {
+    request_study_stop();
+    std::signal(sig, SIG_DFL);  // a second signal ends the process at once
+}
+
+// A batch command: `name` for messages, `usage`, the kind of definition file
+// (`what`: "study", "calibration", "loop"); `own(r)` takes the command's own
+// options (true when it did). The file is required unless file_optional.
+// Parses (usage error: message and usage on stderr, 2), installs the stop
+// signals, then returns body()'s exit code (an exception: its message, 1).
+struct BatchCommand {
+    std::string file, out_dir;
+    BatchExecution run;
+};
+
+inline int run_batch_command(const char* name, const char* usage, const char* what,
+                             const std::vector<std::string>& args, BatchCommand& c,
+                             const std::function<bool(ArgReader&)>& own, const std::function<int()>& body,
+                             bool file_optional = false) {
+    try {
+        ArgReader r(args);
+        while (r.next()) {
+            if (r.is("--out")) c.out_dir = r.value();
+            else if (batch_option(r, c.run) || (own && own(r))) continue;
+            else if (c.file.empty()) c.file = r.positional();
+            else
+                throw std::invalid_argument(std::string("more than one ") + what + " file given ('" + c.file + "', '" +
+                                            r.current() + "')");
+        }
+        if (c.file.empty() && !file_optional) throw std::invalid_argument(std::string("no ") + what + " file given");
+        if (c.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
+    } catch (const std::exception& e) {
+        std::cerr << name << ": " << e.what() << "\n" << usage;
+        return 2;
+    }
+    try {
+        std::signal(SIGINT, on_batch_stop_signal);
+        std::signal(SIGTERM, on_batch_stop_signal);
+        return body();
+    } catch (const std::exception& e) {
+        std::cerr << name << ": " << e.what() << "\n";
+        return 1;
+    }
 }
 
 }  // namespace shearlab::app

@@ -1,9 +1,12 @@
-// shearlab study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N]
-//                [--cache DIR | --no-cache] [--quiet] [--progress-every S]
+// shearlab study [STUDY.json] --out DIR [--jobs N] [--threads T]
+//                [--shard K/N | --slurm N] [--cache DIR | --no-cache] [--quiet]
+//                [--progress-every S]
+// Without STUDY.json: the study of DIR/study.json (resume; the tasks of a
+// Slurm array run this way). --slurm N: the cases as a job array of N tasks,
+// waited for (study/protocol/batch_executor.hpp).
 // Exit codes: 0 every case of the share finished; 1 bad input, failed cases
 // or interrupted (finished cases are kept); 2 usage error.
 // shearlab study collect DIR [SHARD_DIR...] [--quiet]
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
@@ -11,6 +14,7 @@
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/io/json_reader.hpp"
+#include "study/protocol/batch_executor.hpp"
 #include "study/protocol/study_runner.hpp"
 
 namespace shearlab::app {
@@ -18,14 +22,9 @@ namespace shearlab::app {
 namespace {
 
 const char* k_usage =
-    "usage: shearlab study STUDY.json --out DIR [--jobs N] [--threads T] [--shard K/N] [--cache DIR | --no-cache] "
-    "[--quiet] [--progress-every S]\n"
+    "usage: shearlab study [STUDY.json] --out DIR [--jobs N] [--threads T] [--shard K/N | --slurm N] "
+    "[--cache DIR | --no-cache] [--quiet] [--progress-every S]\n"
     "       shearlab study collect DIR [SHARD_DIR...] [--quiet]\n";
-
-extern "C" void on_stop_signal(int sig) {
-    request_study_stop();
-    std::signal(sig, SIG_DFL);  // a second signal ends the process at once
-}
 
 int cmd_collect(const std::vector<std::string>& args) {
     std::vector<std::string> dirs;
@@ -60,46 +59,27 @@ int cmd_collect(const std::vector<std::string>& args) {
 
 int cmd_study(const std::vector<std::string>& args) {
     if (!args.empty() && args[0] == "collect") return cmd_collect({args.begin() + 1, args.end()});
-    std::string study_file;
-    StudyRunOptions o;
-    o.cache_dir = default_cache_dir();
-    try {
-        ArgReader r(args);
-        while (r.next()) {
-            if (r.is("--out")) o.out_dir = r.value();
-            else if (r.is("--jobs")) o.jobs = static_cast<int>(r.integer(1, 4096));
-            else if (r.is("--threads")) o.threads = static_cast<int>(r.integer(1, 4096));
-            else if (r.is("--shard")) {
-                int k = 1, n = 1;
-                parse_shard(r.value(), k, n);
-                o.shard = k - 1;
-                o.shards = n;
-            } else if (r.is("--cache")) o.cache_dir = r.value();
-            else if (r.is("--no-cache")) o.cache_dir.clear();
-            else if (r.is("--quiet")) o.quiet = true;
-            else if (r.is("--progress-every")) o.progress_interval_s = r.number_positive();
-            else if (study_file.empty()) study_file = r.positional();
-            else throw std::invalid_argument("more than one study file given ('" + study_file + "', '" + r.current() + "')");
-        }
-        if (study_file.empty()) throw std::invalid_argument("no study file given");
-        if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
-    } catch (const std::exception& e) {
-        std::cerr << "shearlab study: " << e.what() << "\n" << k_usage;
-        return 2;
-    }
-    try {
-        const Study s = load_study(study_file);
-        std::signal(SIGINT, on_stop_signal);
-        std::signal(SIGTERM, on_stop_signal);
-        const StudyRunReport r = run_study(s, o);
-        std::printf("%zu of %zu case(s) in this run's share finished (%zu earlier, %zu now, %zu failed)%s -> %s\n",
-                    r.already_done + r.ran - r.failed, r.selected, r.already_done, r.ran, r.failed,
-                    r.interrupted ? "; interrupted" : "", o.out_dir.c_str());
-        return r.failed || r.interrupted ? 1 : 0;
-    } catch (const std::exception& e) {
-        std::cerr << "shearlab study: " << e.what() << "\n";
-        return 1;
-    }
+    BatchCommand c;
+    c.run.cache_dir = default_cache_dir();
+    return run_batch_command(
+        "shearlab study", k_usage, "study", args, c, nullptr,
+        [&] {
+            // without a study file: the study DIR/study.json holds (resume, or a task of a Slurm array)
+            const Study s = c.file.empty() ? load_study_dir(c.out_dir) : load_study(c.file);
+            const BatchReport b = run_batch(s, c.out_dir, c.run);
+            const StudyRunReport& r = b.run;
+            if (c.run.mode == BatchMode::slurm) {
+                std::printf("%zu of %zu case(s) have a result (%zu failed), %zu Slurm job(s) submitted%s -> %s\n",
+                            b.complete ? r.total : r.total - cases_without_record(s, c.out_dir).size(), r.total,
+                            r.failed, b.submissions, b.interrupted ? "; stopped waiting" : "", c.out_dir.c_str());
+                return r.failed || !b.complete ? 1 : 0;
+            }
+            std::printf("%zu of %zu case(s) in this run's share finished (%zu earlier, %zu now, %zu failed)%s -> %s\n",
+                        r.already_done + r.ran - r.failed, r.selected, r.already_done, r.ran, r.failed,
+                        r.interrupted ? "; interrupted" : "", c.out_dir.c_str());
+            return r.failed || r.interrupted ? 1 : 0;
+        },
+        true);
 }
 
 }  // namespace shearlab::app

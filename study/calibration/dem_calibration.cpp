@@ -10,7 +10,6 @@
 #include <map>
 #include <memory>
 #include <stdexcept>
-#include <thread>
 
 #include "study/analysis/curve_metrics.hpp"
 #include "study/calibration/objective.hpp"
@@ -77,38 +76,7 @@ struct BatchOutcome {
     bool interrupted = false;
 };
 
-// Waits until every run of the batch has a result record in `dir` (the other
-// shares write theirs there); false when a stop was requested meanwhile.
-// Throws when shard_wait_s passes first, naming the runs still missing.
-bool wait_for_shards(const std::vector<RunRef>& refs, const fs::path& dir, const DemCalibrationOptions& o) {
-    const auto t0 = Clock::now();
-    auto last_report = t0;
-    for (;;) {
-        std::vector<std::string> missing;
-        for (const RunRef& r : refs)
-            if (!fs::exists(dir / "cases" / (r.id + ".json"))) missing.push_back(r.id);
-        if (missing.empty()) return true;
-        if (study_stop_requested()) return false;
-        const double waited = std::chrono::duration<double>(Clock::now() - t0).count();
-        if (waited > o.shard_wait_s) {
-            std::string ids;
-            for (std::size_t i = 0; i < missing.size() && i < 8; ++i) ids += (i ? ", " : "") + missing[i];
-            if (missing.size() > 8) ids += ", ...";
-            throw std::runtime_error(dir.string() + ": share " + std::to_string(o.shard + 1) + "/" +
-                                     std::to_string(o.shards) + " waited " + format_number(waited, 4) + " s for " +
-                                     std::to_string(missing.size()) + " run(s) of the other shares (" + ids +
-                                     "); run the missing shares (or the calibration without --shard) to finish them");
-        }
-        if (!o.quiet && std::chrono::duration<double>(Clock::now() - last_report).count() >= 10.0) {
-            last_report = Clock::now();
-            std::fprintf(stderr, "[calibrate] share %d/%d: waiting for %zu run(s) of the other shares in %s, %.0f s\n",
-                         o.shard + 1, o.shards, missing.size(), dir.string().c_str(), waited);
-        }
-        std::this_thread::sleep_for(std::chrono::duration<double>(o.shard_poll_s));
-    }
-}
-
-BatchOutcome run_batch(const CalibrationDefinition& d, const std::vector<EvaluationRequest>& reqs,
+BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<EvaluationRequest>& reqs,
                        const std::vector<std::size_t>& tests, const fs::path& dir, const DemCalibrationOptions& o) {
     // The batch as a study with an explicit case list (read back by the
     // runner's collect step from study.json, so resuming needs the same runs).
@@ -137,18 +105,11 @@ BatchOutcome run_batch(const CalibrationDefinition& d, const std::vector<Evaluat
         }
     }
     const Study s = read_study(doc, (dir / "study.json").string(), ".");
-    StudyRunOptions so;
-    so.out_dir = dir.string();
-    so.cache_dir = o.cache_dir;
-    so.jobs = o.jobs;
-    so.threads = o.threads;
-    so.quiet = o.quiet;
-    so.shard = o.shard;
-    so.shards = o.shards;
-    const StudyRunReport rep = run_study(s, so);
+    BatchExecution how = o.run;
+    how.wait_for_all = true;  // a share needs every run of the batch to compute the next points
+    const BatchReport rep = run_batch(s, dir.string(), how);
     BatchOutcome out;
     out.interrupted = rep.interrupted;
-    if (o.shards > 1 && !out.interrupted) out.interrupted = !wait_for_shards(refs, dir, o);
     out.curves.assign(reqs.size(), std::vector<SimulatedCurve>(d.tests.size()));
     out.error.assign(reqs.size(), "");
     for (const RunRef& ref : refs) {
@@ -200,7 +161,7 @@ BatchEvaluator batch_evaluator(const CalibrationDefinition& d, const std::vector
     return [&d, fitted, fitted_measured, w, dir, &o, &interrupted, batch_no](const std::vector<EvaluationRequest>& reqs) {
         char name[32];
         std::snprintf(name, sizeof name, "batch_%03zu", (*batch_no)++);
-        const BatchOutcome b = run_batch(d, reqs, fitted, dir / "runs" / name, o);
+        const BatchOutcome b = run_evaluations(d, reqs, fitted, dir / "runs" / name, o);
         if (b.interrupted) interrupted = true;
         std::vector<EvaluationResult> res(reqs.size());
         for (std::size_t r = 0; r < reqs.size(); ++r) {
@@ -252,7 +213,7 @@ BatchOutcome replicate_best(const CalibrationDefinition& d, const CalibrationRes
     }
     std::vector<std::size_t> all(d.tests.size());
     for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
-    return run_batch(d, final_reqs, all, dir / "runs" / "best", o);
+    return run_evaluations(d, final_reqs, all, dir / "runs" / "best", o);
 }
 
 // What the best point's replicates give on every test: calibration.json's

@@ -10,7 +10,7 @@
 // sequence of requests and finds every finished case in its batch folder: no
 // evaluation is lost or repeated. With shards (DemCalibrationOptions), the
 // shares of a job array split every batch's runs between them on a shared
-// file system.
+// file system; with Slurm, every batch goes out as one job array.
 //
 // Output (DIR):
 //   calibration.json  best parameters with 90 % intervals, correlation and how
@@ -33,24 +33,19 @@
 
 #include "study/calibration/calibrator.hpp"
 #include "study/io/calibration_definition.hpp"
+#include "study/protocol/batch_executor.hpp"
 
 namespace shearlab {
 
 struct DemCalibrationOptions {
     std::string out_dir;
-    std::string cache_dir;  // packing cache; empty: none
-    int jobs = 1;
-    int threads = 1;
-    bool quiet = false;
-    // --shard K/N: this process runs the runs i of each batch with
-    // i % shards == shard and waits for the others' results in the shared
-    // DIR (every share runs the same deterministic sequence of batches, so
-    // all compute the same next points); it gives up after shard_wait_s with
-    // an error naming the runs still missing.
-    int shard = 0;
-    int shards = 1;
-    double shard_wait_s = 6.0 * 3600.0;
-    double shard_poll_s = 2.0;
+    // How each batch of evaluations runs (study/protocol/batch_executor.hpp):
+    // local; shard K/N, where every share runs the same deterministic
+    // sequence of batches (so all compute the same next points), runs its
+    // share of each and waits for the others' results in the shared DIR
+    // (wait_for_all is implied); or slurm, each batch one job array that
+    // this driver waits for.
+    BatchExecution run;
 };
 
 // The best point's replicates on one test's measured displacements (those

@@ -229,16 +229,13 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
     const CalibrationDefinition& d = o.from_dir.empty() ? l.calibration : from_def;
     ExplainReport rep;
     auto say = [&](const std::string& line) {
-        if (!o.quiet) std::fprintf(stderr, "[explain] %s\n", line.c_str());
+        if (!o.run.quiet) std::fprintf(stderr, "[explain] %s\n", line.c_str());
     };
 
     // 1. the calibration (reused from --from, or run / resumed in DIR/calibration)
     DemCalibrationOptions co;
     co.out_dir = o.from_dir.empty() ? (dir / "calibration").string() : o.from_dir;
-    co.cache_dir = o.cache_dir;
-    co.jobs = o.jobs;
-    co.threads = o.threads;
-    co.quiet = o.quiet;
+    co.run = o.run;
     if (!o.from_dir.empty() && !fs::exists(fs::path(o.from_dir) / "calibration.json"))
         throw std::runtime_error(o.from_dir + ": not a finished calibration (no calibration.json); run shearlab "
                                               "calibrate first, or leave out --from");

@@ -43,6 +43,7 @@
 #include "study/calibration/effect_selection.hpp"
 #include "study/calibration/effects.hpp"
 #include "study/io/calibration_definition.hpp"
+#include "study/protocol/batch_executor.hpp"
 
 namespace shearlab {
 
@@ -62,11 +63,8 @@ struct LoopDefinition {
 
 struct ExplainOptions {
     std::string out_dir;
-    std::string from_dir;   // a finished calibration of the same definition; empty: calibrate in DIR/calibration
-    std::string cache_dir;  // packing cache; empty: none
-    int jobs = 1;
-    int threads = 1;
-    bool quiet = false;
+    std::string from_dir;  // a finished calibration of the same definition; empty: calibrate in DIR/calibration
+    BatchExecution run;    // how every batch of DEM runs goes (local, shard, Slurm)
 };
 
 struct ExplainReport {

@@ -4,7 +4,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -12,9 +11,9 @@
 #include <map>
 #include <mutex>
 #include <set>
-#include <thread>
 
 #include "study/analysis/curve_metrics.hpp"
+#include "study/protocol/batch_executor.hpp"
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
 #include "study/protocol/direct_shear.hpp"
@@ -41,47 +40,6 @@ nlohmann::json read_json_or_null(const fs::path& p) {
     } catch (const nlohmann::json::parse_error&) {
         return nullptr;  // never committed (atomic writes); treat as absent
     }
-}
-
-// `work(i)` for i in [0, n) on `jobs` threads; the calling thread calls `tick`
-// every `interval` seconds and once at the end. Items not yet started when a
-// stop is requested are skipped.
-// This is process-level parallelism, whole runs side by side (the study's
-// jobs), not engine threading: the threads inside each run are core/exec's.
-void run_pool(std::size_t n, int jobs, const std::function<void(std::size_t)>& work,
-              const std::function<void()>& tick, double interval) {
-    std::atomic<std::size_t> next{0};
-    std::atomic<int> alive{0};
-    std::mutex m;
-    std::condition_variable cv;
-    const int nt = std::max(1, std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(n, 1))));
-    std::vector<std::thread> pool;
-    alive = nt;
-    for (int t = 0; t < nt; ++t)
-        pool.emplace_back([&] {
-            for (;;) {
-                if (g_stop.load()) break;
-                const std::size_t i = next.fetch_add(1);
-                if (i >= n) break;
-                work(i);
-            }
-            std::lock_guard<std::mutex> lk(m);
-            --alive;
-            cv.notify_all();
-        });
-    {
-        std::unique_lock<std::mutex> lk(m);
-        while (alive > 0) {
-            cv.wait_for(lk, std::chrono::duration<double>(interval));
-            if (alive > 0) {
-                lk.unlock();
-                tick();
-                lk.lock();
-            }
-        }
-    }
-    for (auto& t : pool) t.join();
-    tick();
 }
 
 nlohmann::json parameters_json(const Study& s, const StudyCase& c) {
@@ -225,6 +183,27 @@ void prepare_dir(const Study& s, const fs::path& dir) {
 
 void request_study_stop() { g_stop.store(true); }
 bool study_stop_requested() { return g_stop.load(); }
+
+void prepare_study_dir(const Study& s, const std::string& dir) { prepare_dir(s, fs::path(dir)); }
+
+Study load_study_dir(const std::string& dir) {
+    const fs::path d(dir);
+    require_study_file(d);
+    const nlohmann::json rec = read_json_or_null(d / "study.json");
+    if (!rec.is_object() || !rec.contains("study"))
+        throw std::runtime_error((d / "study.json").string() + ": not a shearlab study record");
+    return study_from_resolved(rec["study"], (d / "study.json").string());
+}
+
+std::vector<std::size_t> unfinished_cases(const Study& s, const std::string& dir) {
+    std::vector<std::size_t> todo;
+    for (std::size_t i = 0; i < s.cases.size(); ++i) {
+        const StudyCase& c = s.cases[i];
+        if (!result_is_current(read_json_or_null(fs::path(dir) / "cases" / (c.id + ".json")), c, fs::path(dir)))
+            todo.push_back(i);
+    }
+    return todo;
+}
 
 namespace {
 

@@ -69,6 +69,17 @@ struct CollectReport {
 CollectReport collect_study(const std::string& out_dir, const std::vector<std::string>& shard_dirs = {},
                             bool quiet = false);
 
+// Creates DIR with its study.json, or checks that DIR holds this study
+// (throws naming DIR/study.json when it holds another).
+void prepare_study_dir(const Study& s, const std::string& dir);
+
+// The study whose output directory DIR is (from DIR/study.json): what
+// `shearlab study --out DIR` without a study file resumes.
+[[nodiscard]] Study load_study_dir(const std::string& dir);
+
+// The cases of `s` (indices) without a current finished (ok) result in DIR.
+[[nodiscard]] std::vector<std::size_t> unfinished_cases(const Study& s, const std::string& dir);
+
 // Asks a running study to stop dispatching new cases (signal-safe).
 void request_study_stop();
 // Whether request_study_stop() was called since the last run_study began.

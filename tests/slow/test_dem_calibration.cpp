@@ -68,9 +68,9 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
     const CalibrationDefinition d = read_calibration(cal, (dir / "cal.json").string(), dir.string());
     DemCalibrationOptions o;
     o.out_dir = (dir / "out").string();
-    o.cache_dir = ro.cache_dir;
-    o.jobs = 2;
-    o.quiet = true;
+    o.run.cache_dir = ro.cache_dir;
+    o.run.jobs = 2;
+    o.run.quiet = true;
     const DemCalibrationReport r = run_dem_calibration(d, o);
     ASSERT_EQ(r.result.parameters.size(), 1u);
     const ParameterEstimate& p = r.result.parameters[0];

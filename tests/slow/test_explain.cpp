@@ -82,9 +82,9 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
     const LoopDefinition l = read_loop(loop, (dir / "loop.json").string(), dir.path().string());
     ExplainOptions o;
     o.out_dir = (dir / "out").string();
-    o.cache_dir = ro.cache_dir;
-    o.jobs = 2;
-    o.quiet = true;
+    o.run.cache_dir = ro.cache_dir;
+    o.run.jobs = 2;
+    o.run.quiet = true;
     const ExplainReport r = run_explain(l, o);
     ASSERT_FALSE(r.interrupted);
     const SelectionReport& s = r.selection;

@@ -1,0 +1,205 @@
+#!/usr/bin/env python3
+"""Studies and calibrations on a real Slurm cluster (tests/cluster/slurm_harness.sh
+starts it and points SLURM_CONF at it):
+
+    tests/cluster/slurm_harness.sh python3 tests/cluster/test_slurm.py BUILD/shearlab
+
+1. data/studies/tiny.json as a job array of 2 tasks through scripts/slurm_study.sh,
+   collected by a job chained with --dependency=afterany: results.csv,
+   sensitivity.csv, fits.json and every curve byte-identical to a local run.
+2. The same study as one task, cancelled (scancel) after its first case and
+   resubmitted: it finishes, the cases finished before the cancel are not run
+   again (their records keep their modification times, the task's log counts
+   them as earlier), and the tables are again byte-identical.
+3. A tiny calibration (the Enschede box of tests/slow/tiny_enschede.hpp, about
+   150 spheres, synthetic measured curve) with `--slurm 2`: every batch a job
+   array that the driver waits for; history.csv, fit.csv and calibration.json
+   (but its wall time) identical to the same calibration run locally.
+Identity is the right check, not a tolerance: the runs are deterministic for the
+same input and thread count (README), whatever process runs them.
+"""
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+SHEARLAB = Path(sys.argv[1]).resolve()
+WORK = Path(os.environ.get("SHEARLAB_CLUSTER_TMP", "/tmp")) / "work"
+CACHE = WORK / "cache"
+TINY = ROOT / "data" / "studies" / "tiny.json"
+ENV = dict(os.environ, SHEARLAB=str(SHEARLAB), SHEARLAB_CACHE=str(CACHE), OMP_WAIT_POLICY="passive")
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def run(cmd, **kw):
+    r = subprocess.run([str(c) for c in cmd], env=ENV, capture_output=True, text=True, **kw)
+    if r.returncode != 0:
+        print(f"command failed ({r.returncode}): {' '.join(map(str, cmd))}\n{r.stdout}\n{r.stderr}", flush=True)
+    return r
+
+
+def sbatch(*args):
+    r = run(["sbatch", "--parsable", *args])
+    if r.returncode != 0:
+        raise SystemExit("sbatch failed")
+    return r.stdout.strip().split(";")[0]
+
+
+def wait_gone(job, limit=120):
+    t0 = time.time()
+    while time.time() - t0 < limit:
+        r = run(["squeue", "--noheader", f"--jobs={job}", "--format=%T"])
+        if r.returncode == 0 and not r.stdout.strip():
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def study_array(out, tasks):
+    """The study as an array through the script; returns the job id."""
+    return sbatch(f"--array=1-{tasks}", f"--output={out}.task_%a.log", f"--chdir={ROOT}",
+                  ROOT / "scripts" / "slurm_study.sh", TINY, out)
+
+
+def collect_after(job, out):
+    """The collect step chained with afterany, waited for (sbatch --wait)."""
+    r = run(["sbatch", "--wait", f"--dependency=afterany:{job}", f"--output={out}.collect.log",
+             f"--wrap=exec {SHEARLAB} study collect {out}"], timeout=120)
+    return r.returncode
+
+
+def without_wall_time(csv_bytes):
+    """results.csv less its wall_time_s column: the one value that measures the
+    machine (how long a case took), not the case."""
+    rows = [line.split(",") for line in csv_bytes.decode().splitlines()]
+    k = rows[0].index("wall_time_s")
+    return [r[:k] + r[k + 1:] for r in rows]
+
+
+def same_tables(a, b, what):
+    ra, rb = (without_wall_time((d / "results.csv").read_bytes()) for d in (a, b))
+    check(ra == rb and len(ra) == 5, f"{what}: results.csv byte-identical to the local run (but wall_time_s)")
+    for name in ("sensitivity.csv", "fits.json"):
+        check((a / name).read_bytes() == (b / name).read_bytes(), f"{what}: {name} byte-identical to the local run")
+    ca = sorted(p.name for p in (a / "curves").glob("*.csv"))
+    check(ca == sorted(p.name for p in (b / "curves").glob("*.csv")) and len(ca) == 4 and
+          all((a / "curves" / n).read_bytes() == (b / "curves" / n).read_bytes() for n in ca),
+          f"{what}: the 4 curves byte-identical to the local run")
+
+
+def record_times(out):
+    return {p.name: p.stat().st_mtime_ns for p in (out / "cases").glob("*.json")}
+
+
+def studies():
+    local = WORK / "study_local"
+    r = run([SHEARLAB, "study", TINY, "--out", local, "--jobs", "1", "--threads", "1", "--quiet"])
+    check(r.returncode == 0, "the tiny study runs locally")
+
+    # 1. a 2-task array, the collect chained afterany
+    arr = WORK / "study_array"
+    t0 = time.time()
+    job = study_array(arr, 2)
+    rc = collect_after(job, arr)
+    check(rc == 0, f"array job {job} and its afterany collect job finish ({time.time() - t0:.1f} s)")
+    logs = sorted(WORK.glob("study_array.task_*.log"))
+    check(len(logs) == 2 and all("2 of 2 case(s) in this run's share finished" in p.read_text() for p in logs),
+          "each of the 2 tasks ran its share of 2 cases")
+    same_tables(arr, local, "array")
+
+    # 2. one task cancelled after its first case, then resubmitted
+    can = WORK / "study_cancel"
+    job = study_array(can, 1)
+    t0 = time.time()
+    while not list((can / "cases").glob("*.json")) and time.time() - t0 < 60:
+        time.sleep(0.05)
+    run(["scancel", job])
+    check(wait_gone(job), f"cancelled job {job} leaves the queue")
+    before = record_times(can)
+    check(1 <= len(before) < 4, f"the cancelled task left {len(before)} of 4 cases finished (1..3 expected)")
+    log1 = Path(f"{can}.task_1.log")
+    log1.rename(f"{can}.cancelled.log")
+    job = study_array(can, 1)
+    rc = collect_after(job, can)
+    check(rc == 0, "the resubmitted task and its collect finish")
+    after = record_times(can)
+    check(len(after) == 4, "all 4 cases finished after the resubmission")
+    check(all(after[k] == v for k, v in before.items()),
+          "the cases finished before the cancel were not run again (record times unchanged)")
+    text = log1.read_text() if log1.exists() else ""
+    check(f"({len(before)} earlier, {4 - len(before)} now, 0 failed)" in text,
+          f"the resubmitted task counts {len(before)} earlier and {4 - len(before)} new cases: {text.strip()!r}")
+    same_tables(can, local, "cancelled and resubmitted")
+
+
+def tiny_enschede_case(travel):
+    """tests/slow/tiny_enschede.hpp, the same sample."""
+    d = json.loads((ROOT / "data" / "cases" / "enschede_sand.json").read_text())
+    d["sample"]["radius"] = {"distribution": "uniform", "min": 3e-3, "max": 3.75e-3}
+    d["box"]["upper_ring_height"] = 0.025
+    p = d["protocol"]
+    p.update({"time_step": 1.5e-5, "settle_speed": 1e-3, "reequilibrate_time": 0.01, "load_hold_time": 0.005,
+              "max_displacement": travel, "record_every": 1e-4, "normal_load": 300.0})
+    return d
+
+
+def calibration():
+    cal_dir = WORK / "cal"
+    cal_dir.mkdir(parents=True, exist_ok=True)
+    (cal_dir / "tiny.json").write_text(json.dumps(tiny_enschede_case(0.002), indent=1))
+    rows = ["horizontal_displacement_mm,shear_force_N"]
+    rows += [f"{0.1 * i:.6g},{120.0 * (1.0 - math.exp(-0.1 * i / 0.5)):.9g}" for i in range(21)]
+    (cal_dir / "measured.csv").write_text("\n".join(rows) + "\n")
+    cal = {"base_case": "tiny.json",
+           "tests": [{"name": "lab", "file": "measured.csv", "format": "csv", "normal_load": 300.0}],
+           "preparation": {"zero_force_points": 0, "displacement_origin": False},
+           "parameters": [{"name": "friction", "path": "contact.friction", "min": 0.3, "max": 0.9}],
+           "seeds": {"first": 1, "pool": 2},
+           "budget": {"points": 9, "batch": 2, "replicates": 2}}
+    (cal_dir / "cal.json").write_text(json.dumps(cal, indent=1))
+    t0 = time.time()
+    r = run([SHEARLAB, "calibrate", cal_dir / "cal.json", "--out", WORK / "cal_slurm", "--slurm", "2",
+             "--progress-every", "30"], timeout=240)
+    t_slurm = time.time() - t0
+    check(r.returncode == 0, f"shearlab calibrate --slurm 2 finishes unattended ({t_slurm:.1f} s)")
+    jobs = sorted((WORK / "cal_slurm" / "runs").glob("*/slurm_job.json"))
+    check(len(jobs) >= 3, f"every batch went out as its own job array ({len(jobs)} jobs)")
+    check(all(json.loads(p.read_text())["tasks"] == 2 for p in jobs), "each job array has 2 tasks")
+    t0 = time.time()
+    r = run([SHEARLAB, "calibrate", cal_dir / "cal.json", "--out", WORK / "cal_local", "--jobs", "1", "--quiet"],
+            timeout=240)
+    check(r.returncode == 0, f"the same calibration runs locally ({time.time() - t0:.1f} s)")
+    a, b = WORK / "cal_slurm", WORK / "cal_local"
+    for name in ("history.csv", "fit.csv"):
+        check((a / name).read_bytes() == (b / name).read_bytes(), f"calibration {name} identical to the local run")
+    ja, jb = (json.loads((d / "calibration.json").read_text()) for d in (a, b))
+    for j in (ja, jb):
+        j.pop("wall_time_s")
+    check(ja == jb, "calibration.json identical to the local run (but its wall time)")
+
+
+def main():
+    WORK.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    print(f"harness start to test start: {t0 - float(os.environ.get('SHEARLAB_CLUSTER_T0', t0)):.1f} s")
+    studies()
+    t1 = time.time()
+    calibration()
+    t2 = time.time()
+    print(f"studies {t1 - t0:.1f} s, calibration {t2 - t1:.1f} s")
+    print(f"{0 if failures else 1} passed, {1 if failures else 0} failed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
