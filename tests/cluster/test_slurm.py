@@ -10,7 +10,9 @@ starts it and points SLURM_CONF at it):
 2. The same study as one task, cancelled (scancel) after its first case and
    resubmitted: it finishes, the cases finished before the cancel are not run
    again (their records keep their modification times, the task's log counts
-   them as earlier), and the tables are again byte-identical.
+   them as earlier), and the tables are again byte-identical. Then the same
+   with `shearlab study --slurm 1` as the driver: it sees its job end with
+   cases unfinished and resubmits it by itself.
 3. A tiny calibration (the Enschede box of tests/slow/tiny_enschede.hpp, about
    150 spheres, synthetic measured curve) with `--slurm 2`: every batch a job
    array that the driver waits for; history.csv, fit.csv and calibration.json
@@ -140,6 +142,24 @@ def studies():
     check(f"({len(before)} earlier, {4 - len(before)} now, 0 failed)" in text,
           f"the resubmitted task counts {len(before)} earlier and {4 - len(before)} new cases: {text.strip()!r}")
     same_tables(can, local, "cancelled and resubmitted")
+
+    # 3. `shearlab study --slurm 1`: the driver submits, its task is cancelled
+    # after the first case, the driver resubmits and writes the tables
+    drv = WORK / "study_driver"
+    proc = subprocess.Popen([str(SHEARLAB), "study", str(TINY), "--out", str(drv), "--slurm", "1",
+                             "--progress-every", "1"], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    t0 = time.time()
+    while not (list((drv / "cases").glob("*.json")) if (drv / "cases").exists() else []) and time.time() - t0 < 60:
+        time.sleep(0.05)
+    first = json.loads((drv / "slurm_job.json").read_text())["job_id"]
+    run(["scancel", first])
+    out, _ = proc.communicate(timeout=120)
+    check(proc.returncode == 0, f"shearlab study --slurm 1 finishes after its task was cancelled: {out[-300:]!r}")
+    check("resubmitting" in out and "2 Slurm job(s) submitted" in out,
+          "the driver resubmitted the cancelled task once")
+    check(json.loads((drv / "slurm_job.json").read_text())["job_id"] != first, "a second job ran the rest")
+    same_tables(drv, local, "--slurm with a cancelled task")
 
 
 def tiny_enschede_case(travel):
