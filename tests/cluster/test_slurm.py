@@ -89,6 +89,9 @@ def without_wall_time(csv_bytes):
 
 
 def same_tables(a, b, what):
+    if not (a / "results.csv").exists():
+        check(False, f"{what}: {a}/results.csv was written")
+        return
     ra, rb = (without_wall_time((d / "results.csv").read_bytes()) for d in (a, b))
     check(ra == rb and len(ra) == 5, f"{what}: results.csv byte-identical to the local run (but wall_time_s)")
     for name in ("sensitivity.csv", "fits.json"):
@@ -200,6 +203,9 @@ def calibration():
             timeout=240)
     check(r.returncode == 0, f"the same calibration runs locally ({time.time() - t0:.1f} s)")
     a, b = WORK / "cal_slurm", WORK / "cal_local"
+    if not all((d / "calibration.json").exists() for d in (a, b)):
+        check(False, "both calibrations wrote calibration.json")
+        return
     for name in ("history.csv", "fit.csv"):
         check((a / name).read_bytes() == (b / name).read_bytes(), f"calibration {name} identical to the local run")
     ja, jb = (json.loads((d / "calibration.json").read_text()) for d in (a, b))
