@@ -1,19 +1,21 @@
 #include "study/calibration/calibrator.hpp"
 
 #include <algorithm>
-#include <functional>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
 
 #include "study/calibration/gaussian_process.hpp"
+#include "study/calibration/strength_envelope.hpp"
 
 namespace shearlab {
 namespace {
 
 // ln S + 1e-12: a perfect fit (S = 0, a deterministic synthetic test) stays finite.
 constexpr double k_misfit_floor = 1e-12;
+constexpr double k_z95 = 1.6448536269514722;  // standard normal 0.95 quantile
 double to_log(double s) { return std::log(s + k_misfit_floor); }
 
 Eigen::VectorXd to_eigen(const std::vector<double>& x) {
@@ -327,18 +329,77 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         // replicates' own: both move the centre of the likelihood, both count.
         res.sigma2 = std::max(perp.squaredNorm() / dof, k_misfit_floor);
         res.n_eff = effective_observations(to_std(perp));
-        const Eigen::MatrixXd G = lm.J.transpose() * lm.J;
-        const Eigen::VectorXd gvec = lm.J.transpose() * rbar;
-        const double kk = res.n_eff / (2.0 * res.sigma2 * static_cast<double>(n));
-        log_density = [G, gvec, kk, ustar](const Eigen::VectorXd& u) {
-            const Eigen::VectorXd dlt = u - ustar;
-            return -kk * (2.0 * gvec.dot(dlt) + dlt.dot(G * dlt));
+        // The likelihood is the Gaussian one of the linearised residuals, in
+        // the parameters J resolves (columns not shrunk to zero; the others
+        // stay flat, "not identified" as the bounds allow). Its covariance
+        // has two parts:
+        //  - white: s_w (J^T J)^-1, s_w = sigma^2 n / n_eff;
+        //  - packing: a packing changes the whole curve at once, mostly along
+        //    the parameters' directions, where perp cannot see it, and the
+        //    measured sample is one more packing. Each replicate's deviation
+        //    from their mean maps to the parameter shift least squares gives
+        //    it, delta_i = (J^T J)^-1 J^T (r_i - rbar), with covariance Cs on
+        //    R - 1 degrees of freedom: a simulated curve's whole scatter
+        //    along the parameters, white part included. The packing part is
+        //    what Cs holds beyond the white part, (Cs - Cw)_+ (its positive
+        //    semidefinite part), scaled by (t_{0.95, R-1} / z_{0.95})^2 for the
+        //    few degrees of freedom it is estimated on, so that the 90 %
+        //    interval keeps its nominal coverage; rbar, a mean of R
+        //    simulated curves, adds Cs / R.
+        //    C = Cw + (t / z)^2 (Cs - Cw)_+ + Cs / R.
+        const Eigen::Index d_all = lm.J.cols();
+        std::vector<Eigen::Index> act;
+        for (Eigen::Index k = 0; k < d_all; ++k)
+            if (lm.J.col(k).squaredNorm() > 0.0) act.push_back(k);
+        const Eigen::Index da = static_cast<Eigen::Index>(act.size());
+        Eigen::MatrixXd P = Eigen::MatrixXd::Zero(d_all, d_all);  // precision
+        Eigen::VectorXd mode = Eigen::VectorXd::Zero(d_all);      // offset of the likelihood's centre from u*
+        res.seed_parameter_sd.assign(static_cast<std::size_t>(d_all), 0.0);
+        if (da > 0) {
+            Eigen::MatrixXd Ja(n, da);
+            for (Eigen::Index k = 0; k < da; ++k) Ja.col(k) = lm.J.col(act[static_cast<std::size_t>(k)]);
+            const Eigen::LDLT<Eigen::MatrixXd> ga(Ja.transpose() * Ja);
+            const double s_w = res.sigma2 * static_cast<double>(n) / res.n_eff;
+            Eigen::MatrixXd C = s_w * ga.solve(Eigen::MatrixXd::Identity(da, da));
+            if (rr.size() >= 2) {
+                Eigen::MatrixXd Cs = Eigen::MatrixXd::Zero(da, da);
+                for (const std::vector<double>& r : rr) {
+                    const Eigen::VectorXd di =
+                        ga.solve(Ja.transpose() * (Eigen::Map<const Eigen::VectorXd>(r.data(), n) - rbar));
+                    Cs += di * di.transpose();
+                }
+                Cs /= R - 1.0;
+                const double t = student_t_95(rr.size() - 1) / k_z95;
+                const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Cs - C);
+                const Eigen::MatrixXd pack = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).asDiagonal() *
+                                             es.eigenvectors().transpose();
+                for (Eigen::Index k = 0; k < da; ++k)
+                    res.seed_parameter_sd[static_cast<std::size_t>(act[static_cast<std::size_t>(k)])] =
+                        std::sqrt(pack(k, k));
+                C += t * t * pack + Cs / R;
+            }
+            const Eigen::MatrixXd Pa = C.ldlt().solve(Eigen::MatrixXd::Identity(da, da));
+            const Eigen::VectorXd ma = -ga.solve(Ja.transpose() * rbar);
+            for (Eigen::Index i = 0; i < da; ++i) {
+                // kept inside the cloud the local model was fitted to, as the
+                // refinement steps are: beyond it the linear model is a guess
+                const Eigen::Index k = act[static_cast<std::size_t>(i)];
+                mode(k) = std::clamp(ma(i), -lm.spread(k), lm.spread(k));
+                for (Eigen::Index j = 0; j < da; ++j)
+                    P(k, act[static_cast<std::size_t>(j)]) = Pa(i, j);
+            }
+        }
+        log_density = [P, mode, ustar](const Eigen::VectorXd& u) {
+            const Eigen::VectorXd e = u - ustar - mode;
+            return -0.5 * e.dot(P * e);
         };
         res.uncertainty_method =
             "Gaussian likelihood of the residuals' local linear model (least squares on the " +
             std::to_string(lm.points) + " evaluations nearest the estimate, columns shrunk by their noise), sigma^2 "
             "and n_eff from the residual left unexplained by the parameters" +
-            (rr.empty() ? std::string() : " and " + std::to_string(rr.size()) + " seed replicates") +
+            (rr.size() >= 2 ? std::string(", plus the parameter covariance of a packing from ") +
+                                  std::to_string(rr.size()) + " seed replicates (t-scaled)"
+                            : rr.empty() ? std::string() : std::string(" and 1 seed replicate")) +
             ", flat prior on the bounds, adaptive importance sampling";
     } else {
         res.sigma2 = std::max(res.predicted_misfit, k_misfit_floor);

@@ -51,8 +51,17 @@
 //   n_eff = n / tau, tau = 1 + 2 sum_k rho_k the integrated autocorrelation
 //   of perp about zero (summed while rho_k > 0; an offset or a slow wave in
 //   the residual counts as few independent observations, white noise as n),
-// the likelihood of u is the Gaussian one of the linearised residuals,
-//   log L(u) = -n_eff / (2 sigma^2 n) (|rbar + J (u - u*)|^2 - |rbar|^2),
+// the likelihood of u is the Gaussian one of the linearised residuals in the
+// parameters J resolves (the others flat), centred at u* + m, m the least
+// squares step from rbar (kept inside the local model's cloud), with the
+// covariance
+//   C = Cw + (t_{0.95,R-1} / z_{0.95})^2 (Cs - Cw)_+ + Cs / R,
+//   Cw = sigma^2 n / n_eff (J^T J)^-1   the white part,
+//   Cs = the covariance of the replicates' parameter shifts
+//        (J^T J)^-1 J^T (r_i - rbar)    one packing's whole scatter;
+// (Cs - Cw)_+, its part beyond the white one, is what a packing moves along
+// the parameters (the measured sample being one more packing), t-scaled for
+// the R - 1 degrees of freedom it is estimated on; Cs / R is rbar's own. It is
 // sampled with a flat prior on the cube by posterior.hpp: 90 % intervals,
 // correlation, and "not identified" for a parameter whose interval spans most
 // of its bounds. sigma_sim^2, the between-seed variance of the replicates'
@@ -141,6 +150,10 @@ struct CalibrationResult {
     // sigma^2 and n_eff of the likelihood; sigma2_sim the replicates' between-seed variance
     double gp_noise_sd_log = 0.0;    // the surrogate's fitted noise
     double sigma2 = 0.0, sigma2_sim = 0.0, n_eff = 0.0;
+    // per parameter: the sd of its estimate that packing-to-packing scatter
+    // alone gives, in unit coordinates (from the replicates; 0 without them
+    // or when the local model does not resolve the parameter)
+    std::vector<double> seed_parameter_sd;
     double posterior_ess = 0.0;
     std::vector<Eigen::VectorXd> posterior_draws;  // physical values, equally weighted
     std::size_t points_used = 0, failed = 0, rounds = 0;

@@ -162,6 +162,17 @@ nlohmann::json study_record(const Study& s) {
     return rec;
 }
 
+// Two resolved studies that run the same cases: the description is a note
+// to the reader (it may carry the study file's path as it was typed) and
+// does not decide what runs, so it does not count.
+bool same_study(const nlohmann::json& a, const nlohmann::json& b) {
+    if (!a.is_object() || !b.is_object()) return a == b;
+    nlohmann::json x = a, y = b;
+    x.erase("description");
+    y.erase("description");
+    return x == y;
+}
+
 // Creates DIR and its study.json, or checks that DIR holds this study.
 void prepare_dir(const Study& s, const fs::path& dir) {
     fs::create_directories(dir / "cases");
@@ -169,7 +180,7 @@ void prepare_dir(const Study& s, const fs::path& dir) {
     const nlohmann::json rec = study_record(s);
     const nlohmann::json old = read_json_or_null(dir / "study.json");
     if (!old.is_null()) {
-        if (!old.contains("study") || old["study"] != rec["study"])
+        if (!old.contains("study") || !same_study(old["study"], rec["study"]))
             throw std::runtime_error(
                 (dir / "study.json").string() +
                 ": this output directory holds a different study; resume only with the same study file "
@@ -393,7 +404,7 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
         const fs::path sp(sd);
         require_study_file(sp);
         const nlohmann::json other = read_json_or_null(sp / "study.json");
-        if (!other.is_object() || other.value("study", nlohmann::json()) != rec["study"])
+        if (!other.is_object() || !same_study(other.value("study", nlohmann::json()), rec["study"]))
             throw std::runtime_error((sp / "study.json").string() + ": not a study record or a different study than " +
                                      (dir / "study.json").string());
         if (fs::equivalent(sp, dir)) continue;

@@ -49,5 +49,49 @@ TEST(CalibrationCoverage, TwentySyntheticCalibrations) {
     EXPECT_LT(worst_b, 0.02);
 }
 
+// A packing moves a DEM curve as a whole. Here each seed scales its curve by
+// 1 + 0.05 z on top of the 3 N per point, and so does the measured curve's
+// own seed: its level is off the model's mean by about 5 % of a (20 N),
+// which the per-point noise (an interval on a of about +-1 N) cannot cover.
+// The replicates show that scatter, and the likelihood carries it as the
+// parameter covariance of a packing (calibrator.hpp); the intervals must then
+// hold the truth of a and of b in at least 15 of 20 calibrations, as above.
+// Without that covariance a was covered 14 of 20 times: where the local model
+// resolved a, its interval was +-4 N around a level 5 % off. An interval of a
+// that is resolved (not flagged) must stay narrower than 0.4 of the bounds
+// (160 N; +-67 N is the t-scaled 90 % interval of a 23 N sd), so that
+// bounds-wide intervals cannot pass this. About 0.5 s per calibration.
+TEST(CalibrationCoverage, PackingLikeLevelScatterIsInTheIntervals) {
+    constexpr int n = 20;
+    constexpr double level_sd = 0.05;
+    int in_a = 0, in_b = 0, resolved_a = 0, in_resolved_a = 0;
+    double widest_resolved_a = 0.0;
+    for (int s = 0; s < n; ++s) {
+        const MeasuredTest meas =
+            measured_from(synthetic(k_a, k_b, 3.0, 2000 + 7 * static_cast<std::uint64_t>(s), level_sd));
+        CalibrationOptions o = options();
+        o.design_seed = 1 + static_cast<std::uint64_t>(s);
+        o.first_seed = 100000 * (static_cast<std::uint64_t>(s) + 1);
+        const CalibrationResult r = calibrate(parameters(), evaluator(meas, 3.0, level_sd), o);
+        const ParameterEstimate& a = r.parameters[0];
+        const ParameterEstimate& b = r.parameters[1];
+        const bool ca = a.lower <= k_a && k_a <= a.upper;
+        in_a += ca;
+        in_b += b.lower <= k_b && k_b <= b.upper;
+        if (a.unit.fraction <= 0.4) {
+            ++resolved_a;
+            in_resolved_a += ca;
+            widest_resolved_a = std::max(widest_resolved_a, a.upper - a.lower);
+        }
+    }
+    std::printf("level scatter 5 %%: coverage a %d/%d, b %d/%d; a resolved (interval <= 0.4 of the bounds) %d, "
+                "covered %d of those, widest %.1f N\n",
+                in_a, n, in_b, n, resolved_a, in_resolved_a, widest_resolved_a);
+    EXPECT_GE(in_a, 15);
+    EXPECT_GE(in_b, 15);
+    EXPECT_GE(resolved_a, 5);
+    EXPECT_GE(in_resolved_a, resolved_a - 1);
+}
+
 }  // namespace
 }  // namespace shearlab

@@ -3,7 +3,10 @@
 // 0..4 mm every 0.025 mm, with Gaussian noise of its seed, scored against a
 // "measured" curve of the same family made with a seed the fit never uses.
 // Parameters: a in [200, 600] N (linear), b in [0.5, 3] mm (log), and an
-// inert one in [0, 1] that the curve does not depend on.
+// inert one in [0, 1] that the curve does not depend on. With level_sd > 0 a
+// seed also scales its whole curve by 1 + level_sd z (z standard normal, its
+// own stream): the way a DEM packing moves a curve at once, along the
+// direction of a, which white noise per point does not mimic.
 #pragma once
 
 #include "core/eigen_dense.hpp"
@@ -28,8 +31,12 @@ constexpr double k_a = 400.0;     // N
 constexpr double k_b = 1.2e-3;    // m
 constexpr std::size_t k_n = 161;  // 0 .. 4 mm every 0.025 mm
 
-inline SimulatedCurve synthetic(double a, double b, double noise_N, std::uint64_t seed) {
+inline SimulatedCurve synthetic(double a, double b, double noise_N, std::uint64_t seed, double level_sd = 0.0) {
     std::mt19937_64 g(seed);
+    if (level_sd > 0.0) {
+        std::mt19937_64 gl(seed ^ 0x9e3779b97f4a7c15ull);
+        a *= 1.0 + level_sd * gauss(gl);
+    }
     SimulatedCurve c;
     for (std::size_t i = 0; i < k_n; ++i) {
         const double x = 4e-3 * static_cast<double>(i) / static_cast<double>(k_n - 1);
@@ -60,11 +67,11 @@ inline std::vector<CalibrationParameter> parameters() {
 }
 
 // The "simulator": a curve at (a, b) with noise of its seed, scored against `meas`.
-inline BatchEvaluator evaluator(const MeasuredTest& meas, double noise_N) {
-    return [meas, noise_N](const std::vector<EvaluationRequest>& reqs) {
+inline BatchEvaluator evaluator(const MeasuredTest& meas, double noise_N, double level_sd = 0.0) {
+    return [meas, noise_N, level_sd](const std::vector<EvaluationRequest>& reqs) {
         std::vector<EvaluationResult> out;
         for (const EvaluationRequest& r : reqs) {
-            const SimulatedCurve s = synthetic(r.values[0], r.values[1], noise_N, r.seed);
+            const SimulatedCurve s = synthetic(r.values[0], r.values[1], noise_N, r.seed, level_sd);
             const PooledMisfit p = pooled_misfit({meas}, {s}, ObjectiveWeights{}, metrics());
             EvaluationResult e;
             e.ok = true;

@@ -179,6 +179,29 @@ TEST(StudyCollect, PartialShardGivesWhatItHasAndNamesTheRest) {
     EXPECT_FALSE(fs::exists(c / "cases" / (s.cases[2].id + ".json")));
 }
 
+TEST(StudyCollect, ADescriptionIsNotADifferentStudy) {
+    // The same cases under another description (a calibration writes the
+    // path of its file there, as the user typed it): merged, not refused.
+    json d = study_doc();
+    d["description"] = "as typed: ./calibration.json";
+    const Study s = read(study_doc());
+    const Study same = read(d);
+    const test::TempDir tmp("collect_description");
+    const fs::path a = tmp / "a", b = tmp / "b";
+    make_study_dir(a, s);
+    make_study_dir(b, same);
+    finish_ok(a, s.cases[0], 101.0);
+    finish_ok(b, same.cases[1], 102.0);
+    const CollectReport r = collect_study(a.string(), {b.string()}, true);
+    EXPECT_EQ(r.ok, 2u);
+    // anything else that differs still makes it another study
+    json e = study_doc();
+    e["seeds"] = {1, 3};
+    const fs::path c = tmp / "c";
+    make_study_dir(c, read(e));
+    EXPECT_THROW((void)collect_study(a.string(), {c.string()}, true), std::runtime_error);
+}
+
 TEST(StudyCollect, ForeignShardIsAnErrorAndNothingIsMerged) {
     const Study s = read(study_doc());
     const Study other = read(study_doc(2e7));  // another definition: another modulus level
