@@ -47,6 +47,12 @@ stop_all() {
   # the daemons, newest first
   if [ -n "${SLURM_CONF:-}" ] && [ -f "$SLURM_CONF" ]; then
     timeout 5 scancel --full --quiet --user=root >/dev/null 2>&1 || true
+    # let slurmd end the jobs' steps while it still runs: a slurmstepd whose
+    # slurmd is gone stays behind
+    for _ in $(seq 100); do
+      [ -z "$(timeout 5 squeue --noheader --format=%i 2>/dev/null)" ] && break
+      sleep 0.1
+    done
   fi
   for ((i = ${#pids[@]} - 1; i >= 0; i--)); do kill -TERM "${pids[i]}" 2>/dev/null || true; done
   for _ in $(seq 50); do
@@ -149,4 +155,8 @@ fi
 say "Slurm $(sinfo -V | cut -d' ' -f2) up on $host ($node_line), ports $ctld_port/$slurmd_port, in $tmp"
 
 export SHEARLAB_CLUSTER_TMP="$tmp"
-timeout "${SHEARLAB_CLUSTER_TIMEOUT:-240}" "$@"
+# in the background so that a signal to the harness runs its trap at once
+# (bash runs traps only between foreground commands)
+timeout "${SHEARLAB_CLUSTER_TIMEOUT:-240}" "$@" &
+pids+=($!)
+wait $!
