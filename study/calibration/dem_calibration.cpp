@@ -101,6 +101,8 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
                                     {"set",
                                      {{"protocol.normal_load", run["protocol"]["normal_load"]},
                                       {"protocol.max_displacement", run["protocol"]["max_displacement"]}}}});
+            if (d.tests[t].solid_fraction)
+                doc["cases"].back()["set"]["sample.preparation.target_solid_fraction"] = *d.tests[t].solid_fraction;
             refs.push_back({r, t, id});
         }
     }
@@ -248,6 +250,10 @@ BestPointReport best_point_report(const CalibrationDefinition& d, const BatchOut
         }
         nlohmann::json j = {{"name", ts.name}, {"file", ts.file}, {"held_out", ts.held_out},
                             {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()}};
+        if (ts.solid_fraction) {
+            j["target_solid_fraction"] = *ts.solid_fraction;
+            j["solid_fraction_from"] = ts.solid_fraction_from_file ? "file" : "calibration";
+        }
         if (tm.empty()) {
             j["error"] = "no replicate at the best point finished";
             out.tests.push_back(j);

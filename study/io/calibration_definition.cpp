@@ -47,7 +47,7 @@ PreparationOptions read_preparation(const JsonReader& r) {
 
 CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep) {
     r.require_object();
-    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out"});
+    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction"});
     CalibrationTestSpec t;
     t.name = r.string("name");
     if (!is_column_name(t.name))
@@ -82,6 +82,38 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
     else
         r.fail("normal_load", "expected the normal load in N: the file '" + t.file + "' does not give it");
     return t;
+}
+
+// The test's target solid fraction from `r`'s "solid_fraction": a number, or
+// "from_file": the specimen's mass over the solids' mass at full density
+// (the base case's particle density, the plan area and height from the file).
+void read_solid_fraction(const JsonReader& r, const ShearCase& base, CalibrationTestSpec& t) {
+    if (base.sample.preparation.method != SamplePreparation::Method::radius_expansion)
+        r.fail("solid_fraction", "a target solid fraction needs a base case prepared to one: set "
+                                 "/sample/preparation/method to \"radius_expansion\" (e.g. in \"set\")");
+    const Range range = Range::open(0.3, 0.74);
+    if (r.json().at("solid_fraction").is_string()) {
+        if (r.string("solid_fraction") != "from_file")
+            r.fail("solid_fraction", "expected a number in (0.3, 0.74) or \"from_file\", got \"" +
+                                         r.string("solid_fraction") + "\"");
+        const MeasuredTest& m = t.measured;
+        if (!m.specimen_mass_kg || !m.specimen_height_m || !m.specimen_width_m)
+            r.fail("solid_fraction", "\"from_file\" needs the specimen's mass, height and width, and the file '" +
+                                         t.file + "' (test " + t.name + ") does not give them all");
+        const double phi = *m.specimen_mass_kg / (base.material.density *
+                                                  shear_plane_area(m.box_shape, *m.specimen_width_m, 0.0) *
+                                                  *m.specimen_height_m);
+        if (!range.contains(phi))
+            r.fail("solid_fraction", "the file '" + t.file + "' gives a solid fraction of " + format_number(phi, 4) +
+                                         " (mass " + format_number(*m.specimen_mass_kg * 1e3, 6) + " g, height " +
+                                         format_number(*m.specimen_height_m * 1e3, 6) + " mm, particle density " +
+                                         format_number(base.material.density, 6) + " kg/m^3), expected " +
+                                         range.describe());
+        t.solid_fraction = phi;
+        t.solid_fraction_from_file = true;
+    } else {
+        t.solid_fraction = r.number("solid_fraction", range, "- (solids volume / volume)");
+    }
 }
 
 CalibrationParameterSpec read_parameter(const JsonReader& r) {
@@ -133,6 +165,8 @@ nlohmann::json calibration_case_doc(const CalibrationDefinition& d, const std::v
     const double base_travel = doc["protocol"].value("max_displacement", 0.0);
     if (!(base_travel >= travel)) set_case_value(doc, "protocol.max_displacement", travel, d.file);
     set_case_value(doc, "sample.seed", seed, d.file);
+    if (test.solid_fraction)
+        set_case_value(doc, "sample.preparation.target_solid_fraction", *test.solid_fraction, d.file);
     return doc;
 }
 
@@ -140,7 +174,7 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
     const JsonReader root(doc, file);
     root.require_object();
     root.only_keys({"description", "base_case", "set", "tests", "preparation", "parameters", "objective", "metrics",
-                    "seeds", "budget", "stop"});
+                    "seeds", "budget", "stop", "solid_fraction"});
     CalibrationDefinition d;
     d.file = file;
     d.source = doc;
@@ -163,8 +197,9 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
             }
         }
     }
+    ShearCase base;
     try {
-        (void)read_shear_case(d.base_doc, bp.string());
+        base = read_shear_case(d.base_doc, bp.string());
     } catch (const SpecError& e) {
         root.fail(root.has("set") ? "set" : "base_case", std::string("the base case is not valid: ") + e.what());
     }
@@ -173,6 +208,8 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
     std::set<std::string> names;
     for (const JsonReader& e : root.array("tests", 1)) {
         CalibrationTestSpec t = read_test(e, base_dir, prep);
+        if (e.has("solid_fraction")) read_solid_fraction(e, base, t);
+        else if (root.has("solid_fraction")) read_solid_fraction(root, base, t);
         if (!names.insert(t.name).second) e.fail("name", "expected a unique test name, got \"" + t.name + "\" twice");
         d.tests.push_back(std::move(t));
     }

@@ -10,8 +10,9 @@
 //       {"name": "lab", "file": "lab.csv", "format": "csv",
 //        "columns": {"displacement": "d", "shear_force": "F", "vertical_displacement": "v",
 //                    "displacement_unit": "mm", "force_unit": "N", "vertical_unit": "mm"},
-//        "normal_load": 441.0, "held_out": true}
+//        "normal_load": 441.0, "held_out": true, "solid_fraction": 0.6}
 //     ],
+//     "solid_fraction": "from_file",                 // optional, every test's default
 //     "preparation": {"zero_force_points": 3, "displacement_origin": true, "resample_points": 200},
 //     "parameters": [
 //       {"name": "friction", "path": "contact.friction", "min": 0.2, "max": 0.9},
@@ -29,6 +30,12 @@
 // from the file (a DST-1 .ini gives the weight applied) unless `normal_load`
 // (N) is given; a CSV without it is an error. `held_out` tests are not fitted:
 // they are predicted at the calibrated point and reported beside the others.
+// Solid fraction (optional, per test or for all; a base case prepared by
+// /sample/preparation/method "radius_expansion" only): a number, or
+// "from_file", the test's specimen mass / (particle density of the base case x
+// plan area x specimen height) from its file (a DST-1 .ini gives the sample
+// weight, width and height); the runs of the test are prepared to it
+// (/sample/preparation/target_solid_fraction).
 // Parameters: a dotted path of the case (`path`, or `paths` tied to one value),
 // bounds, scale linear|log, a unit (known for the usual paths, else required).
 // Seeds: with a pool, evaluations share a few packings (each settled once and
@@ -65,6 +72,8 @@ struct CalibrationTestSpec {
     std::optional<double> normal_load_N;  // overrides the file's
     MeasuredTest measured;                // read and prepared
     double normal_load = 0.0;             // N, what the runs use
+    std::optional<double> solid_fraction;  // the runs' target solid fraction, when set
+    bool solid_fraction_from_file = false;
 };
 
 struct CalibrationParameterSpec {

@@ -51,6 +51,37 @@ InteractionProps read_interaction(const JsonReader& r, bool with_law, LawSpec* l
     return p;
 }
 
+// /sample/preparation. radius_expansion fills the box up to the specimen
+// height, so it needs /sample/height (the count follows from the target).
+void read_preparation(const JsonReader& s, ShearCase& c) {
+    const JsonReader r = s.at("preparation");
+    r.require_object();
+    r.only_keys({"method", "target_solid_fraction", "friction", "damping", "tolerance", "max_overlap", "max_time"});
+    SamplePreparation& p = c.sample.preparation;
+    const std::string method = r.choice_or("method", "gravity", {"gravity", "radius_expansion"});
+    if (method == "gravity") {
+        // nothing else applies to gravity settling: a key here would be ignored
+        r.only_keys({"method"});
+        return;
+    }
+    p.method = SamplePreparation::Method::radius_expansion;
+    // 0.74 is the densest packing of equal spheres (Kepler, Hales 2005); a
+    // random packing stops well below it (random close packing ~0.64, a little
+    // more for mixed sizes), which the growth reports when it jams.
+    p.target_solid_fraction = r.number("target_solid_fraction", Range::open(0.3, 0.74), "- (solids volume / volume)");
+    p.friction = r.number_or("friction", 0.0, Range::non_negative(), "-");
+    p.damping = r.number_or("damping", p.damping, Range{0.0, 1.0, false, true}, "-");
+    p.tolerance = r.number_or("tolerance", p.tolerance, Range::open(0.0, 0.05), "- (solid fraction)");
+    p.max_overlap = r.number_or("max_overlap", p.max_overlap, Range::open(0.0, 0.1), "- (of the smaller radius)");
+    p.max_time = r.number_or("max_time", p.max_time, Range::positive(), "s");
+    if (!c.sample.height)
+        s.fail("preparation", "radius_expansion fills the box up to the specimen height: expected /sample/height (m), "
+                              "not /sample/count (the count follows from target_solid_fraction)");
+    if (s.has("solid_fraction_guess"))
+        c.warnings.push_back("/sample/solid_fraction_guess is not used by /sample/preparation/method radius_expansion "
+                             "(the count follows from target_solid_fraction)");
+}
+
 }  // namespace
 
 void set_case_value(nlohmann::json& doc, const std::string& key, const nlohmann::json& value, const std::string& file) {
@@ -160,13 +191,14 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
     {
         const JsonReader s = root.at("sample");
         s.require_object();
-        s.only_keys({"radius", "height", "count", "seed", "solid_fraction_guess"});
+        s.only_keys({"radius", "height", "count", "seed", "solid_fraction_guess", "preparation"});
         c.sample.radius = read_radius_spec(s.at("radius"));
         const std::string which = s.one_of_keys({"height", "count"});
         if (which == "height") c.sample.height = s.number("height", Range::positive(), "m");
         else c.sample.count = s.integer("count", 1, 10'000'000);
         c.sample.seed = static_cast<std::uint64_t>(s.integer_or("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
         c.sample.solid_fraction_guess = s.number_or("solid_fraction_guess", 0.58, Range::open(0.0, 0.74), "-");
+        if (s.has("preparation")) read_preparation(s, c);
         const double rmin = c.sample.radius.min;
         if (c.box.gap > 2.0 * rmin) {
             const std::string msg = "the ring gap /box/gap = " + format_number(c.box.gap * 1e3, 6) +

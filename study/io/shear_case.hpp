@@ -16,7 +16,10 @@
 //   box            shape cylinder|square, width m, ring_height m,
 //                  upper_ring_height m, gap m, wall_thickness m, allow_leaky_gap
 //   sample         radius {distribution uniform|constant|discrete, ...}, height m
-//                  (settled height to aim for) or count, seed, solid_fraction_guess
+//                  (settled height to aim for) or count, seed, solid_fraction_guess,
+//                  preparation {method gravity|radius_expansion,
+//                  target_solid_fraction, friction, damping, tolerance,
+//                  max_overlap, max_time s} (study/protocol/radius_expansion.hpp)
 //   protocol       time_step s, settle_speed m/s, settle_max_time s,
 //                  settle_check_every s, settle_damping, normal_load N, load_tolerance,
 //                  load_max_time s, load_hold_time s, shear_speed m/s,
@@ -70,12 +73,31 @@ struct ShearProtocol {
     ServoController servo;
 };
 
+// How the packing is made (study/protocol/packing.hpp). gravity: random
+// sequential insertion and settling under gravity (the default; its packings
+// and results are those of every earlier case). radius_expansion: the spheres
+// are placed small in the closed box up to the specimen height and grown
+// without gravity and with `friction` until the solid fraction of the interior
+// reaches target_solid_fraction; then the settling friction and gravity
+// (study/protocol/radius_expansion.hpp).
+struct SamplePreparation {
+    enum class Method { gravity, radius_expansion };
+    Method method = Method::gravity;
+    double target_solid_fraction = 0.0;  // -, the interior's solids volume / volume
+    double friction = 0.0;               // particle-particle friction while the radii grow
+    double damping = 0.7;                // Cundall local damping while the radii grow, [0, 1)
+    double tolerance = 0.005;            // |reached - target| allowed, absolute solid fraction
+    double max_overlap = 0.005;          // relaxed when every overlap < this x the smaller radius
+    double max_time = 2.0;               // s of simulated growth and relaxation before it is refused
+};
+
 struct ShearSample {
     RadiusSpec radius;
     std::optional<double> height;       // m, target settled height
     std::optional<std::int64_t> count;  // or an explicit particle count
     std::uint64_t seed = 1;
-    double solid_fraction_guess = 0.58;  // used to turn a height into a count
+    double solid_fraction_guess = 0.58;  // used to turn a height into a count (gravity)
+    SamplePreparation preparation;
 };
 
 struct ShearCase {

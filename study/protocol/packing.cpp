@@ -10,6 +10,7 @@
 
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
+#include "study/protocol/radius_expansion.hpp"
 
 namespace shearlab {
 
@@ -67,6 +68,7 @@ nlohmann::json box_json(const ShearBoxSpec& b) {
 }
 
 std::int64_t particle_count(const ShearCase& c) {
+    if (c.sample.preparation.method == SamplePreparation::Method::radius_expansion) return radius_expansion_count(c);
     if (c.sample.count) return *c.sample.count;
     const double v = c.sample.radius.mean_volume();
     return static_cast<std::int64_t>(std::llround(*c.sample.height * sample_area(c.box) * c.sample.solid_fraction_guess / v));
@@ -97,7 +99,7 @@ nlohmann::json settling_key(const ShearCase& c, std::int64_t count) {
     const Material plate = c.plate_material.value_or(Material{"plate", c.wall_material.shear_modulus,
                                                               c.wall_material.poisson_ratio,
                                                               c.wall_material.density});
-    return {{"format", k_packing_revision},
+    nlohmann::json key = {{"format", k_packing_revision},
             {"version", SHEARLAB_VERSION},
             {"engine_build", engine_build_id()},
             {"box", box_json(c.box)},
@@ -115,6 +117,18 @@ nlohmann::json settling_key(const ShearCase& c, std::int64_t count) {
                           {"ring_contact", interaction_json(c.wall_contact)},
                           {"plate", material_json(plate)},
                           {"plate_contact", interaction_json(c.plate_contact.value_or(c.wall_contact))}}}};
+    // A gravity deposit keeps the key it always had (its packings stay valid);
+    // any other preparation adds every parameter it uses.
+    const SamplePreparation& p = c.sample.preparation;
+    if (p.method == SamplePreparation::Method::radius_expansion)
+        key["preparation"] = {{"method", "radius_expansion"},
+                              {"height_m", *c.sample.height},
+                              {"target_solid_fraction", p.target_solid_fraction},
+                              {"friction", p.friction},
+                              {"damping", p.damping},
+                              {"tolerance", p.tolerance},
+                              {"max_overlap", p.max_overlap}};
+    return key;
 }
 
 void write_packing(const std::string& path, const std::vector<SphereRow>& rows) {
@@ -259,7 +273,9 @@ std::vector<SphereRow> settled_packing(const ShearCase& run_case, const std::str
             return read_sphere_file(cache_file);
         }
     }
-    std::vector<SphereRow> out = settle_sample(c, count, quiet, info);
+    std::vector<SphereRow> out = c.sample.preparation.method == SamplePreparation::Method::radius_expansion
+                                     ? prepare_by_radius_expansion(c, quiet, info)
+                                     : settle_sample(c, count, quiet, info);
     if (!cache_file.empty()) {
         std::filesystem::create_directories(cache_dir);
         write_packing(cache_file, out);

@@ -4,6 +4,8 @@
 // of the entry in the message.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <unistd.h>
 
 #include <cmath>
@@ -34,6 +36,18 @@ struct Scratch {
             const double x = 0.05 * i;
             f << x << "," << 300.0 * x / (1.0 + x * x) << "\n";
         }
+        // a DST-1 file with the header of 2_450N (147.09 g, 25 mm, 60 x 60 mm)
+        std::ostringstream xs, fs_;
+        for (int i = 0; i < 40; ++i) {
+            xs << (i ? "," : "") << 0.05 * i;
+            fs_ << (i ? "," : "") << 300.0 * 0.05 * i / (1.0 + 0.0025 * i * i);
+        }
+        std::ofstream g(dir / "lab.ini");
+        g << "[Test Data]\nMachine=\"DST-1\"\n\n[Physical Properties]\nSample Height=25.000000\n"
+          << "Sample Weight=147.090000\n\n[Apparatus Sizes]\nBox Area=3600.000000\nLever Ratio=10.000000\n\n"
+          << "[Consolidation Stage]\nStress Applied=122.625000\nWeight Applied=45.000000\n\n[Shearing Stage]\n"
+          << "Rate of Shear Displacement=0.028578\nWeight Applied=45.000000\nHorizontal Displacement=\"" << xs.str()
+          << "\"\nForce=\"" << fs_.str() << "\"\n";
     }
     ~Scratch() {
         std::error_code ec;
@@ -100,6 +114,38 @@ TEST(CalibrationDefinition, RunDocumentSetsTheTestsLoadAndTravel) {
     d.base_doc["protocol"]["max_displacement"] = 0.001;
     const ShearCase c2 = read_shear_case(calibration_case_doc(d, {0.61, 1.5e8}, d.tests[0], 7), "run");
     EXPECT_NEAR(c2.protocol.max_displacement, 2.95e-3 + 2.0 * c2.protocol.record_every, 1e-12);
+}
+
+// The target solid fraction from the file: 147.09 g / (2650 kg/m^3 x 60 x 60
+// x 25 mm^3) = 0.61673; a number per test overrides; both need a base case
+// prepared by radius expansion, and the runs carry the target.
+TEST(CalibrationDefinition, SolidFractionFromTheFile) {
+    nlohmann::json j = good();
+    j["set"] = {{"sample.preparation", {{"method", "radius_expansion"}, {"target_solid_fraction", 0.6}}}};
+    j["tests"].push_back({{"name", "ini"}, {"file", "lab.ini"}, {"format", "dst1_ini"}});
+    j["solid_fraction"] = "from_file";
+    std::string e = error_of(j);
+    EXPECT_NE(e.find("cal.json: /solid_fraction"), std::string::npos) << e;  // lab.csv has no mass
+    EXPECT_NE(e.find("lab.csv"), std::string::npos) << e;
+    j["tests"][0]["solid_fraction"] = 0.58;
+    const CalibrationDefinition d = read(j);
+    ASSERT_TRUE(d.tests[1].solid_fraction);
+    EXPECT_NEAR(*d.tests[1].solid_fraction, 0.14709 / (2650.0 * 0.06 * 0.06 * 0.025), 1e-12);
+    EXPECT_NEAR(*d.tests[1].solid_fraction, 0.6167, 1e-4);
+    EXPECT_TRUE(d.tests[1].solid_fraction_from_file);
+    EXPECT_DOUBLE_EQ(*d.tests[0].solid_fraction, 0.58);
+    const ShearCase c = read_shear_case(calibration_case_doc(d, {0.5, 1e8}, d.tests[1], 3), "run");
+    EXPECT_DOUBLE_EQ(c.sample.preparation.target_solid_fraction, *d.tests[1].solid_fraction);
+    // the base case deposits under gravity: refused
+    j.erase("set");
+    e = error_of(j);
+    EXPECT_NE(e.find("/tests/0/solid_fraction"), std::string::npos) << e;
+    EXPECT_NE(e.find("radius_expansion"), std::string::npos) << e;
+    j["set"] = {{"sample.preparation", {{"method", "radius_expansion"}, {"target_solid_fraction", 0.6}}}};
+    j["tests"][0]["solid_fraction"] = 0.8;
+    EXPECT_NE(error_of(j).find("/tests/0/solid_fraction"), std::string::npos) << error_of(j);
+    j["tests"][0]["solid_fraction"] = "from_the_file";
+    EXPECT_NE(error_of(j).find("from_file"), std::string::npos) << error_of(j);
 }
 
 TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {
