@@ -220,3 +220,30 @@ TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// The shipped dense calibration reads (it names the measured Enschede files,
+// which are not part of the repository: skipped, saying so, where they are
+// absent), and every test's target is its file's: mass / (2650 kg/m^3 x 3600
+// mm^2 x height) of 159.99 g / 28 mm, 147.09 g / 25 mm, 143.55 g / 24 mm,
+// 148.0 g / 25.5 mm.
+TEST(CalibrationDefinition, ShippedDenseEnschedeCalibrationTakesItsFractionsFromTheFiles) {
+    const std::string measured = std::string(SHEARLAB_SOURCE_DIR) + "/../shared/research/measured/enschede_sand_utwente_ASM";
+    if (!std::filesystem::exists(measured))
+        GTEST_SKIP() << "the measured Enschede files are not at " << measured
+                     << " (../shared/research/measured is not part of the repository)";
+    const CalibrationDefinition d =
+        load_calibration(std::string(SHEARLAB_DATA_DIR) + "/calibrations/enschede_loose_dense.json");
+    const double expected[] = {0.59894, 0.61673, 0.62697, 0.60838};
+    ASSERT_EQ(d.tests.size(), 4u);
+    for (std::size_t i = 0; i < 4; ++i) {
+        ASSERT_TRUE(d.tests[i].solid_fraction) << d.tests[i].name;
+        EXPECT_TRUE(d.tests[i].solid_fraction_from_file);
+        EXPECT_NEAR(*d.tests[i].solid_fraction, expected[i], 1e-5) << d.tests[i].name;
+    }
+}
+
+}  // namespace
+}  // namespace shearlab
