@@ -2,7 +2,7 @@
 """Synthetic DEM calibrations with known answers: do the 90 % intervals hold the truth?
 
 usage: scripts/calibration_coverage.py --out DIR [--shearlab build/shearlab] [--trials 20]
-           [--seed 1] [--noise 0.02] [--points 16] [--jobs 1] [--quiet]
+           [--seed 1] [--noise 0.02] [--points 16] [--jobs 1] [--replay TAG] [--quiet]
 
 Each trial
   1. draws a true parameter point (friction uniform in [0.35, 0.85], shear modulus
@@ -22,7 +22,9 @@ with a time step of 1e-5 s (0.33 of the Rayleigh step at the largest fitted modu
 DIR/trials/<k>/ holds each trial's case, measured curve and calibration; a finished
 trial (its calibration.json exists) is not run again, so an interrupted sweep resumes.
 DIR/coverage.csv (one row per trial and parameter) and DIR/coverage.json (the tally)
-are rewritten atomically after every trial. Progress goes to stderr; --quiet
+are rewritten atomically after every trial. --replay TAG runs `shearlab calibrate` again
+on every trial (it reuses the trial's runs, so only the fit is recomputed: another
+version of the fit on the same evaluations) and writes DIR/coverage_TAG.{csv,json}. Progress goes to stderr; --quiet
 silences it. Exit status 1 with a message on a failed run or bad arguments.
 """
 import argparse
@@ -103,6 +105,10 @@ def trial(k, args, base_rng_seed):
     truth = draw_truth(rng)
     cal_out = os.path.join(d, "calibration")
     result = os.path.join(cal_out, "calibration.json")
+    if args.replay and os.path.exists(result):
+        run([args.shearlab, "calibrate", os.path.join(d, "calibration_definition.json"), "--out", cal_out,
+             "--jobs", str(args.jobs), "--quiet", "--cache", os.path.join(args.out, "cache")],
+            os.path.join(d, f"calibrate_{args.replay}.log"), args.quiet)
     if not os.path.exists(result):
         case = tiny_case()
         write_atomic(os.path.join(d, "tiny.json"), json.dumps(case, indent=2))
@@ -173,10 +179,13 @@ def main():
     ap.add_argument("--noise", type=float, default=0.02)
     ap.add_argument("--points", type=int, default=16)
     ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--replay", metavar="TAG", default="")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args()
     if args.trials < 1:
         fail(f"--trials: expected an integer >= 1, got {args.trials}")
+    if args.replay and not args.replay.replace("_", "").isalnum():
+        fail(f"--replay: expected a tag of letters, digits and _, got {args.replay!r}")
     if not (0.0 <= args.noise < 1.0):
         fail(f"--noise: expected a fraction of the largest force in [0, 1), got {args.noise}")
     if not os.access(args.shearlab, os.X_OK):
@@ -189,8 +198,9 @@ def main():
         rows += trial(k, args, args.seed)
         cols = list(rows[0].keys())
         lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
-        write_atomic(os.path.join(args.out, "coverage.csv"), "\n".join(lines) + "\n")
-        write_atomic(os.path.join(args.out, "coverage.json"),
+        tag = f"_{args.replay}" if args.replay else ""
+        write_atomic(os.path.join(args.out, f"coverage{tag}.csv"), "\n".join(lines) + "\n")
+        write_atomic(os.path.join(args.out, f"coverage{tag}.json"),
                      json.dumps({"trials_done": k + 1, "noise": args.noise, "points": args.points,
                                  "tally": tally(rows)}, indent=2) + "\n")
         if not args.quiet:
