@@ -154,6 +154,8 @@ double peak_of(const std::vector<double>& x, const std::vector<double>& f, const
 
 // The calibrator's evaluations as batches of shear tests: batch k is a study
 // in DIR/runs/batch_<k>; every fitted test of a point, its pooled misfit.
+struct CalibrationInterrupted {};
+
 BatchEvaluator batch_evaluator(const CalibrationDefinition& d, const std::vector<std::size_t>& fitted,
                                const fs::path& dir, const DemCalibrationOptions& o, bool& interrupted) {
     auto batch_no = std::make_shared<std::size_t>(0);
@@ -161,10 +163,17 @@ BatchEvaluator batch_evaluator(const CalibrationDefinition& d, const std::vector
     for (std::size_t t : fitted) fitted_measured.push_back(d.tests[t].measured);
     const ObjectiveWeights w = weights_of(d);
     return [&d, fitted, fitted_measured, w, dir, &o, &interrupted, batch_no](const std::vector<EvaluationRequest>& reqs) {
+        // A stop (SIGINT/SIGTERM) ends the calibration here: the runs of an
+        // interrupted batch are not failures to retry or penalise, and no
+        // further batch (with its packings) is started.
+        if (interrupted || study_stop_requested()) throw CalibrationInterrupted();
         char name[32];
         std::snprintf(name, sizeof name, "batch_%03zu", (*batch_no)++);
         const BatchOutcome b = run_evaluations(d, reqs, fitted, dir / "runs" / name, o);
-        if (b.interrupted) interrupted = true;
+        if (b.interrupted || study_stop_requested()) {
+            interrupted = true;
+            throw CalibrationInterrupted();
+        }
         std::vector<EvaluationResult> res(reqs.size());
         for (std::size_t r = 0; r < reqs.size(); ++r) {
             if (!b.error[r].empty()) {
@@ -422,10 +431,20 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
         if (!d.tests[t].held_out) fitted.push_back(t);
 
     DemCalibrationReport report;
-    report.result = calibrate(params, batch_evaluator(d, fitted, dir, o, report.interrupted), calibrator_options(d));
+    try {
+        report.result = calibrate(params, batch_evaluator(d, fitted, dir, o, report.interrupted), calibrator_options(d));
+    } catch (const CalibrationInterrupted&) {
+        report.interrupted = true;  // finished runs are kept; nothing is written that looks like a result
+        return report;
+    }
     const CalibrationResult& cr = report.result;
     const std::size_t nrep = std::max<std::size_t>(d.replicates, 1);
-    BestPointReport best = best_point_report(d, replicate_best(d, cr, nrep, dir, o), nrep);
+    const BatchOutcome fin = replicate_best(d, cr, nrep, dir, o);
+    if (fin.interrupted || study_stop_requested()) {
+        report.interrupted = true;
+        return report;
+    }
+    BestPointReport best = best_point_report(d, fin, nrep);
     report.best_curves = std::move(best.curves);
 
     nlohmann::json out;

@@ -24,6 +24,9 @@
 #include "study/io/shear_case.hpp"
 #include "study/protocol/direct_shear.hpp"
 
+#include "study/protocol/study_runner.hpp"
+#include "tests/temp_dir.hpp"
+
 #include "tests/slow/tiny_enschede.hpp"
 
 namespace shearlab {
@@ -95,6 +98,43 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
 
     std::error_code ec;
     if (!HasFailure()) fs::remove_all(dir, ec);  // kept for a look when the test fails
+}
+
+
+// A stop (SIGTERM, Ctrl-C) ends the calibration before its next batch: no
+// batch after it is started (the runner forgets a stop when the next batch's
+// study begins, so the calibration itself must not call it), its runs are not
+// taken for failures, and nothing that looks like a result is written. Here
+// the stop comes before the first batch, so nothing at all runs.
+TEST(DemCalibration, AStopRunsNoFurtherBatchAndWritesNoResult) {
+    const test::TempDir tmp("demcal_stop");
+    const fs::path dir = tmp.path();
+    {
+        std::ofstream f(dir / "tiny.json");
+        f << tiny_case().dump(2);
+        std::ofstream m(dir / "measured.csv");
+        m << "horizontal_displacement_mm,shear_force_N\n";
+        for (int i = 0; i <= 40; ++i) m << 0.1 * i << "," << 100.0 * (1.0 - std::exp(-0.1 * i)) << "\n";
+    }
+    const nlohmann::json cal = {
+        {"base_case", "tiny.json"},
+        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
+        {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
+        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
+        {"seeds", {{"first", 1}, {"pool", 3}}},
+        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}}};
+    const CalibrationDefinition d = read_calibration(cal, (dir / "cal.json").string(), dir.string());
+    DemCalibrationOptions o;
+    o.out_dir = (dir / "out").string();
+    o.run.cache_dir = (dir / "cache").string();
+    o.run.quiet = true;
+    request_study_stop();
+    const DemCalibrationReport r = run_dem_calibration(d, o);
+    EXPECT_TRUE(r.interrupted);
+    EXPECT_FALSE(fs::exists(dir / "out" / "calibration.json"));
+    EXPECT_FALSE(fs::exists(dir / "out" / "history.csv"));
+    EXPECT_FALSE(fs::exists(dir / "out" / "runs" / "batch_000"));  // not a batch started
+    EXPECT_FALSE(fs::exists(dir / "cache"));                        // not a packing settled
 }
 
 }  // namespace
