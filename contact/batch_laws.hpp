@@ -102,7 +102,8 @@ struct HertzMindlinLanes {
     static constexpr int o_gamma = at_offset(offsetof(Params, damping.gamma));
     static constexpr int o_g = at_offset(offsetof(Params, tangential.g_star));
     static constexpr int o_mu = at_offset(offsetof(Params, tangential.mu));
-    static constexpr int o_mur = epsd ? at_offset(sizeof(Params)) - 1 : 0;  // rolling.mu_r, the last member
+    static constexpr int o_mur = epsd ? at_offset(sizeof(Params)) - 2 : 0;  // rolling.mu_r, before eta_r
+    static constexpr int o_etar = epsd ? at_offset(sizeof(Params)) - 1 : 0; // rolling.eta_r, the last member
     static constexpr int h_t = at_offset(offsetof(History, tangential.spring));
     static constexpr int h_r = epsd ? at_offset(sizeof(History)) - 3 : 0;  // rolling.spring, the last member
 
@@ -144,7 +145,7 @@ struct HertzMindlinLanes {
         double *fno = col(BF_FN), *kno = col(BF_KN);
         // one material pair: the parameters are loop constants
         const double u_e = tab[o_e], u_gamma = tab[o_gamma], u_g = tab[o_g], u_mu = tab[o_mu];
-        const double u_mur = tab[o_mur];
+        const double u_mur = tab[o_mur], u_etar = tab[o_etar];
         // c_t / c_n = sqrt(St / Sn) = sqrt(4 G* / E*): a loop constant too
         const double u_ct_cn = std::sqrt(4.0 * u_g / (u_e > 0.0 ? u_e : 1.0));
         simd_for<k_simd_lanes>([&](int l) {
@@ -216,15 +217,19 @@ struct HertzMindlinLanes {
             const double qx = ny * tz - nz * ty, qy = nz * tx - nx * tz, qz = nx * ty - ny * tx;
             if constexpr (epsd) {
                 static_assert(o_mur == at_offset(offsetof(Params, rolling.mu_r)) &&
+                              o_etar == at_offset(offsetof(Params, rolling.eta_r)) &&
                               h_r == at_offset(offsetof(History, rolling.spring)));
-                // EpsdRolling: rolling spring M, capped at mu_r R* Fn; tau_i = M, tau_j = -M
+                // EpsdRolling: rolling spring M_k, capped at mu_r R* Fn, and the
+                // dashpot; tau_i = M, tau_j = -M
                 const double mu_r = Uniform ? u_mur : tab[pb + o_mur];
-                double mx = rx[l], my = ry[l], mz = rz[l];
-                EpsdRolling::kernel(mx, my, mz, nx, ny, nz, twist, wix - wjx, wiy - wjy, wiz - wjz, kn, mu_r, r_eff,
-                                    fn_crit, dt);
-                rx[l] = mx;
-                ry[l] = my;
-                rz[l] = mz;
+                const double eta_r = Uniform ? u_etar : tab[pb + o_etar];
+                const double i_r = Wall ? rolling_inertia_wall(mi, ri) : rolling_inertia(mi, ri, mj, rj);
+                double sx_r = rx[l], sy_r = ry[l], sz_r = rz[l], mx, my, mz;
+                EpsdRolling::kernel(sx_r, sy_r, sz_r, nx, ny, nz, twist, wix - wjx, wiy - wjy, wiz - wjz, kn, mu_r,
+                                    r_eff, fn_crit, dt, eta_r, i_r, mx, my, mz);
+                rx[l] = sx_r;
+                ry[l] = sy_r;
+                rz[l] = sz_r;
                 tix[l] = -li * qx + mx;
                 tiy[l] = -li * qy + my;
                 tiz[l] = -li * qz + mz;

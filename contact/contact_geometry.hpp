@@ -30,7 +30,20 @@ struct ContactGeometry {
     Vec3 vt = Vec3::Zero();
     Vec3 omega_rel = Vec3::Zero();  // w_i - w_j, rad/s
     double spin_n = 0.0;            // mean spin about n, (w_i + w_j)/2 . n (w_j = 0 for a wall), rad/s
+    double i_roll = 0.0;            // I_r, kg m^2: rolling_inertia (the EPSD dashpot)
 };
+
+// The equivalent moment of inertia of the relative rolling about the contact
+// point (Ai et al. 2011, model C): 1/I_r = 1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2),
+// with I = 2/5 m r^2 of a solid sphere, so I + m r^2 = 7/5 m r^2; a wall
+// (infinite mass) leaves I_r = 7/5 m_i r_i^2.
+[[nodiscard, gnu::always_inline]] inline double rolling_inertia(double m_i, double r_i, double m_j, double r_j) {
+    const double a = m_i * r_i * r_i, b = m_j * r_j * r_j;
+    return 1.4 * a * b / (a + b);
+}
+[[nodiscard, gnu::always_inline]] inline double rolling_inertia_wall(double m_i, double r_i) {
+    return 1.4 * m_i * r_i * r_i;
+}
 
 // Result of a contact law for one contact: the force on i (j receives -f) and
 // the torques on i and on j about their centres.
@@ -108,6 +121,7 @@ inline void set_motion(ContactGeometry& g, const Vec3& v_i, const Vec3& v_j, con
     // contact point in the middle of the overlap lens
     g.lever_i = r_i - 0.5 * g.delta;
     g.lever_j = r_j - 0.5 * g.delta;
+    g.i_roll = rolling_inertia(m_i, r_i, m_j, r_j);
     set_motion(g, v_i, v_j, w_i, w_j);
     return g;
 }
@@ -124,6 +138,7 @@ inline void set_motion(ContactGeometry& g, const Vec3& v_i, const Vec3& v_j, con
     g.m_eff = m_i;
     g.lever_i = r_i - 0.5 * g.delta;  // mid-lens, the r_j -> inf limit of pair_geometry (as LAMMPS)
     g.lever_j = 0.0;
+    g.i_roll = rolling_inertia_wall(m_i, r_i);
     set_motion(g, v_i, v_wall, w_i, Vec3::Zero());  // the limit of a non-spinning sphere j
     return g;
 }

@@ -8,10 +8,18 @@
 //   with l the lever arms. Below |w_r| = k_rest (1e-9 rad/s) the torque is off, so
 //   a particle at rest is not driven by sign noise; the torque can still
 //   chatter around zero spin, a known property of model A.
-// EpsdRolling         elastic-plastic spring-dashpot (Ai et al. 2011 model C
-//   without the viscous part, i.e. LIGGGHTS "epsd2"): a rolling spring
-//   M += -k_r w_r dt with k_r = 2.25 Sn mu_r^2 R*^2 (Ai et al. eq. 26), capped at
-//   |M| <= mu_r R* Fn (full mobilisation); tau_i = M, tau_j = -M.
+// EpsdRolling         elastic-plastic spring-dashpot (Ai, Chen, Rotter and Ooi
+//   2011, Powder Technology 206, "Assessment of rolling resistance models in
+//   discrete element simulations", model C): a rolling spring
+//   M_k += -k_r w_r dt with k_r = 2.25 Sn mu_r^2 R*^2 (Ai et al. eq. 26), capped at
+//   |M_k| <= mu_r R* Fn (full mobilisation), and a viscous dashpot
+//   M_d = -C_r w_r with C_r = eta_r 2 sqrt(I_r k_r), I_r the equivalent moment
+//   of inertia about the contact point (rolling_inertia), eta_r the damping
+//   ratio (InteractionProps::rolling_damping); as Ai et al. recommend (their
+//   f = 0) and LIGGGHTS' "epsd" implements, the dashpot is off while the
+//   spring is at full mobilisation. tau_i = M_k + M_d, tau_j = -tau_i. The
+//   spring alone (eta_r = 0, the default) is the model without its viscous
+//   part, which leaves a resting sphere rocking without decay.
 #pragma once
 
 #include <cmath>
@@ -70,23 +78,29 @@ struct EpsdRolling {
     };
     struct Params {
         double mu_r = 0.0;
+        double eta_r = 0.0;  // the last member (batch_laws.hpp reads it by offset)
     };
-    [[nodiscard]] static Params mix(const PairInput& in) { return {in.props.rolling_friction}; }
+    [[nodiscard]] static Params mix(const PairInput& in) {
+        return {in.props.rolling_friction, in.props.rolling_damping};
+    }
     [[nodiscard]] static RollingTorque evaluate(const ContactGeometry& g, const Params& p, const NormalOut& nf,
                                                 History& h, double fn_crit, double dt) {
         Vec3& m = h.spring;
+        Vec3 t;
         kernel(m[0], m[1], m[2], g.n[0], g.n[1], g.n[2], g.spin_n * dt, g.omega_rel[0], g.omega_rel[1],
-               g.omega_rel[2], nf.stiffness, p.mu_r, g.r_eff, fn_crit, dt);
-        return {m, -m};
+               g.omega_rel[2], nf.stiffness, p.mu_r, g.r_eff, fn_crit, dt, p.eta_r, g.i_roll, t[0], t[1], t[2]);
+        return {t, -t};
     }
-    // The spring (x, y, z) of one contact on plain doubles, updated in place
-    // (tau_i = M, tau_j = -M): n the unit normal, `twist` the spin about n
-    // times dt, w the relative angular velocity w_i - w_j, `k_n` the normal
-    // stiffness Sn. Selects for branches, so that the lane form
-    // (batch_laws.hpp) calls it per lane inside one vector loop.
+    // The spring (x, y, z) of one contact on plain doubles, updated in place,
+    // and the torque on i (tx, ty, tz) = spring + dashpot (tau_j = -tau_i):
+    // n the unit normal, `twist` the spin about n times dt, w the relative
+    // angular velocity w_i - w_j, `k_n` the normal stiffness Sn, eta_r the
+    // damping ratio, i_r the rolling inertia. Selects for branches, so that
+    // the lane form (batch_laws.hpp) calls it per lane inside one vector loop.
     [[gnu::always_inline]] static void kernel(double& x, double& y, double& z, double nx, double ny, double nz,
                                               double twist, double wx, double wy, double wz, double k_n,
-                                              double mu_r, double r_eff, double fn_crit, double dt) {
+                                              double mu_r, double r_eff, double fn_crit, double dt, double eta_r,
+                                              double i_r, double& tx, double& ty, double& tz) {
         const double k_r = 2.25 * k_n * mu_r * mu_r * r_eff * r_eff;
         double mx = x, my = y, mz = z;
         rotate_rescale(mx, my, mz, nx, ny, nz, twist);
@@ -103,6 +117,11 @@ struct EpsdRolling {
         x = cap ? cmx : mx;
         y = cap ? cmy : my;
         z = cap ? cmz : mz;
+        // the dashpot, off at full mobilisation
+        const double c_r = cap ? 0.0 : eta_r * 2.0 * std::sqrt(i_r * k_r);
+        tx = x - c_r * wrx;
+        ty = y - c_r * wry;
+        tz = z - c_r * wrz;
     }
 };
 

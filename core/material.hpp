@@ -25,6 +25,7 @@ struct InteractionProps {
     double restitution = 0.5;        // e, (0, 1]
     double friction = 0.5;           // mu_s, >= 0
     double rolling_friction = 0.0;   // mu_r, >= 0 (dimensionless, torque = mu_r Fn R)
+    double rolling_damping = 0.0;    // eta_r in [0, 1], the EPSD rolling dashpot's damping ratio (contact/rolling.hpp)
     double normal_stiffness = 0.0;   // k_n, N/m, linear normal law only
     double tangential_stiffness = 0.0;  // k_t, N/m, linear tangential law only
 };

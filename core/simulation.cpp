@@ -72,6 +72,8 @@ void Simulation::initialize() {
         particles.torque[i].setZero();
     }
     compute_forces();
+    health_baseline();
+    last_check_ = steps_;
     initialized_ = true;
 }
 
@@ -188,6 +190,7 @@ void Simulation::step() {
     half_kick(plain);
     ++steps_;
     time_ += dt_;
+    maybe_check_health();
 }
 
 bool Simulation::team_loop() const {
@@ -302,8 +305,12 @@ void Simulation::run_team(std::uint64_t n_steps) {
         done = reached;
         sweep_first = rebuild_now;
         if (rebuild_now) rebuild();
+        // checked between regions (at most k_team_steps apart; the state
+        // may still lack its closing half kick, which the checks tolerate)
+        maybe_check_health();
     }
     if (kick_pending) half_kick(plain_integration());
+    maybe_check_health();
 }
 
 }  // namespace shearlab

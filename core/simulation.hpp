@@ -16,6 +16,7 @@
 #include "core/material.hpp"
 #include "core/neighbor_grid.hpp"
 #include "core/exec/parallel.hpp"
+#include "core/health.hpp"
 #include "core/particles.hpp"
 #include "core/wall.hpp"
 
@@ -43,6 +44,9 @@ public:
     // Cundall local damping coefficient alpha in [0, 1): numerical damping for
     // quasi-static preparation (settling); 0 = off, the physical default.
     double local_damping = 0.0;
+    // Divergence and nonsense checks every health.every steps
+    // (core/health.hpp); a failed one throws DivergenceError.
+    HealthLimits health;
 
     void set_contact_model(std::unique_ptr<ContactModel> m) { contact_ = std::move(m); }
     [[nodiscard]] ContactModel& contact_model() { return *contact_; }
@@ -82,6 +86,10 @@ public:
     }
     // Rebuild the neighbour list now (e.g. after moving particles by hand).
     void rebuild();
+    // Runs the checks of core/health.hpp now (also done every health.every
+    // steps); throws DivergenceError.
+    void check_health();
+    [[nodiscard]] const HealthReport& health_report() const { return health_report_; }
 
 private:
     void compute_forces();
@@ -95,6 +103,10 @@ private:
     [[nodiscard]] bool needs_rebuild(double max_d2, double wall_d2) const;
     [[nodiscard]] bool team_loop() const;  // run() may keep one team of threads for many steps
     void run_team(std::uint64_t n_steps);
+    void health_baseline();     // the case's scales for the checks, at initialize()
+    void maybe_check_health() {
+        if (health.enabled && steps_ - last_check_ >= health.every) check_health();
+    }
     static constexpr std::uint64_t k_team_steps = 100;  // steps per team region at most (re-balancing between)
     // Inside a parallel region: the particles this thread integrates, the
     // same contiguous block the contact kernel sweeps for it
@@ -115,6 +127,12 @@ private:
     std::uint64_t steps_ = 0;
     std::uint64_t team_steps_ = 0;
     bool initialized_ = false;
+    // the checks' baseline (core/health.hpp)
+    struct HealthBaseline {
+        double v0 = 0.0, free_fall = 0.0, release = 0.0, input = 0.0, energy = 0.0, height = 0.0;
+    } health_base_;
+    HealthReport health_report_;
+    std::uint64_t last_check_ = 0;
 };
 
 }  // namespace shearlab

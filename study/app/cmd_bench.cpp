@@ -21,6 +21,7 @@ int cmd_bench(const std::vector<std::string>& args) {
             else if (a.is("--seed")) o.seed = static_cast<std::uint64_t>(a.integer(0));
             else if (a.is("--parallel-threshold")) o.parallel_threshold = static_cast<long>(a.integer(0));
             else if (a.is("--json")) json = true;
+            else if (a.is("--no-checks")) o.checks = false;
             else throw std::invalid_argument("unknown argument '" + a.current() + "'");
         }
         const BenchResult r = run_bench(o);
@@ -42,7 +43,7 @@ int cmd_bench(const std::vector<std::string>& args) {
     } catch (const std::invalid_argument& e) {
         std::cerr << "shearlab bench: " << e.what()
                   << "\nusage: shearlab bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--seed S] "
-                     "[--parallel-threshold N] [--json]\n";
+                     "[--parallel-threshold N] [--no-checks] [--json]\n";
         return 2;
     } catch (const std::exception& e) {
         std::cerr << "shearlab bench: " << e.what() << "\n";

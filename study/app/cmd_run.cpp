@@ -8,6 +8,7 @@
 #include "core/exec/parallel.hpp"
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
+#include "study/io/output_lock.hpp"
 #include "study/io/scene.hpp"
 #include "study/protocol/scene_runner.hpp"
 
@@ -50,6 +51,7 @@ int cmd_run(const std::vector<std::string>& args) {
     try {
         if (threads > 0) set_thread_count(threads);
         Scene scene = load_scene(scene_path);
+        const OutputLock lock(out_dir);  // one run per output directory at a time
         RunOptions o;
         o.out_dir = out_dir;
         o.progress = quiet ? nullptr : &std::cerr;

@@ -15,6 +15,7 @@
 #include "study/app/args.hpp"
 #include "study/app/commands.hpp"
 #include "study/app/figure_scripts.hpp"
+#include "study/io/output_lock.hpp"
 #include "study/protocol/direct_shear.hpp"
 #include "study/io/json_reader.hpp"
 
@@ -103,6 +104,7 @@ int cmd_shear(const std::vector<std::string>& args) {
     }
     try {
         const ShearCase c = load_shear_case(case_file, sets);
+        const OutputLock lock(o.out_dir);  // one run per output directory at a time
         const ShearResult r = run_direct_shear(c, o);
         const ShearSummary& s = r.summary;
         const std::string f10 = std::isfinite(s.force_at_10mm_N) ? format_number(s.force_at_10mm_N, 5) : "n/a";

@@ -34,7 +34,7 @@ Material read_material(const JsonReader& r) {
 }
 
 InteractionSpec read_interaction(const JsonReader& r, const std::vector<Material>& mats) {
-    r.only_keys({"materials", "restitution", "friction", "rolling_friction", "normal_stiffness",
+    r.only_keys({"materials", "restitution", "friction", "rolling_friction", "rolling_damping", "normal_stiffness",
                  "tangential_stiffness"});
     InteractionSpec s;
     s.path = r.path();
@@ -54,6 +54,7 @@ InteractionSpec read_interaction(const JsonReader& r, const std::vector<Material
     s.props.restitution = r.number("restitution", Range::open_closed(0.0, 1.0), "-");
     s.props.friction = r.number("friction", Range::non_negative(), "-");
     s.props.rolling_friction = r.number_or("rolling_friction", 0.0, Range::non_negative(), "-");
+    s.props.rolling_damping = r.number_or("rolling_damping", 0.0, Range::closed(0.0, 1.0), "-");
     s.has_normal_stiffness = r.has("normal_stiffness");
     s.has_tangential_stiffness = r.has("tangential_stiffness");
     s.props.normal_stiffness = r.number_or("normal_stiffness", 0.0, Range::positive(), "N/m");
@@ -167,7 +168,8 @@ std::uint64_t RunPlan::total_steps() const {
 SceneSpec parse_scene(const nlohmann::json& j, const std::string& file) {
     const JsonReader root(j, file);
     root.only_keys({"description", "materials", "interactions", "contact_law", "particles", "walls", "domain",
-                    "gravity", "time_step", "skin", "stages", "outputs", "bonds"});
+                    "gravity", "time_step", "skin", "stages", "outputs", "bonds", "max_initial_overlap",
+                    "max_steps"});
     SceneSpec s;
     s.file = file;
     s.description = root.has("description") ? root.string("description") : "";
@@ -224,6 +226,9 @@ SceneSpec parse_scene(const nlohmann::json& j, const std::string& file) {
     if (root.has("domain")) s.domain = read_domain(root.at("domain"));
     s.gravity = root.vec3_or("gravity", Vec3::Zero(), "m/s^2");
     if (root.has("skin")) s.skin = root.number("skin", Range::positive(), "m");
+    s.max_initial_overlap = root.number_or("max_initial_overlap", s.max_initial_overlap, Range::closed(0.0, 0.5),
+                                           "of the smaller radius");
+    s.max_steps = root.number_or("max_steps", s.max_steps, Range::positive(), "steps");
 
     {
         const JsonReader t = root.at("time_step");
@@ -419,6 +424,11 @@ RunPlan plan_stages(const SceneSpec& s, const Simulation& sim) {
             p.steps = static_cast<std::uint64_t>(std::max(1.0, std::ceil(n * (1.0 - 1e-12))));
         }
         plan.stages.push_back(p);
+        if (static_cast<double>(plan.total_steps()) > s.max_steps)
+            throw SpecError(s.file, "/stages/" + std::to_string(k) + (s.stages[k].steps ? "/steps" : "/duration"),
+                            "the stages up to this one take " + fmt(static_cast<double>(plan.total_steps())) +
+                                " steps (time step " + fmt(sim.dt()) + " s), above the bound /max_steps = " +
+                                fmt(s.max_steps) + " steps; set /max_steps higher to run it anyway");
     }
     return plan;
 }

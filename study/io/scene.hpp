@@ -3,11 +3,12 @@
 // unknown keys, wrong types, out-of-range values, unknown names and missing
 // files are SpecErrors "FILE: /json/path: expected ..., got ...".
 //
-// Top-level keys (SI units throughout; data/scenes/README.md has examples):
+// Top-level keys, all of them (SI units throughout; data/scenes/README.md has examples):
 //   description         string, optional
 //   materials           [{name, shear_modulus Pa > 0, poisson_ratio in (-1, 0.5), density kg/m^3 > 0}]
 //   interactions        [{materials: [a, b], restitution in (0, 1], friction >= 0,
-//                         rolling_friction >= 0 (default 0), normal_stiffness N/m,
+//                         rolling_friction >= 0 (default 0), rolling_damping eta_r in [0, 1]
+//                         (default 0; the epsd dashpot), normal_stiffness N/m,
 //                         tangential_stiffness N/m (both > 0, required by the linear law)}]
 //                       every pair of materials that can meet (particle-particle of the
 //                       materials present, particle-wall) needs one
@@ -16,6 +17,9 @@
 //   particles           [explicit particle, ...] or {list: [...], file: {...}, generate: [...]}
 //                       explicit: {id?, material, radius m, position m, velocity m/s?,
 //                                  angular_velocity rad/s?, fixed?}
+//                       fixed: true: the particle is not integrated; it moves with its
+//                       given velocity (and spins with its angular velocity) whatever
+//                       the forces on it (core/simulation.hpp)
 //                       file: {path (relative to the scene file), material, velocity?}
 //                       generate: see study/io/scene_particles.hpp
 //                       ids: given ids must be unique; the others count up from the largest
@@ -27,6 +31,19 @@
 //   time_step           {fixed: s} or {rayleigh_fraction: (0, 1]}, plus allow_above_rayleigh?: bool
 //   skin                m > 0, optional (default half the smallest radius)
 //   stages              [{name?, duration: s} or {name?, steps: N}], at least one
+//   max_initial_overlap fraction of the smaller radius in [0, 0.5], default 0.05: a larger
+//                       overlap of two particles (or a particle and a wall) at t = 0 is
+//                       refused before running (it releases elastic energy as speed); 0.5
+//                       is the engine's own overlap limit (core/health.hpp)
+//   max_steps           the most steps of all stages together, default 1e8; a longer
+//                       run is refused before running
+//   bonds               {bond_time s >= 0 (default 0: at the first step), contact_gap m >= 0,
+//                        contact_radius_scale >= 1, pairs: [{materials: [a, b], radius m or
+//                        radius_scale, normal_stiffness N/m^3, shear_stiffness N/m^3,
+//                        normal_strength Pa, shear_strength Pa, compression_breaks?}]},
+//                       optional: parallel bonds between the pairs within the gap at
+//                       bond_time (study/io/bond_parameters.hpp has every rule); run.log
+//                       and run.json count them, and none installed is a warning there
 //   outputs             {time_series_every: N (default 100, 0 = off), snapshot_every: N
 //                        (default 0 = final state only), vtk: bool (true), csv: bool (true)}
 #pragma once
@@ -110,6 +127,8 @@ struct SceneSpec {
     std::vector<StageSpec> stages;
     OutputSpec outputs;
     std::optional<BondParameters> bonds;  // "bonds" object (study/io/bond_parameters.hpp)
+    double max_initial_overlap = 0.05;    // of the smaller radius
+    double max_steps = 1e8;               // all stages together
 };
 
 struct StagePlan {

@@ -22,13 +22,14 @@ Material read_material(const JsonReader& r, const std::string& name) {
 InteractionProps read_interaction(const JsonReader& r, bool with_law, LawSpec* law) {
     r.require_object();
     if (with_law)
-        r.only_keys({"law", "restitution", "friction", "rolling_friction", "normal_stiffness", "tangential_stiffness"});
+        r.only_keys({"law", "restitution", "friction", "rolling_friction", "rolling_damping", "normal_stiffness", "tangential_stiffness"});
     else
-        r.only_keys({"restitution", "friction", "rolling_friction", "normal_stiffness", "tangential_stiffness"});
+        r.only_keys({"restitution", "friction", "rolling_friction", "rolling_damping", "normal_stiffness", "tangential_stiffness"});
     InteractionProps p;
     p.restitution = r.number("restitution", Range::open_closed(0.0, 1.0), "-");
     p.friction = r.number("friction", Range::non_negative(), "-");
     p.rolling_friction = r.number_or("rolling_friction", 0.0, Range::non_negative(), "-");
+    p.rolling_damping = r.number_or("rolling_damping", 0.0, Range::closed(0.0, 1.0), "-");
     p.normal_stiffness = r.number_or("normal_stiffness", 0.0, Range::non_negative(), "N/m");
     p.tangential_stiffness = r.number_or("tangential_stiffness", 0.0, Range::non_negative(), "N/m");
     if (with_law && law && r.has("law")) {
@@ -225,7 +226,7 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         p.require_object();
         p.only_keys({"time_step", "settle_speed", "settle_max_time", "settle_check_every", "settle_damping", "normal_load",
                      "load_tolerance", "load_hold_time", "load_max_time", "shear_speed", "max_displacement",
-                     "record_every", "reequilibrate_time", "settle_material", "settle_friction", "settle_rolling_friction", "servo"});
+                     "record_every", "reequilibrate_time", "max_steps", "settle_material", "settle_friction", "settle_rolling_friction", "servo"});
         ShearProtocol& q = c.protocol;
         q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
         q.settle_speed = p.number_or("settle_speed", q.settle_speed, Range::positive(), "m/s");
@@ -240,6 +241,22 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         q.max_displacement = p.number_or("max_displacement", q.max_displacement, Range::positive(), "m");
         q.record_every = p.number_or("record_every", q.record_every, Range::positive(), "m");
         q.reequilibrate_time = p.number_or("reequilibrate_time", q.reequilibrate_time, Range::non_negative(), "s");
+        // every stage's step count below a stated bound, so that an absurd
+        // but well-typed value (a time of 1e300 s, a speed of 1e-300 m/s) is
+        // refused before running instead of running without end
+        q.max_steps = p.number_or("max_steps", q.max_steps, Range::positive(), "steps");
+        const auto check_steps = [&](const char* key, double steps, const std::string& what) {
+            if (!(steps <= q.max_steps))
+                p.fail(key, "gives " + format_number(steps, 4) + " steps (" + what + ", with time_step " +
+                                format_number(q.time_step, 4) + " s), above the bound /protocol/max_steps = " +
+                                format_number(q.max_steps, 4) +
+                                " steps per stage; set /protocol/max_steps higher to run it anyway");
+        };
+        check_steps("reequilibrate_time", q.reequilibrate_time / q.time_step, "reequilibrate_time / time_step");
+        check_steps("settle_max_time", q.settle_max_time / q.time_step, "settle_max_time / time_step");
+        check_steps("load_max_time", q.load_max_time / q.time_step, "load_max_time / time_step");
+        check_steps("shear_speed", q.max_displacement / (q.shear_speed * q.time_step),
+                    "max_displacement / (shear_speed x time_step)");
         if (q.max_displacement >= 0.5 * c.box.width)
             p.fail("max_displacement", "expected less than half the box width (" + format_number(500.0 * c.box.width, 6) +
                                            " mm), got " + format_number(q.max_displacement * 1e3, 6) + " mm");

@@ -60,6 +60,10 @@ struct ShearProtocol {
     double max_displacement = 0.015;    // m
     double record_every = 5e-5;         // m of shear displacement
     double reequilibrate_time = 0.02;   // s, at rest from the settled positions with the run's own parameters
+    // steps per stage at most (settle, re-equilibrate, load, shear); a case
+    // above it is refused before running. 1e7 is 17 x the default settling's
+    // 600,000 steps (3 s / 5e-6 s) and 167 x the default shear's 60,000.
+    double max_steps = 1e7;
     // elastic properties the packing is settled with (shared by all runs that
     // differ only in material, bond and load parameters)
     Material settle_material{"soil", 1.488e7, 0.25, 1800.0};

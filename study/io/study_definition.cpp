@@ -20,7 +20,7 @@ namespace {
 std::string known_unit(const std::string& path) {
     static const std::map<std::string, std::string> table = {
         {"shear_modulus", "Pa"},     {"poisson_ratio", "-"},       {"density", "kg/m^3"},
-        {"restitution", "-"},        {"friction", "-"},            {"rolling_friction", "-"},
+        {"restitution", "-"},        {"friction", "-"},            {"rolling_friction", "-"}, {"rolling_damping", "-"},
         {"bond.radius", "m"},        {"bond.radius_scale", "-"},   {"bond.normal_stiffness", "N/m^3"},
         {"bond.shear_stiffness", "N/m^3"}, {"bond.normal_strength", "Pa"}, {"bond.shear_strength", "Pa"},
         {"bond.contact_gap", "m"},   {"bond.contact_radius_scale", "-"},

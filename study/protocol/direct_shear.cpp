@@ -463,7 +463,16 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
     s.particles_lost = run.lost;
     s.particles_in_packing = run.packing_count;
     s.particles_active_at_end = run.active();
-    if (run.bonds) s.bonds = run.bonds->counts();
+    if (run.bonds) {
+        s.bonds = run.bonds->counts();
+        if (s.bonds.total == 0) {
+            s.warnings.push_back("the case is bonded but no bond was installed: no pair of particles was within the "
+                                 "install gap (/bond) after re-equilibration; the curve is that of a cohesionless "
+                                 "sample");
+            if (!o.quiet) std::fprintf(stderr, "warning: %s\n", s.warnings.back().c_str());
+        }
+    }
+    s.checks = sim.health_report();
     s.steps = sim.steps();
     s.shear_steps = sim.steps() - rec.first_step;
     s.time_step = run.time_step;
@@ -551,6 +560,12 @@ nlohmann::json to_json(const ShearSummary& s) {
                   {"broken", s.bonds.broken},
                   {"broken_tension", s.bonds.broken_tension},
                   {"broken_shear", s.bonds.broken_shear}};
+    j["bonds_installed"] = s.bonds.total;
+    j["bonds_intact_at_end"] = s.bonds.intact;
+    j["checks"] = {{"count", s.checks.checks},
+                   {"speed_bound_m_per_s", s.checks.speed_bound},
+                   {"largest_speed_over_bound", s.checks.largest_speed_ratio},
+                   {"largest_overlap_over_limit", s.checks.largest_overlap_ratio}};
     j["steps"] = s.steps;
     j["shear_steps"] = s.shear_steps;
     j["time_step_s"] = s.time_step.dt;
@@ -583,22 +598,45 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
     for (const std::string& w : c.warnings)
         if (!o.quiet) std::fprintf(stderr, "warning: %s: %s\n", c.file.c_str(), w.c_str());
     nlohmann::json packing_info;
-    const std::vector<SphereRow> rows = settled_packing(c, o.cache_dir, o.quiet, packing_info);
-    const std::unique_ptr<ShearRun> run = place_sample(c, rows);
-    reequilibrate(*run, progress);
-    install_bonds(*run);
-    const IntervalSums hold = load_sample(*run, progress);
-    const bool writes = !o.out_dir.empty();
-    ShearFrames frames(o.out_dir, writes ? o.vtk_every : 0.0, writes && (o.peak_frames || o.vtk || o.vtk_every > 0.0),
-                       run->box.shear_plane(), c.box.width);
-    ShearRecords rec = shear_sample(*run, hold, o, frames, progress);
     ShearResult res;
+    std::unique_ptr<ShearRun> run;
+    ShearRecords rec;
+    const bool writes = !o.out_dir.empty();
+    std::optional<ShearFrames> frames;
+    try {
+        const std::vector<SphereRow> rows = settled_packing(c, o.cache_dir, o.quiet, packing_info);
+        run = place_sample(c, rows);
+        reequilibrate(*run, progress);
+        install_bonds(*run);
+        const IntervalSums hold = load_sample(*run, progress);
+        frames.emplace(o.out_dir, writes ? o.vtk_every : 0.0, writes && (o.peak_frames || o.vtk || o.vtk_every > 0.0),
+                       run->box.shear_plane(), c.box.width);
+        rec = shear_sample(*run, hold, o, *frames, progress);
+    } catch (const std::exception& e) {
+        // a stopped run leaves no summary.json (the mark of a finished run)
+        // but a FAILED marker with the reason
+        if (!o.out_dir.empty()) {
+            std::error_code ec;
+            const std::filesystem::path dir(o.out_dir);
+            std::filesystem::create_directories(dir, ec);
+            std::filesystem::remove(dir / "summary.json", ec);
+            try {
+                write_text_atomic((dir / "FAILED").string(), std::string(e.what()) + "\n");
+            } catch (const std::exception&) {  // the original error matters more
+            }
+        }
+        throw;
+    }
     res.summary = summarise(*run, rec, o);
     res.summary.packing = packing_info;
-    if (writes) frames.write_peak();
-    res.summary.frames = frames.report();
+    if (writes) frames->write_peak();
+    res.summary.frames = frames->report();
     res.summary.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-    if (!o.out_dir.empty()) write_outputs(*run, rec, res.summary, o);
+    if (!o.out_dir.empty()) {
+        write_outputs(*run, rec, res.summary, o);
+        std::error_code ec;
+        std::filesystem::remove(std::filesystem::path(o.out_dir) / "FAILED", ec);
+    }
     res.curve = std::move(rec.curve);
     return res;
 }

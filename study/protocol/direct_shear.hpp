@@ -126,6 +126,7 @@ struct ShearSummary {
     double lowest_lid_height_m = 0.0;
     int threads = 1;
     std::vector<std::string> warnings;
+    HealthReport checks;                          // what the divergence checks saw (core/health.hpp)
     LateBoundary boundary_late;                   // the last fifth of the travel
     nlohmann::json packing;                       // the packing's key, hash and source (packing.hpp)
     nlohmann::json input;                         // the case as resolved (ShearCase::resolved)

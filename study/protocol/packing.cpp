@@ -80,12 +80,16 @@ nlohmann::json material_json(const Material& m) {
 }
 
 // Every field of the interaction, the linear law's stiffnesses included.
+// The rolling damping only when set, so that the keys of packings settled
+// before it existed (always without it) stay the same.
 nlohmann::json interaction_json(const InteractionProps& p) {
-    return {{"restitution", p.restitution},
-            {"friction", p.friction},
-            {"rolling_friction", p.rolling_friction},
-            {"normal_stiffness_N_per_m", p.normal_stiffness},
-            {"tangential_stiffness_N_per_m", p.tangential_stiffness}};
+    nlohmann::json j = {{"restitution", p.restitution},
+                        {"friction", p.friction},
+                        {"rolling_friction", p.rolling_friction},
+                        {"normal_stiffness_N_per_m", p.normal_stiffness},
+                        {"tangential_stiffness_N_per_m", p.tangential_stiffness}};
+    if (p.rolling_damping != 0.0) j["rolling_damping"] = p.rolling_damping;
+    return j;
 }
 
 // The packing is settled with the case's contact law and friction (they shape

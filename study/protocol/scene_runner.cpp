@@ -125,12 +125,49 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
     say("stages: " + std::to_string(plan.stages.size()) + ", total " + std::to_string(plan.total_steps()) + " steps = " +
         fmt(static_cast<double>(plan.total_steps()) * sim.dt()) + " s simulated");
 
+    // A failed run leaves run.log with the reason and a FAILED marker, and no
+    // run.json (the summary of a finished run): nothing it wrote can be taken
+    // for a finished result.
+    auto mark_failed = [&](const std::string& why) {
+        std::error_code ec;
+        fs::remove(dir / "run.json", ec);
+        try {
+            write_text_atomic((dir / "run.log").string(), log + "FAILED: " + why + "\n");
+            write_text_atomic((dir / "FAILED").string(), why + "\n");
+        } catch (const std::exception&) {  // the original error matters more
+        }
+    };
     TimeSeries ts;
     std::size_t stage_index = 0;
+    std::vector<std::string> warnings;
+    const bool bonds_at_start =
+        scene.bonds && scene.spec.bonds && scene.spec.bonds->bond_time <= 0.5 * sim.dt();
     try {
         check_finite(sim);
+        const HealthReport& h = sim.health_report();
+        if (h.initial_overlap_fraction > scene.spec.max_initial_overlap) {
+            const std::string who =
+                h.initial_overlap_b >= 0
+                    ? "particles " + std::to_string(h.initial_overlap_a) + " and " + std::to_string(h.initial_overlap_b)
+                    : "particle " + std::to_string(h.initial_overlap_a) + " and wall '" +
+                          sim.walls[static_cast<std::size_t>(h.initial_overlap_wall)].name + "'";
+            throw SpecError(scene.spec.file, "/max_initial_overlap",
+                            who + " overlap by " + fmt(h.initial_overlap_fraction, 4) +
+                                " of the smaller radius at t = 0, above the bound " +
+                                fmt(scene.spec.max_initial_overlap, 4) +
+                                " (an overlap gives its elastic energy back as speed); separate them, or set "
+                                "max_initial_overlap (at most 0.5, the engine's own overlap limit) to run anyway");
+        }
+        // bonds that form at the first step are installed now, so that the
+        // t = 0 row and the log count them (the same bonds: the positions
+        // are those of the first step's start)
+        if (bonds_at_start) (void)scene.bonds->install(sim.particles, sim.domain, sim.time());
+        if (scene.bonds) {
+            if (bonds_at_start) say("bonds: " + std::to_string(scene.bonds->counts().total) + " installed at t = 0");
+            else say("bonds: installed at t = " + fmt(scene.spec.bonds->bond_time) + " s");
+        }
     } catch (const std::exception& e) {
-        write_text_atomic((dir / "run.log").string(), log + "FAILED: " + e.what() + "\n");
+        mark_failed(e.what());
         throw;
     }
     if (out.time_series_every > 0) {
@@ -203,15 +240,12 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
     }
     } catch (const std::exception& e) {
         // keep what the run said so far, with the reason it stopped
-        log += std::string("FAILED: ") + e.what() + "\n";
-        try {
-            write_text_atomic((dir / "run.log").string(), log);
-        } catch (const std::exception&) {  // the original error matters more
-        }
+        mark_failed(e.what());
         throw;
     }
     stage_index = plan.stages.empty() ? 0 : plan.stages.size() - 1;
 
+    try {  // the final outputs: a write that fails (a full disk) marks the run failed
     if (ts.is_open()) {
         ts.close();
         sum.files.push_back("time_series.csv");
@@ -233,11 +267,44 @@ RunSummary run_scene(Scene& scene, const RunOptions& o) {
         " J, max speed = " + fmt(sum.max_speed) + " m/s, " + std::to_string(sum.rebuilds) + " neighbour rebuilds, " +
         fmt(sum.wall_seconds, 3) + " s wall clock");
 
+    nlohmann::json bonds_json = nullptr;
+    if (scene.bonds) {
+        const BondCounts b = scene.bonds->counts();
+        say("bonds: " + std::to_string(b.total) + " installed, " + std::to_string(b.intact) + " intact at the end, " +
+            std::to_string(b.broken) + " broken (" + std::to_string(b.broken_tension) + " in tension, " +
+            std::to_string(b.broken_shear) + " in shear, " + std::to_string(b.broken_compression) +
+            " in compression)");
+        if (b.total == 0) {
+            warnings.push_back("bonds were asked for (/bonds) but none was installed: no pair was within the "
+                               "install gap at the bond time; the run is cohesionless");
+            say("warning: " + warnings.back());
+        }
+        bonds_json = {{"bonds_installed", b.total},       {"bonds_intact_at_end", b.intact},
+                      {"bonds_broken", b.broken},         {"bonds_broken_tension", b.broken_tension},
+                      {"bonds_broken_shear", b.broken_shear}, {"bonds_broken_compression", b.broken_compression}};
+    }
     sum.files.push_back("run.log");
     sum.files.push_back("run.json");
-    const nlohmann::json summary = run_json(scene, sum, stages_json, n_snapshots);
+    nlohmann::json summary = run_json(scene, sum, stages_json, n_snapshots);
+    summary["status"] = "ok";
+    summary["bonds"] = bonds_json;
+    summary["warnings"] = warnings;
+    const HealthReport& h = sim.health_report();
+    summary["checks"] = {{"count", h.checks},
+                         {"every_steps", sim.health.every},
+                         {"speed_bound_m_per_s", h.speed_bound},
+                         {"largest_speed_over_bound", h.largest_speed_ratio},
+                         {"largest_overlap_over_limit", h.largest_overlap_ratio},
+                         {"largest_energy_over_bound", h.largest_energy_ratio},
+                         {"initial_overlap_fraction", h.initial_overlap_fraction}};
     write_text_atomic((dir / "run.log").string(), log);
     write_text_atomic((dir / "run.json").string(), summary.dump(2) + "\n");
+    } catch (const std::exception& e) {
+        mark_failed(e.what());
+        throw;
+    }
+    std::error_code ec;
+    fs::remove(dir / "FAILED", ec);  // of an earlier run into this directory
     return sum;
 }
 

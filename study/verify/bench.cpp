@@ -90,6 +90,7 @@ BenchResult run_bench(const BenchOptions& o) {
     set_thread_count(o.threads);
     Simulation sim = make_bench_simulation(o);
     if (o.parallel_threshold >= 0) sim.parallel_threshold = static_cast<std::size_t>(o.parallel_threshold);
+    sim.health.enabled = o.checks;
     BenchResult r;
     r.case_name = o.case_name;
     r.threads = o.threads;

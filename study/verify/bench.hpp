@@ -21,6 +21,7 @@ struct BenchOptions {
     int threads = 1;
     std::uint64_t seed = 12345;
     long parallel_threshold = -1;  // Simulation::parallel_threshold; -1: its default
+    bool checks = true;            // the divergence checks (core/health.hpp); off: to measure their cost
 };
 
 struct BenchResult {

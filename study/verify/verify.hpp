@@ -132,6 +132,9 @@ struct ObliqueRebound {
 [[nodiscard]] std::vector<VerifyRow> case_restitution_speed();             // e independent of v
 [[nodiscard]] std::vector<VerifyRow> case_step_convergence();
 [[nodiscard]] std::vector<VerifyRow> case_oblique_impact(const std::string& material);  // test 4
+// The engine's rebound of test 4 (R = 2.5 mm, V = 3.9 m/s, mu = 0.092, a plane
+// 1000 x stiffer) at `angle_deg` with the restitution e (the test itself uses 1).
+[[nodiscard]] ObliqueRebound oblique_engine_rebound(const std::string& material, double angle_deg, double e);
 [[nodiscard]] std::vector<VerifyRow> case_spinning_sphere();               // tests 7-8 analogue
 [[nodiscard]] std::vector<VerifyRow> case_static_overlap();
 [[nodiscard]] std::vector<VerifyRow> case_energy_conservation();

@@ -102,14 +102,14 @@ ObliqueRebound oblique_reference(const Material& sphere, const Material& wall, d
 
 namespace {
 
-ObliqueRebound engine_oblique(const Material& sphere, const Material& wall, double angle_deg) {
+ObliqueRebound engine_oblique(const Material& sphere, const Material& wall, double angle_deg, double e = 1.0) {
     const double th = angle_deg * k_pi / 180.0;
     const double vn = k_speed * std::cos(th), vt = k_speed * std::sin(th);
     const double m = sphere_mass(sphere, k_radius);
     const double dt = hertz_impact_theory(e_star(sphere, wall), k_radius, m, vn).contact_time / k_steps;
     Simulation sim;
     const int ms = material_index(sim, sphere), mw = material_index(sim, wall);
-    const InteractionProps ip = interaction(1.0, k_mu);
+    const InteractionProps ip = interaction(e, k_mu);
     sim.materials.set_interaction(ms, ms, ip);
     sim.materials.set_interaction(ms, mw, ip);
     sim.set_contact_model(make_contact_model(LawSpec{}));
@@ -130,6 +130,11 @@ ObliqueRebound engine_oblique(const Material& sphere, const Material& wall, doub
 }
 
 }  // namespace
+
+ObliqueRebound oblique_engine_rebound(const std::string& material, double angle_deg, double e) {
+    const Material s = benchmark_material(material);
+    return engine_oblique(s, stiffer(s, 1000.0, "rigid_" + material), angle_deg, e);
+}
 
 std::vector<VerifyRow> case_oblique_impact(const std::string& material) {
     const Material s = benchmark_material(material);

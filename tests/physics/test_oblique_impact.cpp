@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <utility>
 
 #include "core/vec.hpp"
 #include "study/verify/verify.hpp"
@@ -79,6 +81,35 @@ TEST_F(Oblique, ReferenceShowsTangentialComplianceWhenSticking) {
     const ObliqueRebound r = oblique_reference(a, w, 0.0025, 3.9, 5.0, 0.092);
     EXPECT_GT(std::abs(r.v_t - 5.0 / 7.0 * vt), 0.05 * vt);
     EXPECT_GT(std::abs(r.v_t - (vt - 2.0 * 0.092 * 3.9 * std::cos(5.0 * k_pi / 180.0))), 0.05 * vt);
+}
+
+// With damping (e < 1) the sliding rebound departs from the textbook impulse
+// v_t' = v_t - mu (1 + e) v_n: near separation the dashpot pulls (fn < 0),
+// and that tensile end is cut from the Coulomb limit, mu max(fn, 0), while
+// the normal impulse keeps it. The friction impulse is then mu times the
+// compressive part of the normal impulse, larger than mu (1 + e) m v_n by mu
+// times the tensile part. Measured (alumina, 40-80 deg, the same at every
+// angle in the sliding regime): +3.374 % at e = 0.5, +0.119 % at e = 0.9,
+// 1.5e-7 at e = 1 (no dashpot, nothing to cut). Bounds: within 10 % of the
+// measured size at e < 1 (the tensile end is resolved to one step of the
+// 100 per contact), below 1e-5 at e = 1.
+TEST_F(Oblique, DampedSlidingImpulseExceedsTheTextbookByTheCutTensileEnd) {
+    const double V = 3.9, mu = 0.092;
+    for (double a : {40.0, 60.0, 80.0}) {
+        const double th = a * k_pi / 180.0, vn = V * std::cos(th), vt = V * std::sin(th);
+        for (const auto& [e, measured] : {std::pair{0.5, 0.03374}, std::pair{0.9, 0.001191}, std::pair{1.0, 0.0}}) {
+            const ObliqueRebound r = oblique_engine_rebound("alumina", a, e);
+            const double jt = vt - r.v_t;  // per unit mass
+            const double dev = jt / (mu * (1.0 + e) * vn) - 1.0;
+            std::printf("angle %g deg e %g: v_n'/v_n %.5f, friction impulse / (mu (1+e) m v_n) - 1 = %.4g\n", a, e,
+                        r.v_n / vn, dev);
+            if (e < 1.0) {
+                EXPECT_NEAR(dev, measured, 0.1 * measured) << a << " " << e;
+            } else {
+                EXPECT_LT(std::abs(dev), 1e-5) << a;
+            }
+        }
+    }
 }
 
 }  // namespace

@@ -239,18 +239,23 @@ TEST(ShearSmall, PackingCacheKeyNamesTheBuild) {
 namespace shearlab {
 namespace {
 
-// Particles so soft (G = 3e5 Pa) that 400 N squashes the bed of 9 mm spheres
-// from 25 mm to about 8 mm, below the shear plane (12.7 mm): the upper ring is
-// empty, the curve measures nothing, and the summary must say so.
+// Particles so soft (G = 3e5 Pa) that 400 N would squash the bed of 9 mm
+// spheres from 25 mm to about 8 mm, below the shear plane (12.7 mm): the
+// grains would overlap by more than half a radius, where the contact law means
+// nothing, so the engine's overlap check (core/health.hpp) stops the run and
+// names the check (before the checks, the run went on and the summary warned
+// that the upper ring was empty).
 TEST(ShearSmall, SampleSquashedBelowTheShearPlaneIsFlagged) {
     auto d = small_case();
     d["material"]["shear_modulus"] = 3e5;
     d["protocol"]["load_max_time"] = 3.0;
     d["protocol"]["max_displacement"] = 0.001;
-    const ShearResult r = run(d);
-    EXPECT_LT(r.summary.lowest_lid_height_m * 1e3, 12.7);
-    ASSERT_EQ(r.summary.warnings.size(), 1u);
-    EXPECT_NE(r.summary.warnings[0].find("below the shear plane"), std::string::npos);
+    try {
+        (void)run(d);
+        ADD_FAILURE() << "the squashed sample was not stopped";
+    } catch (const DivergenceError& e) {
+        EXPECT_EQ(e.check(), "overlap") << e.what();
+    }
     // the calibrated-stiffness sample stays above it and carries no warning
     const ShearResult ok = run(small_case());
     EXPECT_GT(ok.summary.lowest_lid_height_m * 1e3, 12.7);

@@ -1,0 +1,75 @@
+// Divergence and nonsense checks of the step loop (docs/reliability.md).
+// Every `every` steps the simulation checks, over its active particles:
+//   finite   positions, velocities, angular velocities, forces and torques
+//            are finite numbers;
+//   speed    no particle is faster than the bound of the case,
+//              v_bound = speed_factor (v_0 + v_in + sqrt(2 |g| H) + v_release),
+//            v_0 the fastest particle at initialize() (translation plus
+//            omega R), v_in the fastest wall or fixed particle seen so far
+//            (what the boundaries can give), H the extent of the particles and
+//            walls along g (the largest free fall), and v_release the speed
+//            the largest initial overlap can give back elastically:
+//            the Hertz energy of an overlap delta between equal spheres,
+//            (8/15) E* sqrt(R*) delta^(5/2), turned into the kinetic energy of
+//            the reduced mass gives v ~ 0.6 sqrt(E*/rho) (delta/R)^(5/4), taken
+//            here as c (delta_0/R)^(5/4) with c = sqrt(E/rho) of the stiffest
+//            material (E >= E*: an upper bound); and at least a tenth of the
+//            bar wave speed sqrt(E/rho) of the softest material (a case at rest
+//            loaded only by forces has no speed of its own);
+//   overlap  no pair overlaps by more than max_overlap_fraction of the smaller
+//            radius, no particle and wall by more than that of its radius (at
+//            the first check and every 4th after it: a pass over the pair list
+//            costs about a step);
+//   energy   with no energy input (no moving wall or fixed particle, no
+//            controller, no extra force source) the kinetic energy stays below
+//            energy_factor (KE_0 + M |g| H + M v_release^2 / 2): without input
+//            it can only come from the initial kinetic, potential and elastic
+//            energy.
+// A failed check throws DivergenceError naming the step, the time, the check
+// and the particle (its id). The checks read the state only: results do not
+// depend on them.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace shearlab {
+
+struct HealthLimits {
+    bool enabled = true;
+    std::uint64_t every = 64;          // steps between checks
+    double speed_factor = 10.0;        // v_bound = factor x the case's speed scale
+    double max_overlap_fraction = 0.5; // of the smaller radius
+    double energy_factor = 10.0;       // KE bound without input = factor x the energy budget
+};
+
+// What the checks saw (for run summaries and the documented margins).
+struct HealthReport {
+    std::uint64_t checks = 0;
+    double speed_bound = 0.0;           // m/s, the bound at the last check
+    double largest_speed_ratio = 0.0;   // max |v| / v_bound over the checks
+    double largest_overlap_ratio = 0.0; // max (delta / r_min) / max_overlap_fraction
+    double largest_energy_ratio = 0.0;  // max KE / bound over the checks without input
+    // the largest overlap at initialize(), as a fraction of the smaller radius,
+    // and who (ids; wall: the wall's index in `wall`, particle_b -1)
+    double initial_overlap_fraction = 0.0;
+    std::int64_t initial_overlap_a = -1, initial_overlap_b = -1;
+    int initial_overlap_wall = -1;
+};
+
+class DivergenceError : public std::runtime_error {
+public:
+    DivergenceError(const std::string& check, std::uint64_t step, std::int64_t particle, const std::string& what)
+        : std::runtime_error(what), check_(check), step_(step), particle_(particle) {}
+    [[nodiscard]] const std::string& check() const { return check_; }
+    [[nodiscard]] std::uint64_t step() const { return step_; }
+    [[nodiscard]] std::int64_t particle() const { return particle_; }  // its id, -1 for the whole system
+
+private:
+    std::string check_;
+    std::uint64_t step_;
+    std::int64_t particle_;
+};
+
+}  // namespace shearlab
