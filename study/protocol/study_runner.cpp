@@ -194,6 +194,7 @@ void prepare_dir(const Study& s, const fs::path& dir) {
 
 void request_study_stop() { g_stop.store(true); }
 bool study_stop_requested() { return g_stop.load(); }
+void clear_study_stop() { g_stop.store(false); }
 
 void prepare_study_dir(const Study& s, const std::string& dir) { prepare_dir(s, fs::path(dir)); }
 

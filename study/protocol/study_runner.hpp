@@ -84,5 +84,8 @@ void prepare_study_dir(const Study& s, const std::string& dir);
 void request_study_stop();
 // Whether request_study_stop() was called since the last run_study began.
 [[nodiscard]] bool study_stop_requested();
+// Forgets a requested stop (for a process that goes on to other work, as a
+// test binary does).
+void clear_study_stop();
 
 }  // namespace shearlab

@@ -130,7 +130,10 @@ TEST(DemCalibration, AStopRunsNoFurtherBatchAndWritesNoResult) {
     o.run.quiet = true;
     request_study_stop();
     const DemCalibrationReport r = run_dem_calibration(d, o);
+    const bool still_stopped = study_stop_requested();
+    clear_study_stop();  // the tests after this one in the same process run normally
     EXPECT_TRUE(r.interrupted);
+    EXPECT_TRUE(still_stopped);  // the calibration did not start a study, which would have forgotten it
     EXPECT_FALSE(fs::exists(dir / "out" / "calibration.json"));
     EXPECT_FALSE(fs::exists(dir / "out" / "history.csv"));
     EXPECT_FALSE(fs::exists(dir / "out" / "runs" / "batch_000"));  // not a batch started
