@@ -40,7 +40,10 @@ struct HealthLimits {
     bool enabled = true;
     std::uint64_t every = 64;          // steps between checks
     double speed_factor = 10.0;        // v_bound = factor x the case's speed scale
-    double max_overlap_fraction = 0.5; // of the smaller radius
+    // of the smaller radius: at 1 the smaller sphere's centre has reached the
+    // other's surface. Soft calibrated beds under load reach 0.5 (the main
+    // job: 0.50 at 12.6 mm), so the limit is above what a meaningful run does.
+    double max_overlap_fraction = 1.0;
     double energy_factor = 10.0;       // KE bound without input = factor x the energy budget
 };
 

@@ -241,7 +241,7 @@ namespace {
 
 // Particles so soft (G = 3e5 Pa) that 400 N would squash the bed of 9 mm
 // spheres from 25 mm to about 8 mm, below the shear plane (12.7 mm): the
-// grains would overlap by more than half a radius, where the contact law means
+// grains would overlap by more than a radius, where the contact law means
 // nothing, so the engine's overlap check (core/health.hpp) stops the run and
 // names the check (before the checks, the run went on and the summary warned
 // that the upper ring was empty).

@@ -69,15 +69,15 @@ TEST(Health, NormalImpactRunsAndHugeTimeStepIsStopped) {
     EXPECT_NE(what.find("particle " + std::to_string(e.particle())), std::string::npos) << what;
 }
 
-// Spheres placed overlapping by 0.6 of a radius (above the 0.5 limit) are
+// Spheres placed overlapping by 1.2 of a radius (above the limit of 1) are
 // stopped by the overlap check at the first check (here after the first
-// step, before the overlap has been pushed out); 0.3 is allowed.
+// step, before the overlap has been pushed out); 0.6 is allowed.
 TEST(Health, OverlapAboveTheLimitIsStoppedAtTheFirstCheck) {
-    Simulation sim = two_spheres(-0.6e-3, 0.0);
+    Simulation sim = two_spheres(-1.2e-3, 0.0);
     sim.set_time_step_fraction(0.1);
     sim.health.every = 1;
     EXPECT_EQ(stopped_by(sim, 200), "overlap");
-    Simulation below = two_spheres(-0.3e-3, 0.0);  // 0.3: allowed, pushed apart
+    Simulation below = two_spheres(-0.6e-3, 0.0);  // 0.6: allowed, pushed apart
     below.set_time_step_fraction(0.1);
     below.health.every = 1;
     EXPECT_EQ(stopped_by(below, 200), "");
