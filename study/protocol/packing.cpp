@@ -175,25 +175,7 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
     const double lid_h = region_h + 2.0 * c.sample.radius.max;
     ShearBox box;
     Simulation sim = make_box_simulation(c, box, lid_h);
-    GenerateSpec g;
-    g.file = c.file;
-    g.path = "/sample";
-    g.material = c.material.name;
-    g.radius = c.sample.radius;
-    if (c.box.shape == ShearBoxSpec::Shape::cylinder) {
-        g.region.kind = RegionSpec::Kind::cylinder;
-        g.region.centre = Vec3::Zero();
-        g.region.radius = 0.5 * c.box.width;
-    } else {
-        g.region.kind = RegionSpec::Kind::box;
-        g.region.min = Vec3(-0.5 * c.box.width, -0.5 * c.box.width, 0.0);
-        g.region.max = Vec3(0.5 * c.box.width, 0.5 * c.box.width, region_h);
-    }
-    g.region.zmin = 0.0;
-    g.region.zmax = region_h;
-    g.count = count;
-    g.seed = c.sample.seed;
-    std::vector<SphereRow> rows = generate_spheres(g, {}, sim.walls);
+    std::vector<SphereRow> rows = generate_spheres(sample_generation(c, region_h, count), {}, sim.walls);
     sim.particles.reserve(rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i)
         sim.particles.add(static_cast<std::int64_t>(i + 1), 0, rows[i].radius, c.material.density, rows[i].x);
@@ -318,6 +300,28 @@ double top_of(const Particles& p) {
     for (std::size_t i = 0; i < p.size(); ++i)
         if (p.active[i]) top = std::max(top, p.x[i].z() + p.radius[i]);
     return top;
+}
+
+GenerateSpec sample_generation(const ShearCase& c, double height, std::int64_t count) {
+    GenerateSpec g;
+    g.file = c.file;
+    g.path = "/sample";
+    g.material = c.material.name;
+    g.radius = c.sample.radius;
+    if (c.box.shape == ShearBoxSpec::Shape::cylinder) {
+        g.region.kind = RegionSpec::Kind::cylinder;
+        g.region.centre = Vec3::Zero();
+        g.region.radius = 0.5 * c.box.width;
+    } else {
+        g.region.kind = RegionSpec::Kind::box;
+        g.region.min = Vec3(-0.5 * c.box.width, -0.5 * c.box.width, 0.0);
+        g.region.max = Vec3(0.5 * c.box.width, 0.5 * c.box.width, height);
+    }
+    g.region.zmin = 0.0;
+    g.region.zmax = height;
+    g.count = count;
+    g.seed = c.sample.seed;
+    return g;
 }
 
 }  // namespace shearlab

@@ -57,6 +57,11 @@ inline constexpr int k_packing_revision = 3;
 // `box` receives the walls' indices (it must outlive the simulation's use).
 [[nodiscard]] Simulation make_box_simulation(const ShearCase& c, ShearBox& box, double lid_height);
 
+// The generation of `count` spheres of the case's sample (its radius
+// distribution, material and seed) in the box's footprint from the bottom up
+// to `height`.
+[[nodiscard]] GenerateSpec sample_generation(const ShearCase& c, double height, std::int64_t count);
+
 // Removes (deactivates) the particles that left the box by more than
 // `margin`; returns how many.
 std::size_t remove_lost(Simulation& sim, const ShearBox& box, double margin);

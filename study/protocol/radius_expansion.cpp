@@ -144,27 +144,10 @@ std::vector<SphereRow> prepare_by_radius_expansion(const ShearCase& c, bool quie
     {
         ShearBox box;
         const Simulation sim = make_box_simulation(gc, box, H);
-        GenerateSpec g;
-        g.file = c.file;
-        g.path = "/sample";
-        g.material = c.material.name;
-        g.radius = c.sample.radius;
+        GenerateSpec g = sample_generation(c, H, count);
         g.radius.min *= lambda0;
         g.radius.max *= lambda0;
         for (double& v : g.radius.values) v *= lambda0;
-        if (c.box.shape == ShearBoxSpec::Shape::cylinder) {
-            g.region.kind = RegionSpec::Kind::cylinder;
-            g.region.centre = Vec3::Zero();
-            g.region.radius = 0.5 * c.box.width;
-        } else {
-            g.region.kind = RegionSpec::Kind::box;
-            g.region.min = Vec3(-0.5 * c.box.width, -0.5 * c.box.width, 0.0);
-            g.region.max = Vec3(0.5 * c.box.width, 0.5 * c.box.width, H);
-        }
-        g.region.zmin = 0.0;
-        g.region.zmax = H;
-        g.count = count;
-        g.seed = c.sample.seed;
         for (const SphereRow& s : generate_spheres(g, {}, sim.walls))
             grains.push_back({static_cast<std::int64_t>(grains.size() + 1), s.radius / lambda0, s.x});
     }
