@@ -36,6 +36,19 @@ namespace fs = std::filesystem;
 
 nlohmann::json tiny_case() { return test::tiny_enschede_case(0.004); }
 
+// Friction fitted to DIR/measured.csv on the case DIR/tiny.json: 14 points,
+// batches of 2, 3 replicates, a pool of 3 packing seeds.
+CalibrationDefinition friction_calibration(const fs::path& dir) {
+    const nlohmann::json cal = {
+        {"base_case", "tiny.json"},
+        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
+        {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
+        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
+        {"seeds", {{"first", 1}, {"pool", 3}}},
+        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}}};
+    return read_calibration(cal, (dir / "cal.json").string(), dir.string());
+}
+
 TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
     const fs::path dir = fs::temp_directory_path() / ("shearlab_demcal_" + std::to_string(::getpid()));
     fs::create_directories(dir);
@@ -61,14 +74,7 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
         f << "horizontal_displacement_mm,shear_force_N\n";
         for (const CurvePoint& p : meas.curve) f << p.displacement * 1e3 << "," << p.shear_force + noise(gen) << "\n";
     }
-    const nlohmann::json cal = {
-        {"base_case", "tiny.json"},
-        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
-        {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
-        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
-        {"seeds", {{"first", 1}, {"pool", 3}}},
-        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}}};
-    const CalibrationDefinition d = read_calibration(cal, (dir / "cal.json").string(), dir.string());
+    const CalibrationDefinition d = friction_calibration(dir);
     DemCalibrationOptions o;
     o.out_dir = (dir / "out").string();
     o.run.cache_dir = ro.cache_dir;
@@ -116,14 +122,7 @@ TEST(DemCalibration, AStopRunsNoFurtherBatchAndWritesNoResult) {
         m << "horizontal_displacement_mm,shear_force_N\n";
         for (int i = 0; i <= 40; ++i) m << 0.1 * i << "," << 100.0 * (1.0 - std::exp(-0.1 * i)) << "\n";
     }
-    const nlohmann::json cal = {
-        {"base_case", "tiny.json"},
-        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
-        {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
-        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
-        {"seeds", {{"first", 1}, {"pool", 3}}},
-        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}}};
-    const CalibrationDefinition d = read_calibration(cal, (dir / "cal.json").string(), dir.string());
+    const CalibrationDefinition d = friction_calibration(dir);
     DemCalibrationOptions o;
     o.out_dir = (dir / "out").string();
     o.run.cache_dir = (dir / "cache").string();
