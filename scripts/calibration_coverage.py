@@ -83,7 +83,7 @@ def draw_truth(rng):
     return t
 
 
-def run(cmd, log, quiet):
+def run(cmd, log):
     with open(log, "w") as f:
         r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT)
     if r.returncode != 0:
@@ -108,7 +108,7 @@ def trial(k, args, base_rng_seed):
     if args.replay and os.path.exists(result):
         run([args.shearlab, "calibrate", os.path.join(d, "calibration_definition.json"), "--out", cal_out,
              "--jobs", str(args.jobs), "--quiet", "--cache", os.path.join(args.out, "cache")],
-            os.path.join(d, f"calibrate_{args.replay}.log"), args.quiet)
+            os.path.join(d, f"calibrate_{args.replay}.log"))
     if not os.path.exists(result):
         case = tiny_case()
         write_atomic(os.path.join(d, "tiny.json"), json.dumps(case, indent=2))
@@ -120,7 +120,7 @@ def trial(k, args, base_rng_seed):
         sim = os.path.join(d, "truth_run")
         if not os.path.exists(os.path.join(sim, "summary.json")):
             run([args.shearlab, "shear", os.path.join(d, "truth_case.json"), "--out", sim, "--quiet",
-                 "--cache", os.path.join(args.out, "cache")], os.path.join(d, "truth_run.log"), args.quiet)
+                 "--cache", os.path.join(args.out, "cache")], os.path.join(d, "truth_run.log"))
         curve = read_curve(os.path.join(sim, "curve.csv"))
         fmax = max(abs(f) for _, f in curve)
         noise = random.Random(base_rng_seed * 7919 + k)
@@ -140,16 +140,16 @@ def trial(k, args, base_rng_seed):
         write_atomic(os.path.join(d, "calibration_definition.json"), json.dumps(cal, indent=2))
         run([args.shearlab, "calibrate", os.path.join(d, "calibration_definition.json"), "--out", cal_out,
              "--jobs", str(args.jobs), "--quiet", "--cache", os.path.join(args.out, "cache")],
-            os.path.join(d, "calibrate.log"), args.quiet)
+            os.path.join(d, "calibrate.log"))
     with open(result) as f:
         out = json.load(f)
     rows = []
     params = out.get("parameters")
-    if not isinstance(params, (list, dict)):
-        fail(f"{result}: no 'parameters'")
-    items = params.items() if isinstance(params, dict) else [(p.get("name"), p) for p in params]
-    for name, p in items:
-        lo, hi = p["interval_90"] if "interval_90" in p else (p["lower"], p["upper"])
+    if not isinstance(params, list):
+        fail(f"{result}: no 'parameters' list")
+    for p in params:
+        name = p["name"]
+        lo, hi = p["interval_90"]
         rows.append({"trial": k, "parameter": name, "truth": truth[name], "estimate": p["value"],
                      "lower_90": lo, "upper_90": hi, "identified": bool(p.get("identified")),
                      "covered": lo <= truth[name] <= hi,
