@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bond/bond_lanes.hpp"
 #include "core/exec/parallel.hpp"
 #include "core/simulation.hpp"
 
@@ -114,6 +115,26 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
         const IndexRange range = static_range(B, team_index(), team_size());
         double my_s = mine.sigma, my_t = mine.tau;
         long my_breaks = 0;
+        BondBatch batch;
+        const auto flush = [&] {
+            batch.evaluate(dt);
+            for (int l = 0; l < batch.size(); ++l) {
+                const int b = batch.bond(l);
+                batch.state(l, state[b]);
+                const BondStress st = batch.stress(l);
+                my_s = std::max(my_s, st.tensile);
+                my_t = std::max(my_t, st.shear);
+                const BondBreak br = broken(st, table.at_slot(slot[b]));
+                if (br != BondBreak::none) {
+                    breaking[b] = static_cast<std::uint8_t>(br);
+                    res[b] = BondResult{};  // a bond that breaks carries nothing from now on
+                    ++my_breaks;
+                } else {
+                    res[b] = batch.result(l);
+                }
+            }
+            batch.clear();
+        };
         for (long b = range.begin; b < range.end; ++b) {
             if (!intact[b]) continue;
             const int i = bi[b], j = bj[b];
@@ -121,29 +142,13 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
                 res[b] = BondResult{};
                 continue;
             }
-            BondInput in;
-            in.dx = x[i] - x[j];
-            if constexpr (Periodic) in.dx = d.min_image(in.dx);
-            in.r_i = rad[i];
-            in.r_j = rad[j];
-            in.v_i = v[i];
-            in.v_j = v[j];
-            in.w_i = w[i];
-            in.w_j = w[j];
-            const BondParams& prm = table.at_slot(slot[b]);
-            const BondResult r = ParallelBond::evaluate(prm, sec[b], state[b], in, dt);
-            const BondStress st = bond_stress(state[b], sec[b]);
-            my_s = std::max(my_s, st.tensile);
-            my_t = std::max(my_t, st.shear);
-            const BondBreak br = broken(st, prm);
-            if (br != BondBreak::none) {
-                breaking[b] = static_cast<std::uint8_t>(br);
-                res[b] = BondResult{};  // a bond that breaks carries nothing from now on
-                ++my_breaks;
-            } else {
-                res[b] = r;
-            }
+            Vec3 dx = x[i] - x[j];
+            if constexpr (Periodic) dx = d.min_image(dx);
+            batch.push(static_cast<int>(b), dx, rad[i], rad[j], v[i], v[j], w[i], w[j],
+                       bond_springs(table.at_slot(slot[b]), sec[b]), sec[b], state[b]);
+            if (batch.full()) flush();
         }
+        if (batch.size() > 0) flush();
         mine = {my_s, my_t, my_breaks};
     }, fold);
     peak_sigma_ = peaks.sigma;

@@ -32,14 +32,6 @@
 
 namespace shearlab {
 
-// lanes per group (a multiple of any SIMD width used); set by CMake
-// (SHEARLAB_SIMD_LANES: 16 where 512-bit vectors pay, see CMakeLists.txt)
-#ifndef SHEARLAB_SIMD_LANES
-#define SHEARLAB_SIMD_LANES 8
-#endif
-inline constexpr int k_simd_lanes = SHEARLAB_SIMD_LANES;
-static_assert(k_simd_lanes == 8 || k_simd_lanes == 16, "SHEARLAB_SIMD_LANES must be 8 or 16");
-
 // Fields of a lane (field f of lane l at f * k_simd_lanes + l in its group):
 // the pair's separation, the results, then the law's History as plain doubles.
 // A sphere-wall lane holds the unit normal (wall to sphere) in BF_DX and the

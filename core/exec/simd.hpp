@@ -8,6 +8,15 @@
 
 namespace shearlab {
 
+// Lanes per group of the batched kernels (contacts, bonds): a multiple of any
+// SIMD width used; set by CMake (SHEARLAB_SIMD_LANES: 16 where 512-bit vectors
+// pay, see CMakeLists.txt).
+#ifndef SHEARLAB_SIMD_LANES
+#define SHEARLAB_SIMD_LANES 8
+#endif
+inline constexpr int k_simd_lanes = SHEARLAB_SIMD_LANES;
+static_assert(k_simd_lanes == 8 || k_simd_lanes == 16, "SHEARLAB_SIMD_LANES must be 8 or 16");
+
 // body(l) for l in [0, N), vectorised across l.
 template <int N, class Body>
 [[gnu::always_inline, gnu::flatten]] inline void simd_for(Body&& body) {
