@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -114,23 +115,27 @@ TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
 
 // The shipped loop files read (they name the measured Enschede files, which
 // are not part of the repository: skipped, saying so, where they are absent)
-// and hold the calibration of enschede_loose.json unchanged, so that `--from`
-// a calibration made with it reuses its runs.
+// and hold the calibration they start from unchanged, so that `--from` a
+// calibration made with it reuses its runs.
 TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
     const std::string dir = std::string(SHEARLAB_DATA_DIR) + "/calibrations/";
     const std::string measured = std::string(SHEARLAB_SOURCE_DIR) + "/../shared/research/measured/enschede_sand_utwente_ASM";
     if (!std::filesystem::exists(measured))
         GTEST_SKIP() << "the measured Enschede files are not at " << measured
                      << " (../shared/research/measured is not part of the repository)";
-    const nlohmann::json cal = load_json_file(dir + "enschede_loose.json");
-    for (const char* name : {"enschede_loose_loop.json", "enschede_loose_loop_apparatus.json"}) {
+    const std::pair<const char*, const char*> loops[] = {
+        {"enschede_loose_loop.json", "enschede_loose.json"},
+        {"enschede_loose_loop_apparatus.json", "enschede_loose.json"},
+        {"enschede_loose_dense_loop_apparatus.json", "enschede_loose_dense.json"},
+    };
+    for (const auto& [name, calibration] : loops) {
         const LoopDefinition l = load_loop(dir + name);
         EXPECT_FALSE(l.effects.empty()) << name;
         nlohmann::json doc = load_json_file(dir + name);
         for (const char* k : {"effects", "selection", "dem_refit", "description"}) doc.erase(k);
-        nlohmann::json c = cal;
+        nlohmann::json c = load_json_file(dir + calibration);
         c.erase("description");
-        EXPECT_EQ(doc, c) << name << ": the calibration part differs from enschede_loose.json";
+        EXPECT_EQ(doc, c) << name << ": the calibration part differs from " << calibration;
     }
     EXPECT_EQ(load_loop(dir + "enschede_loose_loop.json").effects.size(), effect_registry().size());
 }
