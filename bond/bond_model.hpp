@@ -61,6 +61,9 @@ public:
     void add_bond(const Particles& p, const Domain& d, int i, int j, double t);
 
     void add_forces(Particles& p, const Domain& d, double dt) override;
+    // Springs and dashpots between bonded particles, installed unstrained.
+    [[nodiscard]] bool passive() const override { return true; }
+    [[nodiscard]] double stored_energy() const override { return elastic_energy(); }
     void set_clock(double t) { clock_ = t; }
     [[nodiscard]] double clock() const { return clock_; }
 

@@ -117,6 +117,14 @@ public:
     virtual void on_rebuild(const PairList&) {}
     // Adds into p.f and p.torque; must be deterministic for any thread count.
     virtual void add_forces(Particles& p, const Domain& d, double dt) = 0;
+    // True if the forces act between particles only and store energy
+    // (springs) or dissipate it (dashpots), never giving back more than they
+    // stored: no energy input, so the energy check of core/health.hpp stays
+    // on. False (the default) switches that check off.
+    [[nodiscard]] virtual bool passive() const { return false; }
+    // The energy the source stores now (J), read once at initialize() for the
+    // energy check's budget.
+    [[nodiscard]] virtual double stored_energy() const { return 0.0; }
 };
 
 }  // namespace shearlab

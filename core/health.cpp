@@ -20,6 +20,7 @@ std::string num(double x) {
 }
 
 constexpr double k_wave_fraction = 0.1;
+constexpr double k_rest_speed = 1e-3;  // m/s: the energy check's tolerance, all free mass at this speed
 constexpr std::uint64_t k_overlap_every = 4;
 
 bool finite3(const Vec3& v) { return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z()); }
@@ -38,13 +39,13 @@ void Simulation::health_baseline() {
         const double s = p.v[i].norm() + p.omega[i].norm() * p.radius[i];
         if (p.fixed[i]) b.input = std::max(b.input, p.v[i].norm());
         else b.v0 = std::max(b.v0, s);
-        const double h = p.x[i].dot(down);
+        const double h = -p.x[i].dot(down);  // height: up is against g
         lo = std::min(lo, h - p.radius[i]);
         hi = std::max(hi, h + p.radius[i]);
-        mass += p.mass[i];
+        if (!p.fixed[i]) mass += p.mass[i];
     }
     for (const Wall& w : walls) {
-        const double h = w.origin.dot(down);
+        const double h = -w.origin.dot(down);
         lo = std::min(lo, h);
         hi = std::max(hi, h);
         b.input = std::max(b.input, w.velocity.norm());
@@ -53,6 +54,8 @@ void Simulation::health_baseline() {
         const Material& mat = materials.material(m);
         if (mat.density > 0.0) c_max = std::max(c_max, std::sqrt(mat.youngs_modulus() / mat.density));
     }
+    b.low = std::isfinite(lo) ? lo : 0.0;
+    b.mass = mass;
     b.height = hi > lo ? hi - lo : 0.0;
 
     b.free_fall = std::sqrt(2.0 * g * b.height);
@@ -86,10 +89,30 @@ void Simulation::health_baseline() {
             }
         }
     b.release = c_max * std::pow(std::min(frac, 1.0), 1.25);
-    b.energy = p.kinetic_energy() + mass * g * b.height + 0.5 * mass * b.release * b.release;
     health_base_ = b;
+    // the budget: kinetic and potential energy of the free particles, the
+    // elastic energy of the initial overlaps (at most that of the largest,
+    // released into every free particle) and what the force sources store
+    double stored = 0.0;
+    for (const auto& s : sources_) stored += s->stored_energy();
+    health_base_.energy = mechanical_energy() + 0.5 * mass * b.release * b.release + stored;
+    input_work_ = 0.0;
     rep.initial_overlap_fraction = frac;
     health_report_ = rep;
+}
+
+double Simulation::mechanical_energy() const {
+    const Particles& p = particles;
+    const double g = gravity.norm();
+    const Vec3 down = g > 0.0 ? Vec3(gravity / g) : Vec3::UnitZ();
+    const double low = health_base_.low;
+    double e = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        if (!p.active[i] || p.fixed[i]) continue;
+        e += 0.5 * p.mass[i] * p.v[i].squaredNorm() + 0.5 * p.inertia[i] * p.omega[i].squaredNorm() +
+             p.mass[i] * g * std::max(-p.x[i].dot(down) - low, 0.0);
+    }
+    return e;
 }
 
 void Simulation::check_health() {
@@ -105,17 +128,11 @@ void Simulation::check_health() {
     };
     // what the boundaries can give now: the fastest wall and fixed particle so far
     HealthBaseline& b = health_base_;
-    bool input = !controllers_.empty() || !sources_.empty();
-    for (const Wall& w : walls) {
-        const double s = w.velocity.norm();
-        b.input = std::max(b.input, s);
-        input = input || s > 0.0;
-    }
+    for (const Wall& w : walls) b.input = std::max(b.input, w.velocity.norm());
     for (std::size_t i = 0; i < p.size(); ++i)
         if (p.active[i] && p.fixed[i]) {
             const double s = p.v[i].norm();
             if (std::isfinite(s)) b.input = std::max(b.input, s);
-            input = input || s > 0.0 || p.omega[i].squaredNorm() > 0.0;
         }
     // A case with no speed of its own (at rest, loaded by forces only) still
     // has a floor: k_wave_fraction of the bar wave speed sqrt(E/rho) of the
@@ -185,15 +202,23 @@ void Simulation::check_health() {
                      "it overlaps wall '" + walls[w].name + "' by " + num(frac) + " of its radius (limit " + num(lim) +
                          ")");
         }
-    if (!input) {
-        const double ke = p.kinetic_energy();
-        const double ebound = health.energy_factor * b.energy;
-        if (ebound > 0.0) rep.largest_energy_ratio = std::max(rep.largest_energy_ratio, ke / ebound);
-        if (ke > ebound && ke > 0.0)
+    // The energy balance: every input counted (walls, fixed particles,
+    // passive force sources) unless a controller moves free particles or a
+    // force source is not passive.
+    bool counted = !free_controllers_;
+    for (const auto& s : sources_) counted = counted && s->passive();
+    if (counted) {
+        const double e = mechanical_energy();
+        const double tol = 0.5 * b.mass * k_rest_speed * k_rest_speed;
+        const double ebound = health.energy_factor * (b.energy + input_work_) + tol;
+        rep.input_work = input_work_;
+        if (ebound > 0.0) rep.largest_energy_ratio = std::max(rep.largest_energy_ratio, e / ebound);
+        if (e > ebound)
             fail("energy", -1,
-                 "the kinetic energy " + num(ke) + " J grew above " + num(ebound) + " J = " + num(health.energy_factor) +
-                     " x (initial kinetic + potential over the height " + num(b.height) +
-                     " m + overlap release) with no energy input");
+                 "the kinetic and potential energy " + num(e) + " J of the free particles grew above " + num(ebound) +
+                     " J = " + num(health.energy_factor) + " x (initial " + num(b.energy) +
+                     " J + work of walls and fixed particles " + num(input_work_) + " J) + " + num(tol) +
+                     " J: more energy than the case had and was given");
     }
 }
 

@@ -20,11 +20,32 @@
 //            radius, no particle and wall by more than that of its radius (at
 //            the first check and every 4th after it: a pass over the pair list
 //            costs about a step);
-//   energy   with no energy input (no moving wall or fixed particle, no
-//            controller, no extra force source) the kinetic energy stays below
-//            energy_factor (KE_0 + M |g| H + M v_release^2 / 2): without input
-//            it can only come from the initial kinetic, potential and elastic
-//            energy.
+//   energy   the kinetic and gravitational potential energy of the free
+//            particles, E = sum (m v^2 / 2 + I omega^2 / 2 + m |g| h), h the
+//            height above the lowest particle or wall point at initialize(),
+//            stays below
+//              energy_factor (E_0 + W_in) + M v_rest^2 / 2,
+//            E_0 = E at initialize() + M v_release^2 / 2 (the elastic energy
+//            of the initial overlaps: at most that of the largest, see speed)
+//            + the energy the force sources store then (bonds), W_in the
+//            work of the walls and the fixed particles on the free particles
+//            since initialize(), summed every step as the positive part of
+//            the step's power -sum F_wall . v_wall - sum (f . v + tau . omega)
+//            over the fixed particles (F the force the particles exert on
+//            them), M the free mass and v_rest = 1 mm/s (a tolerance for a
+//            case at rest). Sound: the elastic energy of the contacts and
+//            bonds is >= 0, and contacts, dashpots, friction, local damping
+//            and passive sources (ForceSource::passive(), the bonds) only
+//            store or dissipate energy, so E <= E_0 + W_in exactly in
+//            continuous time; energy_factor covers the time discretisation
+//            (velocity Verlet's energy error, the power taken at the end of
+//            each step). Dissipation makes it an upper bound that loosens as
+//            the run goes on (a shear test dissipates most of W_in): it
+//            catches energy created out of nothing (an unstable time step, a
+//            force law or source that gives back more than it stored), not a
+//            slow drift. Skipped (no count of the input) when a force source
+//            is not passive or a controller sets the motion of free
+//            particles (Simulation::ControllerReach::free_particles).
 // A failed check throws DivergenceError naming the step, the time, the check
 // and the particle (its id). The checks read the state only: results do not
 // depend on them.
@@ -44,7 +65,9 @@ struct HealthLimits {
     // other's surface. Soft calibrated beds under load reach 0.5 (the main
     // job: 0.50 at 12.6 mm), so the limit is above what a meaningful run does.
     double max_overlap_fraction = 1.0;
-    double energy_factor = 10.0;       // KE bound without input = factor x the energy budget
+    // E <= energy_factor x (initial energy + input work) + tolerance (above);
+    // 2: Verlet's energy error at the time steps used is a few percent
+    double energy_factor = 2.0;
 };
 
 // What the checks saw (for run summaries and the documented margins).
@@ -53,7 +76,8 @@ struct HealthReport {
     double speed_bound = 0.0;           // m/s, the bound at the last check
     double largest_speed_ratio = 0.0;   // max |v| / v_bound over the checks
     double largest_overlap_ratio = 0.0; // max (delta / r_min) / max_overlap_fraction
-    double largest_energy_ratio = 0.0;  // max KE / bound over the checks without input
+    double largest_energy_ratio = 0.0;  // max E / bound over the checks (energy counted)
+    double input_work = 0.0;            // J, W_in at the last check
     // the largest overlap at initialize(), as a fraction of the smaller radius,
     // and who (ids; wall: the wall's index in `wall`, particle_b -1)
     double initial_overlap_fraction = 0.0;

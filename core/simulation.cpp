@@ -105,6 +105,9 @@ void Simulation::rebuild() {
     contact_->remap(list_, fresh);
     list_ = std::move(fresh);
     x_at_build_ = particles.x;
+    fixed_list_.clear();
+    for (std::size_t i = 0; i < particles.size(); ++i)
+        if (particles.active[i] && particles.fixed[i]) fixed_list_.push_back(static_cast<int>(i));
     for (auto& s : sources_) s->on_rebuild(list_);
 }
 
@@ -188,6 +191,7 @@ void Simulation::step() {
     if (needs_rebuild(max_d2, advance_walls())) rebuild();
     compute_forces();
     half_kick(plain);
+    account_input();
     ++steps_;
     time_ += dt_;
     maybe_check_health();
@@ -244,6 +248,7 @@ void Simulation::run_team(std::uint64_t n_steps) {
             if (sweep_first) {
                 compute_forces();
                 half_kick(plain_integration());
+                account_input();
                 ++steps_;
                 time_ += dt_;
                 ++done;
@@ -283,6 +288,7 @@ void Simulation::run_team(std::uint64_t n_steps) {
                     barrier.wait(t);
                     if (t == 0) {
                         contact_->finish(list_, walls, N);
+                        account_input();
                         ++steps_;
                         time_ += dt_;
                     }

@@ -53,7 +53,16 @@ public:
     [[nodiscard]] const ContactModel& contact_model() const { return *contact_; }
     void add_force_source(std::shared_ptr<ForceSource> s) { sources_.push_back(std::move(s)); }
     // Called at the start of every step (prescribed motions, servo controllers).
-    void add_controller(std::function<void(Simulation&)> c) { controllers_.push_back(std::move(c)); }
+    // A controller moves walls and fixed particles (whose work on the free
+    // particles the energy check counts) unless it says it sets the motion of
+    // free particles too (ControllerReach::free_particles: an input the check
+    // cannot count, so it is switched off).
+    enum class ControllerReach { walls_and_fixed, free_particles };
+    void add_controller(std::function<void(Simulation&)> c,
+                        ControllerReach reach = ControllerReach::walls_and_fixed) {
+        controllers_.push_back(std::move(c));
+        if (reach == ControllerReach::free_particles) free_controllers_ = true;
+    }
 
     // Fixed step in s. With `allow_above_rayleigh` false a step above the
     // Rayleigh step is refused (std::invalid_argument).
@@ -104,8 +113,22 @@ private:
     [[nodiscard]] bool team_loop() const;  // run() may keep one team of threads for many steps
     void run_team(std::uint64_t n_steps);
     void health_baseline();     // the case's scales for the checks, at initialize()
+    // kinetic energy of the free particles and their potential energy above
+    // the lowest point at initialize() (0 below it), J
+    [[nodiscard]] double mechanical_energy() const;
     void maybe_check_health() {
         if (health.enabled && steps_ - last_check_ >= health.every) check_health();
+    }
+    // Adds this step's work of the walls and the fixed particles on the free
+    // particles, its positive part (core/health.hpp), after the forces of the
+    // step are known; the fixed particles are those of the last rebuild.
+    void account_input() {
+        double p = 0.0;
+        for (const Wall& w : walls) p -= w.force.dot(w.velocity);
+        for (const int i : fixed_list_)
+            p -= particles.f[static_cast<std::size_t>(i)].dot(particles.v[static_cast<std::size_t>(i)]) +
+                 particles.torque[static_cast<std::size_t>(i)].dot(particles.omega[static_cast<std::size_t>(i)]);
+        if (p > 0.0) input_work_ += p * dt_;
     }
     static constexpr std::uint64_t k_team_steps = 100;  // steps per team region at most (re-balancing between)
     // Inside a parallel region: the particles this thread integrates, the
@@ -118,6 +141,7 @@ private:
     std::unique_ptr<ContactModel> contact_;
     std::vector<std::shared_ptr<ForceSource>> sources_;
     std::vector<std::function<void(Simulation&)>> controllers_;
+    bool free_controllers_ = false;  // a controller sets free particles' motion
     NeighborGrid grid_;
     PairList list_;
     std::vector<Vec3> x_at_build_;
@@ -130,7 +154,11 @@ private:
     // the checks' baseline (core/health.hpp)
     struct HealthBaseline {
         double v0 = 0.0, free_fall = 0.0, release = 0.0, input = 0.0, energy = 0.0, height = 0.0;
+        double low = 0.0;   // the lowest point along g at initialize(): potential energy 0
+        double mass = 0.0;  // of the free particles
     } health_base_;
+    double input_work_ = 0.0;       // J, since initialize(): see account_input()
+    std::vector<int> fixed_list_;   // active fixed particles at the last rebuild
     HealthReport health_report_;
     std::uint64_t last_check_ = 0;
 };

@@ -23,12 +23,14 @@
 #include <cstdlib>
 #include <functional>
 #include <iostream>
+#include <memory>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "study/io/output_lock.hpp"
 #include "study/protocol/batch_executor.hpp"
 
 namespace shearlab::app {
@@ -145,6 +147,7 @@ extern "C" inline void on_batch_stop_signal(int sig) {
 struct BatchCommand {
     std::string file, out_dir;
     BatchExecution run;
+    bool share = false;  // --shard K/N was given (also 1/1: an array of one task)
 };
 
 inline int run_batch_command(const char* name, const char* usage, const char* what,
@@ -154,6 +157,7 @@ inline int run_batch_command(const char* name, const char* usage, const char* wh
     try {
         ArgReader r(args);
         while (r.next()) {
+            if (r.is("--shard")) c.share = true;
             if (r.is("--out")) c.out_dir = r.value();
             else if (batch_option(r, c.run) || (own && own(r))) continue;
             else if (c.file.empty()) c.file = r.positional();
@@ -175,6 +179,18 @@ inline int run_batch_command(const char* name, const char* usage, const char* wh
         std::cerr << name << ": " << e.what() << "\n";
         return 1;
     }
+}
+
+// The lock of the output directory for a batch command (study/io/output_lock.hpp):
+// a sole writer unless the run is a share (--shard K/N, role "share-K-of-N")
+// or the driver of a Slurm array ("driver"), whose tasks are shares of the
+// same directory. Throws std::runtime_error when another run holds it.
+inline std::unique_ptr<OutputLock> lock_batch_output(const BatchCommand& c) {
+    if (c.run.mode == BatchMode::slurm) return std::make_unique<OutputLock>(c.out_dir, "driver");
+    if (c.share)
+        return std::make_unique<OutputLock>(c.out_dir, "share-" + std::to_string(c.run.shard + 1) + "-of-" +
+                                                           std::to_string(c.run.shards));
+    return std::make_unique<OutputLock>(c.out_dir);
 }
 
 }  // namespace shearlab::app

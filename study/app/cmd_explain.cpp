@@ -33,6 +33,7 @@ int cmd_explain(const std::vector<std::string>& args) {
     };
     return run_batch_command("shearlab explain", k_usage, "loop", args, c, own, [&] {
         const LoopDefinition l = load_loop(c.file);
+        const auto lock = lock_batch_output(c);  // one writer per output directory (a batch's shares together)
         ExplainOptions o;
         o.out_dir = c.out_dir;
         o.from_dir = from_dir;

@@ -66,6 +66,7 @@ int cmd_study(const std::vector<std::string>& args) {
         [&] {
             // without a study file: the study DIR/study.json holds (resume, or a task of a Slurm array)
             const Study s = c.file.empty() ? load_study_dir(c.out_dir) : load_study(c.file);
+            const auto lock = lock_batch_output(c);  // one writer per output directory (a batch's shares together)
             const BatchReport b = run_batch(s, c.out_dir, c.run);
             const StudyRunReport& r = b.run;
             if (c.run.mode == BatchMode::slurm) {

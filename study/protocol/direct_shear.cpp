@@ -565,7 +565,9 @@ nlohmann::json to_json(const ShearSummary& s) {
     j["checks"] = {{"count", s.checks.checks},
                    {"speed_bound_m_per_s", s.checks.speed_bound},
                    {"largest_speed_over_bound", s.checks.largest_speed_ratio},
-                   {"largest_overlap_over_limit", s.checks.largest_overlap_ratio}};
+                   {"largest_overlap_over_limit", s.checks.largest_overlap_ratio},
+                   {"largest_energy_over_bound", s.checks.largest_energy_ratio},
+                   {"input_work_J", s.checks.input_work}};
     j["steps"] = s.steps;
     j["shear_steps"] = s.shear_steps;
     j["time_step_s"] = s.time_step.dt;

@@ -138,7 +138,7 @@ std::vector<VerifyRow> case_bond_rigid_rotation() {
             sim.particles.v[k] = V + (R1 - R0) * arm[k] / k_dt;
             sim.particles.omega[k] = W;
         }
-    });
+    }, Simulation::ControllerReach::free_particles);  // sets the particles' motion
     s.sim.set_time_step(k_dt, true);
     s.sim.initialize();
     s.sim.run(7000);

@@ -60,7 +60,7 @@ TEST(BondCluster, RigidMotionProducesNoLoad) {
             s.particles.v[k] = V + (R1 - R0) * arm[k] / k_dt;  // chord: the exact rigid positions
             s.particles.omega[k] = W;
         }
-    });
+    }, Simulation::ControllerReach::free_particles);  // sets the particles' motion
     rig.start();
     rig.sim.run(7000);
     ASSERT_EQ(rig.bonds->counts().intact, 12u);

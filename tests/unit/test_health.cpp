@@ -5,9 +5,11 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include "contact/registry.hpp"
+#include "core/contact_model.hpp"
 #include "core/simulation.hpp"
 
 namespace shearlab {
@@ -94,13 +96,12 @@ TEST(Health, NonFiniteStateIsNamed) {
     EXPECT_EQ(e.particle(), 2);
 }
 
-// With no input, kinetic energy above 10 x the initial budget is refused
-// (velocities x 5: KE x 25, every speed still below the speed bound of
-// 10 x the initial 2 m/s, above the floor of 0.1 x the wave speed,
-// 14 m/s); x 2 (KE x 4) passes. A particle at 12 x the initial speed is
+// With no input, energy above 2 x the initial budget is refused (velocities
+// x 2: KE x 4, every speed still below the speed bound of 10 x the initial
+// 2 m/s); x 1.2 (KE x 1.44) passes. A particle at 12 x the initial speed is
 // stopped by the speed check.
 TEST(Health, EnergyGrowthWithoutInputAndSpeedAboveTheBound) {
-    for (const double k : {2.0, 5.0}) {
+    for (const double k : {1.2, 2.0}) {
         Simulation sim = two_spheres(5e-3, 2.0);
         sim.set_time_step_fraction(0.2);
         sim.initialize();
@@ -111,7 +112,7 @@ TEST(Health, EnergyGrowthWithoutInputAndSpeedAboveTheBound) {
         } catch (const DivergenceError& e) {
             check = e.check();
         }
-        EXPECT_EQ(check, k > 4.0 ? "energy" : "") << k;
+        EXPECT_EQ(check, k > 1.5 ? "energy" : "") << k;
     }
     Simulation sim = two_spheres(5e-3, 2.0);
     sim.set_time_step_fraction(0.2);
@@ -125,6 +126,72 @@ TEST(Health, EnergyGrowthWithoutInputAndSpeedAboveTheBound) {
     }
     EXPECT_EQ(e.check(), "speed");
     EXPECT_EQ(e.particle(), 2);
+}
+
+// A plane wall moving at 1 m/s hits a sphere at rest (no gravity): the
+// sphere leaves at (1 + e) 1 m/s with e = 0.5, kinetic energy 2.25 x m/2 out
+// of nothing the budget had; the wall's work, (1 + e) m x 1 m/s = 3 x m/2,
+// counted every step, keeps it within the bound (energy / bound = 2.25 /
+// (2 x 3) = 0.375 at the end).
+TEST(Health, TheWorkOfAMovingWallIsCounted) {
+    Simulation sim;
+    const int m = sim.materials.add(Material{"soil", 1.488e7, 0.25, 1800.0});
+    InteractionProps pp;
+    pp.restitution = 0.5;
+    pp.friction = 0.5;
+    sim.materials.set_interaction(m, m, pp);
+    sim.set_contact_model(make_contact_model(LawSpec{}));
+    const double r = 1e-3;
+    sim.particles.add(1, m, r, 1800.0, Vec3(0.0, 0.0, 0.0), Vec3::Zero());
+    Wall w;
+    w.name = "piston";
+    w.material = m;
+    w.origin = Vec3(-1.2 * r, 0.0, 0.0);
+    w.normal = Vec3::UnitX();
+    w.velocity = Vec3(1.0, 0.0, 0.0);
+    sim.walls.push_back(w);
+    sim.set_time_step_fraction(0.2);
+    sim.health.every = 1;
+    EXPECT_EQ(stopped_by(sim, 3000), "");
+    EXPECT_NEAR(sim.particles.v[0].x(), 1.5, 0.15);  // it was hit and left
+    const HealthReport& h = sim.health_report();
+    EXPECT_NEAR(h.input_work, 1.5 * sim.particles.mass[0], 0.15 * sim.particles.mass[0]);
+    EXPECT_GT(h.largest_energy_ratio, 0.3);
+    EXPECT_LT(h.largest_energy_ratio, 0.45);
+}
+
+// A force source that pumps energy into the free particles (F = 50/s x m v,
+// the kinetic energy growing as exp(100 t)) while it says it is passive is
+// stopped by the energy check when the energy has doubled, long before the
+// speed check would (the floor of 14 m/s); undeclared (not passive) the
+// energy check is off and 8,000 steps (0.06 s, the speed x 20) run; without
+// the pump they run too.
+class Pump final : public ForceSource {
+public:
+    explicit Pump(bool passive) : passive_(passive) {}
+    void add_forces(Particles& p, const Domain&, double) override {
+        for (std::size_t i = 0; i < p.size(); ++i) p.f[i] += 50.0 * p.mass[i] * p.v[i];
+    }
+    [[nodiscard]] bool passive() const override { return passive_; }
+
+private:
+    bool passive_;
+};
+
+TEST(Health, AnEnergyPumpIsCaught) {
+    for (const int pump : {0, 1, 2}) {  // none, undeclared, declared passive
+        Simulation sim = two_spheres(5e-3, -0.1);  // moving apart: they never touch
+        if (pump > 0) sim.add_force_source(std::make_shared<Pump>(pump == 2));
+        sim.set_time_step_fraction(0.2);
+        DivergenceError e("", 0, 0, "");
+        EXPECT_EQ(stopped_by(sim, 8000, &e), pump == 2 ? "energy" : "") << pump;
+        if (pump == 2) {
+            const double t = static_cast<double>(e.step()) * sim.dt();
+            EXPECT_GT(t, 0.005);  // energy x 2 at ln 2 / 100 s = 6.9 ms, checked every 64 steps
+            EXPECT_LT(t, 0.009);
+            EXPECT_NE(std::string(e.what()).find("check 'energy'"), std::string::npos) << e.what();
+        }
+    }
 }
 
 }  // namespace

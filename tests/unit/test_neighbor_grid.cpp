@@ -270,7 +270,7 @@ Trace run_chain(double skin, bool periodic) {
         s.particles.omega[1] = Vec3(-0.7 * w0 * std::cos(2.0 * k_pi * t / period), 0.0, 0.5 * w0);
         s.particles.omega[2] = Vec3(0.0, -w0 * std::sin(2.0 * k_pi * t / (0.7 * period)), 0.0);
         s.particles.omega[3] = Vec3(w0, 0.0, 0.0);
-    });
+    }, Simulation::ControllerReach::free_particles);  // sets the particles' motion
     sim.contact_model().record_contacts(true);
     sim.initialize();
     Trace tr;
