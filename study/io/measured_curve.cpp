@@ -308,6 +308,12 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
                 throw MeasuredDataError(path, where, "column '" + names[i] + "': " + number_problem(st, f[i]));
             return v;
         };
+        // a last row without its line end may be cut inside a number (a
+        // shorter number with all its fields): refused rather than read wrong
+        if (li + 1 == lines.size() && !ends_with_newline)
+            throw MeasuredDataError(path, where,
+                                    "the last row has no line end: the file looks truncated (a number may be cut "
+                                    "short); if the file is complete, end it with a line break");
         t.displacement_m.push_back(value(ix) * fx);
         t.shear_force_N.push_back(value(iff) * ff);
         if (vertical) t.vertical_displacement_m.push_back(value(iv) * fv);
@@ -384,6 +390,9 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
     t.shear_force_N = f;
     for (std::size_t i = 0; i < x.size(); ++i) t.displacement_m[i] = x[i] * 1e-3;
     for (double z : v) t.vertical_displacement_m.push_back(z * 1e-3);
+    if (stage->entries.count("Vertical Displacement") == 0)
+        t.notes.push_back(sec + " has no Vertical Displacement: the dilation is not read (a file cut short after "
+                                "its Force?)");
 
     const IniSection* phys = find_section(secs, "Physical Properties");
     const IniSection* app = find_section(secs, "Apparatus Sizes");

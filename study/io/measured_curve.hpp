@@ -13,8 +13,9 @@
 //   read_measured_csv   a CSV file with one header line; the caller names the
 //       displacement, force and optional vertical columns and their units
 //       (mm, m, um; N, kN). Other columns are ignored; every row must have as
-//       many fields as the header. Blank lines and lines starting with '#' are
-//       skipped.
+//       many fields as the header, and the last row its line end (without it
+//       the file may be cut inside a number). Blank lines and lines starting
+//       with '#' are skipped.
 //   read_measured_dst1  the .ini file of a DST-1 shear apparatus (BS 1377-7
 //       small shear box, software DS7): sections `[Name]` of `key=value`
 //       lines, values in double quotes for the arrays. Read: [Physical
@@ -27,7 +28,8 @@
 //       Displacement (the file states no unit; BS 1377 rates are in mm/min
 //       and the files' readings every 0.0114 mm fit that, so mm/min is
 //       assumed), Weight Applied (kg), and the arrays Horizontal Displacement
-//       (mm), Force (N) and Vertical Displacement (mm). A restarted test
+//       (mm), Force (N) and Vertical Displacement (mm; without it a note
+//       says the dilation was not read). A restarted test
 //       writes its later stages as [Shearing Stage1], [Shearing Stage2], ...;
 //       `stage` selects one, and a refusal for too few points names the other
 //       stages the file holds.
