@@ -123,6 +123,7 @@ private:
     // particles, its positive part (core/health.hpp), after the forces of the
     // step are known; the fixed particles are those of the last rebuild.
     void account_input() {
+        if (!health.enabled) return;
         double p = 0.0;
         for (const Wall& w : walls) p -= w.force.dot(w.velocity);
         for (const int i : fixed_list_)
