@@ -224,8 +224,9 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
     {
         const JsonReader p = root.at("protocol");
         p.require_object();
-        p.only_keys({"time_step", "settle_speed", "settle_max_time", "settle_check_every", "settle_damping", "normal_load",
-                     "load_tolerance", "load_hold_time", "load_max_time", "shear_speed", "max_displacement",
+        p.only_keys({"time_step", "settle_speed", "settle_max_time", "settle_check_every", "settle_damping",
+                     "settle_rayleigh_fraction", "normal_load",
+                     "load_tolerance", "load_hold_time", "load_max_time", "load_max_velocity", "shear_speed", "max_displacement",
                      "record_every", "reequilibrate_time", "max_steps", "settle_material", "settle_friction", "settle_rolling_friction", "servo"});
         ShearProtocol& q = c.protocol;
         q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
@@ -233,10 +234,13 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         q.settle_max_time = p.number_or("settle_max_time", q.settle_max_time, Range::positive(), "s");
         q.settle_check_every = p.number_or("settle_check_every", q.settle_check_every, Range::positive(), "s");
         q.settle_damping = p.number_or("settle_damping", q.settle_damping, Range{0.0, 1.0, false, true}, "-");
+        q.settle_rayleigh_fraction =
+            p.number_or("settle_rayleigh_fraction", q.settle_rayleigh_fraction, Range::closed(0.0, 0.5), "-");
         q.normal_load = p.number_or("normal_load", q.normal_load, Range::positive(), "N");
         q.load_tolerance = p.number_or("load_tolerance", q.load_tolerance, Range::open(0.0, 0.5), "-");
         q.load_hold_time = p.number_or("load_hold_time", q.load_hold_time, Range::non_negative(), "s");
         q.load_max_time = p.number_or("load_max_time", q.load_max_time, Range::positive(), "s");
+        q.load_max_velocity = p.number_or("load_max_velocity", q.load_max_velocity, Range::positive(), "m/s");
         q.shear_speed = p.number_or("shear_speed", q.shear_speed, Range::positive(), "m/s");
         q.max_displacement = p.number_or("max_displacement", q.max_displacement, Range::positive(), "m");
         q.record_every = p.number_or("record_every", q.record_every, Range::positive(), "m");

@@ -21,8 +21,9 @@
 //                  target_solid_fraction, friction, damping, tolerance,
 //                  max_overlap, max_time s} (study/protocol/radius_expansion.hpp)
 //   protocol       time_step s, settle_speed m/s, settle_max_time s,
-//                  settle_check_every s, settle_damping, normal_load N, load_tolerance,
-//                  load_max_time s, load_hold_time s, shear_speed m/s,
+//                  settle_check_every s, settle_damping, settle_rayleigh_fraction,
+//                  normal_load N, load_tolerance,
+//                  load_max_time s, load_hold_time s, load_max_velocity m/s, shear_speed m/s,
 //                  max_displacement m, record_every m, reequilibrate_time s,
 //                  settle_material {shear_modulus, poisson_ratio, density},
 //                  settle_friction, settle_rolling_friction (deposition friction;
@@ -52,6 +53,11 @@ struct ShearProtocol {
     double settle_max_time = 3.0;       // s
     double settle_check_every = 0.005;  // s
     double settle_damping = 0.3;        // Cundall local damping during settling only, [0, 1)
+    // The settling's step as a fraction of the Rayleigh step of the smallest
+    // particle in the settling material, never below time_step (0: time_step).
+    // Only the deposit at rest is kept, and a gravity deposit needs no finer
+    // step than DEM's usual 0.2-0.3 of the Rayleigh step to come to rest.
+    double settle_rayleigh_fraction = 0.3;
     double normal_load = 400.0;         // N
     double load_tolerance = 0.01;       // relative: equilibrium when |F - F0| < tol F0 ...
     double load_hold_time = 0.01;       // s ... for this long
@@ -74,7 +80,13 @@ struct ShearProtocol {
     // loading and shearing. Unset: the case's friction (a loose gravity deposit).
     std::optional<double> settle_friction;
     std::optional<double> settle_rolling_friction;  // the same for the rolling friction
+    // The lid's servo while shearing (and its gains while loading).
     ServoController servo;
+    // The servo's speed cap while the lid comes down (m/s): the default shear
+    // speed, so the lid crosses the loose top of the bed no faster than the
+    // ring later moves (an inertial number below 1e-3 in the default case);
+    // the load is then held for load_hold_time before shearing starts.
+    double load_max_velocity = 0.02;
 };
 
 // How the packing is made (study/protocol/packing.hpp). gravity: random

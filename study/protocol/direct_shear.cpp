@@ -306,6 +306,7 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
     ShearBox& box = run.box;
     auto st = run.load;
     st->servo = c.protocol.servo;
+    st->servo.max_velocity = c.protocol.load_max_velocity;  // the shear stage restores the servo's own
     st->target = c.protocol.normal_load;
     const double dt = sim.dt();
     sim.add_controller([st, &box, dt](Simulation& s) {
@@ -315,7 +316,7 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
             box.set_lid_velocity(s, -v);
         }
     });
-    const double lid_start = top_of(sim.particles) + 0.25 * run.rmax;
+    const double lid_start = top_of(sim.particles);  // touching the highest sphere
     sim.walls[static_cast<std::size_t>(box.lid())].origin.z() = lid_start;
     sim.rebuild();
 
@@ -404,6 +405,7 @@ ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRu
     const double dt = sim.dt();
     const double F0 = c.protocol.normal_load;
     ShearRecords rec;
+    run.load->servo.max_velocity = c.protocol.servo.max_velocity;  // the loading's cap ends here
     rec.lid_ref = box.lid_height(sim);
     box.set_shear_velocity(sim, c.protocol.shear_speed);
     if (o.shear_parallel_threshold) sim.parallel_threshold = *o.shear_parallel_threshold;

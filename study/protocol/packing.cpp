@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "core/timestep.hpp"
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
 #include "study/protocol/radius_expansion.hpp"
@@ -114,6 +115,7 @@ nlohmann::json settling_key(const ShearCase& c, std::int64_t count) {
             {"settle_speed_m_per_s", c.protocol.settle_speed},
             {"settle_check_every_s", c.protocol.settle_check_every},
             {"settle_damping", c.protocol.settle_damping},
+            {"settle_rayleigh_fraction", c.protocol.settle_rayleigh_fraction},
             {"settling", {{"law", {{"normal", c.law.normal}, {"tangential", c.law.tangential}, {"rolling", c.law.rolling}}},
                           {"particle", material_json(c.material)},
                           {"contact", interaction_json(c.contact)},
@@ -179,7 +181,9 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
     sim.particles.reserve(rows.size());
     for (std::size_t i = 0; i < rows.size(); ++i)
         sim.particles.add(static_cast<std::int64_t>(i + 1), 0, rows[i].radius, c.material.density, rows[i].x);
-    sim.set_time_step(c.protocol.time_step);
+    double r_min = c.sample.radius.max;
+    for (const SphereRow& r : rows) r_min = std::min(r_min, r.radius);
+    sim.set_time_step(settling_time_step(c, r_min));
     sim.local_damping = c.protocol.settle_damping;
     sim.initialize();
     // Settled: the fastest particle is slower than settle_speed, checked every
@@ -238,6 +242,13 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
 nlohmann::json packing_key(const ShearCase& run_case) {
     const ShearCase c = settling_case(run_case);
     return settling_key(c, particle_count(c));
+}
+
+double settling_time_step(const ShearCase& c, double r_min) {
+    const double f = c.protocol.settle_rayleigh_fraction;
+    if (!(f > 0.0) || !(r_min > 0.0)) return c.protocol.time_step;
+    const double t_r = rayleigh_time_step(r_min, c.material.density, c.material.shear_modulus, c.material.poisson_ratio);
+    return std::max(c.protocol.time_step, f * t_r);
 }
 
 std::string packing_hash(const ShearCase& run_case) { return hash_of(packing_key(run_case)); }

@@ -44,6 +44,11 @@ inline constexpr int k_packing_revision = 3;
 // The key of a case's packing, and its hash (the cache name; cases with the
 // same hash share the packing).
 [[nodiscard]] nlohmann::json packing_key(const ShearCase& c);
+// The step a packing is settled with (the settling case `c`, its smallest
+// radius r_min, m): /protocol/settle_rayleigh_fraction of the Rayleigh step
+// of r_min in the settling material, never below /protocol/time_step
+// (fraction 0: the time_step). Only the deposit at rest is kept.
+[[nodiscard]] double settling_time_step(const ShearCase& c, double r_min);
 [[nodiscard]] std::string packing_hash(const ShearCase& c);
 
 // Loads the packing of a case from `cache_dir` (empty: no cache), or settles

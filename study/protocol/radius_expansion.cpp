@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -228,8 +229,12 @@ std::vector<SphereRow> prepare_by_radius_expansion(const ShearCase& c, bool quie
     Simulation sim = make_box_simulation(c, box, H);
     sim.local_damping = c.protocol.settle_damping;
     sim.particles.reserve(grains.size());
-    for (const Grain& s : grains) sim.particles.add(s.id, 0, lambda * s.r0, c.material.density, s.x);
-    sim.set_time_step(c.protocol.time_step);
+    double r_min = std::numeric_limits<double>::infinity();
+    for (const Grain& s : grains) {
+        sim.particles.add(s.id, 0, lambda * s.r0, c.material.density, s.x);
+        r_min = std::min(r_min, lambda * s.r0);
+    }
+    sim.set_time_step(settling_time_step(c, r_min));
     sim.initialize();
     progress.start_stage("settle");
     const auto chunk = static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.settle_check_every / sim.dt())));

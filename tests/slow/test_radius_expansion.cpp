@@ -138,20 +138,29 @@ TEST(RadiusExpansionSlow, FrictionlessSettlingThatMissesTheTargetIsRefused) {
 // The physics of density: a sample grown to 0.62 and the loose deposit of the
 // same spheres settled under gravity with the case's friction (0.5; interior
 // ~0.57), sheared 4 mm under 300 N. Measured with seed 1: dense 377 N peak,
-// +0.67 mm (dilation); loose 190 N, -0.11 mm (compaction). The margins asked
-// (peak 1.3 times, 0.3 mm more dilation) are half the measured differences.
+// +0.67 mm (dilation); the loose deposit's vertical displacement scatters
+// between packings (seeds 1-5: +0.09, -0.35, -0.38, -0.09, -0.20 mm; peaks
+// 165-241 N), so the loose side is the mean of seeds 1-3 (-0.21 mm, 186 N).
+// The margins asked (peak 1.3 times, 0.3 mm more dilation) are about half the
+// measured differences.
 TEST(RadiusExpansionSlow, DenseSampleIsStrongerAndDilates) {
     ShearRunOptions o;
     o.quiet = true;
     const ShearResult dense = run_direct_shear(read_shear_case(dense_case(0.62, 0.004), "dense.json"), o);
-    nlohmann::json l = test::tiny_enschede_case(0.004);
-    l["protocol"].erase("settle_friction");
-    l["protocol"].erase("settle_rolling_friction");
-    const ShearResult loose = run_direct_shear(read_shear_case(l, "loose.json"), o);
-    EXPECT_GT(dense.summary.raw_peak_force_N, 1.3 * loose.summary.raw_peak_force_N);
+    double loose_peak = 0.0, loose_dz = 0.0;
+    for (int seed = 1; seed <= 3; ++seed) {
+        nlohmann::json l = test::tiny_enschede_case(0.004);
+        l["protocol"].erase("settle_friction");
+        l["protocol"].erase("settle_rolling_friction");
+        l["sample"]["seed"] = seed;
+        const ShearResult loose = run_direct_shear(read_shear_case(l, "loose.json"), o);
+        loose_peak += loose.summary.raw_peak_force_N / 3.0;
+        loose_dz += loose.summary.final_vertical_displacement_m / 3.0;
+    }
+    EXPECT_GT(dense.summary.raw_peak_force_N, 1.3 * loose_peak);
     EXPECT_GT(dense.summary.final_vertical_displacement_m, 0.0);
-    EXPECT_LT(loose.summary.final_vertical_displacement_m, 0.0);
-    EXPECT_GT(dense.summary.final_vertical_displacement_m - loose.summary.final_vertical_displacement_m, 3e-4);
+    EXPECT_LT(loose_dz, 0.0);
+    EXPECT_GT(dense.summary.final_vertical_displacement_m - loose_dz, 3e-4);
 }
 
 }  // namespace

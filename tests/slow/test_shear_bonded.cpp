@@ -63,6 +63,11 @@ json bonded_case() {
     d["protocol"]["load_hold_time"] = 0.005;
     d["protocol"]["max_displacement"] = 0.004;
     d["protocol"]["record_every"] = 1e-4;
+    // settled at the run's own step, the packing the servo bounds below were
+    // measured on; settled at 0.3 of the Rayleigh step (the default, 2.25
+    // times this step for these spheres) seed 1 gives another packing whose
+    // interval means deviate up to 3.6 %
+    d["protocol"]["settle_rayleigh_fraction"] = 0.0;
     d["bond"]["normal_stiffness"] = 5e8;
     d["bond"]["shear_stiffness"] = 5e8;
     d["bond"]["normal_strength"] = 1e6;
@@ -103,6 +108,7 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
     attach_bonds(sim, bonds, sim.time());
 
     ServoController servo = c.protocol.servo;
+    servo.max_velocity = c.protocol.load_max_velocity;  // the loading's cap, as the protocol
     const double F0 = c.protocol.normal_load, dt = sim.dt();
     ServoTrace t;
     bool shearing = false;
@@ -120,7 +126,7 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
         }
         box.set_lid_velocity(s, -servo.step(F, F0, box.lid_stiffness(s), dt));
     });
-    sim.walls[static_cast<std::size_t>(box.lid())].origin.z() = top_of(sim.particles) + 0.25 * rmax;
+    sim.walls[static_cast<std::size_t>(box.lid())].origin.z() = top_of(sim.particles);
     sim.rebuild();
     double held = 0.0;
     const double t0 = sim.time();
@@ -138,6 +144,7 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
         static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.record_every / (c.protocol.shear_speed * dt))));
     const auto records = static_cast<std::uint64_t>(std::llround(c.protocol.max_displacement / c.protocol.record_every));
     shearing = true;
+    servo.max_velocity = c.protocol.servo.max_velocity;
     for (std::uint64_t r = 0; r < records; ++r) {
         sum = 0.0;
         samples = 0;
@@ -244,7 +251,8 @@ TEST(ShearBonded, BondsBreakWhileShearingAndTheServoHoldsTheLoad) {
     // which raises the force by at most the lid's contact stiffness times
     // that (3 N, 0.75 % of 400 N, here; the load tolerance is 1 %).
     const ServoController& sv = c.protocol.servo;
-    const double overshoot_bound = t.max_lid_stiffness * sv.max_velocity * dt * (1.0 + 1.0 / sv.alpha);
+    const double overshoot_bound =
+        t.max_lid_stiffness * std::max(sv.max_velocity, c.protocol.load_max_velocity) * dt * (1.0 + 1.0 / sv.alpha);
     EXPECT_LT(overshoot_bound, c.protocol.load_tolerance * F0) << "the bound is tighter than the load tolerance";
     EXPECT_LE(t.max_force_loading, F0 + overshoot_bound)
         << "largest lid force while loading " << t.max_force_loading << " N, target " << F0 << " N, bound +"

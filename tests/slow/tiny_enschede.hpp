@@ -17,6 +17,9 @@ inline nlohmann::json tiny_enschede_case(double travel) {
     d["box"]["upper_ring_height"] = 0.025;  // room for the rough top of a bed of 9 mm spheres
     d["protocol"]["time_step"] = 1.5e-5;    // 0.28 of the Rayleigh step of a 3 mm sphere
     d["protocol"]["settle_speed"] = 1e-3;
+    // settled at that step too (it is already 0.28 of the Rayleigh step): the
+    // packings the tests' margins were measured on
+    d["protocol"]["settle_rayleigh_fraction"] = 0.0;
     d["protocol"]["reequilibrate_time"] = 0.01;
     d["protocol"]["load_hold_time"] = 0.005;
     d["protocol"]["max_displacement"] = travel;
