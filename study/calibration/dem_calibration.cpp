@@ -475,9 +475,9 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     report.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
     out["wall_time_s"] = report.wall_time_s;
     out["shearlab_version"] = SHEARLAB_VERSION;
+    if (!o.write_results) return report;
     write_text_atomic((dir / "calibration.json").string(), out.dump(2) + "\n");
     write_text_atomic((dir / "fit.csv").string(), best.fit_csv);
-
     write_text_atomic((dir / "history.csv").string(), history_csv(d, params, cr));
     return report;
 }

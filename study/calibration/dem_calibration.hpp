@@ -46,6 +46,9 @@ struct DemCalibrationOptions {
     // (wait_for_all is implied); or slurm, each batch one job array that
     // this driver waits for.
     BatchExecution run;
+    // false: a replay of a finished calibration (explain --from): its
+    // calibration.json, fit.csv and history.csv in DIR are left as they are
+    bool write_results = true;
 };
 
 // The best point's replicates on one test's measured displacements (those

@@ -236,6 +236,7 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
     DemCalibrationOptions co;
     co.out_dir = o.from_dir.empty() ? (dir / "calibration").string() : o.from_dir;
     co.run = o.run;
+    co.write_results = o.from_dir.empty();  // --from reads a finished calibration, never rewrites it
     if (!o.from_dir.empty() && !fs::exists(fs::path(o.from_dir) / "calibration.json"))
         throw std::runtime_error(o.from_dir + ": not a finished calibration (no calibration.json); run shearlab "
                                               "calibrate first, or leave out --from");

@@ -15,7 +15,9 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -129,6 +131,31 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
     EXPECT_EQ(fs::last_write_time(dir / "out" / "calibration" / "runs" / "batch_000" / "study.json"), stamp);
     EXPECT_EQ(again.selection.decision, s.decision);
     EXPECT_DOUBLE_EQ(again.selection.error_after.nrmse, s.error_after.nrmse);
+
+    // --from: the finished calibration is read, its files are not rewritten
+    const fs::path cal_dir = dir / "out" / "calibration";
+    const auto slurp = [](const fs::path& f) {
+        std::ifstream in(f, std::ios::binary);
+        return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    };
+    std::vector<std::string> before;
+    std::vector<fs::file_time_type> times;
+    for (const char* name : {"calibration.json", "fit.csv", "history.csv"}) {
+        before.push_back(slurp(cal_dir / name));
+        times.push_back(fs::last_write_time(cal_dir / name));
+    }
+    ExplainOptions from = o;
+    from.out_dir = (dir / "out_from").string();
+    from.from_dir = cal_dir.string();
+    const ExplainReport replay = run_explain(l, from);
+    EXPECT_EQ(replay.selection.decision, s.decision);
+    EXPECT_DOUBLE_EQ(replay.selection.error_before.nrmse, s.error_before.nrmse);
+    std::size_t k = 0;
+    for (const char* name : {"calibration.json", "fit.csv", "history.csv"}) {
+        EXPECT_EQ(slurp(cal_dir / name), before[k]) << name;
+        EXPECT_EQ(fs::last_write_time(cal_dir / name), times[k]) << name;
+        ++k;
+    }
 }
 
 }  // namespace
