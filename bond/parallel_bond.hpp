@@ -153,45 +153,6 @@ struct BondStress {
     return rs >= rc ? BondBreak::shear : BondBreak::compression;
 }
 
-// Applies the minimal rotation that takes unit vector a onto unit vector b to v:
-//   R v = v + w x v + w x (w x v) / (1 + c),   w = a x b, c = a . b
-// (Rodrigues' formula with sin = |w|, cos = c). The axis cannot flip within one
-// step, so c > -1 always holds in use; a flip leaves v unchanged.
-[[nodiscard]] inline Vec3 rotate_between(const Vec3& v, const Vec3& a, const Vec3& b) {
-    const double c = a.dot(b);
-    if (!(c > -1.0 + 1e-12)) return v;
-    const Vec3 w = a.cross(b);
-    const Vec3 wv = w.cross(v);
-    return v + wv + w.cross(wv) / (1.0 + c);
-}
-
-// A finite rotation given by its rotation vector th (axis * angle, rad):
-//   R v = v + a th x v + b th x (th x v),   a = sin t / t, b = (1 - cos t) / t^2
-// (Rodrigues), with the Taylor series below t = 1e-3 (truncation < 1e-21), so
-// the usual tiny per-step rotations need no trigonometry.
-struct FiniteRotation {
-    Vec3 th = Vec3::Zero();
-    double a = 1.0;
-    double b = 0.5;
-    explicit FiniteRotation(const Vec3& rot) : th(rot) {
-        const double t2 = th.squaredNorm();
-        if (t2 < 1e-6) {
-            a = 1.0 - t2 / 6.0 * (1.0 - t2 / 20.0);
-            b = 0.5 - t2 / 24.0 * (1.0 - t2 / 30.0);
-        } else {
-            const double t = std::sqrt(t2);
-            a = std::sin(t) / t;
-            b = (1.0 - std::cos(t)) / t2;
-        }
-    }
-    // (R - I) v
-    [[nodiscard]] Vec3 delta(const Vec3& v) const {
-        const Vec3 tv = th.cross(v);
-        return a * tv + b * th.cross(tv);
-    }
-    [[nodiscard]] Vec3 apply(const Vec3& v) const { return v + delta(v); }
-};
-
 // ---------------------------------------------------------------------------
 // The update of one bond on plain doubles: the arithmetic of
 // ParallelBond::evaluate written once, with selects where it would branch, so
@@ -251,6 +212,13 @@ struct BondV3 {
     return bselect(turn, r, v);
 }
 
+// Lever arms from the centres to the bond point (the middle of the gap) at
+// centre distance `dist`.
+[[gnu::always_inline]] inline void bond_lever_arms(double dist, double r_i, double r_j, double& l_i, double& l_j) {
+    l_i = 0.5 * (dist + r_i - r_j);
+    l_j = 0.5 * (dist - r_i + r_j);
+}
+
 // One bond's input, state and output as plain doubles.
 struct BondKin {
     BondV3 dx;          // x_i - x_j, m
@@ -304,8 +272,8 @@ template <bool Exact>
     BondV3 mt = rotate_between_k(badd(s.mt, rotation_delta(th_m, a_m, b_m, s.mt)), w, cf, turn);
 
     // relative displacement of i with respect to j at the bond point
-    double l_i = 0.5 * (s.length + in.r_i - in.r_j);
-    double l_j = 0.5 * (s.length - in.r_i + in.r_j);
+    double l_i, l_j;
+    bond_lever_arms(s.length, in.r_i, in.r_j, l_i, l_j);
     const BondV3 th_i = bscale(dt, in.w_i), th_j = bscale(dt, in.w_j);
     const double t2_i = bdot(th_i, th_i), t2_j = bdot(th_j, th_j);
     double a_i, b_i, a_j, b_j;
@@ -333,8 +301,7 @@ template <bool Exact>
 
     // the loads of the new state; the shear force acts at the bond point:
     // (c - x_i) = -l_i n, (c - x_j) = +l_j n
-    l_i = 0.5 * (dist + in.r_i - in.r_j);
-    l_j = 0.5 * (dist - in.r_i + in.r_j);
+    bond_lever_arms(dist, in.r_i, in.r_j, l_i, l_j);
     const BondV3& n = n_new;
     out.force_i = badd(bscale(s.fn, n), ft);
     const BondV3 m = badd(bscale(s.mn, n), mt);
@@ -393,25 +360,6 @@ struct ParallelBond {
         if (d > 0.0) s.axis = dx / d;
         s.length = d;
         return s;
-    }
-
-    // Lever arms from the centres to the bond point (middle of the gap).
-    static void lever_arms(double dist, double r_i, double r_j, double& l_i, double& l_j) {
-        l_i = 0.5 * (dist + r_i - r_j);
-        l_j = 0.5 * (dist - r_i + r_j);
-    }
-
-    // Loads of the current state as forces and torques on the two particles.
-    [[nodiscard]] static BondResult loads(const BondState& s, double l_i, double l_j) {
-        BondResult r;
-        const Vec3& n = s.axis;
-        r.force_i = s.fn * n + s.ft;
-        const Vec3 m = s.mn * n + s.mt;
-        const Vec3 nxft = n.cross(s.ft);
-        // the shear force acts at the bond point: (c - x_i) = -l_i n, (c - x_j) = +l_j n
-        r.torque_i = -l_i * nxft + m;
-        r.torque_j = -l_j * nxft - m;
-        return r;
     }
 
     // One incremental update (see the header). Updates `s` in place and returns

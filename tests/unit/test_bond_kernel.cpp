@@ -238,15 +238,23 @@ TEST(BondKernel, ConservesMomentum) {
     EXPECT_LT(moment.norm(), 1e-12 * fi.norm() * c.xi.norm() + 1e-18);
 }
 
+// The kernel's rotations (parallel_bond_kernel): the minimal rotation taking
+// a onto b, and the finite rotation by th on both sides of the series limit.
 TEST(BondKernel, RotationHelpers) {
     const Vec3 a = Vec3(1, 2, 3).normalized(), b = Vec3(-1, 0.5, 2).normalized();
-    EXPECT_LT((rotate_between(a, a, b) - b).norm(), 1e-15);
+    const BondV3 w = bcross(to_bv(a), to_bv(b));
+    const double cf = 1.0 / (1.0 + a.dot(b));
+    EXPECT_LT((to_vec(rotate_between_k(to_bv(a), w, cf, true)) - b).norm(), 1e-15);
     const Vec3 v(0.3, -0.2, 0.9);
-    EXPECT_NEAR(rotate_between(v, a, b).norm(), v.norm(), 1e-15);
+    EXPECT_NEAR(to_vec(rotate_between_k(to_bv(v), w, cf, true)).norm(), v.norm(), 1e-15);
+    EXPECT_EQ(to_vec(rotate_between_k(to_bv(v), w, cf, false)), v);  // an axis flip leaves v unchanged
     for (double t : {1e-5, 1e-3 * 0.999, 1e-3 * 1.001, 0.3, 2.5}) {
         const Vec3 th = Vec3(0.2, -0.5, 0.8).normalized() * t;
         const Vec3 ref = rotation(th) * v;
-        EXPECT_LT((FiniteRotation(th).apply(v) - ref).norm(), 2e-16 * 4) << t;
+        double ca, cb;
+        rotation_coefficients<true>(th.squaredNorm(), ca, cb);
+        const Vec3 got = v + to_vec(rotation_delta(to_bv(th), ca, cb, to_bv(v)));
+        EXPECT_LT((got - ref).norm(), 2e-16 * 4) << t;
     }
 }
 
