@@ -15,14 +15,22 @@
 namespace shearlab {
 namespace {
 
-Simulation two_spheres(double gap, double speed) {
+// An empty simulation with the soil material (its index in `m`) and the
+// default contact law.
+Simulation soil_simulation(int& m) {
     Simulation sim;
-    const int m = sim.materials.add(Material{"soil", 1.488e7, 0.25, 1800.0});
+    m = sim.materials.add(Material{"soil", 1.488e7, 0.25, 1800.0});
     InteractionProps pp;
     pp.restitution = 0.5;
     pp.friction = 0.5;
     sim.materials.set_interaction(m, m, pp);
     sim.set_contact_model(make_contact_model(LawSpec{}));
+    return sim;
+}
+
+Simulation two_spheres(double gap, double speed) {
+    int m = 0;
+    Simulation sim = soil_simulation(m);
     const double r = 1e-3;
     sim.particles.add(1, m, r, 1800.0, Vec3(0.0, 0.0, 0.0), Vec3(speed, 0.0, 0.0));
     sim.particles.add(2, m, r, 1800.0, Vec3(2.0 * r + gap, 0.0, 0.0), Vec3(-speed, 0.0, 0.0));
@@ -134,13 +142,8 @@ TEST(Health, EnergyGrowthWithoutInputAndSpeedAboveTheBound) {
 // counted every step, keeps it within the bound (energy / bound = 2.25 /
 // (2 x 3) = 0.375 at the end).
 TEST(Health, TheWorkOfAMovingWallIsCounted) {
-    Simulation sim;
-    const int m = sim.materials.add(Material{"soil", 1.488e7, 0.25, 1800.0});
-    InteractionProps pp;
-    pp.restitution = 0.5;
-    pp.friction = 0.5;
-    sim.materials.set_interaction(m, m, pp);
-    sim.set_contact_model(make_contact_model(LawSpec{}));
+    int m = 0;
+    Simulation sim = soil_simulation(m);
     const double r = 1e-3;
     sim.particles.add(1, m, r, 1800.0, Vec3(0.0, 0.0, 0.0), Vec3::Zero());
     Wall w;
