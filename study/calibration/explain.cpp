@@ -285,6 +285,7 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
             std::to_string(rd.d.parameters.size()) + " parameters");
         DemCalibrationOptions eo = co;
         eo.out_dir = (dir / "dem" / e.name).string();
+        eo.write_results = true;  // this loop's own calibration, written also when --from reads another one
         DemCalibrationReport er;
         try {
             er = run_dem_calibration(rd.d, eo);
