@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Studies and calibrations on a real Slurm cluster (tests/cluster/slurm_harness.sh
+"""Studies, calibrations and the effect loop on a real Slurm cluster (tests/cluster/slurm_harness.sh
 starts it and points SLURM_CONF at it):
 
-    tests/cluster/slurm_harness.sh python3 tests/cluster/test_slurm.py BUILD/shearlab
+    tests/cluster/slurm_harness.sh python3 tests/cluster/test_slurm.py BUILD/shearlab [PART...]
+
+PART: studies, calibration, explain (default: all; explain needs calibration's
+folder and takes it along).
 
 1. data/studies/tiny.json as a job array of 2 tasks through scripts/slurm_study.sh,
    collected by a job chained with --dependency=afterany: results.csv,
@@ -17,6 +20,15 @@ starts it and points SLURM_CONF at it):
    150 spheres, synthetic measured curve) with `--slurm 2`: every batch a job
    array that the driver waits for; history.csv, fit.csv and calibration.json
    (but its wall time) identical to the same calibration run locally.
+4. The effect loop on that calibration: `shearlab explain LOOP.json --from
+   CAL --slurm 2` with an apparatus candidate (load_cell_offset) and a
+   re-simulated one (rolling_resistance: a second calibration of friction and
+   rolling friction, 13 points, whose every batch is a job array), then the
+   same loop locally. Every refit batch has its job id, its task logs and its
+   tasks COMPLETED in `scontrol show job`; the replayed calibration submits
+   nothing; the local run submits nothing. report.json and the refit's
+   calibration.json (but their wall times), report.md, curves.csv and the
+   refit's history.csv and fit.csv identical to the local run.
 Identity is the right check, not a tolerance: the runs are deterministic for the
 same input and thread count (README), whatever process runs them.
 """
@@ -171,8 +183,8 @@ def tiny_enschede_case(travel):
     d["sample"]["radius"] = {"distribution": "uniform", "min": 3e-3, "max": 3.75e-3}
     d["box"]["upper_ring_height"] = 0.025
     p = d["protocol"]
-    p.update({"time_step": 1.5e-5, "settle_speed": 1e-3, "reequilibrate_time": 0.01, "load_hold_time": 0.005,
-              "max_displacement": travel, "record_every": 1e-4, "normal_load": 300.0})
+    p.update({"time_step": 1.5e-5, "settle_speed": 1e-3, "settle_rayleigh_fraction": 0.0, "reequilibrate_time": 0.01,
+              "load_hold_time": 0.005, "max_displacement": travel, "record_every": 1e-4, "normal_load": 300.0})
     return d
 
 
@@ -214,15 +226,108 @@ def calibration():
     check(ja == jb, "calibration.json identical to the local run (but its wall time)")
 
 
+def without_wall_times(report):
+    """report.json less the times of the machine: its wall_time_s (the whole
+    loop) and each candidate's (how long its fit took; for a re-simulated one,
+    its refit's DEM runs). Removed by path, so that any other difference,
+    a new timing key included, fails the comparison."""
+    report.pop("wall_time_s", None)
+    for c in report.get("candidates", []):
+        c.pop("wall_time_s", None)
+    return report
+
+
+def slurm_jobs_of(batch_dirs):
+    """{batch folder: (job id, tasks)} from each folder's slurm_job.json."""
+    out = {}
+    for d in batch_dirs:
+        f = d / "slurm_job.json"
+        if f.exists():
+            j = json.loads(f.read_text())
+            out[d] = (j["job_id"], j["tasks"])
+    return out
+
+
+def explain_loop():
+    cal_dir, cal = WORK / "cal", WORK / "cal_slurm"
+    if not (cal / "calibration.json").exists():
+        check(False, "explain: the --slurm calibration of part 3 is there to start from")
+        return
+    loop = json.loads((cal_dir / "cal.json").read_text())
+    loop.update({"effects": ["load_cell_offset", "rolling_resistance"],
+                 "dem_refit": {"points": 13, "batch": 2, "replicates": 2}})
+    (cal_dir / "loop.json").write_text(json.dumps(loop, indent=1))
+    cal_jobs = {p: p.read_bytes() for p in cal.glob("runs/*/slurm_job.json")}
+    a, b = WORK / "explain_slurm", WORK / "explain_local"
+    # both start from the same finished calibration, so report.json's
+    # calibration_dir is the same; only the refit's batches differ in how they run
+    t0 = time.time()
+    r = run([SHEARLAB, "explain", cal_dir / "loop.json", "--out", a, "--from", cal, "--slurm", "2",
+             "--progress-every", "30"], timeout=240)
+    t_slurm = time.time() - t0
+    check(r.returncode == 0, f"shearlab explain --slurm 2 finishes unattended ({t_slurm:.1f} s)")
+    refit = a / "dem" / "rolling_resistance"
+    batches = sorted(p for p in (refit / "runs").glob("*") if p.is_dir()) if (refit / "runs").exists() else []
+    jobs = slurm_jobs_of(batches)
+    check(len(batches) >= 4 and len(jobs) == len(batches),
+          f"every refit batch went out as a Slurm job ({len(jobs)} jobs for {len(batches)} batches)")
+    ids = [j for j, _ in jobs.values()]
+    check(len(set(ids)) == len(ids), "each refit batch had its own job")
+    check(r.stderr.count("submitted Slurm job") == len(jobs),
+          f"the driver submitted exactly those jobs ({r.stderr.count('submitted Slurm job')} submissions)")
+    check({p: p.read_bytes() for p in cal.glob("runs/*/slurm_job.json")} == cal_jobs,
+          "the replayed calibration (--from) submitted no job")
+    arrays = []
+    for d, (job, tasks) in jobs.items():
+        cases = len(list((d / "cases").glob("*.json")))
+        logs = all((d / "slurm" / f"task_{job}_{k}.log").exists() for k in range(1, tasks + 1))
+        info = run(["scontrol", "show", "job", job]).stdout
+        done = info.count("JobState=COMPLETED")
+        arrays.append(tasks == min(2, cases) and logs and done == tasks and f"ArrayJobId={job}" in info)
+        if not arrays[-1]:
+            print(f"     {d.name}: job {job}, {tasks} task(s) for {cases} case(s), task logs {logs}, "
+                  f"{done} task(s) COMPLETED in scontrol", flush=True)
+    check(arrays and all(arrays), "each refit job was an array of min(2, cases) tasks that Slurm ran to COMPLETED "
+          "(scontrol show job), each with its task log")
+    t0 = time.time()
+    r = run([SHEARLAB, "explain", cal_dir / "loop.json", "--out", b, "--from", cal, "--jobs", "1", "--quiet"],
+            timeout=240)
+    check(r.returncode == 0, f"the same loop runs locally ({time.time() - t0:.1f} s)")
+    check(not list(b.rglob("slurm_job.json")), "the local loop submitted nothing")
+    if not all((d / "report.json").exists() for d in (a, b)):
+        check(False, "both loops wrote report.json")
+        return
+    ja, jb = (without_wall_times(json.loads((d / "report.json").read_text())) for d in (a, b))
+    check(ja == jb, "report.json identical to the local run (but the wall_time_s of the loop and of each candidate)")
+    check(ja["dem_runs"] > 0 and any(c["name"] == "rolling_resistance" and c["fitted"] for c in ja["candidates"]),
+          f"the rolling_resistance refit was fitted from {ja['dem_runs']} DEM runs")
+    for name in ("report.md", "curves.csv", "dem/rolling_resistance/history.csv", "dem/rolling_resistance/fit.csv"):
+        check((a / name).exists() and (a / name).read_bytes() == (b / name).read_bytes(),
+              f"explain {name} identical to the local run")
+    if all((d / "dem" / "rolling_resistance" / "calibration.json").exists() for d in (a, b)):
+        ca, cb = (json.loads((d / "dem" / "rolling_resistance" / "calibration.json").read_text()) for d in (a, b))
+        for j in (ca, cb):
+            j.pop("wall_time_s")
+        check(ca == cb, "the refit's calibration.json identical to the local run (but its wall time)")
+    else:
+        check(False, "both loops wrote the refit's calibration.json")
+
+
 def main():
+    parts = sys.argv[2:] or ["studies", "calibration", "explain"]
+    unknown = set(parts) - {"studies", "calibration", "explain"}
+    if unknown:
+        raise SystemExit(f"unknown part(s) {sorted(unknown)}: expected studies, calibration, explain")
     WORK.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     print(f"harness start to test start: {t0 - float(os.environ.get('SHEARLAB_CLUSTER_T0', t0)):.1f} s")
-    studies()
-    t1 = time.time()
-    calibration()
-    t2 = time.time()
-    print(f"studies {t1 - t0:.1f} s, calibration {t2 - t1:.1f} s")
+    times = []
+    for name, part in (("studies", studies), ("calibration", calibration), ("explain", explain_loop)):
+        if name in parts or (name == "calibration" and "explain" in parts):
+            t = time.time()
+            part()
+            times.append(f"{name} {time.time() - t:.1f} s")
+    print(", ".join(times) + f"; total {time.time() - t0:.1f} s")
     print(f"{0 if failures else 1} passed, {1 if failures else 0} failed")
     return 1 if failures else 0
 
