@@ -1,5 +1,7 @@
 #include "study/io/shear_case.hpp"
 
+#include "core/timestep.hpp"
+
 #include <sstream>
 
 #include "study/io/json_reader.hpp"
@@ -229,7 +231,19 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
                      "load_tolerance", "load_hold_time", "load_max_time", "load_max_velocity", "shear_speed", "max_displacement",
                      "record_every", "reequilibrate_time", "max_steps", "settle_material", "settle_friction", "settle_rolling_friction", "servo"});
         ShearProtocol& q = c.protocol;
-        q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
+        if (const auto t = p.find("time_step"); t && t->json().is_object()) {
+            // a step that follows the material: a fraction of the Rayleigh
+            // step of the smallest sphere of the case (/sample/radius/min) in
+            // the soil material, so that a calibration or a study that moves
+            // the shear modulus or the radius keeps the same stability margin
+            t->only_keys({"rayleigh_fraction"});
+            q.time_step_rayleigh_fraction = t->number("rayleigh_fraction", Range::open_closed(0.0, 0.5), "-");
+            q.time_step = *q.time_step_rayleigh_fraction *
+                          rayleigh_time_step(c.sample.radius.min, c.material.density, c.material.shear_modulus,
+                                             c.material.poisson_ratio);
+        } else {
+            q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
+        }
         q.settle_speed = p.number_or("settle_speed", q.settle_speed, Range::positive(), "m/s");
         q.settle_max_time = p.number_or("settle_max_time", q.settle_max_time, Range::positive(), "s");
         q.settle_check_every = p.number_or("settle_check_every", q.settle_check_every, Range::positive(), "s");

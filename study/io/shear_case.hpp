@@ -20,7 +20,7 @@
 //                  preparation {method gravity|radius_expansion,
 //                  target_solid_fraction, friction, damping, tolerance,
 //                  max_overlap, max_time s} (study/protocol/radius_expansion.hpp)
-//   protocol       time_step s, settle_speed m/s, settle_max_time s,
+//   protocol       time_step s (or {rayleigh_fraction}), settle_speed m/s, settle_max_time s,
 //                  settle_check_every s, settle_damping, settle_rayleigh_fraction,
 //                  normal_load N, load_tolerance,
 //                  load_max_time s, load_hold_time s, load_max_velocity m/s, shear_speed m/s,
@@ -49,6 +49,9 @@ namespace shearlab {
 
 struct ShearProtocol {
     double time_step = 5e-6;            // s
+    // set when /protocol/time_step is {"rayleigh_fraction": f}: time_step is
+    // then f x the Rayleigh step of /sample/radius/min in /material
+    std::optional<double> time_step_rayleigh_fraction;
     double settle_speed = 1e-5;         // m/s: settled when the fastest particle is slower
     double settle_max_time = 3.0;       // s
     double settle_check_every = 0.005;  // s

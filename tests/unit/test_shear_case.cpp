@@ -1,6 +1,7 @@
 // Shear-test inputs and the servo controller (no simulation runs here).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "geometry/servo.hpp"
@@ -55,6 +56,43 @@ TEST(ShearCase, SampleThatDoesNotFitIsRefused) {
     EXPECT_NE(error_of(doc).find("/sample/height"), std::string::npos);
     doc["sample"]["height"] = 0.013;  // not one diameter above the shear plane
     EXPECT_NE(error_of(doc).find("/sample/height"), std::string::npos);
+}
+
+// /protocol/time_step as {"rayleigh_fraction": f}: the step follows the
+// material. Checked against the Rayleigh step written out here (Li et al.'s
+// form, pi r sqrt(rho / G) / (0.1631 nu + 0.8766)) to 1e-12 relative (the two
+// evaluate the same closed form in a different order), and against its own
+// scaling: four times the shear modulus halves the step.
+TEST(ShearCase, TimeStepAsAFractionOfTheRayleighStep) {
+    auto doc = calibrated();
+    doc["protocol"]["time_step"] = {{"rayleigh_fraction", 0.25}};
+    const ShearCase c = read_shear_case(doc, "case.json");
+    const double r = c.sample.radius.min, rho = c.material.density, g = c.material.shear_modulus,
+                 nu = c.material.poisson_ratio;
+    const double t_r = 3.14159265358979323846 * r * std::sqrt(rho / g) / (0.1631 * nu + 0.8766);
+    EXPECT_NEAR(c.protocol.time_step, 0.25 * t_r, 1e-12 * t_r);
+    ASSERT_TRUE(c.protocol.time_step_rayleigh_fraction.has_value());
+    EXPECT_DOUBLE_EQ(*c.protocol.time_step_rayleigh_fraction, 0.25);
+
+    doc["material"]["shear_modulus"] = 4.0 * g;
+    EXPECT_NEAR(read_shear_case(doc, "case.json").protocol.time_step, 0.125 * t_r, 1e-12 * t_r);
+
+    // a number stays a fixed step
+    doc["protocol"]["time_step"] = 2e-6;
+    const ShearCase fixed = read_shear_case(doc, "case.json");
+    EXPECT_DOUBLE_EQ(fixed.protocol.time_step, 2e-6);
+    EXPECT_FALSE(fixed.protocol.time_step_rayleigh_fraction.has_value());
+
+    doc["protocol"]["time_step"] = {{"rayleigh_fraction", 0.6}};
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step/rayleigh_fraction"), std::string::npos) << e;
+    doc["protocol"]["time_step"] = {{"rayleigh_fraction", 0.2}, {"fixed", 1e-6}};
+    e = error_of(doc);
+    EXPECT_NE(e.find("/protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find("fixed"), std::string::npos) << e;
+    doc["protocol"]["time_step"] = "auto";
+    e = error_of(doc);
+    EXPECT_NE(e.find("/protocol/time_step"), std::string::npos) << e;
 }
 
 TEST(ShearCase, UnknownKeyAndOverride) {
