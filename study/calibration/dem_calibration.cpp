@@ -319,6 +319,8 @@ BestPointReport best_point_report(const CalibrationDefinition& d, const BatchOut
             bc.x_m.push_back(x);
             bc.mean_force_N.push_back(mean);
             bc.sd_force_N.push_back(sd);
+            bc.replicate_force_N.resize(fs.size());
+            for (std::size_t r = 0; r < fs.size(); ++r) bc.replicate_force_N[r].push_back(fs[r]);
             if (vertical) bc.mean_vertical_m.push_back(sum_v / cnt);
             out.fit_csv += ts.name + "," + (ts.held_out ? "1" : "0") + "," + csv_number(x * 1e3) + "," +
                        csv_number(m.shear_force_N[i]) + "," + csv_number(mean) + "," + csv_number(lo) + "," +

@@ -59,6 +59,7 @@ struct BestPointCurve {
     std::string test;
     bool held_out = false;
     std::vector<double> x_m, mean_force_N, sd_force_N, mean_vertical_m;
+    std::vector<std::vector<double>> replicate_force_N;  // each replicate on x_m
     std::size_t replicates = 0;
 };
 

@@ -24,6 +24,7 @@ constexpr double k_inf = std::numeric_limits<double>::infinity();
 struct GridTest {
     std::string name;
     std::vector<double> x, measured, measured_v, sd;
+    std::vector<std::vector<double>> reps;  // the seed replicates on x (or none)
     double range = 1.0;
     double peak_measured = 0.0;
     double h = 0.0;
@@ -88,6 +89,11 @@ std::vector<GridTest> make_grids(const std::vector<LoopTest>& tests, const Selec
             for (const double x : gt.x)
                 gt.measured_v.push_back(interpolate_linear(t.measured.x_m, t.measured.vertical_m, x));
         if (!t.model_sd_N.empty()) gt.sd = onto(t.model.x_m, t.model_sd_N, gt.x);
+        for (const std::vector<double>& r : t.model_replicates_N) {
+            if (r.size() != t.model.x_m.size())
+                throw std::invalid_argument("seed replicate of '" + t.name + "': one value per model point");
+            gt.reps.push_back(onto(t.model.x_m, r, gt.x));
+        }
         const auto [a, b] = std::minmax_element(gt.measured.begin(), gt.measured.end());
         gt.range = *b - *a;
         if (!(gt.range > 0.0)) throw std::invalid_argument("'" + t.name + "': the measured force does not vary");
@@ -426,6 +432,122 @@ double noise_misfit(const std::vector<GridTest>& g, const PooledResidualStats& b
     return s / static_cast<double>(g.size());
 }
 
+// The noise check with the seed noise correlated along x (every test has two
+// or more replicates; see the header): per test, phi the pooled lag-1
+// autocorrelation of the replicates' deviations from their mean, the
+// residual's covariance under "no effect"
+//   Sigma_ij = (1 + 1/R) s_i s_j phi^|i-j| + sigma_m^2 delta_ij,
+// sigma_m^2 the white measurement noise (von Neumann's estimate of the
+// residual less the seed noise's own share, (1 + 1/R) mean(s^2) (1 - phi)),
+// and the residual whitened by the Cholesky factor, e = L^-1 r: under no
+// effect e is white with unit variance, so Q = sum e^2 / n and the runs test
+// of e read as in the white case.
+// The whitening of each test's residual under the correlated noise model.
+struct Whitener {
+    std::vector<Eigen::LLT<Eigen::MatrixXd>> factors;  // per test
+    double band_dof = 0.0;
+    [[nodiscard]] bool active() const { return !factors.empty(); }
+    // sum over tests of |L^-1 (measured - curves)|^2
+    [[nodiscard]] double ss(const std::vector<GridTest>& g, const Curves& c) const {
+        double s = 0.0;
+        for (std::size_t t = 0; t < g.size(); ++t) {
+            Eigen::VectorXd r(static_cast<Eigen::Index>(g[t].x.size()));
+            for (std::size_t i = 0; i < g[t].x.size(); ++i) r(static_cast<Eigen::Index>(i)) = g[t].measured[i] - c.force[t][i];
+            s += factors[t].matrixL().solve(r).squaredNorm();
+        }
+        return s;
+    }
+};
+
+NoiseCheck correlated_noise_check(const std::vector<GridTest>& g, const Curves& base,
+                                  const PooledResidualStats& before, const SelectionOptions& opt,
+                                  Whitener* whitener = nullptr) {
+    NoiseCheck nc;
+    Whitener wh;
+    for (const GridTest& t : g)
+        if (t.reps.size() < 2 || t.sd.empty()) return nc;
+    nc.model = "correlated";
+    std::vector<double> white;
+    double q = 0.0, phi_sum = 0.0, dof_band = 0.0;
+    std::size_t n_all = 0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        const GridTest& gt = g[t];
+        const std::size_t n = gt.x.size();
+        const double reps = static_cast<double>(gt.reps.size());
+        double num = 0.0, den = 0.0;
+        for (std::size_t i = 0; i < n; ++i) {
+            double m = 0.0;
+            for (const auto& r : gt.reps) m += r[i] / reps;
+            for (const auto& r : gt.reps) {
+                const double d = r[i] - m;
+                den += d * d;
+                if (i + 1 < n) {
+                    double m1 = 0.0;
+                    for (const auto& r2 : gt.reps) m1 += r2[i + 1] / reps;
+                    num += d * (r[i + 1] - m1);
+                }
+            }
+        }
+        const double phi = den > 0.0 ? std::clamp(num / den, 0.0, 0.995) : 0.0;
+        phi_sum += phi * static_cast<double>(n);
+        // the seed band's degrees of freedom: R - 1 per independent stretch
+        dof_band += (reps - 1.0) * std::max(1.0, static_cast<double>(n) * (1.0 - phi) / (1.0 + phi));
+        const double inflate = 1.0 + 1.0 / reps;
+        // the band smoothed along x: from R replicates each point's variance
+        // has R - 1 degrees of freedom, and 1 / s^2 of so few has no finite
+        // mean (a point where the replicates happen to agree would dominate
+        // Q); the rms over a window of +-max(5, n / 10) points keeps its shape
+        const std::size_t w = std::max<std::size_t>(5, n / 10);
+        std::vector<double> band(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::size_t a = i > w ? i - w : 0, b = std::min(n - 1, i + w);
+            double v = 0.0;
+            for (std::size_t j = a; j <= b; ++j) v += gt.sd[j] * gt.sd[j];
+            band[i] = std::sqrt(v / static_cast<double>(b - a + 1));
+        }
+        double ms = 0.0;
+        for (const double s : band) ms += s * s / static_cast<double>(n);
+        const double sigma_m2 = std::max(0.0, before.tests[t].noise_var_vn_N2 - inflate * ms * (1.0 - phi));
+        Eigen::MatrixXd cov(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t j = 0; j < n; ++j) {
+                const double lag = static_cast<double>(i > j ? i - j : j - i);
+                cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+                    inflate * band[i] * band[j] * std::pow(phi, lag) + (i == j ? sigma_m2 : 0.0);
+            }
+        // a seed band of zero at a point (the replicates agree exactly, as at
+        // the origin) is kept positive definite by a floor far below the noise
+        const double floor_v = 1e-12 * std::max(cov.diagonal().maxCoeff(), 1e-300);
+        for (std::size_t i = 0; i < n; ++i)
+            cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) += floor_v;
+        Eigen::LLT<Eigen::MatrixXd> llt(cov);
+        if (llt.info() != Eigen::Success) return NoiseCheck{};
+        Eigen::VectorXd r(static_cast<Eigen::Index>(n));
+        for (std::size_t i = 0; i < n; ++i) r(static_cast<Eigen::Index>(i)) = gt.measured[i] - base.force[t][i];
+        const Eigen::VectorXd e = llt.matrixL().solve(r);
+        q += e.squaredNorm();
+        for (Eigen::Index i = 0; i < e.size(); ++i) white.push_back(e(i));
+        n_all += n;
+        wh.factors.push_back(std::move(llt));
+        nc.per_test_phi.push_back(phi);
+        nc.per_test_measurement_sd_N.push_back(std::sqrt(sigma_m2));
+    }
+    nc.q = q / static_cast<double>(n_all);
+    nc.phi = phi_sum / static_cast<double>(n_all);
+    nc.runs_z = runs_test_z(white);
+    // Q is a ratio of the residual's mean square to a seed band estimated
+    // from R replicates: under no effect about F(n, nu), nu the band's
+    // degrees of freedom; the bound is its quantile at the runs test's z
+    // (3: one-sided 0.13 %), and never below the white check's ratio
+    nc.band_dof = dof_band;
+    nc.q_bound = std::max(opt.noise_variance_ratio,
+                          f_quantile_upper(static_cast<double>(n_all), dof_band, opt.noise_runs_z));
+    nc.consistent = nc.runs_z >= -opt.noise_runs_z && nc.q <= nc.q_bound;
+    wh.band_dof = dof_band;
+    if (whitener) *whitener = std::move(wh);
+    return nc;
+}
+
 struct Support {
     double delta_bic = 0.0, reduction = 0.0, removed = 0.0;
     bool ok = false;
@@ -512,6 +634,20 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
 
 }  // namespace
 
+// The upper z-quantile of F(n1, n2) by Paulson's normal approximation (the
+// Wilson-Hilferty cube root applied to both chi-squares; a few % on the
+// quantile for n2 >= 3); +inf when n2 is too small for it (the variance
+// estimate is too uncertain to bound the ratio).
+double f_quantile_upper(double n1, double n2, double z) {
+    const double c = 2.0 / (9.0 * n2), d = 2.0 / (9.0 * n1);
+    const double a = 1.0 - c, b = 1.0 - d;
+    const double lead = a * a - z * z * c;
+    if (!(lead > 0.0)) return std::numeric_limits<double>::infinity();
+    const double disc = a * a * b * b - lead * (b * b - z * z * d);
+    const double u = (a * b + std::sqrt(std::max(disc, 0.0))) / lead;
+    return u * u * u;
+}
+
 SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vector<const EffectDefinition*>& candidates,
                               const SelectionOptions& opt, const DemRefit& dem) {
     if (tests.empty()) throw std::invalid_argument("effect selection: no test");
@@ -525,10 +661,13 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     rep.error_before = errors_of(base, g, opt);
     rep.residual_before = analyse_residuals(residual_inputs(base, g), opt.residual);
     rep.misfit_noise = noise_misfit(g, rep.residual_before);
+    Whitener whitener;
     {
         const PooledResidualStats& p = rep.residual_before;
         const double ratio = std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn;
         rep.noise_consistent_before = p.runs_z >= -opt.noise_runs_z && ratio <= opt.noise_variance_ratio;
+        rep.noise_check = correlated_noise_check(g, base, p, opt, &whitener);
+        if (rep.noise_check.model == "correlated") rep.noise_consistent_before = rep.noise_check.consistent;
     }
 
     // Singles.
@@ -561,6 +700,20 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         scale_only = score_apparatus({}, g, opt);
         scale_only->result.name = "force_scale";
         scale_only->result.note = "reference: the calibrated force level refitted, no effect";
+        // The calibrated level is itself uncertain (a friction the data
+        // cannot pin leaves the level free within its interval): with
+        // correlated seed noise the check is also read after the level is
+        // refitted, one parameter the calibration already had.
+        if (rep.noise_check.model == "correlated" && !rep.noise_check.consistent) {
+            const NoiseCheck scaled = correlated_noise_check(g, scale_only->curves, rep.residual_before, opt);
+            rep.noise_check.q_scaled = scaled.q;
+            rep.noise_check.runs_z_scaled = scaled.runs_z;
+            if (scaled.model == "correlated" && scaled.consistent) {
+                rep.noise_check.consistent = true;
+                rep.noise_check.after_scale = true;
+                rep.noise_consistent_before = true;
+            }
+        }
     }
     const auto vs_scale = [&](CandidateResult& c) {
         const bool has_scale = std::any_of(c.parameters.begin(), c.parameters.end(),
@@ -583,6 +736,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     // member[i]: for a pair, the index of its better single; npos otherwise.
     constexpr std::size_t npos = static_cast<std::size_t>(-1);
     std::vector<std::size_t> member(scored.size(), npos);
+    const double whitened_before = whitener.active() ? whitener.ss(g, base) : 0.0;
     const auto assess = [&](Scored& s, std::size_t m) {
         CandidateResult& c = s.result;
         if (!c.fitted) return;
@@ -604,6 +758,24 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 c.note += ")";
             }
             ok = ok && vs.ok;
+        }
+        // With correlated seed noise: the fit must take more out of the
+        // whitened residual than k fitted parameters take out of noise,
+        // Delta SS / k beyond F(k, nu)'s upper quantile (nu the band's
+        // degrees of freedom), else the candidate is fitted to one packing.
+        if (whitener.active() && c.k > 0) {
+            c.whitened_delta_ss = whitened_before - whitener.ss(g, s.curves);
+            const double kk = static_cast<double>(c.k);
+            c.whitened_threshold = kk * f_quantile_upper(kk, whitener.band_dof, opt.noise_runs_z);
+            if (!(c.whitened_delta_ss >= c.whitened_threshold)) {
+                if (!c.note.empty()) c.note += "; ";
+                c.note += "within the correlated seed noise (whitened Delta SS ";
+                c.note += fmt(c.whitened_delta_ss);
+                c.note += " < ";
+                c.note += fmt(c.whitened_threshold);
+                c.note += ")";
+                ok = false;
+            }
         }
         c.supported = vs_scale(c) && ok;
     };
@@ -778,6 +950,10 @@ nlohmann::json to_json(const SelectionReport& r) {
             e["error_reduction"] = num(x.error_reduction);
             e["structure_removed"] = num(x.structure_removed);
             e["supported"] = x.supported;
+            if (std::isfinite(x.whitened_delta_ss)) {
+                e["whitened_delta_ss"] = x.whitened_delta_ss;
+                e["whitened_threshold"] = num(x.whitened_threshold);
+            }
             e["noise_consistent_after"] = x.noise_consistent_after;
             e["error_after"] = errors_json(x.error_after);
             e["residual_after"] = {{"n_eff", num(x.n_eff_after)}, {"runs_z", num(x.runs_z_after)}};
@@ -791,6 +967,22 @@ nlohmann::json to_json(const SelectionReport& r) {
     j["residual_structure"] = {{"before", to_json(r.residual_before, true)},
                                {"after", to_json(r.residual_after, true)},
                                {"noise_consistent_before", r.noise_consistent_before},
+                               {"noise_check",
+                                r.noise_check.model == "correlated"
+                                    ? nlohmann::json{{"model", "seed noise correlated along x (AR(1) from the replicates) "
+                                                               "plus white measurement noise"},
+                                                     {"phi", num(r.noise_check.phi)},
+                                                     {"per_test_phi", r.noise_check.per_test_phi},
+                                                     {"per_test_measurement_sd_N", r.noise_check.per_test_measurement_sd_N},
+                                                     {"whitened_q", num(r.noise_check.q)},
+                                                     {"whitened_q_bound", num(r.noise_check.q_bound)},
+                                                     {"seed_band_dof", num(r.noise_check.band_dof)},
+                                                     {"whitened_runs_z", num(r.noise_check.runs_z)},
+                                                     {"whitened_q_level_refitted", num(r.noise_check.q_scaled)},
+                                                     {"whitened_runs_z_level_refitted", num(r.noise_check.runs_z_scaled)},
+                                                     {"consistent_after_level_refit", r.noise_check.after_scale},
+                                                     {"consistent", r.noise_check.consistent}}
+                                    : nlohmann::json{{"model", "white (no seed replicates)"}}},
                                {"description", r.structure}};
     const SelectionOptions& o = r.options;
     j["criterion"] = {{"name", "BIC on the effective sample size: n_e ln S + k ln n_e"},

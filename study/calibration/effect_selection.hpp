@@ -72,6 +72,25 @@
 //                missing effect leaves long runs, too many runs is noise
 //                with negative correlation, or chance) and the variance
 //                ratio (seed band, else von Neumann) <= noise_variance_ratio (2);
+//                With seed replicates (two or more per test, LoopTest::
+//                model_replicates_N) the seed noise is taken as correlated
+//                along x, as DEM packing scatter is (one packing is stronger
+//                or weaker over millimetres): the residual is whitened with
+//                the covariance (1 + 1/R) s_i s_j phi^|i-j| + sigma_m^2
+//                delta_ij (phi the replicates' lag-1 autocorrelation, R their
+//                number, sigma_m the white measurement noise) and the check
+//                reads the whitened mean square Q against F(n, nu)'s upper
+//                quantile at z = noise_runs_z (nu = sum (R - 1) n (1 - phi) /
+//                (1 + phi): the band is estimated from R replicates; never
+//                below noise_variance_ratio) and
+//                its runs z >= -noise_runs_z, as the model is or with its
+//                calibrated force level refitted (the scale alone: the
+//                calibrated parameters set the level only within their
+//                uncertainty). A candidate is then supported only if its
+//                fit also takes more out of the whitened residual than
+//                fitting k parameters takes out of such noise: Delta SS =
+//                |L^-1 r_before|^2 - |L^-1 r_after|^2 >= k F_upper(k, nu)
+//                at z = noise_runs_z (else it is fitted to one packing);
 //   unexplained  otherwise: structure remains that no candidate removes; the
 //                report describes it (runs, dominant wavelength and share,
 //                correlations, peak windows, load scaling) and names the best
@@ -97,6 +116,10 @@ struct LoopTest {
     SignalCurve measured;
     SignalCurve model;               // the calibrated simulated mean curve
     std::vector<double> model_sd_N;  // on model.x_m, or empty
+    // the seed replicates whose mean is `model` (each on model.x_m), or
+    // empty: with two or more, the noise check takes the seed noise as
+    // correlated along x (see the header comment)
+    std::vector<std::vector<double>> model_replicates_N;
     ApparatusContext context;
 };
 
@@ -158,6 +181,10 @@ struct CandidateResult {
     double delta_bic_vs_scale = std::numeric_limits<double>::quiet_NaN();  // NaN: no force scale in it
     double error_reduction = 0.0, structure_removed = 0.0;
     bool supported = false;
+    // with correlated seed noise: what the fit takes out of the whitened
+    // residual, and the bound k F(k, nu) it must pass (NaN otherwise)
+    double whitened_delta_ss = std::numeric_limits<double>::quiet_NaN();
+    double whitened_threshold = std::numeric_limits<double>::quiet_NaN();
     bool noise_consistent_after = false;
     bool beats_scale = true;  // no force scale in it, or Delta BIC vs the scale alone >= the threshold
     ErrorSummary error_after;
@@ -174,6 +201,23 @@ struct LoopCurves {
     std::vector<double> x_m, measured_N, before_N, after_N;
 };
 
+// The noise check of the residual before any effect, when the seed noise is
+// taken as correlated (replicates given); model "white" otherwise.
+struct NoiseCheck {
+    std::string model = "white";  // white | correlated
+    double phi = 0.0;             // n-weighted mean of the tests' lag-1 coefficients
+    double q = std::numeric_limits<double>::quiet_NaN();       // whitened mean square (1 under no effect)
+    double q_bound = std::numeric_limits<double>::quiet_NaN();  // F(n, band_dof) upper quantile, >= the white ratio
+    double band_dof = 0.0;  // sum over tests of (R - 1) n (1 - phi) / (1 + phi)
+    double runs_z = std::numeric_limits<double>::quiet_NaN();  // runs test of the whitened residual
+    bool consistent = false;
+    // the same after the force scale alone (the calibrated level refitted),
+    // when the residual as it is fails; after_scale: that one passed
+    double q_scaled = std::numeric_limits<double>::quiet_NaN(), runs_z_scaled = std::numeric_limits<double>::quiet_NaN();
+    bool after_scale = false;
+    std::vector<double> per_test_phi, per_test_measurement_sd_N;
+};
+
 struct SelectionReport {
     std::string decision;  // effect | none | unexplained
     std::optional<std::string> effect;
@@ -185,11 +229,16 @@ struct SelectionReport {
     double n_eff_criterion = 0.0;
     double misfit_before = 0.0, misfit_noise = 0.0;
     bool noise_consistent_before = false;
+    NoiseCheck noise_check;
     std::vector<std::string> structure;  // what remains, in words
     std::vector<LoopCurves> curves;      // per test
     std::string reason;
     SelectionOptions options;
 };
+
+// The upper z-quantile of F(n1, n2) (z = 3: 0.99865) by Paulson's normal
+// approximation; +inf when n2 is too small for it.
+[[nodiscard]] double f_quantile_upper(double n1, double n2, double z);
 
 // std::invalid_argument for no test or no candidate, a curve that is not
 // finite and increasing in x, a seed band of the wrong length, a common range

@@ -266,7 +266,10 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
             lt.model.vertical_m.clear();
             lt.measured.vertical_m.clear();
         }
-        if (best[k]->replicates > 1) lt.model_sd_N = best[k]->sd_force_N;
+        if (best[k]->replicates > 1) {
+            lt.model_sd_N = best[k]->sd_force_N;
+            lt.model_replicates_N = best[k]->replicate_force_N;
+        }
         lt.context.width_m = t.measured.specimen_width_m.value_or(case_width);
         lt.context.normal_load_N = t.normal_load;
         tests.push_back(std::move(lt));

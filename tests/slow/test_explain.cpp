@@ -78,8 +78,12 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
         {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
         {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
         {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
-        {"seeds", {{"first", 1}, {"pool", 3}}},
-        {"budget", {{"points", 14}, {"batch", 2}, {"replicates", 3}}},
+        // 6 replicates: the seed band of this sample is correlated over the
+        // whole record, and from 3 replicates it has too few degrees of
+        // freedom (2-7) for the loop to tell a slack from one more packing
+        // (docs/loop.md, DEM-made curves)
+        {"seeds", {{"first", 1}, {"pool", 6}}},
+        {"budget", {{"points", 17}, {"batch", 2}, {"replicates", 6}}},
         {"effects", {"load_train_compliance", "seating_slack", "load_cell_offset"}}};
     const LoopDefinition l = read_loop(loop, (dir / "loop.json").string(), dir.path().string());
     ExplainOptions o;

@@ -13,6 +13,7 @@
 // answer and not a miss.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -20,6 +21,7 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -251,6 +253,142 @@ TEST(EffectSelection, ReportFileReadsBack) {
     EXPECT_TRUE(j["effect_parameters"].empty());
     EXPECT_FALSE(j["candidates"][1]["fitted"]);
     EXPECT_EQ(j["error_before"]["nrmse"], j["error_after"]["nrmse"]);
+}
+
+// Paulson's approximation of the F quantile against a Monte Carlo one of
+// 400,000 ratios of chi-squares (quantile standard error about 1 % there):
+// within 5 % for n2 >= 20 and 15 % at n2 = 8 (the approximation's own error
+// grows as n2 falls), and no bound at all for n2 = 1.
+TEST(EffectSelection, FQuantileMatchesMonteCarlo) {
+    std::mt19937_64 g(77);
+    for (const auto& [n1, n2, tol] : std::vector<std::tuple<double, double, double>>{
+             {1.0, 8.0, 0.15}, {2.0, 20.0, 0.05}, {51.0, 7.5, 0.15}, {200.0, 60.0, 0.05}}) {
+        std::gamma_distribution<double> a(0.5 * n1, 2.0), b(0.5 * n2, 2.0);
+        std::vector<double> v(400000);
+        for (double& x : v) x = (a(g) / n1) / (b(g) / n2);
+        const std::size_t k = static_cast<std::size_t>(0.99865 * static_cast<double>(v.size()));
+        std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+        const double mc = v[k], approx = f_quantile_upper(n1, n2, 3.0);
+        EXPECT_NEAR(approx / mc, 1.0, tol) << "F(" << n1 << ", " << n2 << "): " << approx << " vs " << mc;
+    }
+    EXPECT_TRUE(std::isinf(f_quantile_upper(5.0, 1.0, 3.0)));
+}
+
+// Correlated seed noise, the way DEM packings scatter: each replicate (and
+// the "measured" packing) is the true curve plus an AR(1) process along x
+// with coefficient 0.97 per 0.02 mm step (correlation length 0.66 mm) and sd
+// 12 N (4 % of the peak), plus, on the measured one only, 3 N of white
+// measurement noise. The model is the mean of R = 3 replicates, the seed band
+// their sample sd. Such a residual has runs and a variance ratio far from
+// white noise even with no effect in it.
+struct CorrelatedNoise {
+    double phi = 0.97, sd_N = 12.0, white_N = 3.0;
+    std::size_t replicates = 3;
+};
+
+std::vector<double> ar1(Gauss& g, std::size_t n, double phi, double sd) {
+    std::vector<double> v(n);
+    double e = sd * g();
+    for (std::size_t i = 0; i < n; ++i) {
+        if (i > 0) e = phi * e + sd * std::sqrt(1.0 - phi * phi) * g();
+        v[i] = e;
+    }
+    return v;
+}
+
+LoopTest make_correlated_test(const std::string& effect, const std::vector<double>& params, std::uint64_t seed,
+                              const CorrelatedNoise& cn = {}, bool with_replicates = true) {
+    LoopTest t;
+    t.name = std::string("c") + std::to_string(seed);
+    const SignalCurve truth = model_curve();
+    const std::size_t n = truth.x_m.size();
+    t.context = {0.06, 450.0};
+    Gauss g(seed);
+    t.model = truth;
+    std::vector<std::vector<double>> reps;
+    for (std::size_t r = 0; r < cn.replicates; ++r) {
+        const std::vector<double> e = ar1(g, n, cn.phi, cn.sd_N);
+        std::vector<double> y(n);
+        for (std::size_t i = 0; i < n; ++i) y[i] = truth.force_N[i] + e[i];
+        reps.push_back(std::move(y));
+    }
+    const double nr = static_cast<double>(cn.replicates);
+    t.model_sd_N.assign(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        double m = 0.0, ss = 0.0;
+        for (const auto& y : reps) m += y[i] / nr;
+        for (const auto& y : reps) ss += (y[i] - m) * (y[i] - m);
+        t.model.force_N[i] = m;
+        t.model_sd_N[i] = std::sqrt(ss / (nr - 1.0));
+    }
+    if (with_replicates) t.model_replicates_N = reps;
+    SignalCurve packing = truth;
+    const std::vector<double> e = ar1(g, n, cn.phi, cn.sd_N);
+    for (std::size_t i = 0; i < n; ++i) packing.force_N[i] += e[i];
+    const SignalCurve rec =
+        effect.empty() ? packing : apply_effect(*select_effects({effect}).front(), packing, params, t.context);
+    for (const double x : truth.x_m) {
+        t.measured.x_m.push_back(x);
+        t.measured.force_N.push_back(at(rec, x) + cn.white_N * g());
+    }
+    return t;
+}
+
+// No effect, correlated seed noise: with the replicates the check whitens the
+// residual and answers `none`; read as white noise (the same seed band, no
+// replicates) the same residuals look like structure. 12 seeds: `none` in
+// >= 11 with the replicates (a 3-sigma check with an approximate bound: at
+// most one miss), and the white reading must get fewer right, or the
+// correlated check would not be needed.
+TEST(EffectSelection, CorrelatedSeedNoiseIsNone) {
+    std::size_t none_corr = 0, none_white = 0;
+    std::string log;
+    for (std::uint64_t seed = 400; seed < 412; ++seed) {
+        const SelectionReport c = select_effect({make_correlated_test("", {}, seed)}, apparatus());
+        const SelectionReport w = select_effect({make_correlated_test("", {}, seed, {}, false)}, apparatus());
+        none_corr += c.decision == "none" ? 1 : 0;
+        none_white += w.decision == "none" ? 1 : 0;
+        EXPECT_EQ(c.noise_check.model, "correlated");
+        EXPECT_EQ(w.noise_check.model, "white");
+        log += std::to_string(seed) + ": " + c.decision + " (Q " + std::to_string(c.noise_check.q) + " <= " +
+               std::to_string(c.noise_check.q_bound) + ", phi " + std::to_string(c.noise_check.phi) + "; " + c.reason +
+               ") | white: " + w.decision + " " + w.effect.value_or("") + "\n";
+    }
+    EXPECT_GE(none_corr, 11u) << log;
+    EXPECT_LT(none_white, none_corr) << log;
+    std::printf("correlated noise only: none %zu/12 with replicates, %zu/12 read as white\n%s", none_corr, none_white,
+                log.c_str());
+}
+
+// Effects are still named through correlated seed noise when they stand out
+// of it, and no wrong one is named: each apparatus effect at 80 % of the way
+// to a bound, 2 seeds each. A 24 N offset or an area correction of 0.8 (5 %
+// of the force at 4 mm) is a level change within about 2 sd of one packing's
+// (12 N, correlated over 0.66 mm), and `none` is the honest answer there; a
+// 0.4 mm slack and a 0.24 mm displacement offset move the rising limb by
+// 100-200 N and must be named every time.
+TEST(EffectSelection, NamesEffectsThroughCorrelatedSeedNoise) {
+    const auto cands = apparatus();
+    std::size_t right = 0, total = 0, wrong = 0, strong = 0;
+    std::string log;
+    for (const EffectDefinition* e : cands)
+        for (std::uint64_t k = 0; k < 2; ++k) {
+            const EffectParameter& q = e->parameters[0];
+            const double bound = (q.upper - q.neutral) >= (q.neutral - q.lower) ? q.upper : q.lower;
+            const double p = q.neutral + 0.8 * (bound - q.neutral);
+            const SelectionReport r = select_effect({make_correlated_test(e->name, {p}, 500 + total)}, cands);
+            ++total;
+            const bool ok = r.decision == "effect" && *r.effect == e->name;
+            right += ok ? 1 : 0;
+            wrong += r.decision == "effect" && !ok ? 1 : 0;
+            if (ok && (e->name == "seating_slack" || e->name == "displacement_offset")) ++strong;
+            log += e->name + " (" + std::to_string(p) + ") -> " + r.decision + " " + r.effect.value_or("") + ": " +
+                   r.reason + "\n";
+        }
+    std::printf("correlated noise with an effect: %zu/%zu named, %zu wrong names\n%s", right, total, wrong, log.c_str());
+    EXPECT_EQ(wrong, 0u) << log;
+    EXPECT_EQ(strong, 4u) << log;
+    EXPECT_GE(right, 6u) << log;
 }
 
 TEST(EffectSelection, ConfusionMatrix) {

@@ -1,0 +1,233 @@
+#!/usr/bin/env python3
+"""The closing loop on DEM-made "measured" curves: a confusion matrix.
+
+Each case: shearlab shears the tiny Enschede sample (about 150 spheres, the
+sample of tests/slow/tiny_enschede.hpp) at a random friction with a packing
+seed the fit never uses; one hidden effect is applied to that curve here, by
+this script's own implementation of the effect (not shearlab's), with a
+parameter drawn 50-100 % of the way from its neutral value to a bound;
+measurement noise is added. `shearlab explain` then calibrates the friction on
+the curve (pool seeds 1-3) and tries every apparatus candidate. The residual
+it sees is the hidden effect plus the seed scatter of one packing against the
+mean of three, plus the noise: the situation of a real test.
+
+    scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
+
+Resumable: a case with a report.json is read, not rerun. Writes OUT/confusion.csv
+(one row per case) and prints the matrix. A benchmark, not a test (about a
+minute a case on one core).
+"""
+import argparse
+import csv
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+
+APPARATUS = ["load_train_compliance", "load_cell_offset", "load_cell_gain", "seating_slack",
+             "displacement_offset", "area_correction", "logger_lag"]
+# name: (parameter, neutral, low bound, high bound); bounds as in the catalogue
+PARAMS = {
+    "load_train_compliance": ("compliance", 0.0, 0.0, 1e-6),
+    "load_cell_offset": ("offset", 0.0, -30.0, 30.0),
+    "load_cell_gain": ("gain", 1.0, 0.8, 1.25),
+    "seating_slack": ("slack", 0.0, 0.0, 0.5e-3),
+    "displacement_offset": ("offset", 0.0, -0.3e-3, 0.3e-3),
+    "area_correction": ("lambda", 0.0, -1.0, 1.0),
+    "logger_lag": ("lag_length", 0.0, 0.0, 0.2e-3),
+}
+OUTSIDE = ["ripple", "step"]
+WIDTH = 0.06  # m, the square box
+LOAD = 300.0  # N
+
+
+def tiny_case(repo):
+    with open(os.path.join(repo, "data", "cases", "enschede_sand.json")) as f:
+        d = json.load(f)
+    d["sample"]["radius"] = {"distribution": "uniform", "min": 3e-3, "max": 3.75e-3}
+    d["box"]["upper_ring_height"] = 0.025
+    p = d["protocol"]
+    p.update({"time_step": 1.5e-5, "settle_speed": 1e-3, "settle_rayleigh_fraction": 0.0,
+              "reequilibrate_time": 0.01, "load_hold_time": 0.005, "max_displacement": 0.005,
+              "record_every": 1e-4, "normal_load": LOAD})
+    return d
+
+
+def draw(rng, kind):
+    """A parameter 50-100 % of the way from neutral to one bound."""
+    name, neutral, lo, hi = PARAMS[kind]
+    bounds = [b for b in (lo, hi) if b != neutral]
+    b = rng.choice(bounds)
+    return neutral + rng.uniform(0.5, 1.0) * (b - neutral)
+
+
+def interp(xs, ys, x):
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[-1]:
+        return ys[-1]
+    lo, hi = 0, len(xs) - 1
+    while hi - lo > 1:
+        m = (lo + hi) // 2
+        if xs[m] <= x:
+            lo = m
+        else:
+            hi = m
+    t = (x - xs[lo]) / (xs[hi] - xs[lo])
+    return ys[lo] + t * (ys[hi] - ys[lo])
+
+
+def apply_hidden(kind, value, x, f):
+    """The record an instrument with this effect writes of the true curve (x m, f N),
+    read back on the true curve's own displacement points."""
+    if kind == "load_cell_offset":
+        return [fi + value for fi in f]
+    if kind == "load_cell_gain":
+        return [fi * value for fi in f]
+    if kind == "area_correction":
+        return [fi * WIDTH / (WIDTH - value * xi) for xi, fi in zip(x, f)]
+    if kind == "logger_lag":
+        out = [f[0]]
+        for i in range(1, len(f)):
+            a = 1.0 - math.exp(-(x[i] - x[i - 1]) / value)
+            out.append(out[-1] + a * (f[i] - out[-1]))
+        return out
+    # displacement maps: the recorded displacement of the true point i
+    if kind == "load_train_compliance":
+        xr = [xi + value * fi for xi, fi in zip(x, f)]
+    elif kind == "seating_slack":
+        xr = [xi + value for xi in x]
+    elif kind == "displacement_offset":
+        xr = [xi + value for xi in x]
+    else:
+        raise ValueError(kind)
+    keep_x, keep_f = [], []
+    for xi, fi in zip(xr, f):  # the record cannot go back
+        if not keep_x or xi > keep_x[-1]:
+            keep_x.append(xi)
+            keep_f.append(fi)
+    out = []
+    for xi in x:  # on the true grid; before the first recorded point the force is the first
+        if kind == "seating_slack" and xi < keep_x[0]:
+            out.append(f[0])
+        else:
+            out.append(interp(keep_x, keep_f, xi))
+    return out
+
+
+def apply_outside(kind, x, f, peak):
+    if kind == "ripple":
+        return [fi + 0.05 * peak * math.sin(2 * math.pi * xi / 0.5e-3) for xi, fi in zip(x, f)]
+    if kind == "step":
+        return [fi + (0.1 * peak if xi >= 2.5e-3 else 0.0) for xi, fi in zip(x, f)]
+    raise ValueError(kind)
+
+
+def run(cmd, log):
+    with open(log, "w") as lf:
+        r = subprocess.run(cmd, stdout=lf, stderr=subprocess.STDOUT)
+    if r.returncode != 0:
+        sys.exit(f"failed ({r.returncode}): {' '.join(cmd)}; see {log}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--shearlab", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--per-kind", type=int, default=3)
+    ap.add_argument("--kinds", nargs="*", default=["none"] + APPARATUS + OUTSIDE)
+    ap.add_argument("--noise", type=float, default=0.02, help="measurement noise sd, fraction of the peak")
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
+    a = ap.parse_args()
+    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    os.makedirs(a.out, exist_ok=True)
+    case_path = os.path.join(a.out, "tiny.json")
+    with open(case_path, "w") as f:
+        json.dump(tiny_case(repo), f, indent=1)
+    cache = os.path.join(a.out, "cache")
+    rows = []
+    for ki, kind in enumerate(a.kinds):
+        for j in range(a.per_kind):
+            rng = random.Random(a.seed * 1000 + ki * 100 + j)
+            friction = rng.uniform(0.4, 0.8)
+            seed = 500 + 10 * ki + j  # the fit's pool uses seeds 1-3
+            d = os.path.join(a.out, f"{kind}_{j}")
+            os.makedirs(d, exist_ok=True)
+            value = draw(rng, kind) if kind in PARAMS else None
+            report = os.path.join(d, "out", "report.json")
+            if not os.path.exists(report):
+                if not os.path.exists(os.path.join(d, "truth", "curve.csv")):
+                    run([a.shearlab, "shear", case_path, "--out", os.path.join(d, "truth"), "--threads", "1",
+                         "--quiet", "--cache", cache, "--set", f"contact.friction={friction}",
+                         "--set", f"sample.seed={seed}"], os.path.join(d, "truth.log"))
+                with open(os.path.join(d, "truth", "curve.csv")) as f:
+                    cur = list(csv.DictReader(f))
+                x = [float(r["shear_displacement_mm"]) * 1e-3 for r in cur]
+                fo = [float(r["shear_force_N"]) for r in cur]
+                peak = max(fo)
+                if kind in PARAMS:
+                    fr = apply_hidden(kind, value, x, fo)
+                elif kind in OUTSIDE:
+                    fr = apply_outside(kind, x, fo, peak)
+                else:
+                    fr = fo
+                nrng = random.Random(a.seed + 7919 * (ki * 100 + j))
+                with open(os.path.join(d, "measured.csv"), "w") as f:
+                    f.write("horizontal_displacement_mm,shear_force_N\n")
+                    for xi, fi in zip(x, fr):
+                        f.write(f"{xi * 1e3:.6f},{fi + nrng.gauss(0.0, a.noise * peak):.6f}\n")
+                loop = {
+                    "description": f"loop confusion case {kind} {j}",
+                    "base_case": os.path.abspath(case_path),
+                    "tests": [{"name": "synthetic", "file": os.path.abspath(os.path.join(d, "measured.csv")),
+                               "format": "csv", "normal_load": LOAD}],
+                    "preparation": {"zero_force_points": 0, "displacement_origin": False},
+                    "parameters": [{"name": "friction", "path": "contact.friction", "min": 0.3, "max": 0.9}],
+                    "seeds": {"first": 1, "pool": max(3, a.replicates)},
+                    "budget": {"points": 11 + a.replicates, "batch": 2, "replicates": a.replicates},
+                    "effects": APPARATUS,
+                }
+                with open(os.path.join(d, "loop.json"), "w") as f:
+                    json.dump(loop, f, indent=1)
+                run([a.shearlab, "explain", os.path.join(d, "loop.json"), "--out", os.path.join(d, "out"),
+                     "--cache", cache, "--jobs", "1", "--threads", "1", "--quiet"], os.path.join(d, "explain.log"))
+            with open(report) as f:
+                rep = json.load(f)
+            got = rep.get("effect")
+            est, se = None, None
+            if kind in PARAMS and got == kind:
+                p = rep["effect_parameters"]
+                k = next((n for n in p if n.endswith(PARAMS[kind][0])), None)
+                if k:
+                    est, se = p[k]["value"], p[k]["stderr"]
+            rows.append({
+                "kind": kind, "case": j, "friction_true": friction, "packing_seed": seed,
+                "hidden_value": value, "decision": rep["decision"], "effect": got,
+                "estimate": est, "stderr": se,
+                "within_2se": (abs(est - value) <= 2 * se) if est is not None and se else None,
+                "nrmse_before": rep["error_before"]["nrmse"], "nrmse_after": rep["error_after"]["nrmse"],
+                "runs_z": rep.get("residual_structure", {}).get("pooled", {}).get("runs_z"),
+                "variance_ratio": rep.get("residual_structure", {}).get("pooled", {}).get("variance_ratio"),
+            })
+            print(f"{kind:24s} {j}: {rep['decision']:12s} {str(got):28s} "
+                  f"nrmse {rep['error_before']['nrmse']:.4f} -> {rep['error_after']['nrmse']:.4f}", flush=True)
+    with open(os.path.join(a.out, "confusion.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+    right = 0
+    for r in rows:
+        if r["kind"] in PARAMS:
+            right += r["effect"] == r["kind"]
+        elif r["kind"] == "none":
+            right += r["decision"] == "none"
+        else:
+            right += r["decision"] != "effect"
+    print(f"right {right}/{len(rows)}")
+
+
+if __name__ == "__main__":
+    main()
