@@ -59,7 +59,8 @@ InteractionProps read_interaction(const JsonReader& r, bool with_law, LawSpec* l
 void read_preparation(const JsonReader& s, ShearCase& c) {
     const JsonReader r = s.at("preparation");
     r.require_object();
-    r.only_keys({"method", "target_solid_fraction", "friction", "damping", "tolerance", "max_overlap", "max_time"});
+    r.only_keys({"method", "target_solid_fraction", "target_solid_fraction_offset", "friction", "damping", "tolerance",
+                 "max_overlap", "max_time"});
     SamplePreparation& p = c.sample.preparation;
     const std::string method = r.choice_or("method", "gravity", {"gravity", "radius_expansion"});
     if (method == "gravity") {
@@ -72,6 +73,22 @@ void read_preparation(const JsonReader& s, ShearCase& c) {
     // random packing stops well below it (random close packing ~0.64, a little
     // more for mixed sizes), which the growth reports when it jams.
     p.target_solid_fraction = r.number("target_solid_fraction", Range::open(0.3, 0.74), "- (solids volume / volume)");
+    // An offset added to the target: spheres pack differently from the grains
+    // whose density a lab file gives (random close packing of spheres is
+    // about 0.64), so a calibration that takes each specimen's solid fraction
+    // from its file can fit how much denser (or looser) the sphere packing
+    // must be to behave alike.
+    p.target_solid_fraction_offset =
+        r.number_or("target_solid_fraction_offset", 0.0, Range::closed(-0.1, 0.1), "- (solid fraction)");
+    if (p.target_solid_fraction_offset != 0.0) {
+        const double t = p.target_solid_fraction + p.target_solid_fraction_offset;
+        if (!(t > 0.3 && t < 0.74))
+            r.fail("target_solid_fraction_offset",
+                   "expected target_solid_fraction + target_solid_fraction_offset in (0.3, 0.74), got " +
+                       format_number(p.target_solid_fraction, 6) + " + " +
+                       format_number(p.target_solid_fraction_offset, 6) + " = " + format_number(t, 6));
+        p.target_solid_fraction = t;
+    }
     p.friction = r.number_or("friction", 0.0, Range::non_negative(), "-");
     p.damping = r.number_or("damping", p.damping, Range{0.0, 1.0, false, true}, "-");
     p.tolerance = r.number_or("tolerance", p.tolerance, Range::open(0.0, 0.05), "- (solid fraction)");

@@ -18,7 +18,7 @@
 //   sample         radius {distribution uniform|constant|discrete, ...}, height m
 //                  (settled height to aim for) or count, seed, solid_fraction_guess,
 //                  preparation {method gravity|radius_expansion,
-//                  target_solid_fraction, friction, damping, tolerance,
+//                  target_solid_fraction, target_solid_fraction_offset, friction, damping, tolerance,
 //                  max_overlap, max_time s} (study/protocol/radius_expansion.hpp)
 //   protocol       time_step s (or {rayleigh_fraction}), settle_speed m/s, settle_max_time s,
 //                  settle_check_every s, settle_damping, settle_rayleigh_fraction,
@@ -102,7 +102,8 @@ struct ShearProtocol {
 struct SamplePreparation {
     enum class Method { gravity, radius_expansion };
     Method method = Method::gravity;
-    double target_solid_fraction = 0.0;  // -, the interior's solids volume / volume
+    double target_solid_fraction = 0.0;  // -, the interior's solids volume / volume (offset included)
+    double target_solid_fraction_offset = 0.0;  // -, as given: already added to the target
     double friction = 0.0;               // particle-particle friction while the radii grow
     double damping = 0.7;                // Cundall local damping while the radii grow, [0, 1)
     double tolerance = 0.005;            // |reached - target| allowed, absolute solid fraction

@@ -245,5 +245,24 @@ TEST(CalibrationDefinition, ShippedDenseEnschedeCalibrationTakesItsFractionsFrom
     }
 }
 
+// Every shipped calibration file reads and validates, with the cases it
+// builds (the finer-sphere and solid-fraction-offset ones use the step as a
+// Rayleigh fraction and the offset key).
+TEST(CalibrationDefinition, EveryShippedCalibrationReads) {
+    const std::string measured = std::string(SHEARLAB_SOURCE_DIR) + "/../shared/research/measured/enschede_sand_utwente_ASM";
+    if (!std::filesystem::exists(measured))
+        GTEST_SKIP() << "the measured Enschede files are not at " << measured
+                     << " (../shared/research/measured is not part of the repository)";
+    std::size_t n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(std::string(SHEARLAB_DATA_DIR) + "/calibrations")) {
+        if (e.path().extension() != ".json") continue;
+        const nlohmann::json doc = load_json_file(e.path().string());
+        if (doc.contains("effects")) continue;  // a loop: LoopDefinition.* reads those
+        EXPECT_NO_THROW((void)load_calibration(e.path().string())) << e.path();
+        ++n;
+    }
+    EXPECT_GE(n, 4u);
+}
+
 }  // namespace
 }  // namespace shearlab

@@ -95,6 +95,25 @@ TEST(ShearCase, TimeStepAsAFractionOfTheRayleighStep) {
     EXPECT_NE(e.find("/protocol/time_step"), std::string::npos) << e;
 }
 
+// /sample/preparation/target_solid_fraction_offset is added to the target
+// (a calibration can fit it on top of the files' solid fractions), and a sum
+// outside (0.3, 0.74) is refused naming the offset.
+TEST(ShearCase, SolidFractionOffsetIsAddedToTheTarget) {
+    nlohmann::json doc = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
+    doc["sample"]["preparation"] = {{"method", "radius_expansion"}, {"target_solid_fraction", 0.6}};
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "case.json").sample.preparation.target_solid_fraction, 0.6);
+    doc["sample"]["preparation"]["target_solid_fraction_offset"] = 0.02;
+    const ShearCase c = read_shear_case(doc, "case.json");
+    EXPECT_NEAR(c.sample.preparation.target_solid_fraction, 0.62, 1e-15);
+    EXPECT_DOUBLE_EQ(c.sample.preparation.target_solid_fraction_offset, 0.02);
+    doc["sample"]["preparation"]["target_solid_fraction"] = 0.73;
+    const std::string e = error_of(doc);
+    EXPECT_NE(e.find("/sample/preparation/target_solid_fraction_offset"), std::string::npos) << e;
+    EXPECT_NE(e.find("0.75"), std::string::npos) << e;
+    doc["sample"]["preparation"]["target_solid_fraction_offset"] = 0.2;
+    EXPECT_NE(error_of(doc).find("/sample/preparation/target_solid_fraction_offset"), std::string::npos);
+}
+
 TEST(ShearCase, UnknownKeyAndOverride) {
     auto doc = calibrated();
     doc["protocol"]["normal_lod"] = 100;
