@@ -188,8 +188,8 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
 
 TEST(StudySpec, ShippedStudiesRead) {
     const Study t = load_study(k_data + "/studies/table2.json");
-    // 6 + 5 + 3 + 5 + 5 values with the base point in four sweeps: 21 distinct, x 5 seeds
-    EXPECT_EQ(t.cases.size(), 105u);
+    // 6 + 5 + 3 + 5 + 5 values with the base point in four sweeps: 21 distinct, x 16 seeds
+    EXPECT_EQ(t.cases.size(), 336u);
     const Study m = load_study(k_data + "/studies/mohr_coulomb.json");
     EXPECT_EQ(m.cases.size(), 12u);
     EXPECT_EQ(m.mohr_coulomb_parameter, "normal_load");
