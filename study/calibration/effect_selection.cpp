@@ -432,66 +432,57 @@ double noise_misfit(const std::vector<GridTest>& g, const PooledResidualStats& b
     return s / static_cast<double>(g.size());
 }
 
-// The noise check with the seed noise correlated along x (every test has two
-// or more replicates; see the header): per test, phi the pooled lag-1
-// autocorrelation of the replicates' deviations from their mean, the
-// residual's covariance under "no effect"
+// The seed noise correlated along x (every test has two or more replicates;
+// see the header): per test, phi the pooled lag-1 autocorrelation of the
+// replicates' deviations from their mean, and the residual's covariance
+// under "no effect"
 //   Sigma_ij = (1 + 1/R) s_i s_j phi^|i-j| + sigma_m^2 delta_ij,
 // sigma_m^2 the white measurement noise (von Neumann's estimate of the
-// residual less the seed noise's own share, (1 + 1/R) mean(s^2) (1 - phi)),
-// and the residual whitened by the Cholesky factor, e = L^-1 r: under no
-// effect e is white with unit variance, so Q = sum e^2 / n and the runs test
-// of e read as in the white case.
-// The whitening of each test's residual under the correlated noise model.
+// residual less the seed noise's own share, (1 + 1/R) mean(s^2) (1 - phi)).
+// The covariance depends on the replicates and on the residual before any
+// effect only, so its Cholesky factors L are made once and whiten every
+// candidate's residual, e = L^-1 r: under no effect e is white with unit
+// variance.
 struct Whitener {
-    std::vector<Eigen::LLT<Eigen::MatrixXd>> factors;  // per test
-    double band_dof = 0.0;
+    std::vector<Eigen::LLT<Eigen::MatrixXd>> factors;  // per test; none: the white model
+    std::vector<double> phi, measurement_sd_N;         // per test
+    double band_dof = 0.0;  // sum over tests of (R - 1) max(1, n (1 - phi) / (1 + phi))
     [[nodiscard]] bool active() const { return !factors.empty(); }
+    // L^-1 (measured - curves) of test t
+    [[nodiscard]] Eigen::VectorXd whiten(const std::vector<GridTest>& g, const Curves& c, std::size_t t) const {
+        Eigen::VectorXd r(static_cast<Eigen::Index>(g[t].x.size()));
+        for (std::size_t i = 0; i < g[t].x.size(); ++i) r(static_cast<Eigen::Index>(i)) = g[t].measured[i] - c.force[t][i];
+        return factors[t].matrixL().solve(r);
+    }
     // sum over tests of |L^-1 (measured - curves)|^2
     [[nodiscard]] double ss(const std::vector<GridTest>& g, const Curves& c) const {
         double s = 0.0;
-        for (std::size_t t = 0; t < g.size(); ++t) {
-            Eigen::VectorXd r(static_cast<Eigen::Index>(g[t].x.size()));
-            for (std::size_t i = 0; i < g[t].x.size(); ++i) r(static_cast<Eigen::Index>(i)) = g[t].measured[i] - c.force[t][i];
-            s += factors[t].matrixL().solve(r).squaredNorm();
-        }
+        for (std::size_t t = 0; t < g.size(); ++t) s += whiten(g, c, t).squaredNorm();
         return s;
     }
 };
 
-NoiseCheck correlated_noise_check(const std::vector<GridTest>& g, const Curves& base,
-                                  const PooledResidualStats& before, const SelectionOptions& opt,
-                                  Whitener* whitener = nullptr) {
-    NoiseCheck nc;
-    Whitener wh;
+Whitener make_whitener(const std::vector<GridTest>& g, const PooledResidualStats& before) {
     for (const GridTest& t : g)
-        if (t.reps.size() < 2 || t.sd.empty()) return nc;
-    nc.model = "correlated";
-    std::vector<double> white;
-    double q = 0.0, phi_sum = 0.0, dof_band = 0.0;
-    std::size_t n_all = 0;
+        if (t.reps.size() < 2 || t.sd.empty()) return {};
+    Whitener wh;
     for (std::size_t t = 0; t < g.size(); ++t) {
         const GridTest& gt = g[t];
         const std::size_t n = gt.x.size();
         const double reps = static_cast<double>(gt.reps.size());
+        std::vector<double> mean(n, 0.0);
+        for (const auto& r : gt.reps)
+            for (std::size_t i = 0; i < n; ++i) mean[i] += r[i] / reps;
         double num = 0.0, den = 0.0;
-        for (std::size_t i = 0; i < n; ++i) {
-            double m = 0.0;
-            for (const auto& r : gt.reps) m += r[i] / reps;
+        for (std::size_t i = 0; i < n; ++i)
             for (const auto& r : gt.reps) {
-                const double d = r[i] - m;
+                const double d = r[i] - mean[i];
                 den += d * d;
-                if (i + 1 < n) {
-                    double m1 = 0.0;
-                    for (const auto& r2 : gt.reps) m1 += r2[i + 1] / reps;
-                    num += d * (r[i + 1] - m1);
-                }
+                if (i + 1 < n) num += d * (r[i + 1] - mean[i + 1]);
             }
-        }
         const double phi = den > 0.0 ? std::clamp(num / den, 0.0, 0.995) : 0.0;
-        phi_sum += phi * static_cast<double>(n);
         // the seed band's degrees of freedom: R - 1 per independent stretch
-        dof_band += (reps - 1.0) * std::max(1.0, static_cast<double>(n) * (1.0 - phi) / (1.0 + phi));
+        wh.band_dof += (reps - 1.0) * std::max(1.0, static_cast<double>(n) * (1.0 - phi) / (1.0 + phi));
         const double inflate = 1.0 + 1.0 / reps;
         // the band smoothed along x: from R replicates each point's variance
         // has R - 1 degrees of freedom, and 1 / s^2 of so few has no finite
@@ -508,43 +499,57 @@ NoiseCheck correlated_noise_check(const std::vector<GridTest>& g, const Curves& 
         double ms = 0.0;
         for (const double s : band) ms += s * s / static_cast<double>(n);
         const double sigma_m2 = std::max(0.0, before.tests[t].noise_var_vn_N2 - inflate * ms * (1.0 - phi));
+        std::vector<double> phi_pow(n);
+        for (std::size_t k = 0; k < n; ++k) phi_pow[k] = std::pow(phi, static_cast<double>(k));
         Eigen::MatrixXd cov(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
         for (std::size_t i = 0; i < n; ++i)
-            for (std::size_t j = 0; j < n; ++j) {
-                const double lag = static_cast<double>(i > j ? i - j : j - i);
+            for (std::size_t j = 0; j < n; ++j)
                 cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
-                    inflate * band[i] * band[j] * std::pow(phi, lag) + (i == j ? sigma_m2 : 0.0);
-            }
+                    inflate * band[i] * band[j] * phi_pow[i > j ? i - j : j - i] + (i == j ? sigma_m2 : 0.0);
         // a seed band of zero at a point (the replicates agree exactly, as at
         // the origin) is kept positive definite by a floor far below the noise
         const double floor_v = 1e-12 * std::max(cov.diagonal().maxCoeff(), 1e-300);
         for (std::size_t i = 0; i < n; ++i)
             cov(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i)) += floor_v;
         Eigen::LLT<Eigen::MatrixXd> llt(cov);
-        if (llt.info() != Eigen::Success) return NoiseCheck{};
-        Eigen::VectorXd r(static_cast<Eigen::Index>(n));
-        for (std::size_t i = 0; i < n; ++i) r(static_cast<Eigen::Index>(i)) = gt.measured[i] - base.force[t][i];
-        const Eigen::VectorXd e = llt.matrixL().solve(r);
+        if (llt.info() != Eigen::Success) return {};
+        wh.factors.push_back(std::move(llt));
+        wh.phi.push_back(phi);
+        wh.measurement_sd_N.push_back(std::sqrt(sigma_m2));
+    }
+    return wh;
+}
+
+// The noise check of the residual measured - curves through the whitener:
+// Q = sum e^2 / n and the runs test of e, read as in the white case. Q is a
+// ratio of the residual's mean square to a seed band estimated from R
+// replicates: under no effect about F(n, nu), nu the band's degrees of
+// freedom; the bound is its quantile at the runs test's z (3: one-sided
+// 0.13 %), and never below the white check's ratio.
+NoiseCheck correlated_noise_check(const Whitener& wh, const std::vector<GridTest>& g, const Curves& c,
+                                  const SelectionOptions& opt) {
+    NoiseCheck nc;
+    if (!wh.active()) return nc;
+    nc.model = "correlated";
+    std::vector<double> white;
+    double q = 0.0, phi_sum = 0.0;
+    std::size_t n_all = 0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        const Eigen::VectorXd e = wh.whiten(g, c, t);
         q += e.squaredNorm();
         for (Eigen::Index i = 0; i < e.size(); ++i) white.push_back(e(i));
-        n_all += n;
-        wh.factors.push_back(std::move(llt));
-        nc.per_test_phi.push_back(phi);
-        nc.per_test_measurement_sd_N.push_back(std::sqrt(sigma_m2));
+        phi_sum += wh.phi[t] * static_cast<double>(e.size());
+        n_all += static_cast<std::size_t>(e.size());
     }
+    nc.per_test_phi = wh.phi;
+    nc.per_test_measurement_sd_N = wh.measurement_sd_N;
     nc.q = q / static_cast<double>(n_all);
     nc.phi = phi_sum / static_cast<double>(n_all);
     nc.runs_z = runs_test_z(white);
-    // Q is a ratio of the residual's mean square to a seed band estimated
-    // from R replicates: under no effect about F(n, nu), nu the band's
-    // degrees of freedom; the bound is its quantile at the runs test's z
-    // (3: one-sided 0.13 %), and never below the white check's ratio
-    nc.band_dof = dof_band;
+    nc.band_dof = wh.band_dof;
     nc.q_bound = std::max(opt.noise_variance_ratio,
-                          f_quantile_upper(static_cast<double>(n_all), dof_band, opt.noise_runs_z));
+                          f_quantile_upper(static_cast<double>(n_all), wh.band_dof, opt.noise_runs_z));
     nc.consistent = nc.runs_z >= -opt.noise_runs_z && nc.q <= nc.q_bound;
-    wh.band_dof = dof_band;
-    if (whitener) *whitener = std::move(wh);
     return nc;
 }
 
@@ -635,9 +640,10 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
 }  // namespace
 
 // The upper z-quantile of F(n1, n2) by Paulson's normal approximation (the
-// Wilson-Hilferty cube root applied to both chi-squares; a few % on the
-// quantile for n2 >= 3); +inf when n2 is too small for it (the variance
-// estimate is too uncertain to bound the ratio).
+// Wilson-Hilferty cube root applied to both chi-squares; within 15 % of the
+// quantile at n2 = 8 and 5 % at n2 >= 20, EffectSelection.FQuantile*); +inf
+// when n2 is too small for it (the variance estimate is too uncertain to
+// bound the ratio).
 double f_quantile_upper(double n1, double n2, double z) {
     const double c = 2.0 / (9.0 * n2), d = 2.0 / (9.0 * n1);
     const double a = 1.0 - c, b = 1.0 - d;
@@ -661,12 +667,12 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     rep.error_before = errors_of(base, g, opt);
     rep.residual_before = analyse_residuals(residual_inputs(base, g), opt.residual);
     rep.misfit_noise = noise_misfit(g, rep.residual_before);
-    Whitener whitener;
+    const Whitener whitener = make_whitener(g, rep.residual_before);
     {
         const PooledResidualStats& p = rep.residual_before;
         const double ratio = std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn;
         rep.noise_consistent_before = p.runs_z >= -opt.noise_runs_z && ratio <= opt.noise_variance_ratio;
-        rep.noise_check = correlated_noise_check(g, base, p, opt, &whitener);
+        rep.noise_check = correlated_noise_check(whitener, g, base, opt);
         if (rep.noise_check.model == "correlated") rep.noise_consistent_before = rep.noise_check.consistent;
     }
 
@@ -705,7 +711,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         // correlated seed noise the check is also read after the level is
         // refitted, one parameter the calibration already had.
         if (rep.noise_check.model == "correlated" && !rep.noise_check.consistent) {
-            const NoiseCheck scaled = correlated_noise_check(g, scale_only->curves, rep.residual_before, opt);
+            const NoiseCheck scaled = correlated_noise_check(whitener, g, scale_only->curves, opt);
             rep.noise_check.q_scaled = scaled.q;
             rep.noise_check.runs_z_scaled = scaled.runs_z;
             if (scaled.model == "correlated" && scaled.consistent) {

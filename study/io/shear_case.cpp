@@ -1,9 +1,8 @@
 #include "study/io/shear_case.hpp"
 
-#include "core/timestep.hpp"
-
 #include <sstream>
 
+#include "core/timestep.hpp"
 #include "study/io/json_reader.hpp"
 
 namespace shearlab {
