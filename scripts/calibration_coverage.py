@@ -37,6 +37,8 @@ import subprocess
 import sys
 import time
 
+from tiny_enschede import tiny_enschede_case
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
@@ -63,16 +65,8 @@ def write_atomic(path, text):
 
 
 def tiny_case():
-    """The sample of tests/slow/tiny_enschede.hpp (travel 4 mm)."""
-    with open(os.path.join(ROOT, "data", "cases", "enschede_sand.json")) as f:
-        d = json.load(f)
-    d["sample"]["radius"] = {"distribution": "uniform", "min": 3e-3, "max": 3.75e-3}
-    d["box"]["upper_ring_height"] = 0.025
-    p = d["protocol"]
-    p.update({"time_step": 1e-5, "settle_speed": 1e-3, "reequilibrate_time": 0.01,
-              "load_hold_time": 0.005, "max_displacement": 0.004, "record_every": 1e-4,
-              "normal_load": 300.0})
-    return d
+    """The sample of tests/slow/tiny_enschede.hpp (travel 4 mm, step 1e-5 s)."""
+    return tiny_enschede_case(0.004, 1e-5)
 
 
 def draw_truth(rng):

@@ -26,6 +26,8 @@ import random
 import subprocess
 import sys
 
+from tiny_enschede import tiny_enschede_case
+
 APPARATUS = ["load_train_compliance", "load_cell_offset", "load_cell_gain", "seating_slack",
              "displacement_offset", "area_correction", "logger_lag"]
 # name: (parameter, neutral, low bound, high bound); bounds as in the catalogue
@@ -41,18 +43,6 @@ PARAMS = {
 OUTSIDE = ["ripple", "step"]
 WIDTH = 0.06  # m, the square box
 LOAD = 300.0  # N
-
-
-def tiny_case(repo):
-    with open(os.path.join(repo, "data", "cases", "enschede_sand.json")) as f:
-        d = json.load(f)
-    d["sample"]["radius"] = {"distribution": "uniform", "min": 3e-3, "max": 3.75e-3}
-    d["box"]["upper_ring_height"] = 0.025
-    p = d["protocol"]
-    p.update({"time_step": 1.5e-5, "settle_speed": 1e-3, "settle_rayleigh_fraction": 0.0,
-              "reequilibrate_time": 0.01, "load_hold_time": 0.005, "max_displacement": 0.005,
-              "record_every": 1e-4, "normal_load": LOAD})
-    return d
 
 
 def draw(rng, kind):
@@ -142,11 +132,10 @@ def main():
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
     a = ap.parse_args()
-    repo = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     os.makedirs(a.out, exist_ok=True)
     case_path = os.path.join(a.out, "tiny.json")
     with open(case_path, "w") as f:
-        json.dump(tiny_case(repo), f, indent=1)
+        json.dump(tiny_enschede_case(0.005, 1.5e-5, LOAD, settle_rayleigh_fraction=0.0), f, indent=1)
     cache = os.path.join(a.out, "cache")
     rows = []
     for ki, kind in enumerate(a.kinds):
