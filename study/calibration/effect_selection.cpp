@@ -255,6 +255,23 @@ Fit fit_layout(const Layout& l, const std::vector<GridTest>& g, const SelectionO
     return best;
 }
 
+// Leave one test out: the layout fitted on the other tests, its misfit on
+// the left-out one, the mean over the tests (NaN below 3 tests).
+double cv_misfit_of(const Layout& l, const std::vector<GridTest>& g, const SelectionOptions& opt) {
+    if (g.size() < 3) return std::numeric_limits<double>::quiet_NaN();
+    double s = 0.0;
+    for (std::size_t t = 0; t < g.size(); ++t) {
+        std::vector<GridTest> rest;
+        for (std::size_t u = 0; u < g.size(); ++u)
+            if (u != t) rest.push_back(g[u]);
+        const std::vector<GridTest> one{g[t]};
+        std::vector<double> p;
+        if (!l.params.empty()) p = fit_layout(l, rest, opt).p;
+        s += misfit_of(evaluate(l, p, one), one);
+    }
+    return s / static_cast<double>(g.size());
+}
+
 // e = (F_meas - F_eff) / R_t over all tests, concatenated.
 Eigen::VectorXd residual_vector(const Curves& c, const std::vector<GridTest>& g) {
     std::size_t n = 0;
@@ -369,6 +386,7 @@ Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, cons
             ++at;
         }
     if (l.scale) c.parameters.push_back({"force_scale", "-", f.p.back(), se.back(), false});
+    if (opt.cross_validation) c.cv_misfit = cv_misfit_of(l, g, opt);
     c.error_after = errors_of(s.curves, g, opt);
     c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return s;
@@ -667,6 +685,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     rep.error_before = errors_of(base, g, opt);
     rep.residual_before = analyse_residuals(residual_inputs(base, g), opt.residual);
     rep.misfit_noise = noise_misfit(g, rep.residual_before);
+    if (opt.cross_validation && g.size() >= 3) rep.cv_misfit_before = rep.misfit_before;
     const Whitener whitener = make_whitener(g, rep.residual_before);
     {
         const PooledResidualStats& p = rep.residual_before;
@@ -780,6 +799,32 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 c.note += " < ";
                 c.note += fmt(c.whitened_threshold);
                 c.note += ")";
+                ok = false;
+            }
+        }
+        // Cross-validation across the tests: the left-out tests predicted
+        // better than by the model as it is, the force scale alone (when the
+        // candidate carries it) and its better member (a pair).
+        c.cv_passes = true;
+        if (std::isfinite(c.cv_misfit)) {
+            double ref = rep.cv_misfit_before;
+            std::string against = "the model as it is";
+            const bool has_scale = std::any_of(c.parameters.begin(), c.parameters.end(),
+                                               [](const FittedParameter& q) { return q.name == "force_scale"; });
+            if (has_scale && scale_only && std::isfinite(scale_only->result.cv_misfit) &&
+                scale_only->result.cv_misfit < ref) {
+                ref = scale_only->result.cv_misfit;
+                against = "the force scale alone";
+            }
+            if (m != npos && std::isfinite(scored[m].result.cv_misfit) && scored[m].result.cv_misfit < ref) {
+                ref = scored[m].result.cv_misfit;
+                against = scored[m].result.name + " alone";
+            }
+            c.cv_passes = c.cv_misfit < ref;
+            if (!c.cv_passes) {
+                if (!c.note.empty()) c.note += "; ";
+                c.note += "does not predict the left-out tests better than " + against + " (leave-one-test-out NRMSE " +
+                          fmt(100.0 * std::sqrt(c.cv_misfit)) + " % against " + fmt(100.0 * std::sqrt(ref)) + " %)";
                 ok = false;
             }
         }
@@ -960,6 +1005,8 @@ nlohmann::json to_json(const SelectionReport& r) {
                 e["whitened_delta_ss"] = x.whitened_delta_ss;
                 e["whitened_threshold"] = num(x.whitened_threshold);
             }
+            if (std::isfinite(x.cv_misfit))
+                e["cross_validation"] = {{"left_out_nrmse", std::sqrt(x.cv_misfit)}, {"passes", x.cv_passes}};
             e["noise_consistent_after"] = x.noise_consistent_after;
             e["error_after"] = errors_json(x.error_after);
             e["residual_after"] = {{"n_eff", num(x.n_eff_after)}, {"runs_z", num(x.runs_z_after)}};
@@ -1001,7 +1048,15 @@ nlohmann::json to_json(const SelectionReport& r) {
                         {"min_structure_removed", o.min_structure_removed},
                         {"noise_runs_z", o.noise_runs_z},
                         {"noise_variance_ratio", o.noise_variance_ratio},
-                        {"ambiguity_margin", o.ambiguity_margin}}}};
+                        {"ambiguity_margin", o.ambiguity_margin}}},
+                      {"cross_validation",
+                       std::isfinite(r.cv_misfit_before)
+                           ? nlohmann::json{{"kind", "leave one test out"},
+                                            {"left_out_nrmse_before", std::sqrt(r.cv_misfit_before)},
+                                            {"left_out_nrmse_force_scale",
+                                             r.force_scale_reference ? num(std::sqrt(r.force_scale_reference->cv_misfit))
+                                                                     : nlohmann::json(nullptr)}}
+                           : nlohmann::json(nullptr)}};
     if (r.force_scale_reference) {
         const CandidateResult& f = *r.force_scale_reference;
         j["criterion"]["force_scale_reference"] = {{"delta_bic", num(f.delta_bic)},

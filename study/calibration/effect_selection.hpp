@@ -60,6 +60,13 @@
 // threshold too (else its evidence is a
 // recalibrated force level, which every such candidate shares, not the
 // effect's).
+// Cross-validation across the tests (the normal loads), with 3 tests or
+// more: each apparatus candidate is refitted with one test left out and
+// predicts it; the mean of the left-out tests' NRMSE^2 must be below the
+// model's as it is, below the force scale's alone when the candidate carries
+// the scale, and below its better member's for a pair. An effect of the
+// apparatus acts alike on every test, so its parameters fitted on some tests
+// carry over to the others; a fit that only bends one record does not.
 // Decision:
 //   effect       the supported candidate with the largest Delta BIC, unless
 //                another candidate (not a pair holding it, nor a member of
@@ -137,6 +144,11 @@ struct SelectionOptions {
     double noise_variance_ratio = 2.0;
     double ambiguity_margin = 6.0;
     double peak_cutoff_m = 0.2e-3;  // low-pass before reading peaks
+    // Leave one test out (3 tests or more): an apparatus candidate must
+    // predict each left-out test, its parameters fitted on the others, better
+    // than the model as it is (and than the force scale alone, or its better
+    // member, where those apply).
+    bool cross_validation = true;
     ResidualOptions residual;
 };
 
@@ -187,6 +199,12 @@ struct CandidateResult {
     double whitened_threshold = std::numeric_limits<double>::quiet_NaN();
     bool noise_consistent_after = false;
     bool beats_scale = true;  // no force scale in it, or Delta BIC vs the scale alone >= the threshold
+    // leave-one-test-out: the mean over the tests of the left-out test's
+    // NRMSE^2 with the parameters fitted on the others (NaN below 3 tests,
+    // for a dem candidate, or with cross_validation off); cv_passes: below
+    // the references above
+    double cv_misfit = std::numeric_limits<double>::quiet_NaN();
+    bool cv_passes = true;
     ErrorSummary error_after;
     double n_eff_after = 0.0, runs_z_after = 0.0;
     std::size_t evaluations = 0, dem_runs = 0;
@@ -228,6 +246,9 @@ struct SelectionReport {
     PooledResidualStats residual_before, residual_after;
     double n_eff_criterion = 0.0;
     double misfit_before = 0.0, misfit_noise = 0.0;
+    // the model as it is predicts every test as it is: its leave-one-test-out
+    // misfit is misfit_before (NaN when cross-validation does not apply)
+    double cv_misfit_before = std::numeric_limits<double>::quiet_NaN();
     bool noise_consistent_before = false;
     NoiseCheck noise_check;
     std::vector<std::string> structure;  // what remains, in words

@@ -50,7 +50,8 @@ SelectionOptions read_selection(const JsonReader& root) {
     const JsonReader s = root.at("selection");
     s.require_object();
     s.only_keys({"bic_threshold", "min_error_reduction", "min_structure_removed", "ambiguity_margin", "noise_runs_z",
-                 "noise_variance_ratio", "force_scale", "scale_min", "scale_max", "starts", "pair_candidates"});
+                 "noise_variance_ratio", "force_scale", "scale_min", "scale_max", "starts", "pair_candidates",
+                 "cross_validation"});
     o.bic_threshold = s.number_or("bic_threshold", o.bic_threshold, Range::non_negative(), "-");
     o.min_error_reduction = s.number_or("min_error_reduction", o.min_error_reduction, Range::closed(0, 1), "-");
     o.min_structure_removed = s.number_or("min_structure_removed", o.min_structure_removed, Range::closed(0, 1), "-");
@@ -58,6 +59,7 @@ SelectionOptions read_selection(const JsonReader& root) {
     o.noise_runs_z = s.number_or("noise_runs_z", o.noise_runs_z, Range::positive(), "-");
     o.noise_variance_ratio = s.number_or("noise_variance_ratio", o.noise_variance_ratio, Range::at_least(1.0), "-");
     o.force_scale = s.boolean_or("force_scale", o.force_scale);
+    o.cross_validation = s.boolean_or("cross_validation", o.cross_validation);
     o.scale_lower = s.number_or("scale_min", o.scale_lower, Range::open(0.0, 1.0), "-");
     o.scale_upper = s.number_or("scale_max", o.scale_upper, Range::at_least(1.0), "-");
     if (!(o.scale_upper > 1.0 || o.scale_lower < 1.0) && o.force_scale)
@@ -376,14 +378,26 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
     s += "\n## Candidates\n\nBIC on the effective sample size n_e = " + num(r.n_eff_criterion, 3) +
          "; supported: Delta BIC >= " + num(r.options.bic_threshold, 3) + ", error reduced by >= " +
          pct(r.options.min_error_reduction) + " (or noise left), structure removed >= " +
-         pct(r.options.min_structure_removed) + ".\n\n";
-    s += "| candidate | site | k | Delta BIC | error reduction | structure removed | supported | note |\n"
-         "|---|---|---|---|---|---|---|---|\n";
+         pct(r.options.min_structure_removed) + ".";
+    const bool cv = std::isfinite(r.cv_misfit_before);
+    if (cv)
+        s += " Leave one test out: the left-out tests must be predicted better than by the model as it is (NRMSE " +
+             pct(std::sqrt(r.cv_misfit_before)) + ")" +
+             (r.force_scale_reference && std::isfinite(r.force_scale_reference->cv_misfit)
+                  ? ", by the force scale alone (" + pct(std::sqrt(r.force_scale_reference->cv_misfit)) + ")"
+                  : std::string()) +
+             " and by a pair's better member.";
+    s += "\n\n";
+    s += std::string("| candidate | site | k | Delta BIC | error reduction | structure removed |") +
+         (cv ? " left-out NRMSE |" : "") + " supported | note |\n|---|---|---|---|---|---|" + (cv ? "---|" : "") +
+         "---|---|\n";
     for (const CandidateResult& c : r.candidates)
         s += "| " + c.name + " | " + c.site + " | " + std::to_string(c.k) + " | " +
              (c.fitted ? num(c.delta_bic, 3) : "—") + " | " + (c.fitted ? pct(c.error_reduction) : "—") + " | " +
-             (c.fitted ? pct(c.structure_removed) : "—") + " | " + (c.supported ? "yes" : "no") + " | " + c.note +
-             " |\n";
+             (c.fitted ? pct(c.structure_removed) : "—") + " | " +
+             (cv ? (std::isfinite(c.cv_misfit) ? pct(std::sqrt(c.cv_misfit)) : std::string("—")) + " | "
+                 : std::string()) +
+             (c.supported ? "yes" : "no") + " | " + c.note + " |\n";
     s += "\n## What the residual shows\n\n";
     for (const std::string& line : r.structure) s += "- " + line + "\n";
     s += "\nFigures: `scripts/plot_loop.py DIR` (measured, model before and after; residual before and after; its "

@@ -147,6 +147,16 @@ TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
     ASSERT_NE(p, nullptr);
     EXPECT_LE(std::abs(p->value - 6e-7), 2.0 * p->stderr_value);
     EXPECT_LE(r.error_after.nrmse, 0.5 * r.error_before.nrmse);
+    // one compliance for every load: fitted on two tests it predicts the third
+    bool checked = false;
+    for (const CandidateResult& c : r.candidates)
+        if (c.name == "load_train_compliance") {
+            ASSERT_TRUE(std::isfinite(c.cv_misfit));
+            EXPECT_TRUE(c.cv_passes);
+            EXPECT_LT(c.cv_misfit, 0.25 * r.cv_misfit_before);
+            checked = true;
+        }
+    EXPECT_TRUE(checked);
     // The dem rows were listed but not fitted (no DEM refit given).
     std::size_t unfitted = 0;
     for (const CandidateResult& c : r.candidates)
@@ -155,6 +165,50 @@ TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
             ++unfitted;
         }
     EXPECT_EQ(unfitted, 3u);
+}
+
+TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
+    // Three normal loads; only the 300 N record carries the effect (an
+    // artefact of one test). One parameter for every test cannot carry over
+    // from that test to the others, and the left-out tests show it. With the
+    // default thresholds the in-sample conditions already refuse these; with
+    // permissive ones (Delta BIC 2, no structure or error condition) only the
+    // cross-validation stands between the artefact and a name.
+    struct Case {
+        const char* effect;
+        double value;
+    };
+    const Case cases[] = {{"seating_slack", 0.4e-3}, {"displacement_offset", 0.25e-3}, {"load_cell_offset", 25.0},
+                          {"load_cell_gain", 1.2}, {"load_train_compliance", 8e-7}, {"area_correction", 0.8}};
+    SelectionOptions loose;
+    loose.bic_threshold = 2.0;
+    loose.min_structure_removed = 0.0;
+    loose.min_error_reduction = 0.0;
+    SelectionOptions loose_no_cv = loose;
+    loose_no_cv.cross_validation = false;
+    std::size_t named_without_cv = 0;
+    for (const Case& k : cases)
+        for (const std::uint64_t seed : {11u, 12u}) {
+            std::vector<LoopTest> tests;
+            for (const double peak : {150.0, 300.0, 500.0}) {
+                const bool carries = peak == 300.0;
+                tests.push_back(make_test(carries ? k.effect : "", carries ? std::vector<double>{k.value}
+                                                                           : std::vector<double>{},
+                                          seed * 1000 + static_cast<std::uint64_t>(peak), Extra::none, peak));
+            }
+            const SelectionReport r = select_effect(tests, apparatus());
+            EXPECT_NE(r.decision, "effect") << k.effect << " seed " << seed << ": " << r.reason;
+            ASSERT_TRUE(std::isfinite(r.cv_misfit_before));
+            const SelectionReport c = select_effect(tests, apparatus(), loose);
+            EXPECT_NE(c.decision, "effect") << k.effect << " seed " << seed << ", permissive: " << c.reason;
+            const SelectionReport w = select_effect(tests, apparatus(), loose_no_cv);
+            EXPECT_FALSE(std::isfinite(w.cv_misfit_before));
+            if (w.decision == "effect") ++named_without_cv;
+        }
+    // without the cross-validation the permissive selection names 4 of the
+    // 12 (load_cell_gain twice for a gain, once for an offset, area_correction
+    // once): the condition is what refuses them
+    EXPECT_GE(named_without_cv, 3u);
 }
 
 TEST(EffectSelection, NamesAHiddenPair) {
@@ -439,6 +493,54 @@ TEST(EffectSelection, ConfusionMatrix) {
     EXPECT_GE(static_cast<double>(recovered), 0.8 * static_cast<double>(named)) << log;
     std::printf("confusion: %zu/%zu right, parameter within 2 se in %zu/%zu named\n%s", right, total, recovered, named,
                 log.c_str());
+}
+
+
+// A sweep for docs/loop.md, not part of the suite (run with
+// --gtest_also_run_disabled_tests): three loads (300, 150, 500 N) sharing one
+// hidden effect, 20 cases per kind, with and without the cross-validation.
+TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
+    const auto cands = apparatus();
+    SelectionOptions no_cv;
+    no_cv.cross_validation = false;
+    for (const bool cv : {true, false}) {
+        const SelectionOptions opt = cv ? SelectionOptions{} : no_cv;
+        Gauss g(77);
+        std::size_t seed = 5000, wrong = 0, recovered = 0, named = 0;
+        std::printf("cross-validation %s\n", opt.cross_validation ? "on" : "off");
+        const auto three = [&](const std::string& effect, const std::vector<double>& p, Extra x) {
+            std::vector<LoopTest> tests;
+            for (const double peak : {300.0, 150.0, 500.0}) tests.push_back(make_test(effect, p, ++seed, x, peak));
+            return select_effect(tests, cands, opt);
+        };
+        for (const EffectDefinition* e : cands) {
+            std::size_t right = 0;
+            for (int k = 0; k < 20; ++k) {
+                const std::vector<double> p = draw(*e, g);
+                const SelectionReport r = three(e->name, p, Extra::none);
+                if (r.decision == "effect" && *r.effect == e->name) {
+                    ++right;
+                    ++named;
+                    const FittedParameter* f = find(r.effect_parameters, e->name + "." + e->parameters[0].name);
+                    if (f && std::abs(f->value - p[0]) <= 2.0 * f->stderr_value) ++recovered;
+                } else if (r.decision == "effect") {
+                    ++wrong;
+                }
+            }
+            std::printf("  %s: %zu/20\n", e->name.c_str(), right);
+        }
+        for (const auto& [label, x] : {std::pair{"none", Extra::none}, std::pair{"ripple", Extra::ripple},
+                                       std::pair{"step", Extra::step}}) {
+            std::size_t right = 0;
+            for (int k = 0; k < 20; ++k) {
+                const SelectionReport r = three("", {}, x);
+                right += (x == Extra::none ? r.decision == "none" : r.decision != "effect") ? 1 : 0;
+                if (r.decision == "effect") ++wrong;
+            }
+            std::printf("  %s: %zu/20\n", label, right);
+        }
+        std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", wrong, recovered, named);
+    }
 }
 
 }  // namespace

@@ -127,6 +127,7 @@ TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
         {"enschede_loose_loop.json", "enschede_loose.json"},
         {"enschede_loose_loop_apparatus.json", "enschede_loose.json"},
         {"enschede_loose_dense_loop_apparatus.json", "enschede_loose_dense.json"},
+        {"enschede_loose_dense_loop.json", "enschede_loose_dense.json"},
         {"enschede_loose_medium_loop_apparatus.json", "enschede_loose_medium.json"},
     };
     for (const auto& [name, calibration] : loops) {
@@ -139,6 +140,7 @@ TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
         EXPECT_EQ(doc, c) << name << ": the calibration part differs from " << calibration;
     }
     EXPECT_EQ(load_loop(dir + "enschede_loose_loop.json").effects.size(), effect_registry().size());
+    EXPECT_EQ(load_loop(dir + "enschede_loose_dense_loop.json").effects.size(), effect_registry().size());
 }
 
 }  // namespace
