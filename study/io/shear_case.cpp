@@ -244,7 +244,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         p.require_object();
         p.only_keys({"time_step", "settle_speed", "settle_max_time", "settle_check_every", "settle_damping",
                      "settle_rayleigh_fraction", "normal_load",
-                     "load_tolerance", "load_hold_time", "load_max_time", "load_max_velocity", "shear_speed", "max_displacement",
+                     "load_tolerance", "load_hold_time", "load_max_time", "load_max_velocity", "load_fast_velocity",
+                     "load_fast_fraction", "shear_speed", "max_displacement",
                      "record_every", "reequilibrate_time", "max_steps", "settle_material", "settle_friction", "settle_rolling_friction", "servo"});
         ShearProtocol& q = c.protocol;
         if (const auto t = p.find("time_step"); t && t->json().is_object()) {
@@ -271,6 +272,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         q.load_hold_time = p.number_or("load_hold_time", q.load_hold_time, Range::non_negative(), "s");
         q.load_max_time = p.number_or("load_max_time", q.load_max_time, Range::positive(), "s");
         q.load_max_velocity = p.number_or("load_max_velocity", q.load_max_velocity, Range::positive(), "m/s");
+        q.load_fast_velocity = p.number_or("load_fast_velocity", q.load_fast_velocity, Range::positive(), "m/s");
+        q.load_fast_fraction = p.number_or("load_fast_fraction", q.load_fast_fraction, Range{0.0, 1.0, false, true}, "-");
         q.shear_speed = p.number_or("shear_speed", q.shear_speed, Range::positive(), "m/s");
         q.max_displacement = p.number_or("max_displacement", q.max_displacement, Range::positive(), "m");
         q.record_every = p.number_or("record_every", q.record_every, Range::positive(), "m");

@@ -90,6 +90,14 @@ struct ShearProtocol {
     // ring later moves (an inertial number below 1e-3 in the default case);
     // the load is then held for load_hold_time before shearing starts.
     double load_max_velocity = 0.02;
+    // Until the lid force first reaches load_fast_fraction of the target the
+    // cap is load_fast_velocity instead (m/s; never below load_max_velocity):
+    // the lid crosses the loose top, carrying little load, at the shear speed
+    // of the default case, and approaches the target at load_max_velocity, so
+    // the overshoot and the hold are those of the slow cap. 0 = the slow cap
+    // all the way.
+    double load_fast_velocity = 0.05;
+    double load_fast_fraction = 0.5;
 };
 
 // How the packing is made (study/protocol/packing.hpp). gravity: random

@@ -82,6 +82,10 @@ struct LoadState {
     ServoController servo;
     double target = 0.0;
     bool servo_on = false;
+    // while loading: the cap is fast_velocity until the lid force reaches
+    // fast_fraction of the target, then the loading's own (slow_velocity)
+    bool loading = false, fast_done = false;
+    double fast_velocity = 0.0, fast_fraction = 0.0, slow_velocity = 0.0, approach_velocity = 0.0;
     // interval sums of the wall forces (read at the start of each step: the
     // forces of the step before)
     IntervalSums interval;
@@ -308,11 +312,25 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
     st->servo = c.protocol.servo;
     st->servo.max_velocity = c.protocol.load_max_velocity;  // the shear stage restores the servo's own
     st->target = c.protocol.normal_load;
+    st->loading = true;
+    st->slow_velocity = c.protocol.load_max_velocity;
+    st->fast_velocity = std::max(c.protocol.load_fast_velocity, c.protocol.load_max_velocity);
+    st->fast_fraction = c.protocol.load_fast_fraction;
+    st->approach_velocity = st->servo.approach_velocity;
     const double dt = sim.dt();
     sim.add_controller([st, &box, dt](Simulation& s) {
         st->interval.add(WallForces::of(box, s));
         if (st->servo_on) {
-            const double v = st->servo.step(box.normal_force(s), st->target, box.lid_stiffness(s), dt);
+            const double F = box.normal_force(s);
+            if (st->loading) {
+                if (!(F < st->fast_fraction * st->target)) st->fast_done = true;
+                st->servo.max_velocity = st->fast_done ? st->slow_velocity : st->fast_velocity;
+                // between touches of the loose top the lid moves on at the
+                // fast cap too, not at the servo's slow approach speed
+                st->servo.approach_velocity =
+                    st->fast_done ? st->approach_velocity : std::max(st->approach_velocity, st->fast_velocity);
+            }
+            const double v = st->servo.step(F, st->target, box.lid_stiffness(s), dt);
             box.set_lid_velocity(s, -v);
         }
     });
@@ -405,6 +423,8 @@ ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRu
     const double dt = sim.dt();
     const double F0 = c.protocol.normal_load;
     ShearRecords rec;
+    run.load->loading = false;
+    run.load->servo.approach_velocity = run.load->approach_velocity;
     run.load->servo.max_velocity = c.protocol.servo.max_velocity;  // the loading's cap ends here
     rec.lid_ref = box.lid_height(sim);
     box.set_shear_velocity(sim, c.protocol.shear_speed);

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <set>
 
+#include "core/exec/team.hpp"
 #include "study/analysis/curve_metrics.hpp"
 #include "study/protocol/batch_executor.hpp"
 #include "study/io/output.hpp"
@@ -263,6 +264,10 @@ void settle_packings(const Study& s, const StudyRunOptions& o, const fs::path& d
             const StudyCase& c = s.cases[groups[g].second];
             std::string err;
             try {
+                // a pool thread starts with OpenMP's default team size (every
+                // core), not the caller's: `jobs` settlings side by side
+                // would each take every core
+                set_thread_count(std::max(1, o.threads));
                 nlohmann::json info;
                 (void)settled_packing(c.parsed, o.cache_dir, true, info);
             } catch (const std::exception& e) {

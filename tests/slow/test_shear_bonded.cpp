@@ -112,6 +112,12 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
     const double F0 = c.protocol.normal_load, dt = sim.dt();
     ServoTrace t;
     bool shearing = false;
+    // the protocol's fast phase: until the lid force first reaches
+    // load_fast_fraction of the target, the cap and the approach speed are
+    // load_fast_velocity
+    bool fast_done = false;
+    const double fast = std::max(c.protocol.load_fast_velocity, c.protocol.load_max_velocity);
+    const double approach = servo.approach_velocity;
     double sum = 0.0;
     long samples = 0;
     sim.add_controller([&](Simulation& s) {
@@ -123,6 +129,9 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
             t.max_step_deviation = std::max(t.max_step_deviation, std::abs(F - F0) / F0);
         } else {
             t.max_force_loading = std::max(t.max_force_loading, F);
+            if (F >= c.protocol.load_fast_fraction * F0) fast_done = true;
+            servo.max_velocity = fast_done ? c.protocol.load_max_velocity : fast;
+            servo.approach_velocity = fast_done ? approach : std::max(approach, fast);
         }
         box.set_lid_velocity(s, -servo.step(F, F0, box.lid_stiffness(s), dt));
     });
@@ -145,6 +154,7 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
     const auto records = static_cast<std::uint64_t>(std::llround(c.protocol.max_displacement / c.protocol.record_every));
     shearing = true;
     servo.max_velocity = c.protocol.servo.max_velocity;
+    servo.approach_velocity = approach;
     for (std::uint64_t r = 0; r < records; ++r) {
         sum = 0.0;
         samples = 0;

@@ -38,6 +38,23 @@ TEST(ShearCase, NonPositiveLidLoadNamesThePath) {
     EXPECT_NE(e.find("> 0"), std::string::npos) << e;
 }
 
+TEST(ShearCase, FastLoadingPhaseKeys) {
+    auto doc = calibrated();
+    const ShearCase d = read_shear_case(doc, "case.json");
+    EXPECT_DOUBLE_EQ(d.protocol.load_fast_velocity, 0.05);
+    EXPECT_DOUBLE_EQ(d.protocol.load_fast_fraction, 0.5);
+    doc["protocol"]["load_fast_fraction"] = 0.0;  // the slow cap all the way
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "case.json").protocol.load_fast_fraction, 0.0);
+    doc["protocol"]["load_fast_fraction"] = 1.0;  // the target itself: never slow down before it
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/load_fast_fraction"), std::string::npos) << e;
+    doc["protocol"]["load_fast_fraction"] = 0.5;
+    doc["protocol"]["load_fast_velocity"] = 0.0;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/load_fast_velocity"), std::string::npos) << e;
+    EXPECT_NE(e.find("m/s"), std::string::npos) << e;
+}
+
 TEST(ShearCase, WideGapIsAnErrorUnlessAllowed) {
     auto doc = calibrated();
     doc["box"]["gap"] = 3e-3;  // wider than the smallest particle (2.66 mm)
