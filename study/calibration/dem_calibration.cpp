@@ -407,7 +407,14 @@ nlohmann::json parameters_json(const std::vector<CalibrationParameter>& params, 
     nlohmann::json pj = nlohmann::json::array();
     for (std::size_t i = 0; i < cr.parameters.size(); ++i) {
         const ParameterEstimate& p = cr.parameters[i];
+        // the estimate itself on a bound of the search (at_lower_bound and
+        // at_upper_bound say whether the 90 % interval reaches one)
+        const double lo = params[i].lower, hi = params[i].upper, tol = 1e-9 * (hi - lo);
+        const nlohmann::json on_bound = p.value <= lo + tol   ? nlohmann::json("lower")
+                                        : p.value >= hi - tol ? nlohmann::json("upper")
+                                                              : nlohmann::json(nullptr);
         pj.push_back({{"name", p.name},
+                      {"estimate_at_bound", on_bound},
                       {"unit", params[i].unit},
                       {"value", p.value},
                       {"posterior_median", p.median},

@@ -95,6 +95,12 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
     const nlohmann::json out = load_json_file((dir / "out" / "calibration.json").string());
     EXPECT_TRUE(out.contains("tests"));
     EXPECT_LT(out["tests"][0]["nrmse"].get<double>(), 0.25);
+    // the estimate on a bound of the search is flagged as such, else null
+    const nlohmann::json& pj = out["parameters"][0];
+    const double lo = pj["bounds"][0].get<double>(), hi = pj["bounds"][1].get<double>();
+    const nlohmann::json expect_bound =
+        p.value <= lo ? nlohmann::json("lower") : p.value >= hi ? nlohmann::json("upper") : nlohmann::json(nullptr);
+    EXPECT_EQ(pj["estimate_at_bound"], expect_bound) << pj.dump();
 
     // resume: the same calibration in the same folder runs nothing new
     const auto stamp = fs::last_write_time(dir / "out" / "runs" / "batch_000" / "study.json");
