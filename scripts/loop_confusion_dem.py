@@ -12,6 +12,11 @@ it sees is the hidden effect plus the seed scatter of one packing against the
 mean of three, plus the noise: the situation of a real test.
 
     scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
+                                  [--radius-scale S]
+
+--radius-scale S multiplies the spheres' radii (and the time step, so that its
+fraction of the Rayleigh step stays) by S: S = 0.7 gives about 1 / 0.7^3 = 2.9 times
+as many spheres, and less scatter between packings.
 
 Resumable: a case with a report.json is read, not rerun. Writes OUT/confusion.csv
 (one row per case) and prints the matrix. A benchmark, not a test (about a
@@ -131,11 +136,18 @@ def main():
     ap.add_argument("--noise", type=float, default=0.02, help="measurement noise sd, fraction of the peak")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
+    ap.add_argument("--radius-scale", type=float, default=1.0,
+                    help="factor on the sphere radii and the time step (more spheres below 1)")
     a = ap.parse_args()
+    if not (0.3 <= a.radius_scale <= 1.5):
+        sys.exit(f"--radius-scale: expected a factor in [0.3, 1.5], got {a.radius_scale}")
     os.makedirs(a.out, exist_ok=True)
     case_path = os.path.join(a.out, "tiny.json")
+    case = tiny_enschede_case(0.005, 1.5e-5 * a.radius_scale, LOAD, settle_rayleigh_fraction=0.0)
+    for k in ("min", "max"):
+        case["sample"]["radius"][k] *= a.radius_scale
     with open(case_path, "w") as f:
-        json.dump(tiny_enschede_case(0.005, 1.5e-5, LOAD, settle_rayleigh_fraction=0.0), f, indent=1)
+        json.dump(case, f, indent=1)
     cache = os.path.join(a.out, "cache")
     rows = []
     for ki, kind in enumerate(a.kinds):
