@@ -47,13 +47,10 @@ int cmd_calibrate(const std::vector<std::string>& args) {
         const CalibrationResult& cr = rep.result;
         for (std::size_t i = 0; i < cr.parameters.size(); ++i) {
             const ParameterEstimate& p = cr.parameters[i];
-            const CalibrationParameterSpec& q = d.parameters[i];
-            const double tol = 1e-9 * (q.upper - q.lower);
-            const char* bound = p.value <= q.lower + tol   ? "  estimate at the lower bound of the search"
-                                : p.value >= q.upper - tol ? "  estimate at the upper bound of the search"
-                                                           : "";
-            std::printf("%s = %.6g (90 %%: %.6g .. %.6g)%s%s\n", p.name.c_str(), p.value, p.lower, p.upper,
-                        p.unit.identified ? "" : "  not identified by the data", bound);
+            const char* bound = estimate_at_bound(p.value, d.parameters[i].lower, d.parameters[i].upper);
+            std::printf("%s = %.6g (90 %%: %.6g .. %.6g)%s%s%s%s\n", p.name.c_str(), p.value, p.lower, p.upper,
+                        p.unit.identified ? "" : "  not identified by the data",
+                        bound ? "  estimate at the " : "", bound ? bound : "", bound ? " bound of the search" : "");
         }
         std::printf("%zu points, %zu failed, %.1f s -> %s/calibration.json\n", cr.points_used, cr.failed,
                     rep.wall_time_s, o.out_dir.c_str());

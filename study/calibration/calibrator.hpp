@@ -139,6 +139,16 @@ struct ParameterEstimate {
     ParameterInterval unit;           // the same in unit coordinates, with the flags
 };
 
+// "lower" or "upper" when an estimate sits on that bound of its search
+// (within 1e-9 of the range), nullptr inside. The interval flags of
+// ParameterInterval say whether the 90 % interval reaches a bound, not this.
+[[nodiscard]] inline const char* estimate_at_bound(double value, double lower, double upper) {
+    const double tol = 1e-9 * (upper - lower);
+    if (value <= lower + tol) return "lower";
+    if (value >= upper - tol) return "upper";
+    return nullptr;
+}
+
 struct CalibrationResult {
     std::vector<Evaluation> history;
     std::vector<ParameterEstimate> parameters;

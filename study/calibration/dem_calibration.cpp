@@ -409,10 +409,8 @@ nlohmann::json parameters_json(const std::vector<CalibrationParameter>& params, 
         const ParameterEstimate& p = cr.parameters[i];
         // the estimate itself on a bound of the search (at_lower_bound and
         // at_upper_bound say whether the 90 % interval reaches one)
-        const double lo = params[i].lower, hi = params[i].upper, tol = 1e-9 * (hi - lo);
-        const nlohmann::json on_bound = p.value <= lo + tol   ? nlohmann::json("lower")
-                                        : p.value >= hi - tol ? nlohmann::json("upper")
-                                                              : nlohmann::json(nullptr);
+        const char* bound = estimate_at_bound(p.value, params[i].lower, params[i].upper);
+        const nlohmann::json on_bound = bound ? nlohmann::json(bound) : nlohmann::json(nullptr);
         pj.push_back({{"name", p.name},
                       {"estimate_at_bound", on_bound},
                       {"unit", params[i].unit},

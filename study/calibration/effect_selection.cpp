@@ -348,6 +348,12 @@ std::string join_names(const std::vector<const EffectDefinition*>& e) {
 }
 
 // One candidate fitted, with its curves kept for the report.
+// The candidate's fit includes the overall force scale.
+bool carries_scale(const CandidateResult& c) {
+    return std::any_of(c.parameters.begin(), c.parameters.end(),
+                       [](const FittedParameter& q) { return q.name == "force_scale"; });
+}
+
 struct Scored {
     CandidateResult result;
     Curves curves;
@@ -741,10 +747,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         }
     }
     const auto vs_scale = [&](CandidateResult& c) {
-        const bool has_scale = std::any_of(c.parameters.begin(), c.parameters.end(),
-                                           [](const FittedParameter& q) { return q.name == "force_scale"; });
         c.beats_scale = true;
-        if (!has_scale || !scale_only) return true;
+        if (!carries_scale(c) || !scale_only) return true;
         const CandidateResult& m = scale_only->result;
         const Support vs = support(m.misfit, m.k, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
         c.delta_bic_vs_scale = vs.delta_bic;
@@ -809,9 +813,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         if (std::isfinite(c.cv_misfit)) {
             double ref = rep.cv_misfit_before;
             std::string against = "the model as it is";
-            const bool has_scale = std::any_of(c.parameters.begin(), c.parameters.end(),
-                                               [](const FittedParameter& q) { return q.name == "force_scale"; });
-            if (has_scale && scale_only && std::isfinite(scale_only->result.cv_misfit) &&
+            if (carries_scale(c) && scale_only && std::isfinite(scale_only->result.cv_misfit) &&
                 scale_only->result.cv_misfit < ref) {
                 ref = scale_only->result.cv_misfit;
                 against = "the force scale alone";

@@ -94,10 +94,9 @@ struct ShearProtocol {
     // cap is load_fast_velocity instead (m/s; never below load_max_velocity):
     // the lid crosses the loose top, carrying little load, at the shear speed
     // of the default case, and approaches the target at load_max_velocity, so
-    // the overshoot and the hold are those of the slow cap. 0 = the slow cap
-    // all the way.
+    // the overshoot and the hold are those of the slow cap.
     double load_fast_velocity = 0.05;
-    double load_fast_fraction = 0.5;
+    double load_fast_fraction = 0.5;  // [0, 1); 0: the slow cap all the way
 };
 
 // How the packing is made (study/protocol/packing.hpp). gravity: random
