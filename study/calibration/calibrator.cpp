@@ -401,23 +401,62 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
                                   std::to_string(rr.size()) + " seed replicates (t-scaled)"
                             : rr.empty() ? std::string() : std::string(" and 1 seed replicate")) +
             ", flat prior on the bounds, adaptive importance sampling";
-    } else {
-        res.sigma2 = std::max(res.predicted_misfit, k_misfit_floor);
-        std::vector<double> ne = loop.reported_n_eff();
-        std::sort(ne.begin(), ne.end());
-        res.n_eff = ne.empty() || !(ne[ne.size() / 2] >= 1.0) ? 1.0 : ne[ne.size() / 2];
-        const double sref = std::max(res.predicted_misfit, k_misfit_floor);
-        const double kk = res.n_eff / (2.0 * res.sigma2);
-        log_density = [&gp, kk, sref](const Eigen::VectorXd& u) {
-            return -kk * (std::exp(gp.predict_mean(u)) - k_misfit_floor - sref);
-        };
-        res.uncertainty_method =
-            "Gaussian likelihood on the surrogate with sigma^2 = the misfit at the estimate and the evaluations' "
-            "n_eff (no residual vectors), flat prior on the bounds, adaptive importance sampling";
     }
+    // The surrogate's view: -n_eff (Sbar(u) - Sbar(u*)) / (2 sigma^2) on the
+    // GP's mean misfit, sigma^2 = Sbar(u*), n_eff the local model's (else
+    // the evaluations' own, 1 when they report none). It sees every
+    // evaluation, the far ones included, through their scalar misfits only,
+    // so a local model that reads a packing's shift as a slope does not
+    // fool it.
+    std::vector<double> ne = loop.reported_n_eff();
+    std::sort(ne.begin(), ne.end());
+    double n_eff_surrogate = ne.empty() || !(ne[ne.size() / 2] >= 1.0) ? 1.0 : ne[ne.size() / 2];
+    if (lm.ok) n_eff_surrogate = res.n_eff;  // the local model's estimate of the independent observations
+    const double sref = std::max(res.predicted_misfit, k_misfit_floor);
+    const double kk = n_eff_surrogate / (2.0 * sref);
+    const std::function<double(const Eigen::VectorXd&)> surrogate_density = [&gp, kk, sref](const Eigen::VectorXd& u) {
+        return -kk * (std::exp(gp.predict_mean(u)) - k_misfit_floor - sref);
+    };
+    const std::string surrogate_method =
+        std::string("Gaussian likelihood on the surrogate with sigma^2 = the misfit at the estimate and ") +
+        (lm.ok ? "the local model's n_eff" : "the evaluations' n_eff");
     PosteriorOptions po = opt.posterior;
     po.seed = opt.posterior.seed + opt.design_seed;
-    const PosteriorSummary post = sample_posterior(log_density, d, po);
+    PosteriorSummary post;
+    if (!lm.ok) {
+        res.sigma2 = sref;
+        res.n_eff = n_eff_surrogate;
+        res.uncertainty_method = surrogate_method + " (no residual vectors), flat prior on the bounds, adaptive "
+                                                    "importance sampling";
+        post = sample_posterior(surrogate_density, d, po);
+        for (std::size_t i = 0; i < d; ++i) res.surrogate_identified.push_back(post.intervals[i].identified);
+    } else {
+        // The local model's posterior, checked against the surrogate's (see
+        // the header comment): where the local model resolves a parameter
+        // that the surrogate does not, the reported posterior is the equal
+        // mixture of the two.
+        post = sample_posterior(log_density, d, po);
+    }
+    if (lm.ok && opt.surrogate_check) {
+        PosteriorOptions ps = po;
+        ps.seed = po.seed + 7777;
+        const PosteriorSummary sur = sample_posterior(surrogate_density, d, ps);
+        std::string disputed;
+        for (std::size_t i = 0; i < d; ++i) {
+            res.surrogate_identified.push_back(sur.intervals[i].identified);
+            if (post.intervals[i].identified && !sur.intervals[i].identified) {
+                if (!disputed.empty()) disputed += ", ";
+                disputed += params[i].name;
+            }
+        }
+        res.uncertainty_method += "; checked against the surrogate's posterior (" + surrogate_method + ")";
+        if (!disputed.empty()) {
+            res.uncertainty_method += ", which does not resolve " + disputed +
+                                      ": the reported posterior is the equal mixture of the two";
+            post = sample_posterior_mixture({log_density, surrogate_density}, d, po);
+            res.mixed_with_surrogate = true;
+        }
+    }
     res.posterior_ess = post.ess;
     res.correlation = post.correlation;
     for (std::size_t i = 0; i < d; ++i) {

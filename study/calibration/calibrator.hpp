@@ -68,6 +68,19 @@
 // residuals, is reported beside it. Without residual vectors the likelihood
 // is -n_eff (Sbar(u) - Sbar(u*)) / (2 sigma^2) on the surrogate's
 // Sbar = exp(GP mean), sigma^2 = Sbar(u*), n_eff the evaluations' own.
+//
+// Check. The local model sees the few evaluations nearest u*, each on its
+// own packing; on a small sample a packing's shift of the whole curve can
+// pass for a parameter's slope there and give a narrow interval around a
+// wrong value. The surrogate's likelihood above (every evaluation, scalar
+// misfits; n_eff the local model's when there is one) is therefore sampled
+// too. Where the local posterior resolves a
+// parameter (identified) and the surrogate's does not, the reported
+// posterior is the equal mixture of the two (posterior.hpp): the data's two
+// readings disagree, and the wider one is not ruled out. Otherwise the local
+// posterior is reported as it is. Tried and not kept (docs/calibration.md):
+// a wild cluster bootstrap of the local model, one intercept per pool
+// packing, and the equal mixture always.
 // Assumption: the misfit is (mostly) a mean of squared residuals; weights on
 // peak or dilation errors shape the search but not the likelihood.
 #pragma once
@@ -116,6 +129,9 @@ struct CalibrationOptions {
     std::uint64_t first_seed = 1;  // seed of evaluation k: first_seed + k
     std::uint64_t retry_seed_offset = 1000003;
     double penalty_factor = 2.0;
+    // Sample the surrogate's posterior as a check on the local model's
+    // (header comment); false reports the local model's alone.
+    bool surrogate_check = true;
     PosteriorOptions posterior;
 };
 
@@ -164,6 +180,9 @@ struct CalibrationResult {
     // alone gives, in unit coordinates (from the replicates; 0 without them
     // or when the local model does not resolve the parameter)
     std::vector<double> seed_parameter_sd;
+    // per parameter: the surrogate's posterior resolves it (the check above)
+    std::vector<bool> surrogate_identified;
+    bool mixed_with_surrogate = false;  // the reported posterior is the mixture
     double posterior_ess = 0.0;
     std::vector<Eigen::VectorXd> posterior_draws;  // physical values, equally weighted
     std::size_t points_used = 0, failed = 0, rounds = 0;

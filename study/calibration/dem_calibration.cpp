@@ -418,6 +418,9 @@ nlohmann::json parameters_json(const std::vector<CalibrationParameter>& params, 
                       {"posterior_median", p.median},
                       {"interval_90", {p.lower, p.upper}},
                       {"identified", p.unit.identified},
+                      {"identified_by_surrogate",
+                       i < cr.surrogate_identified.size() ? nlohmann::json(bool(cr.surrogate_identified[i]))
+                                                          : nlohmann::json(nullptr)},
                       {"at_lower_bound", p.unit.at_lower_bound},
                       {"at_upper_bound", p.unit.at_upper_bound},
                       {"bounds", {params[i].lower, params[i].upper}}});
@@ -465,6 +468,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     }
     out["correlation"] = corr;
     out["uncertainty_method"] = cr.uncertainty_method;
+    out["uncertainty_mixed_with_surrogate"] = cr.mixed_with_surrogate;
     out["noise"] = {{"seed_noise_sd_log_misfit", cr.seed_noise_sd_log},
                     {"surrogate_noise_sd_log_misfit", cr.gp_noise_sd_log},
                     {"sigma2", cr.sigma2},

@@ -75,12 +75,22 @@ double weighted_quantile(const std::vector<double>& values, const std::vector<do
     return values[idx.back()];
 }
 
-PosteriorSummary sample_posterior(const std::function<double(const Eigen::VectorXd&)>& log_density, std::size_t d,
-                                  const PosteriorOptions& opt) {
+namespace {
+
+// The adaptive importance sampler: the last stage's samples and their
+// normalised weights (summing to 1), its ESS and stage count.
+struct Weighted {
+    Stage st;
+    std::vector<double> w;
+    double ess = 0.0;
+    int stages = 0;
+};
+
+Weighted sample_weighted(const std::function<double(const Eigen::VectorXd&)>& log_density, std::size_t d,
+                         const PosteriorOptions& opt, std::mt19937_64& g) {
     if (d == 0 || opt.samples < 10 || opt.max_stages < 1 || !(opt.level > 0.0 && opt.level < 1.0))
         throw std::invalid_argument("sample_posterior: d >= 1, samples >= 10, max_stages >= 1, level in (0, 1)");
     const Eigen::Index di = static_cast<Eigen::Index>(d);
-    std::mt19937_64 g(opt.seed);
     Stage st;
     for (std::size_t i = 0; i < opt.samples; ++i) {
         Eigen::VectorXd u(di);
@@ -139,10 +149,26 @@ PosteriorSummary sample_posterior(const std::function<double(const Eigen::Vector
         ess = effective_sample_size(w);
         moments(st, w, m, c);
     }
+    Weighted out;
+    const double total = std::accumulate(w.begin(), w.end(), 0.0);
+    for (double& v : w) v /= total;
+    out.st = std::move(st);
+    out.w = std::move(w);
+    out.ess = ess;
+    out.stages = stage;
+    return out;
+}
+
+PosteriorSummary summarise(const Stage& st, const std::vector<double>& w, double ess, int stages,
+                           const PosteriorOptions& opt, std::mt19937_64& g) {
+    const Eigen::Index di = st.u.front().size();
+    Eigen::VectorXd m;
+    Eigen::MatrixXd c;
+    moments(st, w, m, c);
 
     PosteriorSummary s;
     s.ess = ess;
-    s.stages = stage;
+    s.stages = stages;
     s.mean = m;
     s.covariance = c;
     s.correlation = Eigen::MatrixXd::Identity(di, di);
@@ -176,6 +202,36 @@ PosteriorSummary sample_posterior(const std::function<double(const Eigen::Vector
         }
     }
     return s;
+}
+
+}  // namespace
+
+PosteriorSummary sample_posterior(const std::function<double(const Eigen::VectorXd&)>& log_density, std::size_t d,
+                                  const PosteriorOptions& opt) {
+    std::mt19937_64 g(opt.seed);
+    const Weighted s = sample_weighted(log_density, d, opt, g);
+    return summarise(s.st, s.w, s.ess, s.stages, opt, g);
+}
+
+PosteriorSummary sample_posterior_mixture(
+    const std::vector<std::function<double(const Eigen::VectorXd&)>>& log_densities, std::size_t d,
+    const PosteriorOptions& opt) {
+    if (log_densities.empty()) throw std::invalid_argument("sample_posterior_mixture: no density");
+    std::mt19937_64 g(opt.seed);
+    Stage all;
+    std::vector<double> w;
+    int stages = 0;
+    const double share = 1.0 / static_cast<double>(log_densities.size());
+    for (const auto& f : log_densities) {
+        Weighted s = sample_weighted(f, d, opt, g);
+        stages = std::max(stages, s.stages);
+        for (std::size_t i = 0; i < s.w.size(); ++i) {
+            all.u.push_back(std::move(s.st.u[i]));
+            all.log_w.push_back(0.0);
+            w.push_back(share * s.w[i]);
+        }
+    }
+    return summarise(all, w, effective_sample_size(w), stages, opt, g);
 }
 
 }  // namespace shearlab

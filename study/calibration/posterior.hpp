@@ -68,6 +68,14 @@ struct PosteriorSummary {
 [[nodiscard]] PosteriorSummary sample_posterior(const std::function<double(const Eigen::VectorXd&)>& log_density,
                                                 std::size_t d, const PosteriorOptions& opt);
 
+// An equal mixture of the normalised posteriors of several densities over
+// the same cube (each sampled as above, its weights summing to 1 / m): for
+// two approximations of one likelihood whose failures differ, the mixture's
+// interval is narrow only where both are. Exceptions as sample_posterior.
+[[nodiscard]] PosteriorSummary sample_posterior_mixture(
+    const std::vector<std::function<double(const Eigen::VectorXd&)>>& log_densities, std::size_t d,
+    const PosteriorOptions& opt);
+
 // The q-quantile of weighted values (weights >= 0, not all 0): the smallest
 // value whose cumulative weight reaches q of the total.
 [[nodiscard]] double weighted_quantile(const std::vector<double>& values, const std::vector<double>& weights,

@@ -93,5 +93,47 @@ TEST(CalibrationCoverage, PackingLikeLevelScatterIsInTheIntervals) {
     EXPECT_GE(in_resolved_a, resolved_a - 1);
 }
 
+// A packing scatter of 30 % of the level (a tiny DEM sample's), 20 points:
+// the local model's few nearest evaluations can read one packing's level as
+// a slope and give a narrow interval around a wrong value. The surrogate's
+// posterior is the check (calibrator.hpp). Over 20 calibrations (40
+// intervals), with the check the intervals must hold the truth in at least
+// 34 of 40 (85 %; a true 90 % gives 32 or more with probability 0.9) and at
+// most 2 of the intervals called identified may miss the truth; without the
+// check there must be more such misses than with it (it was 5 against 2,
+// with 11 and 3 identified), so a check that does nothing fails here.
+// About 0.2 s per calibration.
+TEST(CalibrationCoverage, SurrogateCheckCatchesPackingScatterReadAsResolution) {
+    constexpr int n = 20;
+    constexpr double level_sd = 0.3;
+    int covered[2] = {0, 0}, identified[2] = {0, 0}, wrong[2] = {0, 0};
+    for (int check = 0; check < 2; ++check)
+        for (int s = 0; s < n; ++s) {
+            const MeasuredTest meas =
+                measured_from(synthetic(k_a, k_b, 3.0, 3000 + 7 * static_cast<std::uint64_t>(s), level_sd));
+            CalibrationOptions o = options();
+            o.budget = 20;
+            o.surrogate_check = check == 1;
+            o.design_seed = 1 + static_cast<std::uint64_t>(s);
+            o.first_seed = 100000 * (static_cast<std::uint64_t>(s) + 1);
+            const CalibrationResult r = calibrate(parameters(), evaluator(meas, 3.0, level_sd), o);
+            for (int k = 0; k < 2; ++k) {
+                const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(k)];
+                const double truth = k == 0 ? k_a : k_b;
+                const bool in = p.lower <= truth && truth <= p.upper;
+                covered[check] += in;
+                identified[check] += p.unit.identified;
+                wrong[check] += p.unit.identified && !in;
+            }
+            EXPECT_EQ(r.surrogate_identified.size(), check == 1 ? 3u : 0u);
+        }
+    std::printf("level scatter 30 %%, 20 points: without the check covered %d/40, identified %d, of those missing "
+                "the truth %d; with it %d/40, %d, %d\n",
+                covered[0], identified[0], wrong[0], covered[1], identified[1], wrong[1]);
+    EXPECT_GE(covered[1], 34);
+    EXPECT_LE(wrong[1], 2);
+    EXPECT_LT(wrong[1], wrong[0]);
+}
+
 }  // namespace
 }  // namespace shearlab

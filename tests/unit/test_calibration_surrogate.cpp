@@ -201,6 +201,34 @@ TEST(Posterior, FlatDirectionIsNotIdentified) {
     EXPECT_TRUE(s.intervals[1].at_lower_bound || s.intervals[1].lower < 0.08);
 }
 
+// The equal mixture of two normalised posteriors, whatever their own
+// normalisations (the log densities are given up to different constants).
+// Two narrow Gaussians at 0.3 and 0.7 (sd 0.02): each holds half the mass,
+// so the mixture's 5 % quantile is the first's 10 % quantile,
+// 0.3 - 1.2816 * 0.02 = 0.2744, and its 95 % the second's 90 %, 0.7256.
+// A Gaussian (sd 0.01 at 0.5) mixed with a flat density: P(u < x) =
+// x / 2 below 0.47, so the 90 % interval is 0.1-0.9 and the parameter is not
+// identified, as the flat half says. Tolerance 0.01: the sampling error of a
+// quantile from ESS >= 400 per component in the tails of one component.
+TEST(Posterior, EqualMixtureOfTwoPosteriors) {
+    const auto a = [](const Eigen::VectorXd& u) { return 50.0 - 0.5 * std::pow((u(0) - 0.3) / 0.02, 2); };
+    const auto b = [](const Eigen::VectorXd& u) { return -3.0 - 0.5 * std::pow((u(0) - 0.7) / 0.02, 2); };
+    const PosteriorSummary m = sample_posterior_mixture({a, b}, 1, PosteriorOptions{});
+    EXPECT_NEAR(m.intervals[0].lower, 0.3 - 1.2816 * 0.02, 0.01);
+    EXPECT_NEAR(m.intervals[0].upper, 0.7 + 1.2816 * 0.02, 0.01);
+    EXPECT_NEAR(m.mean(0), 0.5, 0.01);
+    const auto narrow = [](const Eigen::VectorXd& u) { return -0.5 * std::pow((u(0) - 0.5) / 0.01, 2); };
+    const auto flat = [](const Eigen::VectorXd&) { return 0.0; };
+    const PosteriorSummary f = sample_posterior_mixture({narrow, flat}, 1, PosteriorOptions{});
+    EXPECT_NEAR(f.intervals[0].lower, 0.1, 0.02);
+    EXPECT_NEAR(f.intervals[0].upper, 0.9, 0.02);
+    EXPECT_FALSE(f.intervals[0].identified);
+    // One density alone is its own posterior.
+    const PosteriorSummary one = sample_posterior_mixture({narrow}, 1, PosteriorOptions{});
+    EXPECT_NEAR(one.intervals[0].upper - one.intervals[0].lower, 2 * 1.645 * 0.01, 0.003);
+    EXPECT_THROW((void)sample_posterior_mixture({}, 1, PosteriorOptions{}), std::invalid_argument);
+}
+
 TEST(Posterior, VeryNarrowPeakIsFound) {
     // sd 0.002 of the cube: the uniform stage sees ~1 useful sample, the
     // adaptive stages must shrink onto it.
