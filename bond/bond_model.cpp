@@ -84,8 +84,7 @@ void BondModel::add_forces(Particles& p, const Domain& d, double dt) {
 }
 
 template <bool Periodic>
-void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
-    const long B = static_cast<long>(bonds_.size());
+void BondModel::evaluate_range(const Particles& p, const Domain& d, double dt, long begin, long end, Peaks& mine) {
     const int* bi = bonds_.i.data();
     const int* bj = bonds_.j.data();
     const int* slot = bonds_.slot.data();
@@ -100,11 +99,48 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
     const double* rad = p.radius.data();
     const std::uint8_t* active = p.active.data();
     const BondTable& table = table_;
-    // the peaks are maxima and the breaks a count: the same for any team
-    struct Peaks {
-        double sigma = 0.0, tau = 0.0;
-        long breaks = 0;
+    double my_s = mine.sigma, my_t = mine.tau;
+    long my_breaks = 0;
+    BondBatch batch;
+    const auto flush = [&] {
+        batch.evaluate(dt);
+        for (int l = 0; l < batch.size(); ++l) {
+            const int b = batch.bond(l);
+            batch.state(l, state[b]);
+            const BondStress st = batch.stress(l);
+            my_s = std::max(my_s, st.tensile);
+            my_t = std::max(my_t, st.shear);
+            const BondBreak br = broken(st, table.at_slot(slot[b]));
+            if (br != BondBreak::none) {
+                breaking[b] = static_cast<std::uint8_t>(br);
+                res[b] = BondResult{};  // a bond that breaks carries nothing from now on
+                ++my_breaks;
+            } else {
+                res[b] = batch.result(l);
+            }
+        }
+        batch.clear();
     };
+    for (long b = begin; b < end; ++b) {
+        if (!intact[b]) continue;
+        const int i = bi[b], j = bj[b];
+        if (!active[i] || !active[j]) {
+            res[b] = BondResult{};
+            continue;
+        }
+        Vec3 dx = x[i] - x[j];
+        if constexpr (Periodic) dx = d.min_image(dx);
+        batch.push(static_cast<int>(b), dx, rad[i], rad[j], v[i], v[j], w[i], w[j],
+                   bond_springs(table.at_slot(slot[b]), sec[b]), sec[b], state[b]);
+        if (batch.full()) flush();
+    }
+    if (batch.size() > 0) flush();
+    mine = {my_s, my_t, mine.breaks + my_breaks};
+}
+
+template <bool Periodic>
+void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
+    const long B = static_cast<long>(bonds_.size());
     const Peaks before{peak_sigma_, peak_tau_, 0};
     const auto fold = [](Peaks& total, const Peaks& mine) {
         total.sigma = std::max(total.sigma, mine.sigma);
@@ -113,47 +149,44 @@ void BondModel::evaluate_bonds(const Particles& p, const Domain& d, double dt) {
     };
     const Peaks peaks = team_reduce(serial_, before, [&](Peaks& mine) {
         const IndexRange range = static_range(B, team_index(), team_size());
-        double my_s = mine.sigma, my_t = mine.tau;
-        long my_breaks = 0;
-        BondBatch batch;
-        const auto flush = [&] {
-            batch.evaluate(dt);
-            for (int l = 0; l < batch.size(); ++l) {
-                const int b = batch.bond(l);
-                batch.state(l, state[b]);
-                const BondStress st = batch.stress(l);
-                my_s = std::max(my_s, st.tensile);
-                my_t = std::max(my_t, st.shear);
-                const BondBreak br = broken(st, table.at_slot(slot[b]));
-                if (br != BondBreak::none) {
-                    breaking[b] = static_cast<std::uint8_t>(br);
-                    res[b] = BondResult{};  // a bond that breaks carries nothing from now on
-                    ++my_breaks;
-                } else {
-                    res[b] = batch.result(l);
-                }
-            }
-            batch.clear();
-        };
-        for (long b = range.begin; b < range.end; ++b) {
-            if (!intact[b]) continue;
-            const int i = bi[b], j = bj[b];
-            if (!active[i] || !active[j]) {
-                res[b] = BondResult{};
-                continue;
-            }
-            Vec3 dx = x[i] - x[j];
-            if constexpr (Periodic) dx = d.min_image(dx);
-            batch.push(static_cast<int>(b), dx, rad[i], rad[j], v[i], v[j], w[i], w[j],
-                       bond_springs(table.at_slot(slot[b]), sec[b]), sec[b], state[b]);
-            if (batch.full()) flush();
-        }
-        if (batch.size() > 0) flush();
-        mine = {my_s, my_t, my_breaks};
+        evaluate_range<Periodic>(p, d, dt, static_cast<long>(range.begin), static_cast<long>(range.end), mine);
     }, fold);
     peak_sigma_ = peaks.sigma;
     peak_tau_ = peaks.tau;
     if (peaks.breaks > 0) apply_breaks(p);
+}
+
+void BondModel::begin_team(const Particles& p, int team) {
+    if (bonds_.size() > 0 && bonds_.first.size() != p.size() + 1) bonds_.build_adjacency(p.size());
+    member_peaks_.assign(static_cast<std::size_t>(team), PeakSlot{});
+}
+
+void BondModel::evaluate_member(const Particles& p, const Domain& d, double dt) {
+    const int t = team_index();
+    Peaks& mine = member_peaks_[static_cast<std::size_t>(t)].peaks;
+    mine = {peak_sigma_, peak_tau_, 0};
+    if (bonds_.size() == 0) return;
+    const IndexRange range = static_range(static_cast<long>(bonds_.size()), t, team_size());
+    if (d.any_periodic())
+        evaluate_range<true>(p, d, dt, static_cast<long>(range.begin), static_cast<long>(range.end), mine);
+    else
+        evaluate_range<false>(p, d, dt, static_cast<long>(range.begin), static_cast<long>(range.end), mine);
+}
+
+void BondModel::combine(const Particles& p) {
+    if (bonds_.size() == 0) return;
+    long breaks = 0;
+    for (const PeakSlot& s : member_peaks_) {
+        peak_sigma_ = std::max(peak_sigma_, s.peaks.sigma);
+        peak_tau_ = std::max(peak_tau_, s.peaks.tau);
+        breaks += s.peaks.breaks;
+    }
+    if (breaks > 0) apply_breaks(p);
+}
+
+void BondModel::gather_member(Particles& p, RowBlock block) const {
+    if (bonds_.size() == 0) return;
+    gather_range(p, block.begin, std::min(static_cast<long>(block.end), static_cast<long>(bonds_.first.size()) - 1));
 }
 
 void BondModel::apply_breaks(const Particles& p) {
@@ -182,8 +215,7 @@ void BondModel::apply_breaks(const Particles& p) {
     recount();
 }
 
-void BondModel::gather(Particles& p) const {
-    const long N = static_cast<long>(std::min(p.size(), bonds_.first.size() - 1));
+void BondModel::gather_range(Particles& p, long begin, long end) const {
     const int* first = bonds_.first.data();
     const int* bond_of = bonds_.bond_of.data();
     const int* bi = bonds_.i.data();
@@ -191,25 +223,30 @@ void BondModel::gather(Particles& p) const {
     const BondResult* res = bonds_.result.data();
     Vec3* f = p.f.data();
     Vec3* tq = p.torque.data();
+    for (long k = begin; k < end; ++k) {
+        if (first[k] == first[k + 1]) continue;
+        Vec3 fs = Vec3::Zero(), ts = Vec3::Zero();
+        for (int s = first[k]; s < first[k + 1]; ++s) {
+            const int b = bond_of[s];
+            if (!intact[b]) continue;
+            if (bi[b] == k) {
+                fs += res[b].force_i;
+                ts += res[b].torque_i;
+            } else {
+                fs -= res[b].force_i;
+                ts += res[b].torque_j;
+            }
+        }
+        f[k] += fs;
+        tq[k] += ts;
+    }
+}
+
+void BondModel::gather(Particles& p) const {
+    const long N = static_cast<long>(std::min(p.size(), bonds_.first.size() - 1));
     team_region(serial_, 0, [&] {
         const IndexRange range = static_range(N, team_index(), team_size());
-        for (long k = range.begin; k < range.end; ++k) {
-            if (first[k] == first[k + 1]) continue;
-            Vec3 fs = Vec3::Zero(), ts = Vec3::Zero();
-            for (int s = first[k]; s < first[k + 1]; ++s) {
-                const int b = bond_of[s];
-                if (!intact[b]) continue;
-                if (bi[b] == k) {
-                    fs += res[b].force_i;
-                    ts += res[b].torque_i;
-                } else {
-                    fs -= res[b].force_i;
-                    ts += res[b].torque_j;
-                }
-            }
-            f[k] += fs;
-            tq[k] += ts;
-        }
+        gather_range(p, static_cast<long>(range.begin), static_cast<long>(range.end));
     });
 }
 

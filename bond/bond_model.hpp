@@ -23,6 +23,7 @@
 
 #include "bond/bond_list.hpp"
 #include "core/contact_model.hpp"
+#include "core/exec/partition.hpp"
 
 namespace shearlab {
 
@@ -61,6 +62,13 @@ public:
     void add_bond(const Particles& p, const Domain& d, int i, int j, double t);
 
     void add_forces(Particles& p, const Domain& d, double dt) override;
+    // The team form of add_forces (ForceSource): the same bond ranges, the
+    // same serial breaks, the same per-particle sums.
+    [[nodiscard]] bool team_parts() const override { return true; }
+    void begin_team(const Particles& p, int team) override;
+    void evaluate_member(const Particles& p, const Domain& d, double dt) override;
+    void combine(const Particles& p) override;
+    void gather_member(Particles& p, RowBlock block) const override;
     // Springs and dashpots between bonded particles, installed unstrained.
     [[nodiscard]] bool passive() const override { return true; }
     [[nodiscard]] double stored_energy() const override { return elastic_energy(); }
@@ -86,8 +94,21 @@ public:
     [[nodiscard]] double characteristic_time(const Particles& p) const;
 
 private:
+    // the peaks are maxima and the breaks a count: the same for any team
+    struct Peaks {
+        double sigma = 0.0, tau = 0.0;
+        long breaks = 0;
+    };
     template <bool Periodic>
     void evaluate_bonds(const Particles& p, const Domain& d, double dt);
+    // bonds [begin, end) updated, their results and break flags written
+    template <bool Periodic>
+    void evaluate_range(const Particles& p, const Domain& d, double dt, long begin, long end, Peaks& mine);
+    void gather_range(Particles& p, long begin, long end) const;
+    struct alignas(64) PeakSlot {
+        Peaks peaks;
+    };
+    std::vector<PeakSlot> member_peaks_;  // one per team member (team form)
     void apply_breaks(const Particles& p);
     void gather(Particles& p) const;
     void recount();

@@ -117,6 +117,31 @@ public:
     virtual void on_rebuild(const PairList&) {}
     // Adds into p.f and p.torque; must be deterministic for any thread count.
     virtual void add_forces(Particles& p, const Domain& d, double dt) = 0;
+    // add_forces in three parts, for the step loop that keeps one team of
+    // threads for many steps (Simulation::run). A source that has them says
+    // so in team_parts(); without them the loop is not used (every step then
+    // calls add_forces). begin_team() runs serially before each team region;
+    // inside it, every step, every member calls evaluate_member() (its share,
+    // by team_index() and team_size(), kept inside the source), then after a
+    // barrier member 0 calls combine() (the serial part), then after another
+    // barrier every member calls gather_member() on its own particle block,
+    // adding into p.f and p.torque of those particles only. Together they
+    // must give add_forces' bits for any team.
+    [[nodiscard]] virtual bool team_parts() const { return false; }
+    virtual void begin_team(const Particles& p, int team) {
+        (void)p;
+        (void)team;
+    }
+    virtual void evaluate_member(const Particles& p, const Domain& d, double dt) {
+        (void)p;
+        (void)d;
+        (void)dt;
+    }
+    virtual void combine(const Particles& p) { (void)p; }
+    virtual void gather_member(Particles& p, RowBlock block) const {
+        (void)p;
+        (void)block;
+    }
     // True if the forces act between particles only and store energy
     // (springs) or dissipate it (dashpots), never giving back more than they
     // stored: no energy input, so the energy check of core/health.hpp stays

@@ -198,17 +198,24 @@ void Simulation::step() {
 }
 
 bool Simulation::team_loop() const {
-    return !serial() && controllers_.empty() && sources_.empty();
+    return !serial() && std::all_of(sources_.begin(), sources_.end(), [](const auto& s) { return s->team_parts(); });
 }
 
-void Simulation::run(std::uint64_t n_steps) {
+std::uint64_t Simulation::run(std::uint64_t n_steps, const StepObserver& after) {
     if (!initialized_) initialize();
-    if (n_steps == 0) return;
+    if (n_steps == 0) return 0;
     if (!team_loop()) {
-        for (std::uint64_t s = 0; s < n_steps; ++s) step();
-        return;
+        for (std::uint64_t s = 0; s < n_steps; ++s) {
+            step();
+            if (after && after(*this)) return s + 1;
+        }
+        return n_steps;
     }
-    run_team(n_steps);
+    if (controllers_.empty() && sources_.empty() && !after) {
+        run_team(n_steps);
+        return n_steps;
+    }
+    return run_team_staged(n_steps, after);
 }
 
 // The steps of run() on several threads, one parallel region for many steps
@@ -317,6 +324,138 @@ void Simulation::run_team(std::uint64_t n_steps) {
     }
     if (kick_pending) half_kick(plain_integration());
     maybe_check_health();
+}
+
+// run() with controllers, force sources or an observer, on one team for
+// many steps. Each step is step()'s arithmetic in step()'s order:
+//   member 0: the controllers (the state complete: the last step's forces,
+//       wall reactions and closing kick are in place)
+//   barrier; [A] member 0 moves the walls; every member drifts its own
+//       particles (opening half kick and drift)
+//   barrier; every member takes the same rebuild decision
+//   [B] the contact sweep of the member's block
+//   barrier; member 0 sums the wall reactions (ContactModel::finish); every
+//       member evaluates its share of each force source
+//   barrier; member 0 combines them (the serial part); barrier; every member
+//       gathers the sources' forces on its own particles and applies their
+//       closing half kick
+//   barrier; member 0 counts the step's input work, the step and the time,
+//       and calls the observer
+// so run(n) and n calls of step() give the same bits. The region ends for a
+// neighbour build after [A] (done serially, then the step goes on at [B]),
+// every k_team_steps steps, and when the observer says stop.
+std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObserver& after) {
+    const int team = thread_count();
+    const int N = static_cast<int>(particles.size());
+    Particles& p = particles;
+    const double dt = dt_, h = 0.5 * dt_;
+    const Vec3 g = gravity;
+    const double alpha = local_damping;
+    struct alignas(64) Slot {
+        double d2 = 0.0;
+    };
+    std::vector<Slot> d2(static_cast<std::size_t>(team));
+    double wall_d2 = 0.0;
+    std::uint64_t done = 0;
+    bool sweep_first = false;  // the region starts at [B] (after a neighbour build)
+    bool stop = false;
+    // the rest of a step begun at [A] and interrupted by a neighbour build,
+    // when the contact model then has no team split
+    const auto finish_step = [&] {
+        compute_forces();
+        half_kick(plain_integration());
+        account_input();
+        ++steps_;
+        time_ += dt_;
+        ++done;
+        stop = after && after(*this);
+    };
+    while (done < n_steps && !stop) {
+        contact_->set_serial(false);
+        if (contact_->prepare(p, list_, walls, domain) != team) {
+            if (sweep_first) finish_step();
+            while (done < n_steps && !stop) {
+                step();
+                ++done;
+                stop = after && after(*this);
+            }
+            return done;
+        }
+        for (auto& src : sources_) {
+            src->set_serial(false);
+            src->begin_team(p, team);
+        }
+        const std::uint64_t chunk_end = std::min(n_steps, done + k_team_steps);
+        const Vec3* x0 = x_at_build_.data();
+        const bool plain = plain_integration();  // nothing changes the flags inside the region
+        const bool with_sources = !sources_.empty();
+        SpinBarrier barrier(team);
+        bool rebuild_now = false;
+        std::uint64_t reached = done;
+        const bool right_team = exact_team_region(team, [&] {
+            const int t = team_index();
+            std::uint64_t s = done;
+            bool sweep_now = sweep_first, rebuild_here = false;
+            while (s < chunk_end) {
+                if (!sweep_now) {
+                    if (t == 0 && !stop)
+                        for (auto& c : controllers_) c(*this);
+                    barrier.wait(t);
+                    if (stop) break;  // set by member 0 before the wait
+                    const double t0 = thread_clock();
+                    if (t == 0) wall_d2 = advance_walls();
+                    const RowBlock blk = own_particles(N);
+                    d2[static_cast<std::size_t>(t)].d2 = drift_range(p, blk.begin, blk.end, plain, false, dt, h, g, alpha, x0);
+                    contact_->add_thread_time(t, thread_clock() - t0);
+                    barrier.wait(t);
+                    double max_d2 = 0.0;
+                    for (const Slot& sl : d2) max_d2 = std::max(max_d2, sl.d2);
+                    if (needs_rebuild(max_d2, wall_d2)) {
+                        rebuild_here = true;
+                        break;
+                    }
+                }
+                sweep_now = false;
+                contact_->sweep_member(p, list_, walls, domain, dt);
+                barrier.wait(t);
+                const double t1 = thread_clock();
+                if (t == 0) contact_->finish(list_, walls, N);
+                const RowBlock blk = own_particles(N);
+                if (with_sources) {
+                    for (auto& src : sources_) src->evaluate_member(p, domain, dt);
+                    barrier.wait(t);
+                    if (t == 0)
+                        for (auto& src : sources_) src->combine(p);
+                    barrier.wait(t);
+                    for (auto& src : sources_) src->gather_member(p, blk);
+                }
+                kick_range(p, blk.begin, blk.end, plain, h, g, alpha);
+                contact_->add_thread_time(t, thread_clock() - t1);
+                barrier.wait(t);
+                if (t == 0) {
+                    account_input();
+                    ++steps_;
+                    time_ += dt_;
+                    stop = after && after(*this);
+                }
+                ++s;
+            }
+            if (t == 0) {
+                reached = s;
+                rebuild_now = rebuild_here;
+            }
+        });
+        if (!right_team)
+            throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
+                                     " threads requested (is OMP_DYNAMIC set?)");
+        team_steps_ += reached - done;
+        done = reached;
+        sweep_first = rebuild_now;
+        if (rebuild_now) rebuild();  // the step goes on at [B] in the next region
+        maybe_check_health();
+    }
+    maybe_check_health();
+    return done;
 }
 
 }  // namespace shearlab

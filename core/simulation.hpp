@@ -79,7 +79,13 @@ public:
     // memory; call before initialize(). Cell = 2 r_max + skin.
     void sort_particles_spatially();
     void step();
-    void run(std::uint64_t n_steps);
+    // After-step callback of run(): called once after every step, on one
+    // thread, with the step's forces, wall reactions, time and step count in
+    // place; true stops the run after that step.
+    using StepObserver = std::function<bool(Simulation&)>;
+    // n_steps steps (the same bits as n_steps calls of step(), on any thread
+    // count), or fewer when `after` says stop; returns the steps run.
+    std::uint64_t run(std::uint64_t n_steps, const StepObserver& after = {});
 
     [[nodiscard]] double time() const { return time_; }
     [[nodiscard]] std::uint64_t steps() const { return steps_; }
@@ -112,6 +118,8 @@ private:
     [[nodiscard]] bool needs_rebuild(double max_d2, double wall_d2) const;
     [[nodiscard]] bool team_loop() const;  // run() may keep one team of threads for many steps
     void run_team(std::uint64_t n_steps);
+    // The team loop with controllers, force sources or an observer inside it.
+    std::uint64_t run_team_staged(std::uint64_t n_steps, const StepObserver& after);
     void health_baseline();     // the case's scales for the checks, at initialize()
     // kinetic energy of the free particles and their potential energy above
     // the lowest point at initialize() (0 below it), J

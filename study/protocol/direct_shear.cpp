@@ -1,6 +1,7 @@
 #include "study/protocol/direct_shear.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -273,6 +274,9 @@ std::unique_ptr<ShearRun> place_sample(const ShearCase& c, const std::vector<Sph
     for (const double m : sim.particles.mass) run->sample_mass += m;
     run->packing_count = rows.size();
     sim.set_time_step(c.protocol.time_step);
+    // neighbours close in memory (and a thread's block compact in space):
+    // the packing's rows come in deposition order
+    sim.sort_particles_spatially();
     sim.initialize();
     run->time_step = sim.time_step_report();
     return run;
@@ -283,11 +287,15 @@ void reequilibrate(ShearRun& run, Progress& progress) {
     Simulation& sim = run.sim;
     progress.start_stage("re-equilibrate");
     const auto n_eq = static_cast<std::uint64_t>(std::llround(run.c.protocol.reequilibrate_time / sim.dt()));
-    for (std::uint64_t s = 0; s < n_eq; ++s) {
-        sim.step();
-        if ((s & 255) == 255) run.remove_lost_particles();
+    // in runs of 256 steps (one team of threads each), the lost particles
+    // removed after every run and the progress every fourth
+    for (std::uint64_t s = 0; s < n_eq;) {
         if ((s & 1023) == 0)
             progress.update(sim.steps(), sim.time(), static_cast<double>(s) / static_cast<double>(n_eq), "");
+        const std::uint64_t n = std::min<std::uint64_t>(256, n_eq - s);
+        sim.run(n);
+        s += n;
+        if (n == 256) run.remove_lost_particles();
     }
     progress.finish_stage("max speed " + format_number(sim.particles.max_speed() * 1e3, 6) + " mm/s");
 }
@@ -345,25 +353,29 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
     IntervalSums hold;
     const double t_load0 = sim.time();
     bool loaded = false;
-    while (sim.time() - t_load0 < c.protocol.load_max_time) {
-        sim.step();
-        const double F = box.normal_force(sim);
+    // After every step (Simulation::run's observer, on one thread): the hold
+    // window, the stop when the lid force has held, and a stop every 256
+    // steps for the lost particles and the progress, which run between runs.
+    double F = box.normal_force(sim);
+    const auto after = [&](Simulation& s) {
+        F = box.normal_force(s);
         if (std::abs(F - F0) < c.protocol.load_tolerance * F0) {
             held += dt;
-            hold.add(WallForces::of(box, sim));
+            hold.add(WallForces::of(box, s));
         } else {
             held = 0.0;
             hold.reset();
         }
+        if (held >= c.protocol.load_hold_time) loaded = true;
+        return loaded || (s.steps() & 255) == 0 || !(s.time() - t_load0 < c.protocol.load_max_time);
+    };
+    while (!loaded && sim.time() - t_load0 < c.protocol.load_max_time) {
+        (void)sim.run(std::numeric_limits<std::uint64_t>::max(), after);
         if ((sim.steps() & 255) == 0) run.remove_lost_particles();
         if ((sim.steps() & 1023) == 0) {
             char d[96];
             std::snprintf(d, sizeof d, "lid force %.1f N (target %.1f N)", F, F0);
             progress.update(sim.steps(), sim.time(), (sim.time() - t_load0) / c.protocol.load_max_time, d);
-        }
-        if (held >= c.protocol.load_hold_time) {
-            loaded = true;
-            break;
         }
     }
     if (!loaded)

@@ -185,6 +185,7 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
     for (const SphereRow& r : rows) r_min = std::min(r_min, r.radius);
     sim.set_time_step(settling_time_step(c, r_min));
     sim.local_damping = c.protocol.settle_damping;
+    sim.sort_particles_spatially();  // neighbours close in memory, each thread's block compact in space
     sim.initialize();
     // Settled: the fastest particle is slower than settle_speed, checked every
     // settle_check_every once the particles have had time to fall.

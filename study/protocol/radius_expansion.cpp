@@ -170,6 +170,7 @@ std::vector<SphereRow> prepare_by_radius_expansion(const ShearCase& c, bool quie
         for (const Grain& s : grains)
             sim.particles.add(s.id, 0, lambda * s.r0, gc.material.density, s.x, s.v, s.w);
         sim.set_time_step(c.protocol.time_step);
+        sim.sort_particles_spatially();  // read back by id below
         sim.initialize();
         bool relaxed = false;
         while (true) {
@@ -235,6 +236,7 @@ std::vector<SphereRow> prepare_by_radius_expansion(const ShearCase& c, bool quie
         r_min = std::min(r_min, lambda * s.r0);
     }
     sim.set_time_step(settling_time_step(c, r_min));
+    sim.sort_particles_spatially();
     sim.initialize();
     progress.start_stage("settle");
     const auto chunk = static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.settle_check_every / sim.dt())));

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <cstdio>
 #include <vector>
 
@@ -19,6 +20,7 @@ struct Snapshot {
     std::vector<Vec3> x, w;
     std::vector<BondState> bonds;
     std::vector<BreakEvent> events;
+    std::uint64_t team_steps = 0;
 };
 
 inline Snapshot block_run(int threads, int steps) {
@@ -47,6 +49,7 @@ inline Snapshot block_run(int threads, int steps) {
     s.w = rig.sim.particles.omega;
     s.bonds = rig.bonds->bonds().state;
     s.events = rig.bonds->break_events();
+    s.team_steps = rig.sim.team_steps();
     std::printf("[bond] block (%d thread(s)): %zu bonds, %zu broken\n", threads, rig.bonds->counts().total,
                 rig.bonds->counts().broken);
     return s;
@@ -54,6 +57,10 @@ inline Snapshot block_run(int threads, int steps) {
 
 inline void expect_thread_invariance(int steps) {
     const Snapshot one = block_run(1, steps), two = block_run(2, steps);
+    // two threads run the bonds and their controller inside one team of
+    // threads for many steps (Simulation::run), one thread step by step
+    EXPECT_EQ(one.team_steps, 0u);
+    EXPECT_EQ(two.team_steps, static_cast<std::uint64_t>(steps));
     ASSERT_GT(one.events.size(), 0u) << "the test needs some breaks";
     ASSERT_LT(one.events.size(), one.bonds.size()) << "and some intact bonds";
     ASSERT_EQ(one.x.size(), two.x.size());

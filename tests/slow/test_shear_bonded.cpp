@@ -102,6 +102,7 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
     Simulation sim = make_box_simulation(c, box, top + 2.0 * rmax);
     for (const SphereRow& r : rows) sim.particles.add(r.id, 0, r.radius, c.material.density, r.x);
     sim.set_time_step(c.protocol.time_step);
+    sim.sort_particles_spatially();  // as the protocol places the sample
     sim.initialize();
     sim.run(static_cast<std::uint64_t>(std::llround(c.protocol.reequilibrate_time / sim.dt())));
     const std::shared_ptr<BondModel> bonds = make_bond_model(c.bonds, sim.materials);

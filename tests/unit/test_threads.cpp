@@ -245,6 +245,68 @@ TEST_P(ThreadInvariance, RunOnATeamGivesTheSameBitsAsSteps) {
     expect_bit_identical(one, serial_run, false);
 }
 
+// run() with a controller and an observer keeps the team too (the staged
+// loop of Simulation::run_team_staged): a servo-like controller that sets the
+// lid's speed from its force every step, and an observer that stops the run
+// at a step it chooses, on 2 and 3 threads, give the bits of step() called
+// as often on one thread; run() returns the steps it ran.
+TEST_P(ThreadInvariance, RunWithAControllerAndAnObserverGivesTheSameBits) {
+    const Case& c = GetParam();
+    const auto go = [&c](int threads, bool use_run, std::uint64_t& ran, std::uint64_t& team) {
+        const int saved = thread_count();
+        set_thread_count(threads);
+        Simulation sim = make_case(c);
+        sim.parallel_threshold = 0;
+        const std::size_t lid = sim.walls.size() - 1;
+        sim.add_controller([lid](Simulation& s) {
+            Wall& w = s.walls[lid];
+            w.velocity = Vec3(0.0, 0.0, -0.5 + 1e-3 * w.force.z());
+        });
+        sim.initialize();
+        std::uint64_t seen = 0;
+        const auto stop_at_211 = [&seen](Simulation& s) {
+            ++seen;
+            return s.steps() == 211;
+        };
+        if (use_run) {
+            ran = sim.run(96, stop_at_211);
+            ran += sim.run(1000, stop_at_211);
+        } else {
+            for (int k = 0; k < 211; ++k) sim.step();
+            ran = 211;
+            seen = 211;
+        }
+        EXPECT_EQ(seen, 211u);
+        team = sim.team_steps();
+        set_thread_count(saved);
+        Snapshot out;
+        out.x = sim.particles.x;
+        out.v = sim.particles.v;
+        out.w = sim.particles.omega;
+        out.f = sim.particles.f;
+        out.t = sim.particles.torque;
+        for (std::size_t i = 0; i < sim.particles.size(); ++i) out.q.push_back(sim.particles.orientation(i));
+        for (const Wall& w : sim.walls) {
+            out.wall_f.push_back(w.force);
+            out.wall_t.push_back(w.torque);
+            out.wall_n.push_back(w.contacts);
+        }
+        out.last_contacts = sim.contacts();
+        out.rebuilds = sim.rebuilds();
+        return out;
+    };
+    std::uint64_t ran = 0, team = 0;
+    const Snapshot one = go(1, false, ran, team);
+    ASSERT_GE(one.rebuilds, 2u);
+    for (int threads : {2, 3}) {
+        SCOPED_TRACE(std::to_string(threads) + " threads, run() with a controller and an observer");
+        const Snapshot many = go(threads, true, ran, team);
+        EXPECT_EQ(ran, 211u);
+        EXPECT_EQ(team, 211u) << "run() did not keep the team";
+        expect_bit_identical(one, many, false);
+    }
+}
+
 // Contact records are kept only on request; keeping them changes nothing, and
 // what they hold adds up to the wall reactions.
 TEST(ContactRecords, AreKeptOnRequestAndDoNotChangeTheRun) {
