@@ -52,7 +52,11 @@ public:
     [[nodiscard]] ContactModel& contact_model() { return *contact_; }
     [[nodiscard]] const ContactModel& contact_model() const { return *contact_; }
     void add_force_source(std::shared_ptr<ForceSource> s) { sources_.push_back(std::move(s)); }
-    // Called at the start of every step (prescribed motions, servo controllers).
+    // Called at the start of every step (prescribed motions, servo controllers),
+    // on one thread while any others wait. Inside run() a controller must not
+    // change the particles' fixed or active flags or local_damping (the
+    // team loop reads them once per region of up to 100 steps); call step()
+    // for a controller that does.
     // A controller moves walls and fixed particles (whose work on the free
     // particles the energy check counts) unless it says it sets the motion of
     // free particles too (ControllerReach::free_particles: an input the check
