@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <stdexcept>
 
@@ -392,14 +393,27 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
         SpinBarrier barrier(team);
         bool rebuild_now = false;
         std::uint64_t reached = done;
+        // An exception may not leave an OpenMP region: what member 0 calls
+        // (controllers, the sources' serial part, the observer) is caught,
+        // the run stops after the step and rethrows it after the region.
+        std::exception_ptr failure;
+        const auto guarded = [&](auto&& call) {
+            try {
+                call();
+            } catch (...) {
+                if (!failure) failure = std::current_exception();
+                stop = true;
+            }
+        };
         const bool right_team = exact_team_region(team, [&] {
             const int t = team_index();
             std::uint64_t s = done;
             bool sweep_now = sweep_first, rebuild_here = false;
             while (s < chunk_end) {
                 if (!sweep_now) {
-                    if (t == 0 && !stop)
+                    if (t == 0 && !stop) guarded([&] {
                         for (auto& c : controllers_) c(*this);
+                    });
                     barrier.wait(t);
                     if (stop) break;  // set by member 0 before the wait
                     const double t0 = thread_clock();
@@ -424,8 +438,9 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
                 if (with_sources) {
                     for (auto& src : sources_) src->evaluate_member(p, domain, dt);
                     barrier.wait(t);
-                    if (t == 0)
+                    if (t == 0) guarded([&] {
                         for (auto& src : sources_) src->combine(p);
+                    });
                     barrier.wait(t);
                     for (auto& src : sources_) src->gather_member(p, blk);
                 }
@@ -436,7 +451,7 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
                     account_input();
                     ++steps_;
                     time_ += dt_;
-                    stop = after && after(*this);
+                    if (after) guarded([&] { stop = after(*this) || stop; });
                 }
                 ++s;
             }
@@ -448,6 +463,7 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
         if (!right_team)
             throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
                                      " threads requested (is OMP_DYNAMIC set?)");
+        if (failure) std::rethrow_exception(failure);
         team_steps_ += reached - done;
         done = reached;
         sweep_first = rebuild_now;

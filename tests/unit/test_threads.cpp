@@ -307,6 +307,38 @@ TEST_P(ThreadInvariance, RunWithAControllerAndAnObserverGivesTheSameBits) {
     }
 }
 
+// An exception thrown by a controller or an observer inside run()'s team of
+// threads reaches the caller as it does from step() (an exception leaving an
+// OpenMP region would end the program): the run stops after that step.
+TEST(TeamLoop, AnExceptionFromAControllerOrAnObserverReachesTheCaller) {
+    for (int threads : {1, 2}) {
+        for (bool in_controller : {true, false}) {
+            SCOPED_TRACE(std::to_string(threads) + " thread(s), " + (in_controller ? "controller" : "observer"));
+            const int saved = thread_count();
+            set_thread_count(threads);
+            Simulation sim = make_case(Case{"cylinder", LawSpec{}, false, false});
+            sim.parallel_threshold = 0;
+            if (in_controller)
+                sim.add_controller([](Simulation& s) {
+                    if (s.steps() == 57) throw std::runtime_error("controller failed at step 57");
+                });
+            sim.initialize();
+            const auto after = [in_controller](Simulation& s) {
+                if (!in_controller && s.steps() == 57) throw std::runtime_error("observer failed at step 57");
+                return false;
+            };
+            try {
+                (void)sim.run(200, after);
+                ADD_FAILURE() << "run() did not throw";
+            } catch (const std::runtime_error& e) {
+                EXPECT_NE(std::string(e.what()).find("failed at step 57"), std::string::npos) << e.what();
+            }
+            EXPECT_LE(sim.steps(), 58u);
+            set_thread_count(saved);
+        }
+    }
+}
+
 // Contact records are kept only on request; keeping them changes nothing, and
 // what they hold adds up to the wall reactions.
 TEST(ContactRecords, AreKeptOnRequestAndDoNotChangeTheRun) {
