@@ -12,7 +12,7 @@ it sees is the hidden effect plus the seed scatter of one packing against the
 mean of three, plus the noise: the situation of a real test.
 
     scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
-                                  [--radius-scale S]
+                                  [--radius-scale S] [--share K/N]
 
 --radius-scale S multiplies the spheres' radii (and the time step, so that its
 fraction of the Rayleigh step stays) by S: S = 0.7 gives about 1 / 0.7^3 = 2.9 times
@@ -138,7 +138,18 @@ def main():
     ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
     ap.add_argument("--radius-scale", type=float, default=1.0,
                     help="factor on the sphere radii and the time step (more spheres below 1)")
+    ap.add_argument("--share", default="",
+                    help="K/N: run only the cases k with k mod N = K - 1 (N processes side by side on one OUT; "
+                         "a last run without --share collects them all)")
     a = ap.parse_args()
+    share_k, share_n = 1, 1
+    if a.share:
+        try:
+            share_k, share_n = (int(v) for v in a.share.split("/"))
+        except ValueError:
+            sys.exit(f"--share: expected K/N with whole numbers 1 <= K <= N, got {a.share!r}")
+        if not (1 <= share_k <= share_n):
+            sys.exit(f"--share: expected K/N with 1 <= K <= N, got {a.share!r}")
     if not (0.3 <= a.radius_scale <= 1.5):
         sys.exit(f"--radius-scale: expected a factor in [0.3, 1.5], got {a.radius_scale}")
     os.makedirs(a.out, exist_ok=True)
@@ -152,6 +163,8 @@ def main():
     rows = []
     for ki, kind in enumerate(a.kinds):
         for j in range(a.per_kind):
+            if (ki * a.per_kind + j) % share_n != share_k - 1:
+                continue
             rng = random.Random(a.seed * 1000 + ki * 100 + j)
             friction = rng.uniform(0.4, 0.8)
             seed = 500 + 10 * ki + j  # the fit's pool uses seeds 1-3
