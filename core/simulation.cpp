@@ -190,12 +190,35 @@ void Simulation::step() {
         },
         [](double& m, double d) { m = std::max(m, d); });
     if (needs_rebuild(max_d2, advance_walls())) rebuild();
+    end_step(plain);
+    maybe_check_health();
+}
+
+void Simulation::end_step(bool plain) {
     compute_forces();
     half_kick(plain);
     account_input();
     ++steps_;
     time_ += dt_;
-    maybe_check_health();
+}
+
+bool Simulation::team_drift(TeamDrift& td, int t, bool plain, bool kick, const Vec3* x0, SpinBarrier& barrier) {
+    const double t0 = thread_clock();
+    if (t == 0) td.wall_d2 = advance_walls();
+    const RowBlock blk = own_particles(static_cast<int>(particles.size()));
+    td.d2[static_cast<std::size_t>(t)].d2 =
+        drift_range(particles, blk.begin, blk.end, plain, kick, dt_, 0.5 * dt_, gravity, local_damping, x0);
+    contact_->add_thread_time(t, thread_clock() - t0);
+    barrier.wait(t);
+    double max_d2 = 0.0;
+    for (const TeamDrift::Slot& sl : td.d2) max_d2 = std::max(max_d2, sl.d2);
+    return needs_rebuild(max_d2, td.wall_d2);
+}
+
+void Simulation::check_team_size(bool right_team, int team) {
+    if (!right_team)
+        throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
+                                 " threads requested (is OMP_DYNAMIC set?)");
 }
 
 bool Simulation::team_loop() const {
@@ -238,14 +261,8 @@ void Simulation::run_team(std::uint64_t n_steps) {
     const int team = thread_count();
     const int N = static_cast<int>(particles.size());
     Particles& p = particles;
-    const double dt = dt_, h = 0.5 * dt_;
-    const Vec3 g = gravity;
-    const double alpha = local_damping;
-    struct alignas(64) Slot {
-        double d2 = 0.0;
-    };
-    std::vector<Slot> d2(static_cast<std::size_t>(team));
-    double wall_d2 = 0.0;
+    const double dt = dt_;
+    TeamDrift td(team);
     std::uint64_t done = 0;
     bool kick_pending = false;  // the last swept step still lacks its closing half kick
     bool sweep_first = false;   // the region starts at [B] (after a neighbour build)
@@ -254,11 +271,7 @@ void Simulation::run_team(std::uint64_t n_steps) {
         if (contact_->prepare(p, list_, walls, domain) != team) {  // no team split: the plain steps
             if (kick_pending) half_kick(plain_integration());
             if (sweep_first) {
-                compute_forces();
-                half_kick(plain_integration());
-                account_input();
-                ++steps_;
-                time_ += dt_;
+                end_step(plain_integration());
                 ++done;
             }
             for (; done < n_steps; ++done) step();
@@ -276,20 +289,9 @@ void Simulation::run_team(std::uint64_t n_steps) {
                 std::uint64_t s = done;
                 bool kick = kick_pending, sweep_now = sweep_first, rebuild_here = false;
                 while (s < chunk_end) {
-                    if (!sweep_now) {
-                        const double t0 = thread_clock();
-                        if (t == 0) wall_d2 = advance_walls();
-                        const RowBlock blk = own_particles(N);
-                        d2[static_cast<std::size_t>(t)].d2 =
-                            drift_range(p, blk.begin, blk.end, plain, kick, dt, h, g, alpha, x0);
-                        contact_->add_thread_time(t, thread_clock() - t0);
-                        barrier.wait(t);
-                        double max_d2 = 0.0;
-                        for (const Slot& sl : d2) max_d2 = std::max(max_d2, sl.d2);
-                        if (needs_rebuild(max_d2, wall_d2)) {
-                            rebuild_here = true;
-                            break;
-                        }
+                    if (!sweep_now && team_drift(td, t, plain, kick, x0, barrier)) {
+                        rebuild_here = true;
+                        break;
                     }
                     sweep_now = false;
                     contact_->sweep_member(p, list_, walls, domain, dt);
@@ -309,9 +311,7 @@ void Simulation::run_team(std::uint64_t n_steps) {
                 }
             }
         });
-        if (!right_team)
-            throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
-                                     " threads requested (is OMP_DYNAMIC set?)");
+        check_team_size(right_team, team);
         // a region ends after a sweep (its closing kick pending) or, for a
         // neighbour build, after a drift pass (which applied any pending kick)
         kick_pending = !rebuild_now;
@@ -352,29 +352,18 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
     const double dt = dt_, h = 0.5 * dt_;
     const Vec3 g = gravity;
     const double alpha = local_damping;
-    struct alignas(64) Slot {
-        double d2 = 0.0;
-    };
-    std::vector<Slot> d2(static_cast<std::size_t>(team));
-    double wall_d2 = 0.0;
+    TeamDrift td(team);
     std::uint64_t done = 0;
     bool sweep_first = false;  // the region starts at [B] (after a neighbour build)
     bool stop = false;
-    // the rest of a step begun at [A] and interrupted by a neighbour build,
-    // when the contact model then has no team split
-    const auto finish_step = [&] {
-        compute_forces();
-        half_kick(plain_integration());
-        account_input();
-        ++steps_;
-        time_ += dt_;
-        ++done;
-        stop = after && after(*this);
-    };
     while (done < n_steps && !stop) {
         contact_->set_serial(false);
         if (contact_->prepare(p, list_, walls, domain) != team) {
-            if (sweep_first) finish_step();
+            if (sweep_first) {  // the rest of a step begun at [A], interrupted by a neighbour build
+                end_step(plain_integration());
+                ++done;
+                stop = after && after(*this);
+            }
             while (done < n_steps && !stop) {
                 step();
                 ++done;
@@ -416,15 +405,7 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
                     });
                     barrier.wait(t);
                     if (stop) break;  // set by member 0 before the wait
-                    const double t0 = thread_clock();
-                    if (t == 0) wall_d2 = advance_walls();
-                    const RowBlock blk = own_particles(N);
-                    d2[static_cast<std::size_t>(t)].d2 = drift_range(p, blk.begin, blk.end, plain, false, dt, h, g, alpha, x0);
-                    contact_->add_thread_time(t, thread_clock() - t0);
-                    barrier.wait(t);
-                    double max_d2 = 0.0;
-                    for (const Slot& sl : d2) max_d2 = std::max(max_d2, sl.d2);
-                    if (needs_rebuild(max_d2, wall_d2)) {
+                    if (team_drift(td, t, plain, false, x0, barrier)) {
                         rebuild_here = true;
                         break;
                     }
@@ -460,9 +441,7 @@ std::uint64_t Simulation::run_team_staged(std::uint64_t n_steps, const StepObser
                 rebuild_now = rebuild_here;
             }
         });
-        if (!right_team)
-            throw std::runtime_error("run: OpenMP ran a team of another size than the " + std::to_string(team) +
-                                     " threads requested (is OMP_DYNAMIC set?)");
+        check_team_size(right_team, team);
         if (failure) std::rethrow_exception(failure);
         team_steps_ += reached - done;
         done = reached;

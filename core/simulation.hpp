@@ -124,6 +124,25 @@ private:
     void run_team(std::uint64_t n_steps);
     // The team loop with controllers, force sources or an observer inside it.
     std::uint64_t run_team_staged(std::uint64_t n_steps, const StepObserver& after);
+    // The end of a step after its drift: forces, closing half kick, input
+    // work, step count and time (step(), and a team loop's step interrupted
+    // by a neighbour build).
+    void end_step(bool plain);
+    // Each member's displacement since the last build, and the walls'.
+    struct TeamDrift {
+        struct alignas(64) Slot {
+            double d2 = 0.0;
+        };
+        explicit TeamDrift(int team) : d2(static_cast<std::size_t>(team)) {}
+        std::vector<Slot> d2;
+        double wall_d2 = 0.0;
+    };
+    // [A] of a team loop's step, by member t: member 0 moves the walls, each
+    // member drifts its own particles (with the last step's closing half kick
+    // first when `kick`); after a barrier every member takes the same
+    // decision: true when the neighbour list must be rebuilt.
+    bool team_drift(TeamDrift& td, int t, bool plain, bool kick, const Vec3* x0, SpinBarrier& barrier);
+    static void check_team_size(bool right_team, int team);  // std::runtime_error for another size (OMP_DYNAMIC)
     void health_baseline();     // the case's scales for the checks, at initialize()
     // kinetic energy of the free particles and their potential energy above
     // the lowest point at initialize() (0 below it), J

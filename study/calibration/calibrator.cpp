@@ -408,10 +408,12 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
     // evaluation, the far ones included, through their scalar misfits only,
     // so a local model that reads a packing's shift as a slope does not
     // fool it.
-    std::vector<double> ne = loop.reported_n_eff();
-    std::sort(ne.begin(), ne.end());
-    double n_eff_surrogate = ne.empty() || !(ne[ne.size() / 2] >= 1.0) ? 1.0 : ne[ne.size() / 2];
-    if (lm.ok) n_eff_surrogate = res.n_eff;  // the local model's estimate of the independent observations
+    const double n_eff_surrogate = [&] {
+        if (lm.ok) return res.n_eff;  // the local model's estimate of the independent observations
+        std::vector<double> ne = loop.reported_n_eff();
+        std::sort(ne.begin(), ne.end());
+        return ne.empty() || !(ne[ne.size() / 2] >= 1.0) ? 1.0 : ne[ne.size() / 2];
+    }();
     const double sref = std::max(res.predicted_misfit, k_misfit_floor);
     const double kk = n_eff_surrogate / (2.0 * sref);
     const std::function<double(const Eigen::VectorXd&)> surrogate_density = [&gp, kk, sref](const Eigen::VectorXd& u) {

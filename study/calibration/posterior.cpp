@@ -227,7 +227,6 @@ PosteriorSummary sample_posterior_mixture(
         stages = std::max(stages, s.stages);
         for (std::size_t i = 0; i < s.w.size(); ++i) {
             all.u.push_back(std::move(s.st.u[i]));
-            all.log_w.push_back(0.0);
             w.push_back(share * s.w[i]);
         }
     }
