@@ -452,7 +452,9 @@ private:
             Vec3 nrm;
             if (wall.closest(p.x[ui], p.radius[ui], dist, nrm)) {
                 const auto s_mat = static_cast<int>(static_cast<std::size_t>(p.material[ui]) * n_mat_) + wall.material;
-                wbatch.push_wall(s, i, static_cast<int>(wi), s_mat, dist, nrm, wall.velocity, wall_hist_[wi][ui]);
+                // a turning wall moves at its surface point nearest the centre
+                const Vec3 vw = wall.turning() ? wall.point_velocity(p.x[ui] - dist * nrm) : wall.velocity;
+                wbatch.push_wall(s, i, static_cast<int>(wi), s_mat, dist, nrm, vw, wall_hist_[wi][ui]);
             } else if (wall_touch_[wi][ui]) {
                 wall_hist_[wi][ui] = History{};
                 wall_touch_[wi][ui] = 0;

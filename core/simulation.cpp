@@ -102,7 +102,11 @@ void Simulation::rebuild() {
         }
     }
     wall_origin_at_build_.clear();
-    for (const Wall& w : walls) wall_origin_at_build_.push_back(w.origin);
+    wall_turned_at_build_.clear();
+    for (const Wall& w : walls) {
+        wall_origin_at_build_.push_back(w.origin);
+        wall_turned_at_build_.push_back(w.turned);
+    }
     contact_->remap(list_, fresh);
     list_ = std::move(fresh);
     x_at_build_ = particles.x;
@@ -155,7 +159,13 @@ double Simulation::advance_walls() {
     double wall_d2 = 0.0;
     for (std::size_t w = 0; w < walls.size(); ++w) {
         walls[w].advance(dt_);
-        wall_d2 = std::max(wall_d2, (walls[w].origin - wall_origin_at_build_[w]).squaredNorm());
+        double d2 = (walls[w].origin - wall_origin_at_build_[w]).squaredNorm();
+        // a turning wall: its surface moves by at most reach times the angle turned
+        if (const double turn = walls[w].turned - wall_turned_at_build_[w]; turn > 0.0) {
+            const double d = std::sqrt(d2) + walls[w].reach * turn;
+            d2 = d * d;
+        }
+        wall_d2 = std::max(wall_d2, d2);
     }
     return wall_d2;
 }

@@ -109,6 +109,9 @@ public:
     // steps); throws DivergenceError.
     void check_health();
     [[nodiscard]] const HealthReport& health_report() const { return health_report_; }
+    // The positive work of the walls and fixed particles on the free ones
+    // since initialize(), J (counted while health checks are enabled).
+    [[nodiscard]] double input_work() const { return input_work_; }
 
 private:
     void compute_forces();
@@ -156,7 +159,7 @@ private:
     void account_input() {
         if (!health.enabled) return;
         double p = 0.0;
-        for (const Wall& w : walls) p -= w.force.dot(w.velocity);
+        for (const Wall& w : walls) p -= w.force.dot(w.velocity) + w.torque.dot(w.angular_velocity);
         for (const int i : fixed_list_)
             p -= particles.f[static_cast<std::size_t>(i)].dot(particles.v[static_cast<std::size_t>(i)]) +
                  particles.torque[static_cast<std::size_t>(i)].dot(particles.omega[static_cast<std::size_t>(i)]);
@@ -178,6 +181,7 @@ private:
     PairList list_;
     std::vector<Vec3> x_at_build_;
     std::vector<Vec3> wall_origin_at_build_;
+    std::vector<double> wall_turned_at_build_;
     double dt_ = 0.0;
     double time_ = 0.0;
     std::uint64_t steps_ = 0;

@@ -1,6 +1,6 @@
 #include "core/wall.hpp"
-#include <algorithm>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -13,6 +13,19 @@ Vec3 unit(const Vec3& v, const char* what) {
     return v / l;
 }
 }  // namespace
+
+void Wall::advance(double dt) {
+    origin += velocity * dt;
+    if (!turning()) return;
+    const double w = angular_velocity.norm();
+    if (!(reach > 0.0))
+        throw std::invalid_argument("wall '" + name + "' turns but has no reach (the largest distance from its origin "
+                                    "at which a particle can touch it, m, > 0)");
+    const Eigen::AngleAxisd r(w * dt, angular_velocity / w);
+    normal = (r * normal).normalized();
+    u = (r * u).normalized();
+    turned += w * dt;
+}
 
 Wall make_plane(const std::string& name, int material, const Vec3& point, const Vec3& normal) {
     Wall w;

@@ -4,9 +4,14 @@
 // wall point to a sphere centre, from which the pair kernel builds the same
 // ContactGeometry as for two spheres (with j of infinite radius and mass).
 //
-// Every wall may translate with a prescribed velocity (m/s) and reports, each
-// step, the total force (N) the particles exert on it and the torque (N m)
-// about its origin.
+// Every wall may translate with a prescribed velocity (m/s) and turn about its
+// origin with a prescribed angular velocity (rad/s), and reports, each step,
+// the total force (N) the particles exert on it and the torque (N m) about its
+// origin. A turning wall moves its surface at a point p by
+// velocity + angular_velocity x (p - origin), which is the wall velocity its
+// contacts see; `reach` (m) bounds the distance from the origin at which a
+// particle can touch it, so that the neighbour list knows how far the surface
+// has moved (Simulation::advance_walls).
 #pragma once
 
 #include <algorithm>
@@ -40,6 +45,9 @@ struct Wall {
     // wall simply stops at axial_min/axial_max.
     double rim_thickness = 0.0;
     Vec3 velocity = Vec3::Zero();
+    Vec3 angular_velocity = Vec3::Zero();  // rad/s, about the origin
+    double reach = 0.0;                    // m, needed (> 0) for a wall that turns
+    double turned = 0.0;                   // rad, the angle turned so far (sum of |angular_velocity| dt)
 
     // reaction, overwritten every step
     Vec3 force = Vec3::Zero();
@@ -50,7 +58,15 @@ struct Wall {
     // Distance from x to the wall surface and the unit normal pointing from the
     // wall towards x. Returns false when a sphere of radius r at x cannot touch.
     [[nodiscard]] inline bool closest(const Vec3& x, double r, double& dist, Vec3& n) const;
-    void advance(double dt) { origin += velocity * dt; }
+    [[nodiscard]] bool turning() const { return angular_velocity.x() != 0.0 || angular_velocity.y() != 0.0 ||
+                                                angular_velocity.z() != 0.0; }
+    // The surface velocity at the point p (m/s).
+    [[nodiscard]] Vec3 point_velocity(const Vec3& p) const {
+        return turning() ? Vec3(velocity + angular_velocity.cross(p - origin)) : velocity;
+    }
+    // Moves the wall over dt: the origin by velocity dt, the normal and the
+    // plate axis by the exact rotation of angular_velocity dt about the origin.
+    void advance(double dt);
 };
 
 // Inline: evaluated for every particle and wall each step.

@@ -35,4 +35,43 @@ struct ServoController {
     }
 };
 
+// Tilt servo of a lid that turns about its centre line (the real top cap
+// carries its dead weight through a ball seat: it may tilt). The particles'
+// moment M on the lid about that line turns it; a restraint of stiffness
+// k_theta holds it back. Quasi-statically the lid sits where M = k_theta theta.
+// With the sample's own rotational stiffness under the lid k_rot (N m/rad,
+// the normal contact stiffness on the lid times the second moment of its
+// area per unit area), the restraint is given as a freedom
+//
+//   lambda = k_rot / (k_rot + k_theta)      0: fixed (the lid never turns),
+//                                            1: free (M -> 0)
+//
+// and each step the tilt moves by the part `gain` of the distance to the
+// balance,
+//
+//   rate_cmd = gain (lambda M / k_rot - (1 - lambda) theta) / dt,
+//
+// low-pass filtered with alpha and capped at max_rate; the tilt stays within
+// +-max_tilt. Units: N m, N m/rad, rad, rad/s. Positive theta and M about
+// the same axis (the moment turns the lid its way).
+struct TiltServo {
+    double freedom = 0.0;     // lambda, [0, 1]
+    double gain = 0.1;        // (0, 1]
+    double alpha = 0.3;       // (0, 1]
+    double max_rate = 1.0;    // rad/s
+    double max_tilt = 0.05;   // rad
+    double rate = 0.0;        // state: current rate, rad/s
+
+    double step(double moment, double tilt, double k_rot, double dt) {
+        if (freedom <= 0.0) return rate = 0.0;
+        const double toward = (k_rot > 0.0 ? freedom * moment / k_rot : 0.0) - (1.0 - freedom) * tilt;
+        const double cmd = std::clamp(gain * toward / dt, -max_rate, max_rate);
+        rate += alpha * (cmd - rate);
+        rate = std::clamp(rate, -max_rate, max_rate);
+        // the lid's seat in the ring stops it at +-max_tilt
+        rate = std::clamp(rate, (-max_tilt - tilt) / dt, (max_tilt - tilt) / dt);
+        return rate;
+    }
+};
+
 }  // namespace shearlab

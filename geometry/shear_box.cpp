@@ -57,7 +57,13 @@ void ShearBox::install(Simulation& sim, const ShearBoxSpec& spec, double lid_hei
         upper_ = square_frame(sim, "upper_ring", spec_.ring_material, spec_.width, up0,
                               std::max(up1, lid_height + 0.5 * spec_.width));
     }
-    lid_ = add_wall(sim, make_plane("lid", spec_.plate_material, Vec3(0, 0, lid_height), -Vec3::UnitZ()));
+    if (!(spec_.lid_tilt >= 0.0 && spec_.lid_tilt <= 1.0)) throw std::invalid_argument("lid tilt freedom must be in [0, 1]");
+    if (!(spec_.lid_max_tilt > 0.0 && spec_.lid_max_tilt < 0.5))
+        throw std::invalid_argument("lid max tilt must be in (0, 0.5) rad");
+    Wall lid = make_plane("lid", spec_.plate_material, Vec3(0, 0, lid_height), -Vec3::UnitZ());
+    // a tilted lid moves its surface by at most this far from its centre per radian
+    lid.reach = spec_.width;
+    lid_ = add_wall(sim, lid);
     upper_x0_ = sim.walls[static_cast<std::size_t>(upper_.front())].origin.x();
 }
 
@@ -84,6 +90,25 @@ void ShearBox::set_shear_velocity(Simulation& sim, double v) const {
 
 void ShearBox::set_lid_velocity(Simulation& sim, double vz) const {
     sim.walls[static_cast<std::size_t>(lid_)].velocity.z() = vz;
+}
+
+void ShearBox::set_lid_tilt_rate(Simulation& sim, double wy) const {
+    sim.walls[static_cast<std::size_t>(lid_)].angular_velocity.y() = wy;
+}
+
+double ShearBox::lid_tilt(const Simulation& sim) const {
+    // the lid's normal, (0, 0, -1) when level, turned by theta about y: (-sin theta, 0, -cos theta)
+    const Vec3& n = sim.walls[static_cast<std::size_t>(lid_)].normal;
+    return std::atan2(-n.x(), -n.z());
+}
+
+double ShearBox::lid_tilt_moment(const Simulation& sim) const {
+    return sim.walls[static_cast<std::size_t>(lid_)].torque.y();
+}
+
+double ShearBox::lid_rotational_stiffness(const Simulation& sim) const {
+    const double w2 = spec_.width * spec_.width;
+    return lid_stiffness(sim) * (spec_.shape == ShearBoxSpec::Shape::square ? w2 / 12.0 : w2 / 16.0);
 }
 
 // Resistance of the sample to the motion of the upper ring (+x): the particles

@@ -35,6 +35,10 @@ struct ShearBoxSpec {
     double upper_ring_height = 0.0; // m; 0: same as ring_height
     double gap = 0.0;               // vertical gap between the rings, m
     double wall_thickness = 0.020;  // ring wall thickness, m (covers the crescents opened by the offset)
+    // the lid's tilt about its centre line along y (geometry/servo.hpp
+    // TiltServo): 0 fixed, 1 free on its ball seat; within +-lid_max_tilt
+    double lid_tilt = 0.0;          // freedom lambda, [0, 1]
+    double lid_max_tilt = 0.05;     // rad
     int ring_material = 0;          // material index of the rings
     int plate_material = 0;         // bottom plate and lid
 };
@@ -59,6 +63,13 @@ public:
 
     void set_shear_velocity(Simulation& sim, double v) const;  // upper ring and lid, m/s along x
     void set_lid_velocity(Simulation& sim, double vz) const;   // m/s along z (negative: down)
+    void set_lid_tilt_rate(Simulation& sim, double wy) const;  // rad/s about the lid's centre line along y
+    [[nodiscard]] double lid_tilt(const Simulation& sim) const;         // rad about y (0: level)
+    [[nodiscard]] double lid_tilt_moment(const Simulation& sim) const;  // N m, the particles' moment on the lid about y
+    // The rotational stiffness of the sample under the lid about its centre
+    // line, N m/rad: the lid's normal stiffness times the second moment of
+    // the box's cross-section per unit area (W^2/12 square, W^2/16 round).
+    [[nodiscard]] double lid_rotational_stiffness(const Simulation& sim) const;
     [[nodiscard]] double shear_force(const Simulation& sim) const;      // N, x force on the upper ring
     [[nodiscard]] double lid_shear_force(const Simulation& sim) const;  // N, x force on the lid
     [[nodiscard]] double lower_shear_force(const Simulation& sim) const;  // N, x force on the lower ring

@@ -161,6 +161,13 @@ std::vector<EffectDefinition> make_registry() {
         "a drop of the force with a simultaneous drop of the vertical displacement late in the record "
         "(a negative dilation residual growing along x), more at low normal load",
         {{"gap", "m", 0.0, 2e-3, 0.0}}, dem, nullptr, {"box.gap"}, false);
+    row("lid_tilt", "a lid free to tilt on its ball seat",
+        "the dead weight reaches the lid through a ball seat, so the lid turns about its centre line until the "
+        "sample's moment on it is balanced (lambda = 1: free; 0: held level); a level lid holds the upper half's "
+        "rotation back and makes the shear band carry a moment",
+        "a residual negative after the peak that grows along the record (the fixed lid's late hardening), "
+        "the peak itself little changed; the dilation after the peak lower",
+        {{"freedom", "-", 0.0, 1.0, 0.0}}, dem, nullptr, {"box.lid_tilt"}, false);
     return t;
 }
 

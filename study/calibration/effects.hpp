@@ -46,6 +46,8 @@
 //                        inter-particle friction
 //   rolling_resistance   contact.rolling_friction standing in for grain shape
 //   ring_gap             box.gap, with loss of material through it
+//   lid_tilt             box.lid_tilt, the lid's freedom to tilt on its ball
+//                        seat (geometry/servo.hpp TiltServo)
 //
 // A user lists the candidates by name or says "all" (select_effects). Adding
 // a candidate is one row of the table: nothing in effect_selection names a

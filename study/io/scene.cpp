@@ -80,7 +80,7 @@ ParticleSpec read_particle(const JsonReader& r, const std::vector<Material>& mat
 Wall read_wall(const JsonReader& r, const std::vector<Material>& mats) {
     r.require_object();
     const std::string type = r.choice("type", {"plane", "plate", "cylinder"});
-    std::vector<std::string> keys{"name", "type", "material", "velocity"};
+    std::vector<std::string> keys{"name", "type", "material", "velocity", "angular_velocity", "reach"};
     if (type == "plane") keys.insert(keys.end(), {"point", "normal"});
     if (type == "plate") keys.insert(keys.end(), {"centre", "normal", "u_axis", "length_u", "length_w"});
     if (type == "cylinder") keys.insert(keys.end(), {"centre", "axis", "radius", "inside", "axial_min", "axial_max"});
@@ -109,6 +109,11 @@ Wall read_wall(const JsonReader& r, const std::vector<Material>& mats) {
         r.fail(std::string("expected a valid ") + type + " wall, got: " + e.what());
     }
     w.velocity = r.vec3_or("velocity", Vec3::Zero(), "m/s");
+    w.angular_velocity = r.vec3_or("angular_velocity", Vec3::Zero(), "rad/s");
+    w.reach = r.number_or("reach", 0.0, Range::non_negative(), "m");
+    if (w.turning() && !(w.reach > 0.0))
+        r.at("reach").fail_expected("the largest distance from the wall's origin at which a particle can touch it, "
+                                    "> 0 m (needed when angular_velocity is not zero)");
     return w;
 }
 

@@ -195,7 +195,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
     {
         const JsonReader b = root.at("box");
         b.require_object();
-        b.only_keys({"shape", "width", "ring_height", "upper_ring_height", "gap", "wall_thickness", "allow_leaky_gap"});
+        b.only_keys({"shape", "width", "ring_height", "upper_ring_height", "gap", "wall_thickness", "allow_leaky_gap",
+                     "lid_tilt", "lid_max_tilt"});
         c.allow_leaky_gap = b.boolean_or("allow_leaky_gap", false);
         c.box.shape = b.choice_or("shape", "cylinder", {"cylinder", "square"}) == "square" ? ShearBoxSpec::Shape::square
                                                                                            : ShearBoxSpec::Shape::cylinder;
@@ -204,6 +205,8 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         c.box.upper_ring_height = b.number_or("upper_ring_height", c.box.ring_height, Range::positive(), "m");
         c.box.gap = b.number_or("gap", 0.0, Range::non_negative(), "m");
         c.box.wall_thickness = b.number_or("wall_thickness", 0.020, Range::positive(), "m");
+        c.box.lid_tilt = b.number_or("lid_tilt", 0.0, Range::closed(0.0, 1.0), "- (0: fixed lid, 1: free to tilt)");
+        c.box.lid_max_tilt = b.number_or("lid_max_tilt", 0.05, Range::open(0.0, 0.5), "rad");
         c.box.ring_material = 1;
         c.box.plate_material = (root.has("plate_material") || root.has("plate_contact")) ? 2 : 1;
     }

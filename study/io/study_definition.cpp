@@ -27,7 +27,8 @@ std::string known_unit(const std::string& path) {
         {"protocol.normal_load", "N"}, {"protocol.shear_speed", "m/s"}, {"protocol.time_step", "s"},
         {"protocol.max_displacement", "m"}, {"protocol.settle_damping", "-"},
         {"sample.height", "m"},      {"sample.solid_fraction_guess", "-"}, {"box.width", "m"}, {"box.gap", "m"},
-        {"box.ring_height", "m"},    {"box.wall_thickness", "m"}};
+        {"box.ring_height", "m"},    {"box.wall_thickness", "m"}, {"box.lid_tilt", "-"},
+        {"box.lid_max_tilt", "rad"}};
     if (auto it = table.find(path); it != table.end()) return it->second;
     const auto dot = path.find('.');
     if (dot != std::string::npos) {

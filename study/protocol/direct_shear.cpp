@@ -23,13 +23,13 @@ void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& cur
     AtomicFile f(path);
     f.stream() << "shear_displacement_mm,shear_force_N,normal_force_N,vertical_displacement_mm,bonds_intact,"
                   "bonds_broken,time_s,lid_shear_force_N,lower_ring_force_N,particles_lost,ring_shear_force_N,"
-                  "bottom_shear_force_N,lid_tilt_moment_N_m\n";
-    char buf[400];
+                  "bottom_shear_force_N,lid_tilt_moment_N_m,lid_tilt_deg\n";
+    char buf[440];
     for (const CurvePoint& p : curve) {
-        std::snprintf(buf, sizeof buf, "%.6f,%.6g,%.6g,%.6f,%zu,%zu,%.7g,%.6g,%.6g,%zu,%.6g,%.6g,%.6g\n",
+        std::snprintf(buf, sizeof buf, "%.6f,%.6g,%.6g,%.6f,%zu,%zu,%.7g,%.6g,%.6g,%zu,%.6g,%.6g,%.6g,%.6g\n",
                       p.displacement * 1e3, p.shear_force, p.normal_force, p.lid_displacement * 1e3, p.bonds_intact,
                       p.bonds_broken, p.time, p.lid_shear_force, p.lower_ring_force, p.lost, p.ring_shear_force,
-                      p.bottom_shear_force, p.lid_tilt_moment);
+                      p.bottom_shear_force, p.lid_tilt_moment, p.lid_tilt * (180.0 / k_pi));
         f.stream() << buf;
     }
     f.commit();
@@ -81,6 +81,7 @@ struct IntervalSums {
 // Per-step state shared by the servo controller and the recorder.
 struct LoadState {
     ServoController servo;
+    TiltServo tilt;  // freedom 0: the lid stays level
     double target = 0.0;
     bool servo_on = false;
     // while loading: the cap is fast_velocity until the lid force reaches
@@ -325,6 +326,12 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
     st->fast_velocity = std::max(c.protocol.load_fast_velocity, c.protocol.load_max_velocity);
     st->fast_fraction = c.protocol.load_fast_fraction;
     st->approach_velocity = st->servo.approach_velocity;
+    st->tilt.freedom = c.box.lid_tilt;
+    st->tilt.max_tilt = c.box.lid_max_tilt;
+    st->tilt.gain = c.protocol.servo.gain;
+    st->tilt.alpha = c.protocol.servo.alpha;
+    // the lid's edge moves no faster than the servo's cap
+    st->tilt.max_rate = c.protocol.servo.max_velocity / (0.5 * c.box.width);
     const double dt = sim.dt();
     sim.add_controller([st, &box, dt](Simulation& s) {
         st->interval.add(WallForces::of(box, s));
@@ -340,6 +347,9 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
             }
             const double v = st->servo.step(F, st->target, box.lid_stiffness(s), dt);
             box.set_lid_velocity(s, -v);
+            if (st->tilt.freedom > 0.0)
+                box.set_lid_tilt_rate(s, st->tilt.step(box.lid_tilt_moment(s), box.lid_tilt(s),
+                                                       box.lid_rotational_stiffness(s), dt));
         }
     });
     const double lid_start = top_of(sim.particles);  // touching the highest sphere
@@ -412,6 +422,7 @@ CurvePoint curve_point(ShearRun& run, const IntervalSums& sums, double lid_ref, 
     p.bottom_shear_force = m.bottom;
     p.normal_force = m.normal;
     p.lid_tilt_moment = m.lid_moment;
+    p.lid_tilt = run.box.lid_tilt(sim);
     p.lid_displacement = run.box.lid_height(sim) - lid_ref;
     if (run.bonds) {
         p.bonds_intact = run.bonds->counts().intact;

@@ -68,6 +68,7 @@ struct CurvePoint {
     double bottom_shear_force = 0.0;  // N, bottom plate
     double lid_tilt_moment = 0.0;     // N m, about the lid's centre line along y; < 0: the
                                       // front (+x) half carries more of the normal force
+    double lid_tilt = 0.0;            // rad about y at the record (0 unless /box/lid_tilt > 0)
     std::size_t bonds_intact = 0;
     std::size_t bonds_broken = 0;
     std::size_t lost = 0;             // removed since the packing was loaded (re-equilibration on)

@@ -92,6 +92,7 @@ const std::vector<VerifyCase>& verification_cases() {
         {"energy_conservation", [] { return case_energy_conservation(); }},
         {"rolling_constant_torque", [] { return case_rolling_constant_torque(); }},
         {"rolling_epsd", [] { return case_rolling_epsd(); }},
+        {"turning_plane", [] { return case_turning_plane(); }},
         {"bond_two_spheres", [] { return case_bond_two_spheres(); }},
         {"bond_rigid_rotation", [] { return case_bond_rigid_rotation(); }},
         {"bond_cantilever", [] { return case_bond_cantilever(); }},

@@ -140,6 +140,7 @@ struct ObliqueRebound {
 [[nodiscard]] std::vector<VerifyRow> case_energy_conservation();
 [[nodiscard]] std::vector<VerifyRow> case_rolling_constant_torque();
 [[nodiscard]] std::vector<VerifyRow> case_rolling_epsd();
+[[nodiscard]] std::vector<VerifyRow> case_turning_plane();                // a wall that turns
 
 struct VerifyCase {
     std::string name;

@@ -140,6 +140,57 @@ std::vector<VerifyRow> case_spinning_sphere() {
             make_row(name, "rolling spin (v = R w)", p.omega[0].y() * k_r, v_roll, "m/s", 0.01)};
 }
 
+std::vector<VerifyRow> case_turning_plane() {
+    // The settled sphere sits 20 mm from the axis of a plane that starts to
+    // turn about its own normal at omega: the plane's surface under the
+    // sphere moves at v_b = omega x0 along +y, the sphere slides, friction
+    // mu m g accelerates it (mu g) and spins it (5 mu g / (2 R)) until the
+    // slip ends at t_s = 2 v_b / (7 mu g) with v = 2/7 v_b (angular momentum
+    // about the contact point). The plane does the work mu m g v_b t while
+    // the sphere slides, which the energy bound counts as input.
+    const double mu = 0.3, omega = 10.0, x0 = 0.02;
+    Simulation sim = sphere_on_plane(interaction(0.3, mu), "none", 0.02);
+    Wall& plane = sim.walls[0];
+    plane.origin = Vec3(-x0, 0, 0);  // in its own plane: the same surface
+    plane.reach = 0.1;
+    plane.angular_velocity = Vec3(0, 0, omega);
+    Particles& p = sim.particles;
+    const double vb = omega * x0;
+    const double t_s = 2.0 * vb / (7.0 * mu * k_g);
+    const double t0 = sim.time(), w0 = sim.input_work();
+    Crossing cross;
+    std::vector<double> ts, vs;
+    double work = -1.0;  // the plane's work on the sphere over the first 0.8 t_s
+    while (sim.time() - t0 < 2.0 * t_s) {
+        sim.step();
+        const double t = sim.time() - t0;
+        const double lever = p.x[0].z();
+        // the slip of the contact point against the plane's surface, < 0 while sliding
+        cross.sample(t, p.v[0].y() + lever * p.omega[0].x() - vb);
+        if (t > 0.1 * t_s && t < 0.8 * t_s) {
+            ts.push_back(t);
+            vs.push_back(p.v[0].y());
+        }
+        if (work < 0.0 && t >= 0.8 * t_s) work = (sim.input_work() - w0) * (0.8 * t_s / t);
+    }
+    const double m = soil_mass();
+    const std::string name = "sphere on a turning plane soil/steel mu=0.3";
+    // Tolerances 1 %, as for the spinning sphere: the friction is the Coulomb
+    // cap while sliding, the final velocity is exact by angular momentum, the
+    // end of the slip is late by ~0.5 % (the tangential damping, see there).
+    // The surface velocity under the sphere turns by y / x0 as the sphere
+    // moves along y (0.027 rad by the end of the slip), so the force along
+    // y falls short by up to 4e-4 of mu m g (1e-4 in the fitted slope). After
+    // the slip the sphere rolls on the turning plane in a circle at 2/7 of
+    // its rate, at the speed it had: the speed is compared.
+    return {make_row(name, "acceleration while sliding (mu g)", slope(ts, vs), mu * k_g, "m/s^2", 0.01),
+            make_row(name, "end of the slip 2 v_b/(7 mu g)", cross.at, t_s, "s", 0.01),
+            make_row(name, "rolling speed 2/7 v_b", Vec3(p.v[0].x(), p.v[0].y(), 0.0).norm(), 2.0 / 7.0 * vb, "m/s",
+                     0.01),
+            make_row(name, "work of the plane while sliding mu m g v_b t", work, mu * m * k_g * vb * 0.8 * t_s, "J",
+                     0.01)};
+}
+
 namespace {
 
 struct RollingRun {

@@ -158,13 +158,15 @@ TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
         }
     EXPECT_TRUE(checked);
     // The dem rows were listed but not fitted (no DEM refit given).
-    std::size_t unfitted = 0;
+    std::size_t unfitted = 0, dem_rows = 0;
     for (const CandidateResult& c : r.candidates)
         if (c.site == "dem") {
             EXPECT_FALSE(c.fitted);
             ++unfitted;
         }
-    EXPECT_EQ(unfitted, 3u);
+    for (const EffectDefinition& e : effect_registry()) dem_rows += e.site == EffectSite::dem ? 1 : 0;
+    EXPECT_GE(dem_rows, 2u);  // the floor: two re-simulated candidates at least
+    EXPECT_EQ(unfitted, dem_rows);
 }
 
 TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {

@@ -128,6 +128,7 @@ TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
         {"enschede_loose_loop_apparatus.json", "enschede_loose.json"},
         {"enschede_loose_dense_loop_apparatus.json", "enschede_loose_dense.json"},
         {"enschede_loose_dense_loop.json", "enschede_loose_dense.json"},
+        {"enschede_loose_dense_loop_lid.json", "enschede_loose_dense.json"},
         {"enschede_loose_medium_loop_apparatus.json", "enschede_loose_medium.json"},
     };
     for (const auto& [name, calibration] : loops) {

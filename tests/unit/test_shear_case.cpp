@@ -67,6 +67,44 @@ TEST(ShearCase, WideGapIsAnErrorUnlessAllowed) {
     EXPECT_NE(c.warnings[0].find("escape"), std::string::npos);
 }
 
+TEST(ShearCase, LidTiltIsAFreedomBetweenZeroAndOne) {
+    auto doc = calibrated();
+    EXPECT_EQ(read_shear_case(doc, "case.json").box.lid_tilt, 0.0);  // held level unless asked
+    doc["box"]["lid_tilt"] = 1.5;
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /box/lid_tilt"), std::string::npos) << e;
+    EXPECT_NE(e.find("[0, 1]"), std::string::npos) << e;
+    doc["box"]["lid_tilt"] = 1.0;
+    doc["box"]["lid_max_tilt"] = 0.0;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /box/lid_max_tilt"), std::string::npos) << e;
+    EXPECT_NE(e.find("rad"), std::string::npos) << e;
+    doc["box"]["lid_max_tilt"] = 0.03;
+    const ShearCase c = read_shear_case(doc, "case.json");
+    EXPECT_EQ(c.box.lid_tilt, 1.0);
+    EXPECT_EQ(c.box.lid_max_tilt, 0.03);
+}
+
+TEST(Servo, TheTiltServoStaysWithinItsSeat) {
+    // a moment far beyond what the sample could hold: the rate is capped and
+    // the tilt stops at max_tilt exactly
+    TiltServo t;
+    t.freedom = 1.0;
+    t.max_rate = 2.0;
+    t.max_tilt = 0.05;
+    double theta = 0.0;
+    const double dt = 1e-4;
+    for (int k = 0; k < 2000; ++k) {
+        const double w = t.step(100.0, theta, 10.0, dt);
+        EXPECT_LE(std::abs(w), 2.0);
+        theta += w * dt;
+    }
+    EXPECT_NEAR(theta, 0.05, 1e-15);
+    // held level: never turns, whatever the moment
+    TiltServo fixed;
+    EXPECT_EQ(fixed.step(100.0, 0.0, 10.0, dt), 0.0);
+}
+
 TEST(ShearCase, SampleThatDoesNotFitIsRefused) {
     auto doc = calibrated();
     doc["sample"]["height"] = 0.030;  // above the 25.4 mm rings
