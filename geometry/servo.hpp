@@ -68,6 +68,9 @@ struct TiltServo {
         const double cmd = std::clamp(gain * toward / dt, -max_rate, max_rate);
         rate += alpha * (cmd - rate);
         rate = std::clamp(rate, -max_rate, max_rate);
+        // the filter decays a rate geometrically towards 0: below 1e-12 rad/s
+        // (a turn of 1e-17 rad per step) it is 0, before it underflows
+        if (std::abs(rate) < 1e-12) rate = 0.0;
         // the lid's seat in the ring stops it at +-max_tilt
         rate = std::clamp(rate, (-max_tilt - tilt) / dt, (max_tilt - tilt) / dt);
         return rate;

@@ -12,7 +12,11 @@ it sees is the hidden effect plus the seed scatter of one packing against the
 mean of three, plus the noise: the situation of a real test.
 
     scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
-                                  [--radius-scale S] [--share K/N]
+                                  [--dem-candidates ...] [--radius-scale S] [--share K/N]
+
+A re-simulated kind (lid_tilt, wall_friction) makes the "measured" curve with
+that case key set instead; --dem-candidates adds re-simulated candidates to the
+loop (each refitted with the friction by DEM runs of its own).
 
 --radius-scale S multiplies the spheres' radii (and the time step, so that its
 fraction of the Rayleigh step stays) by S: S = 0.7 gives about 1 / 0.7^3 = 2.9 times
@@ -46,13 +50,19 @@ PARAMS = {
     "logger_lag": ("lag_length", 0.0, 0.0, 0.2e-3),
 }
 OUTSIDE = ["ripple", "step"]
+# re-simulated effects: the "measured" curve is shearlab's run with the case key
+# set (name: (case key, parameter, neutral, low bound, high bound))
+DEM = {
+    "lid_tilt": ("box.lid_tilt", "freedom", 0.0, 0.0, 1.0),
+    "wall_friction": ("wall_contact.friction", "wall_friction", 0.3, 0.0, 1.0),
+}
 WIDTH = 0.06  # m, the square box
 LOAD = 300.0  # N
 
 
 def draw(rng, kind):
     """A parameter 50-100 % of the way from neutral to one bound."""
-    name, neutral, lo, hi = PARAMS[kind]
+    name, neutral, lo, hi = PARAMS[kind] if kind in PARAMS else DEM[kind][1:]
     bounds = [b for b in (lo, hi) if b != neutral]
     b = rng.choice(bounds)
     return neutral + rng.uniform(0.5, 1.0) * (b - neutral)
@@ -132,7 +142,11 @@ def main():
     ap.add_argument("--shearlab", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--per-kind", type=int, default=3)
-    ap.add_argument("--kinds", nargs="*", default=["none"] + APPARATUS + OUTSIDE)
+    ap.add_argument("--kinds", nargs="*", default=["none"] + APPARATUS + OUTSIDE,
+                    help="hidden effects: none, the apparatus ones, ripple, step, or the re-simulated "
+                         + ", ".join(DEM))
+    ap.add_argument("--dem-candidates", nargs="*", default=[],
+                    help="re-simulated candidates the loop tries besides the apparatus ones (" + ", ".join(DEM) + ")")
     ap.add_argument("--noise", type=float, default=0.02, help="measurement noise sd, fraction of the peak")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
@@ -150,6 +164,12 @@ def main():
             sys.exit(f"--share: expected K/N with whole numbers 1 <= K <= N, got {a.share!r}")
         if not (1 <= share_k <= share_n):
             sys.exit(f"--share: expected K/N with 1 <= K <= N, got {a.share!r}")
+    for k in a.kinds:
+        if k not in ["none"] + APPARATUS + OUTSIDE + list(DEM):
+            sys.exit(f"--kinds: unknown kind {k!r}")
+    for k in a.dem_candidates:
+        if k not in DEM:
+            sys.exit(f"--dem-candidates: unknown candidate {k!r}; known: {', '.join(DEM)}")
     if not (0.3 <= a.radius_scale <= 1.5):
         sys.exit(f"--radius-scale: expected a factor in [0.3, 1.5], got {a.radius_scale}")
     os.makedirs(a.out, exist_ok=True)
@@ -170,13 +190,14 @@ def main():
             seed = 500 + 10 * ki + j  # the fit's pool uses seeds 1-3
             d = os.path.join(a.out, f"{kind}_{j}")
             os.makedirs(d, exist_ok=True)
-            value = draw(rng, kind) if kind in PARAMS else None
+            value = draw(rng, kind) if kind in PARAMS or kind in DEM else None
             report = os.path.join(d, "out", "report.json")
             if not os.path.exists(report):
                 if not os.path.exists(os.path.join(d, "truth", "curve.csv")):
                     run([a.shearlab, "shear", case_path, "--out", os.path.join(d, "truth"), "--threads", "1",
                          "--quiet", "--cache", cache, "--set", f"contact.friction={friction}",
-                         "--set", f"sample.seed={seed}"], os.path.join(d, "truth.log"))
+                         "--set", f"sample.seed={seed}"]
+                        + (["--set", f"{DEM[kind][0]}={value}"] if kind in DEM else []), os.path.join(d, "truth.log"))
                 with open(os.path.join(d, "truth", "curve.csv")) as f:
                     cur = list(csv.DictReader(f))
                 x = [float(r["shear_displacement_mm"]) * 1e-3 for r in cur]
@@ -202,8 +223,10 @@ def main():
                     "parameters": [{"name": "friction", "path": "contact.friction", "min": 0.3, "max": 0.9}],
                     "seeds": {"first": 1, "pool": max(3, a.replicates)},
                     "budget": {"points": 11 + a.replicates, "batch": 2, "replicates": a.replicates},
-                    "effects": APPARATUS,
+                    "effects": APPARATUS + a.dem_candidates,
                 }
+                if a.dem_candidates:
+                    loop["dem_refit"] = {"batch": 2, "replicates": a.replicates}
                 with open(os.path.join(d, "loop.json"), "w") as f:
                     json.dump(loop, f, indent=1)
                 run([a.shearlab, "explain", os.path.join(d, "loop.json"), "--out", os.path.join(d, "out"),
@@ -212,9 +235,9 @@ def main():
                 rep = json.load(f)
             got = rep.get("effect")
             est, se = None, None
-            if kind in PARAMS and got == kind:
+            if (kind in PARAMS or kind in DEM) and got == kind:
                 p = rep["effect_parameters"]
-                k = next((n for n in p if n.endswith(PARAMS[kind][0])), None)
+                k = next((n for n in p if n.endswith(PARAMS[kind][0] if kind in PARAMS else DEM[kind][1])), None)
                 if k:
                     est, se = p[k]["value"], p[k]["stderr"]
             rows.append({
@@ -234,7 +257,7 @@ def main():
         w.writerows(rows)
     right = 0
     for r in rows:
-        if r["kind"] in PARAMS:
+        if r["kind"] in PARAMS or r["kind"] in DEM:
             right += r["effect"] == r["kind"]
         elif r["kind"] == "none":
             right += r["decision"] == "none"

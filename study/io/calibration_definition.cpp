@@ -18,11 +18,25 @@ constexpr double k_g = 9.81;  // m/s^2, as the DST-1 software turns the weight a
 
 CsvColumns read_columns(const JsonReader& r) {
     r.require_object();
-    r.only_keys({"displacement", "shear_force", "vertical_displacement", "displacement_unit", "force_unit",
-                 "vertical_unit"});
+    r.only_keys({"displacement", "shear_force", "shear_stress", "vertical_displacement", "displacement_unit",
+                 "force_unit", "stress_unit", "stress_area", "vertical_unit", "delimiter", "decimal"});
     CsvColumns c;
     c.displacement = r.string_or("displacement", c.displacement);
+    if (r.has("shear_stress") && (r.has("shear_force") || r.has("force_unit")))
+        r.fail("shear_stress", "expected either a shear force column (shear_force, force_unit) or a shear stress "
+                               "column (shear_stress, stress_unit, stress_area), got both");
     c.shear_force = r.string_or("shear_force", c.shear_force);
+    if (r.has("shear_stress")) {
+        c.shear_stress = r.string("shear_stress");
+        c.stress_unit = r.choice_or("stress_unit", c.stress_unit, {"Pa", "kPa", "MPa"});
+        c.stress_area = r.choice("stress_area", {"corrected", "initial"});
+    } else {
+        for (const char* k : {"stress_unit", "stress_area"})
+            if (r.has(k)) r.fail(k, "expected only with a shear_stress column");
+    }
+    c.delimiter = r.choice_or("delimiter", c.delimiter, {"auto", ",", ";", "tab", "\t"});
+    if (c.delimiter == "tab") c.delimiter = "\t";
+    c.decimal = r.choice_or("decimal", c.decimal, {".", ","});
     c.vertical_displacement = r.string_or("vertical_displacement", "");
     c.displacement_unit = r.choice_or("displacement_unit", c.displacement_unit, {"mm", "m", "um"});
     c.force_unit = r.choice_or("force_unit", c.force_unit, {"N", "kN"});
@@ -45,7 +59,8 @@ PreparationOptions read_preparation(const JsonReader& r) {
     return p;
 }
 
-CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep) {
+CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep,
+                              const ShearCase& base) {
     r.require_object();
     r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction"});
     CalibrationTestSpec t;
@@ -64,6 +79,11 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
             CsvReadOptions o;
             if (r.has("columns")) o.columns = read_columns(r.at("columns"));
             o.normal_load_N = t.normal_load_N;
+            // a stress record becomes a force on the case's own box
+            if (!o.columns.shear_stress.empty()) {
+                o.specimen_width_m = base.box.width;
+                o.box_shape = base.box.shape == ShearBoxSpec::Shape::square ? BoxShape::square : BoxShape::circular;
+            }
             t.measured = read_measured_csv(t.file, o);
         } else {
             t.measured = read_measured_dst1(t.file);
@@ -207,7 +227,7 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
     const PreparationOptions prep = read_preparation(root);
     std::set<std::string> names;
     for (const JsonReader& e : root.array("tests", 1)) {
-        CalibrationTestSpec t = read_test(e, base_dir, prep);
+        CalibrationTestSpec t = read_test(e, base_dir, prep, base);
         if (e.has("solid_fraction")) read_solid_fraction(e, base, t);
         else if (root.has("solid_fraction")) read_solid_fraction(root, base, t);
         if (!names.insert(t.name).second) e.fail("name", "expected a unique test name, got \"" + t.name + "\" twice");

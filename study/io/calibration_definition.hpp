@@ -9,8 +9,13 @@
 //       {"name": "2_450N", "file": "/path/2_450N.ini", "format": "dst1_ini"},
 //       {"name": "lab", "file": "lab.csv", "format": "csv",
 //        "columns": {"displacement": "d", "shear_force": "F", "vertical_displacement": "v",
-//                    "displacement_unit": "mm", "force_unit": "N", "vertical_unit": "mm"},
-//        "normal_load": 441.0, "held_out": true, "solid_fraction": 0.6}
+//                    "displacement_unit": "mm", "force_unit": "N", "vertical_unit": "mm",
+//                    "delimiter": "auto", "decimal": "."},
+//        "normal_load": 441.0, "held_out": true, "solid_fraction": 0.6},
+//       {"name": "stress", "file": "lab2.csv", "format": "csv",
+//        "columns": {"displacement": "x", "shear_stress": "tau", "stress_unit": "kPa",
+//                    "stress_area": "corrected", "delimiter": ";", "decimal": ","},
+//        "normal_load": 441.0}
 //     ],
 //     "solid_fraction": "from_file",                 // optional, every test's default
 //     "preparation": {"zero_force_points": 3, "displacement_origin": true, "resample_points": 200},
@@ -26,6 +31,12 @@
 //     "stop": {"expected_improvement": 0.01, "patience": 2}
 //   }
 //
+// CSV columns (study/io/measured_curve.hpp CsvColumns): the separator is
+// ",", ";", "tab" or "auto" (found from the header), the decimal mark "." or
+// ","; instead of a shear force column a shear stress column (Pa, kPa, MPa)
+// with the area it was computed with, "corrected" (A(x) of the shrinking
+// plane, BS 1377-7) or "initial" (A0): the force is tau A on the base case's
+// box (its width and shape).
 // Tests: `file` relative to this file unless absolute; the normal load comes
 // from the file (a DST-1 .ini gives the weight applied) unless `normal_load`
 // (N) is given; a CSV without it is an error. `held_out` tests are not fitted:

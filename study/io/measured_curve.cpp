@@ -90,11 +90,11 @@ std::vector<Line> split_lines(const std::string& text) {
     return lines;
 }
 
-std::vector<std::string_view> split_fields(std::string_view line) {
+std::vector<std::string_view> split_fields(std::string_view line, char sep = ',') {
     std::vector<std::string_view> out;
     std::size_t start = 0;
     while (true) {
-        const std::size_t c = line.find(',', start);
+        const std::size_t c = line.find(sep, start);
         out.push_back(line.substr(start, c == std::string_view::npos ? std::string_view::npos : c - start));
         if (c == std::string_view::npos) break;
         start = c + 1;
@@ -243,16 +243,32 @@ double force_unit_factor(const std::string& unit) {
     throw std::invalid_argument("unknown force unit '" + unit + "' (expected N or kN)");
 }
 
+double stress_unit_factor(const std::string& unit) {
+    if (unit == "Pa") return 1.0;
+    if (unit == "kPa") return 1e3;
+    if (unit == "MPa") return 1e6;
+    throw std::invalid_argument("unknown stress unit '" + unit + "' (expected Pa, kPa or MPa)");
+}
+
 MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt) {
     const CsvColumns& c = opt.columns;
     double fx = 0.0, ff = 0.0, fv = 0.0;
+    const bool stress = !c.shear_stress.empty();
     try {
         fx = length_unit_factor(c.displacement_unit);
-        ff = force_unit_factor(c.force_unit);
+        ff = stress ? stress_unit_factor(c.stress_unit) : force_unit_factor(c.force_unit);
         fv = length_unit_factor(c.vertical_unit);
     } catch (const std::invalid_argument& e) {
         throw MeasuredDataError(path, "", e.what());
     }
+    if (stress && c.stress_area != "corrected" && c.stress_area != "initial")
+        throw MeasuredDataError(path, "",
+                                "a shear stress column needs the area it was computed with: stress_area \"corrected\" "
+                                "(A(x), BS 1377-7) or \"initial\" (A0), got \"" + c.stress_area + "\"");
+    if (stress && !(opt.specimen_width_m && *opt.specimen_width_m > 0.0))
+        throw MeasuredDataError(path, "", "a shear stress column needs the specimen's width (m) to give the force");
+    if (c.delimiter != "auto" && c.delimiter != "," && c.delimiter != ";" && c.delimiter != "\t")
+        throw MeasuredDataError(path, "", "unknown delimiter '" + c.delimiter + "' (expected \",\", \";\", \"\\t\" or \"auto\")");
     const std::string text = read_whole_file(path);
     const bool ends_with_newline = !text.empty() && text.back() == '\n';
     const std::vector<Line> lines = split_lines(text);
@@ -262,8 +278,25 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
     while (li < lines.size() && skip(lines[li].text)) ++li;
     if (li == lines.size()) throw MeasuredDataError(path, "", "the file is empty (expected a header line)");
     const Line header = lines[li++];
+    char sep = c.delimiter == ";" ? ';' : c.delimiter == "\t" ? '\t' : ',';
+    if (c.delimiter == "auto") {
+        std::size_t best = 0;
+        for (const char cand : {',', ';', '\t'}) {
+            const auto n = static_cast<std::size_t>(std::count(header.text.begin(), header.text.end(), cand));
+            if (n > best) {
+                best = n;
+                sep = cand;
+            }
+        }
+    }
+    if (c.decimal != "." && c.decimal != ",")
+        throw MeasuredDataError(path, "", "unknown decimal mark '" + c.decimal + "' (expected \".\" or \",\")");
+    const bool comma = c.decimal == ",";
+    if (comma && sep == ',')
+        throw MeasuredDataError(path, std::to_string(header.number),
+                                "the decimal mark ',' needs another field separator than ',' (the header is split at ',')");
     std::vector<std::string> names;
-    for (std::string_view f : split_fields(header.text)) names.push_back(unquote(f));
+    for (std::string_view f : split_fields(header.text, sep)) names.push_back(unquote(f));
     for (std::size_t i = 0; i < names.size(); ++i)
         for (std::size_t j = 0; j < i; ++j)
             if (names[i] == names[j] && !names[i].empty())
@@ -280,7 +313,7 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         return static_cast<std::size_t>(it - names.begin());
     };
     const std::size_t ix = column(c.displacement, "displacement");
-    const std::size_t iff = column(c.shear_force, "shear force");
+    const std::size_t iff = stress ? column(c.shear_stress, "shear stress") : column(c.shear_force, "shear force");
     const bool vertical = !c.vertical_displacement.empty();
     const std::size_t iv = vertical ? column(c.vertical_displacement, "vertical displacement") : 0;
 
@@ -292,7 +325,7 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         const Line& ln = lines[li];
         if (skip(ln.text)) continue;
         const std::string where = std::to_string(ln.number);
-        const std::vector<std::string_view> f = split_fields(ln.text);
+        const std::vector<std::string_view> f = split_fields(ln.text, sep);
         if (f.size() != names.size()) {
             const bool truncated = li + 1 == lines.size() && !ends_with_newline;
             throw MeasuredDataError(path, where,
@@ -303,7 +336,14 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         }
         const auto value = [&](std::size_t i) {
             double v = 0.0;
-            const NumberStatus st = parse_number(f[i], v);
+            NumberStatus st;
+            if (comma) {
+                std::string q(f[i]);
+                std::replace(q.begin(), q.end(), ',', '.');
+                st = parse_number(q, v);
+            } else {
+                st = parse_number(f[i], v);
+            }
             if (st != NumberStatus::ok)
                 throw MeasuredDataError(path, where, "column '" + names[i] + "': " + number_problem(st, f[i]));
             return v;
@@ -319,6 +359,16 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         if (vertical) t.vertical_displacement_m.push_back(value(iv) * fv);
         line_of.push_back(ln.number);
     }
+    if (stress)  // tau -> F = tau A, the area at the displacement from the first point (or at it)
+        for (std::size_t i = 0; i < t.size(); ++i) {
+            const double x = c.stress_area == "corrected" ? t.displacement_m[i] - t.displacement_m.front() : 0.0;
+            const double a = shear_plane_area(opt.box_shape, *opt.specimen_width_m, std::max(0.0, x));
+            if (!(a > 0.0))
+                throw MeasuredDataError(path, std::to_string(line_of[i]),
+                                        "the displacement " + mm(x) + " leaves no shearing plane in a box of width " +
+                                            mm(*opt.specimen_width_m));
+            t.shear_force_N[i] *= a;
+        }
     for (std::size_t i = 1; i < t.size(); ++i)
         if (!(t.displacement_m[i] > t.displacement_m[i - 1]))
             throw MeasuredDataError(path, std::to_string(line_of[i]),

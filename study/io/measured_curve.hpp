@@ -11,8 +11,9 @@
 // half; errors are MeasuredDataError naming the file and the line or the
 // section, and what was expected):
 //   read_measured_csv   a CSV file with one header line; the caller names the
-//       displacement, force and optional vertical columns and their units
-//       (mm, m, um; N, kN). Other columns are ignored; every row must have as
+//       displacement, force (or shear stress) and optional vertical columns
+//       and their units (mm, m, um; N, kN; Pa, kPa, MPa), and the separator
+//       (",", ";", tab, or found from the header). Other columns are ignored; every row must have as
 //       many fields as the header, and the last row its line end (without it
 //       the file may be cut inside a number). Blank lines and lines starting
 //       with '#' are skipped.
@@ -129,6 +130,20 @@ struct CsvColumns {
     std::string displacement_unit = "mm";  // mm | m | um
     std::string force_unit = "N";          // N | kN
     std::string vertical_unit = "mm";      // mm | m | um
+    // The field separator: ",", ";", "\t", or "auto" (the one of the three
+    // the header line holds most often; "," when it holds none).
+    std::string delimiter = "auto";
+    // The decimal mark: "." or "," (European exports: "1,25" with ";" between
+    // the fields; "," is refused with the "," separator).
+    std::string decimal = ".";
+    // Instead of a force column, a shear stress column (a record that reports
+    // tau): turned into the force F = tau A, with A the shearing plane's area
+    // of the specimen (CsvReadOptions::specimen_width_m and box_shape) at the
+    // displacement from the record's first point ("corrected", A(x) as
+    // BS 1377-7 reports tau) or at that point ("initial", A0).
+    std::string shear_stress;              // "" = the force column is read
+    std::string stress_unit = "kPa";       // Pa | kPa | MPa
+    std::string stress_area;               // corrected | initial (needed with shear_stress)
 };
 
 struct CsvReadOptions {
@@ -151,6 +166,7 @@ struct Dst1ReadOptions {
 // force unit ("N" -> 1, "kN" -> 1e3); std::invalid_argument for another name.
 [[nodiscard]] double length_unit_factor(const std::string& unit);
 [[nodiscard]] double force_unit_factor(const std::string& unit);
+[[nodiscard]] double stress_unit_factor(const std::string& unit);  // "kPa" -> 1e3, "Pa" -> 1, "MPa" -> 1e6
 
 [[nodiscard]] MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt = {});
 [[nodiscard]] MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt = {});

@@ -58,6 +58,12 @@ TEST(TurningWallFrame, NormalAndAxisFollowTheExactRotation) {
     const Vec3 pt = w.origin + 0.02 * w.u;
     EXPECT_LT((w.point_velocity(pt) - omega * axis.cross(0.02 * w.u)).norm(), 1e-15);
     // a wall that turns without a reach cannot tell the neighbour list how far it moves
+    // a spin whose norm underflows (a filter decaying towards 0) turns nothing
+    Wall tiny = make_plane("t", 0, Vec3::Zero(), Vec3::UnitZ());
+    tiny.reach = 0.05;
+    tiny.angular_velocity = Vec3(0, 1e-170, 0);
+    tiny.advance(dt);
+    EXPECT_EQ(tiny.normal, Vec3::UnitZ());
     Wall bad = make_plane("q", 0, Vec3::Zero(), Vec3::UnitZ());
     bad.angular_velocity = Vec3(0, 1, 0);
     EXPECT_THROW(bad.advance(dt), std::invalid_argument);

@@ -101,6 +101,36 @@ TEST(CalibrationDefinition, ReadsTestsAndParameters) {
     EXPECT_EQ(d.fitted_tests(), 1u);
 }
 
+TEST(CalibrationDefinition, AStressColumnIsTurnedIntoForceOnTheCasesBox) {
+    // lab.csv's F_N read as a stress in kPa, corrected for the shrinking plane
+    // of the Enschede case's 60 mm square box: F = tau W (W - x)
+    // (no zero offset taken: it would not scale with the area)
+    nlohmann::json f = good();
+    f["preparation"] = {{"zero_force_points", 0}};
+    nlohmann::json j = f;
+    j["tests"][0]["columns"] = {{"displacement", "d_mm"}, {"shear_stress", "F_N"}, {"stress_area", "corrected"},
+                                {"delimiter", ","}};
+    const CalibrationDefinition force = read(f), stress = read(j);
+    ASSERT_EQ(stress.tests[0].measured.size(), force.tests[0].measured.size());
+    const std::size_t k = 30;
+    const double x = force.tests[0].measured.displacement_m[k];  // from the record's first point (0)
+    EXPECT_NEAR(stress.tests[0].measured.shear_force_N[k], force.tests[0].measured.shear_force_N[k] * 1e3 * 0.06 * (0.06 - x),
+                1e-9 * stress.tests[0].measured.shear_force_N[k]);
+    // both a force and a stress column, a stress without its area, a stress
+    // key without a stress column: refused with the path
+    j["tests"][0]["columns"]["shear_force"] = "F_N";
+    EXPECT_NE(error_of(j).find("/tests/0/columns/shear_stress"), std::string::npos) << error_of(j);
+    j["tests"][0]["columns"].erase("shear_force");
+    j["tests"][0]["columns"].erase("stress_area");
+    EXPECT_NE(error_of(j).find("/tests/0/columns/stress_area"), std::string::npos) << error_of(j);
+    nlohmann::json g = good();
+    g["tests"][0]["columns"]["stress_unit"] = "kPa";
+    EXPECT_NE(error_of(g).find("/tests/0/columns/stress_unit"), std::string::npos) << error_of(g);
+    g = good();
+    g["tests"][0]["columns"]["delimiter"] = "|";
+    EXPECT_NE(error_of(g).find("/tests/0/columns/delimiter"), std::string::npos) << error_of(g);
+}
+
 TEST(CalibrationDefinition, RunDocumentSetsTheTestsLoadAndTravel) {
     CalibrationDefinition d = read(good());
     const nlohmann::json doc = calibration_case_doc(d, {0.61, 1.5e8}, d.tests[0], 7);

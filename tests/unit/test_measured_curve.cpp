@@ -106,6 +106,72 @@ TEST(MeasuredCsv, MetresAndMicrometres) {
     EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "unknown length unit 'inch'"));
 }
 
+TEST(MeasuredCsv, SemicolonAndTabSeparatorsFoundFromTheHeader) {
+    std::string semi = csv_text(), tab = csv_text();
+    std::replace(semi.begin(), semi.end(), ',', ';');
+    std::replace(tab.begin(), tab.end(), ',', '\t');
+    for (const auto& [name, text] : {std::pair{"semi.csv", semi}, std::pair{"tab.csv", tab}}) {
+        const MeasuredTest t = read_measured_csv(write_file(name, text), csv_options());
+        ASSERT_EQ(t.size(), 25u) << name;
+        EXPECT_DOUBLE_EQ(t.shear_force_N[4], 40.0) << name;
+        EXPECT_DOUBLE_EQ(t.vertical_displacement_m[4], -0.04e-3) << name;
+    }
+    // a separator given explicitly is taken as given: the semicolon file read
+    // with "," has one column, named by the whole header
+    CsvReadOptions o = csv_options();
+    o.columns.delimiter = ",";
+    EXPECT_TRUE(contains(csv_error("semi2.csv", semi, o), "the header has no displacement column 'x_mm'"));
+    o.columns.delimiter = "|";
+    EXPECT_TRUE(contains(csv_error("semi3.csv", semi, o), "unknown delimiter '|'"));
+    // decimal commas with semicolons between the fields
+    const std::string euro = "x_mm;F_N;v_mm\n0;0;0\n" + [] {
+        std::string rows;
+        for (int i = 1; i < 25; ++i) rows += std::to_string(i) + ",25;" + std::to_string(10 * i) + ",5;-0,01\n";
+        return rows;
+    }();
+    o = csv_options();
+    o.columns.decimal = ",";
+    const MeasuredTest e = read_measured_csv(write_file("euro.csv", euro), o);
+    ASSERT_EQ(e.size(), 25u);
+    EXPECT_DOUBLE_EQ(e.displacement_m[3], 3.25e-3);
+    EXPECT_DOUBLE_EQ(e.shear_force_N[3], 30.5);
+    // read with the decimal point, "3,25" is text in a number; a comma mark with
+    // comma separators cannot be split
+    EXPECT_TRUE(contains(csv_error("euro2.csv", euro, csv_options()), "column 'x_mm'"));
+    EXPECT_TRUE(contains(csv_error("euro3.csv", csv_text(), o), "needs another field separator"));
+}
+
+TEST(MeasuredCsv, AShearStressColumnBecomesTheForceOnTheBoxArea) {
+    // tau = 10 i kPa at x = 0.1 i mm in a 60 mm square box: F = tau W (W - x)
+    // (corrected) or tau W^2 (initial); a round box of diameter D takes the
+    // two-circle overlap
+    const std::string p = write_file("stress.csv", csv_text());
+    CsvReadOptions o = csv_options();
+    o.columns.shear_force.clear();
+    o.columns.shear_stress = "F_N";  // the column's name; its values are read as kPa
+    o.columns.stress_area = "corrected";
+    o.specimen_width_m = 0.06;
+    MeasuredTest t = read_measured_csv(p, o);
+    EXPECT_NEAR(t.shear_force_N[10], 100e3 * 0.06 * (0.06 - 1e-3), 1e-9);
+    o.columns.stress_area = "initial";
+    t = read_measured_csv(p, o);
+    EXPECT_NEAR(t.shear_force_N[10], 100e3 * 0.06 * 0.06, 1e-9);
+    o.columns.stress_area = "corrected";
+    o.box_shape = BoxShape::circular;
+    t = read_measured_csv(p, o);
+    EXPECT_NEAR(t.shear_force_N[10], 100e3 * shear_plane_area(BoxShape::circular, 0.06, 1e-3), 1e-9);
+    EXPECT_LT(shear_plane_area(BoxShape::circular, 0.06, 1e-3), std::numbers::pi * 0.03 * 0.03);
+    // without the area it was computed with, or without a width: refused
+    o.columns.stress_area.clear();
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "stress_area"));
+    o.columns.stress_area = "initial";
+    o.specimen_width_m.reset();
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "specimen's width"));
+    o.specimen_width_m = 0.06;
+    o.columns.stress_unit = "psi";
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "unknown stress unit 'psi'"));
+}
+
 TEST(MeasuredCsv, MissingHeaderColumnNamesTheLine) {
     CsvReadOptions o = csv_options();
     o.columns.shear_force = "force_N";
