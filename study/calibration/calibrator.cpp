@@ -101,6 +101,31 @@ public:
         return GaussianProcess::fit(X, y, g);
     }
 
+    // The evaluations made before (CalibrationOptions::prior): in the
+    // history first, ok, no residual vector, no budget.
+    void add_prior(const std::vector<PriorEvaluation>& prior) {
+        for (const PriorEvaluation& p : prior) {
+            if (p.unit.size() != params_.size())
+                throw std::invalid_argument("calibrate: a prior evaluation has " + std::to_string(p.unit.size()) +
+                                            " coordinates for " + std::to_string(params_.size()) + " parameters");
+            for (double u : p.unit)
+                if (!(u >= 0.0 && u <= 1.0)) throw std::invalid_argument("calibrate: a prior evaluation lies outside the bounds");
+            if (!(std::isfinite(p.misfit) && p.misfit >= 0.0))
+                throw std::invalid_argument("calibrate: a prior evaluation's misfit must be finite and >= 0");
+            Evaluation ev;
+            ev.index = res_.history.size();
+            ev.kind = "prior";
+            ev.unit = p.unit;
+            ev.values = from_unit(params_, p.unit);
+            ev.seed = p.seed;
+            ev.attempts = p.attempts;
+            ev.ok = true;
+            ev.misfit = p.misfit;
+            res_.history.push_back(ev);
+            residuals_.emplace_back();
+        }
+    }
+
     CalibrationResult& result() { return res_; }
     const std::vector<double>& reported_n_eff() const { return n_eff_reported_; }
     const std::vector<std::vector<double>>& residuals() const { return residuals_; }
@@ -233,13 +258,19 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
     for (const CalibrationParameter& p : params) p.validate();
     if (opt.batch_size == 0) throw std::invalid_argument("calibrate: batch_size must be >= 1");
     const std::size_t d = params.size();
-    const std::size_t n0 = opt.initial_points > 0 ? opt.initial_points : std::max(4 * d, d + 3);
+    // the default design, less what the prior evaluations already cover, and
+    // at least d + 1 points of its own (the priors may all lie in a plane of
+    // the space, as a refit's do)
+    const std::size_t n_auto = std::max(4 * d, d + 3), n_prior = opt.prior.size();
+    const std::size_t n0 = opt.initial_points > 0 ? opt.initial_points
+                                                  : std::max(d + 1, n_auto > n_prior ? n_auto - n_prior : 0);
     if (n0 < 2 || n0 + opt.replicates + opt.refine_steps > opt.budget)
         throw std::invalid_argument("calibrate: a budget of " + std::to_string(opt.budget) + " points cannot hold " +
                                     std::to_string(n0) + " initial points, " + std::to_string(opt.refine_steps) +
                                     " refinement steps and " + std::to_string(opt.replicates) + " replicates");
     Loop loop(params, evaluate, opt);
     CalibrationResult& res = loop.result();
+    loop.add_prior(opt.prior);
     (void)loop.run(latin_hypercube(n0, d, opt.design_seed), "design", 0);
 
     std::size_t quiet_rounds = 0;

@@ -116,9 +116,24 @@ struct EvaluationResult {
 
 using BatchEvaluator = std::function<std::vector<EvaluationResult>(const std::vector<EvaluationRequest>&)>;
 
+// An evaluation made before this calibration, at a point of its parameter
+// space (unit coordinates), with the same objective: another calibration's
+// run whose extra parameters sat at known values (the loop's refit of a
+// re-simulated effect starts from the calibration's runs, the effect at the
+// base case's value). It joins the surrogate as if run here, costs none of
+// the budget and is never run again; it has no residual vector, so the local
+// model and the refinement use the calibration's own points only.
+struct PriorEvaluation {
+    std::vector<double> unit;
+    double misfit = 0.0;
+    std::uint64_t seed = 0;  // its packing seed, for the history
+    int attempts = 1;
+};
+
 struct CalibrationOptions {
     std::size_t budget = 60;
-    std::size_t initial_points = 0;  // 0: max(4 d, d + 3)
+    std::vector<PriorEvaluation> prior;  // history rows of kind "prior", first
+    std::size_t initial_points = 0;  // 0: max(4 d, d + 3), less the prior evaluations, at least d + 1
     std::size_t batch_size = 1;
     std::size_t replicates = 3;
     std::size_t refine_steps = 3;  // Gauss-Newton steps on the residuals, each one evaluation

@@ -46,19 +46,6 @@ SimulatedCurve read_study_curve(const fs::path& path) {
     return {std::move(t.displacement_m), std::move(t.shear_force_N), std::move(t.vertical_displacement_m)};
 }
 
-std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d) {
-    std::vector<CalibrationParameter> ps;
-    for (const auto& p : d.parameters) {
-        CalibrationParameter c;
-        c.name = p.name;
-        c.lower = p.lower;
-        c.upper = p.upper;
-        c.scale = p.log_scale ? ParameterScale::log : ParameterScale::linear;
-        c.unit = p.unit;
-        ps.push_back(c);
-    }
-    return ps;
-}
 
 // One run of the batch: which request, which test.
 struct RunRef {
@@ -196,8 +183,9 @@ BatchEvaluator batch_evaluator(const CalibrationDefinition& d, const std::vector
     };
 }
 
-CalibrationOptions calibrator_options(const CalibrationDefinition& d) {
+CalibrationOptions calibrator_options(const CalibrationDefinition& d, const DemCalibrationOptions& o) {
     CalibrationOptions co;
+    co.prior = o.prior;
     co.budget = d.budget;
     co.initial_points = d.initial_points;
     co.batch_size = std::max<std::size_t>(d.batch, 1);
@@ -430,6 +418,20 @@ nlohmann::json parameters_json(const std::vector<CalibrationParameter>& params, 
 
 }  // namespace
 
+std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d) {
+    std::vector<CalibrationParameter> ps;
+    for (const auto& p : d.parameters) {
+        CalibrationParameter c;
+        c.name = p.name;
+        c.lower = p.lower;
+        c.upper = p.upper;
+        c.scale = p.log_scale ? ParameterScale::log : ParameterScale::linear;
+        c.unit = p.unit;
+        ps.push_back(c);
+    }
+    return ps;
+}
+
 DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const DemCalibrationOptions& o) {
     if (o.out_dir.empty()) throw std::invalid_argument("a calibration needs an output directory");
     const auto t0 = Clock::now();
@@ -442,7 +444,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
 
     DemCalibrationReport report;
     try {
-        report.result = calibrate(params, batch_evaluator(d, fitted, dir, o, report.interrupted), calibrator_options(d));
+        report.result = calibrate(params, batch_evaluator(d, fitted, dir, o, report.interrupted), calibrator_options(d, o));
     } catch (const CalibrationInterrupted&) {
         report.interrupted = true;  // finished runs are kept; nothing is written that looks like a result
         return report;

@@ -37,6 +37,9 @@
 
 namespace shearlab {
 
+// The calibrator's parameters of a definition (names, bounds, scales, units).
+[[nodiscard]] std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d);
+
 struct DemCalibrationOptions {
     std::string out_dir;
     // How each batch of evaluations runs (study/protocol/batch_executor.hpp):
@@ -49,6 +52,9 @@ struct DemCalibrationOptions {
     // false: a replay of a finished calibration (explain --from): its
     // calibration.json, fit.csv and history.csv in DIR are left as they are
     bool write_results = true;
+    // evaluations made before, in this calibration's unit coordinates
+    // (CalibrationOptions::prior)
+    std::vector<PriorEvaluation> prior;
 };
 
 // The best point's replicates on one test's measured displacements (those

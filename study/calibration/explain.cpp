@@ -113,6 +113,41 @@ DemRefitDefinition dem_refit_definition(const LoopDefinition& l, const EffectDef
     return r;
 }
 
+// The calibration's finished evaluations as points of a refit's space: the
+// calibration's parameters at their unit coordinates, the effect's at the
+// value the base case gives its key (the catalogue's neutral value when the
+// case leaves the key out: the case default, see effects.hpp). None when that
+// value lies outside the effect's bounds or the spaces do not line up.
+std::vector<PriorEvaluation> refit_prior(const CalibrationDefinition& cal_def, const CalibrationResult& cal,
+                                         const CalibrationDefinition& refit_def, const EffectDefinition& e) {
+    std::vector<PriorEvaluation> out;
+    const std::vector<CalibrationParameter> rp = calibration_parameters(refit_def);
+    const std::size_t d0 = cal_def.parameters.size();
+    if (rp.size() != d0 + e.parameters.size()) return out;
+    std::vector<double> extra;
+    for (std::size_t i = 0; i < e.parameters.size(); ++i) {
+        double v = e.parameters[i].neutral;
+        if (const nlohmann::json* j = find_case_value(cal_def.base_doc, e.case_keys.at(i))) {
+            if (!j->is_number()) return out;
+            v = j->get<double>();
+        }
+        const CalibrationParameter& q = rp[d0 + i];
+        if (!(v >= q.lower && v <= q.upper)) return out;
+        extra.push_back(q.to_unit(v));
+    }
+    for (const Evaluation& ev : cal.history) {
+        if (!ev.ok || ev.unit.size() != d0) continue;
+        PriorEvaluation p;
+        p.unit = ev.unit;
+        p.unit.insert(p.unit.end(), extra.begin(), extra.end());
+        p.misfit = ev.misfit;
+        p.seed = ev.seed;
+        p.attempts = ev.attempts;
+        out.push_back(std::move(p));
+    }
+    return out;
+}
+
 // The fitted tests' best-point curves, in the order of the definition.
 std::vector<const BestPointCurve*> fitted_curves(const CalibrationDefinition& d, const DemCalibrationReport& rep) {
     std::vector<const BestPointCurve*> out;
@@ -291,6 +326,10 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
         DemCalibrationOptions eo = co;
         eo.out_dir = (dir / "dem" / e.name).string();
         eo.write_results = true;  // this loop's own calibration, written also when --from reads another one
+        eo.prior = refit_prior(d, cal.result, rd.d, e);
+        if (!eo.prior.empty())
+            say("dem refit '" + e.name + "': starts from the calibration's " + std::to_string(eo.prior.size()) +
+                " runs (the effect at the base case's value)");
         DemCalibrationReport er;
         try {
             er = run_dem_calibration(rd.d, eo);

@@ -63,6 +63,52 @@ TEST(CalibrationLoop, RecoversSyntheticParametersAndFlagsTheInertOne) {
     EXPECT_LT(r.correlation(0, 1), 0.0);
 }
 
+TEST(CalibrationLoop, PriorEvaluationsJoinTheSurrogateAndAreNeverRunAgain) {
+    // A first calibration's finished evaluations given to a second one (the
+    // loop's refit starts so): they lead the history as "prior" rows, cost
+    // none of its budget, are never sent to the evaluator, and the second
+    // calibration, with only 15 runs of its own, recovers (a, b) as the
+    // first did with 40 (2 %, as above). Without the priors the same 15 runs
+    // (a design of 4) end 30 % and 16 % off.
+    const MeasuredTest meas = measured_from(synthetic(k_a, k_b, 3.0, 987654321));
+    const CalibrationResult first = calibrate(parameters(), evaluator(meas, 3.0), options());
+    CalibrationOptions o = options();
+    o.budget = 15;
+    o.design_seed = 5;  // another design than the first's
+    o.first_seed = 500;
+    for (const Evaluation& e : first.history)
+        if (e.ok) o.prior.push_back({e.unit, e.misfit, e.seed, e.attempts});
+    const std::size_t P = o.prior.size();
+    ASSERT_GT(P, 30u);
+    std::size_t requested = 0;
+    const BatchEvaluator inner = evaluator(meas, 3.0);
+    const BatchEvaluator counting = [&](const std::vector<EvaluationRequest>& reqs) {
+        for (const EvaluationRequest& q : reqs) EXPECT_GE(q.index, P) << "a prior evaluation was run again";
+        requested += reqs.size();
+        return inner(reqs);
+    };
+    const CalibrationResult r = calibrate(parameters(), counting, o);
+    ASSERT_GE(r.history.size(), P);
+    for (std::size_t i = 0; i < P; ++i) {
+        EXPECT_EQ(r.history[i].kind, "prior");
+        EXPECT_TRUE(r.history[i].ok);
+        EXPECT_EQ(r.history[i].misfit, o.prior[i].misfit);
+    }
+    EXPECT_EQ(r.points_used, requested);
+    EXPECT_LE(r.points_used, 15u);
+    EXPECT_EQ(r.history.size(), P + requested);
+    EXPECT_NEAR(r.parameters[0].value / k_a, 1.0, 0.02) << r.parameters[0].value;
+    EXPECT_NEAR(r.parameters[1].value / k_b, 1.0, 0.02) << r.parameters[1].value;
+    // a prior point outside the bounds, or with a misfit that is not a number: refused
+    CalibrationOptions bad = options();
+    bad.prior = {{{0.5, 1.5, 0.5}, 0.1, 1, 1}};
+    EXPECT_THROW((void)calibrate(parameters(), inner, bad), std::invalid_argument);
+    bad.prior = {{{0.5, 0.5, 0.5}, std::nan(""), 1, 1}};
+    EXPECT_THROW((void)calibrate(parameters(), inner, bad), std::invalid_argument);
+    bad.prior = {{{0.5, 0.5}, 0.1, 1, 1}};
+    EXPECT_THROW((void)calibrate(parameters(), inner, bad), std::invalid_argument);
+}
+
 TEST(CalibrationLoop, SameOptionsSameHistory) {
     const MeasuredTest meas = measured_from(synthetic(k_a, k_b, 3.0, 987654321));
     CalibrationOptions o = options();
