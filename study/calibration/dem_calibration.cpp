@@ -212,7 +212,44 @@ BatchOutcome replicate_best(const CalibrationDefinition& d, const CalibrationRes
     }
     std::vector<std::size_t> all(d.tests.size());
     for (std::size_t t = 0; t < all.size(); ++t) all[t] = t;
-    return run_evaluations(d, final_reqs, all, dir / "runs" / "best", o);
+    BatchOutcome fin = run_evaluations(d, final_reqs, all, dir / "runs" / "best", o);
+    if (fin.interrupted) return fin;
+    // A replicate run that failed is run once more with another seed (in
+    // DIR/runs/best_retry), the tests that failed only; what fails again
+    // stays failed, and the report says how many replicates each test has.
+    std::vector<EvaluationRequest> again;
+    std::vector<std::size_t> failed_tests;
+    for (std::size_t k = 0; k < nrep; ++k) {
+        bool any = false;
+        for (std::size_t t = 0; t < d.tests.size(); ++t)
+            if (fin.curves[k][t].displacement_m.empty()) {
+                any = true;
+                if (std::find(failed_tests.begin(), failed_tests.end(), t) == failed_tests.end())
+                    failed_tests.push_back(t);
+            }
+        if (!any) continue;
+        EvaluationRequest q = final_reqs[k];
+        q.seed = d.first_seed + 2'000'000 + k;
+        q.attempt = 3;  // the retry of a replicate (its own case ids)
+        again.push_back(q);
+    }
+    if (again.empty()) return fin;
+    std::sort(failed_tests.begin(), failed_tests.end());
+    const BatchOutcome re = run_evaluations(d, again, failed_tests, dir / "runs" / "best_retry", o);
+    if (re.interrupted) {
+        fin.interrupted = true;
+        return fin;
+    }
+    for (std::size_t a = 0; a < again.size(); ++a) {
+        const std::size_t k = again[a].index - 9000;
+        for (std::size_t t : failed_tests)
+            if (fin.curves[k][t].displacement_m.empty() && !re.curves[a][t].displacement_m.empty())
+                fin.curves[k][t] = re.curves[a][t];
+        bool complete = true;
+        for (std::size_t t = 0; t < d.tests.size(); ++t) complete = complete && !fin.curves[k][t].displacement_m.empty();
+        fin.error[k] = complete ? "" : (re.error[a].empty() ? fin.error[k] : re.error[a]);
+    }
+    return fin;
 }
 
 // What the best point's replicates give on every test: calibration.json's

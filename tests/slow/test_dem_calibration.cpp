@@ -37,11 +37,17 @@ namespace fs = std::filesystem;
 nlohmann::json tiny_case() { return test::tiny_enschede_case(0.004); }
 
 // Friction fitted to DIR/measured.csv on the case DIR/tiny.json: 14 points,
-// batches of 2, 3 replicates, a pool of 3 packing seeds.
-CalibrationDefinition friction_calibration(const fs::path& dir) {
+// batches of 2, 3 replicates, a pool of 3 packing seeds. With `failing`, a
+// held-out test under a load the sample cannot carry (1e6 N: every run of it
+// fails, whatever the seed).
+CalibrationDefinition friction_calibration(const fs::path& dir, bool failing = false) {
+    nlohmann::json tests = {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}};
+    if (failing)
+        tests.push_back({{"name", "crushing"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 1e6},
+                         {"held_out", true}});
     const nlohmann::json cal = {
         {"base_case", "tiny.json"},
-        {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
+        {"tests", tests},
         {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
         {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
         {"seeds", {{"first", 1}, {"pool", 3}}},
@@ -74,7 +80,7 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
         f << "horizontal_displacement_mm,shear_force_N\n";
         for (const CurvePoint& p : meas.curve) f << p.displacement * 1e3 << "," << p.shear_force + noise(gen) << "\n";
     }
-    const CalibrationDefinition d = friction_calibration(dir);
+    const CalibrationDefinition d = friction_calibration(dir, true);
     DemCalibrationOptions o;
     o.out_dir = (dir / "out").string();
     o.run.cache_dir = ro.cache_dir;
@@ -101,6 +107,23 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
     const nlohmann::json expect_bound =
         p.value <= lo ? nlohmann::json("lower") : p.value >= hi ? nlohmann::json("upper") : nlohmann::json(nullptr);
     EXPECT_EQ(pj["estimate_at_bound"], expect_bound) << pj.dump();
+
+    // The held-out test that cannot run: each of its 3 replicates failed, was
+    // run once more with another seed (runs/best_retry, attempt 3), failed
+    // again, and the calibration finished all the same, saying so.
+    ASSERT_EQ(out["tests"].size(), 2u);
+    EXPECT_EQ(out["tests"][1]["replicates"].get<int>(), 0) << out["tests"][1].dump();
+    EXPECT_TRUE(out["tests"][1].contains("error")) << out["tests"][1].dump();
+    EXPECT_EQ(out["tests"][0]["replicates"].get<int>(), 3);
+    for (int k = 0; k < 3; ++k) {
+        const std::string id = "e900" + std::to_string(k) + "_a3_crushing";
+        const nlohmann::json rec =
+            load_json_file((dir / "out" / "runs" / "best_retry" / "cases" / (id + ".json")).string());
+        EXPECT_NE(rec.value("status", ""), "ok") << id;
+        EXPECT_FALSE(fs::exists(dir / "out" / "runs" / "best_retry" / "cases" / ("e900" + std::to_string(k) +
+                                                                                  "_a3_synthetic.json")))
+            << "a replicate that ran was run again";
+    }
 
     // resume: the same calibration in the same folder runs nothing new
     const auto stamp = fs::last_write_time(dir / "out" / "runs" / "batch_000" / "study.json");
