@@ -112,8 +112,9 @@ Wall read_wall(const JsonReader& r, const std::vector<Material>& mats) {
     w.angular_velocity = r.vec3_or("angular_velocity", Vec3::Zero(), "rad/s");
     w.reach = r.number_or("reach", 0.0, Range::non_negative(), "m");
     if (w.turning() && !(w.reach > 0.0))
-        r.at("reach").fail_expected("the largest distance from the wall's origin at which a particle can touch it, "
-                                    "> 0 m (needed when angular_velocity is not zero)");
+        r.fail("reach", "expected the largest distance from the wall's origin at which a particle can touch it, "
+                        "> 0 m (needed when angular_velocity is not zero), got " +
+                            (r.has("reach") ? fmt(w.reach) : std::string("none")));
     return w;
 }
 

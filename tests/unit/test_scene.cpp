@@ -113,6 +113,20 @@ TEST(Scene, ValidSceneBuildsTheExpectedSimulation) {
     EXPECT_NEAR(r.fraction, 1e-6 / r.rayleigh, 1e-15);
 }
 
+TEST(Scene, AWallMayTurnWithAReach) {
+    json j = base_scene();
+    j["walls"][0]["angular_velocity"] = {0, 0, 3};
+    j["walls"][0]["reach"] = 0.05;
+    const Scene s = build_scene(parse_scene(j, "scene.json"));
+    EXPECT_EQ(s.sim.walls[0].angular_velocity, Vec3(0, 0, 3));
+    EXPECT_DOUBLE_EQ(s.sim.walls[0].reach, 0.05);
+    // a turning wall needs its reach (the neighbour list follows its surface with it)
+    j["walls"][0].erase("reach");
+    expect_error(j, "/walls/0/reach", "> 0 m (needed when angular_velocity is not zero)");
+    j["walls"][0]["reach"] = -1.0;
+    expect_error(j, "/walls/0/reach", ">= 0 (m)");
+}
+
 TEST(Scene, RayleighFractionSetsTheStepFromTheSmallestParticle) {
     json j = base_scene();
     j["time_step"] = {{"rayleigh_fraction", 0.2}};
