@@ -122,7 +122,7 @@ public:
             ev.ok = true;
             ev.misfit = p.misfit;
             res_.history.push_back(ev);
-            residuals_.emplace_back();
+            residuals_.push_back(p.residual);
         }
     }
 
@@ -504,6 +504,7 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         res.parameters.push_back(e);
     }
     for (const Eigen::VectorXd& u : post.draws) res.posterior_draws.push_back(to_eigen(from_unit(params, to_std(u))));
+    res.residuals = loop.residuals();
     return res;
 }
 

@@ -121,13 +121,14 @@ using BatchEvaluator = std::function<std::vector<EvaluationResult>(const std::ve
 // run whose extra parameters sat at known values (the loop's refit of a
 // re-simulated effect starts from the calibration's runs, the effect at the
 // base case's value). It joins the surrogate as if run here, costs none of
-// the budget and is never run again; it has no residual vector, so the local
-// model and the refinement use the calibration's own points only.
+// the budget and is never run again; with its residual vector it also joins
+// the local model of the refinement and of the uncertainty.
 struct PriorEvaluation {
     std::vector<double> unit;
     double misfit = 0.0;
     std::uint64_t seed = 0;  // its packing seed, for the history
     int attempts = 1;
+    std::vector<double> residual;  // its normalised residuals (empty: none; the local model then skips it)
 };
 
 struct CalibrationOptions {
@@ -182,6 +183,7 @@ struct ParameterEstimate {
 
 struct CalibrationResult {
     std::vector<Evaluation> history;
+    std::vector<std::vector<double>> residuals;  // per history entry (empty for a failure or when none was given)
     std::vector<ParameterEstimate> parameters;
     Eigen::MatrixXd correlation;
     std::vector<double> best_unit, best_values;

@@ -135,9 +135,11 @@ std::vector<PriorEvaluation> refit_prior(const CalibrationDefinition& cal_def, c
         if (!(v >= q.lower && v <= q.upper)) return out;
         extra.push_back(q.to_unit(v));
     }
-    for (const Evaluation& ev : cal.history) {
+    for (std::size_t k = 0; k < cal.history.size(); ++k) {
+        const Evaluation& ev = cal.history[k];
         if (!ev.ok || ev.unit.size() != d0) continue;
         PriorEvaluation p;
+        if (k < cal.residuals.size()) p.residual = cal.residuals[k];
         p.unit = ev.unit;
         p.unit.insert(p.unit.end(), extra.begin(), extra.end());
         p.misfit = ev.misfit;

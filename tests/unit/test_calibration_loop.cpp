@@ -76,8 +76,11 @@ TEST(CalibrationLoop, PriorEvaluationsJoinTheSurrogateAndAreNeverRunAgain) {
     o.budget = 15;
     o.design_seed = 5;  // another design than the first's
     o.first_seed = 500;
-    for (const Evaluation& e : first.history)
-        if (e.ok) o.prior.push_back({e.unit, e.misfit, e.seed, e.attempts});
+    ASSERT_EQ(first.residuals.size(), first.history.size());
+    for (std::size_t k = 0; k < first.history.size(); ++k) {
+        const Evaluation& e = first.history[k];
+        if (e.ok) o.prior.push_back({e.unit, e.misfit, e.seed, e.attempts, first.residuals[k]});
+    }
     const std::size_t P = o.prior.size();
     ASSERT_GT(P, 30u);
     std::size_t requested = 0;
@@ -99,13 +102,24 @@ TEST(CalibrationLoop, PriorEvaluationsJoinTheSurrogateAndAreNeverRunAgain) {
     EXPECT_EQ(r.history.size(), P + requested);
     EXPECT_NEAR(r.parameters[0].value / k_a, 1.0, 0.02) << r.parameters[0].value;
     EXPECT_NEAR(r.parameters[1].value / k_b, 1.0, 0.02) << r.parameters[1].value;
+    // with the priors' residual vectors the local model sees them too: both
+    // parameters identified, their intervals holding the least-squares fit
+    // (as the first calibration's do, above), the inert one not identified
+    const Eigen::Vector2d best = least_squares_fit(meas);
+    for (int i = 0; i < 2; ++i) {
+        const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(i)];
+        EXPECT_TRUE(p.unit.identified) << p.name;
+        EXPECT_LE(p.lower, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
+        EXPECT_GE(p.upper, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
+    }
+    EXPECT_FALSE(r.parameters[2].unit.identified);
     // a prior point outside the bounds, or with a misfit that is not a number: refused
     CalibrationOptions bad = options();
-    bad.prior = {{{0.5, 1.5, 0.5}, 0.1, 1, 1}};
+    bad.prior = {{{0.5, 1.5, 0.5}, 0.1, 1, 1, {}}};
     EXPECT_THROW((void)calibrate(parameters(), inner, bad), std::invalid_argument);
-    bad.prior = {{{0.5, 0.5, 0.5}, std::nan(""), 1, 1}};
+    bad.prior = {{{0.5, 0.5, 0.5}, std::nan(""), 1, 1, {}}};
     EXPECT_THROW((void)calibrate(parameters(), inner, bad), std::invalid_argument);
-    bad.prior = {{{0.5, 0.5}, 0.1, 1, 1}};
+    bad.prior = {{{0.5, 0.5}, 0.1, 1, 1, {}}};
     EXPECT_THROW((void)calibrate(parameters(), inner, bad), std::invalid_argument);
 }
 
