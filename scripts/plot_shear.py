@@ -35,7 +35,7 @@ PROG = "plot_shear.py"
 
 CURVE_REQUIRED = ["shear_displacement_mm", "shear_force_N", "normal_force_N", "vertical_displacement_mm",
                   "bonds_intact", "bonds_broken"]
-CURVE_OPTIONAL = ["ring_shear_force_N", "lid_shear_force_N", "particles_lost", "time_s"]
+CURVE_OPTIONAL = ["ring_shear_force_N", "lid_shear_force_N", "particles_lost", "time_s", "lid_tilt_deg"]
 
 
 np = None  # numpy and matplotlib.pyplot, imported by plotting() once the inputs
@@ -341,7 +341,14 @@ def make(a):
     ax.set_ylabel("vertical displacement (mm), + = dilation")
     ax.set_xlabel("shear displacement (mm)")
     ax.set_title("vertical displacement of the lid", fontsize=10)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left")
+    # a lid free to tilt (box.lid_tilt > 0): its tilt on a second axis
+    if "lid_tilt_deg" in c and np.nan_to_num(c["lid_tilt_deg"]).any():
+        tx = ax.twinx()
+        tx.plot(d, c["lid_tilt_deg"], color="tab:cyan", linewidth=1.0, label="lid tilt")
+        tx.set_ylabel("lid tilt (degrees)")
+        tx.legend(fontsize=7, loc="lower right")
+        ax.set_title("vertical displacement and tilt of the lid", fontsize=10)
 
     ax = axs[1, 1]
     ax.plot(d, c["bonds_intact"], color="tab:green", label="intact")

@@ -40,7 +40,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 CURVE_HEADER = ("shear_displacement_mm,shear_force_N,normal_force_N,vertical_displacement_mm,bonds_intact,"
                 "bonds_broken,time_s,lid_shear_force_N,lower_ring_force_N,particles_lost,ring_shear_force_N,"
-                "bottom_shear_force_N,lid_tilt_moment_N_m")
+                "bottom_shear_force_N,lid_tilt_moment_N_m,lid_tilt_deg")
 
 
 def setUpModule():
@@ -90,7 +90,7 @@ def shear_curve(n=121, ring=True, travel=6.0):
         vals = [d, total, 400.0 + 3.0 * math.sin(1.7 * i), -0.05 * d + 0.02 * d * d, intact, 1500 - intact,
                 1e-3 * i, lid, -total, 1 if i > n - 5 else 0]
         if ring:
-            vals += [total - lid, 0.5 * total, 0.01]
+            vals += [total - lid, 0.5 * total, 0.01, 0.3 * d]  # a lid that tilts as it shears
         lines.append(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in vals))
     return "\n".join(lines) + "\n"
 
