@@ -159,10 +159,13 @@ double Simulation::advance_walls() {
     double wall_d2 = 0.0;
     for (std::size_t w = 0; w < walls.size(); ++w) {
         walls[w].advance(dt_);
+        if (w >= wall_origin_at_build_.size()) continue;  // a wall added since the build: needs_rebuild sees it
         double d2 = (walls[w].origin - wall_origin_at_build_[w]).squaredNorm();
         // a turning wall: its surface moves by at most reach times the angle turned
         if (const double turn = walls[w].turned - wall_turned_at_build_[w]; turn > 0.0) {
-            const double d = std::sqrt(d2) + walls[w].reach * turn;
+            // (a controller that turned a wall without a reach: rebuild every step)
+            const double d = walls[w].reach > 0.0 ? std::sqrt(d2) + walls[w].reach * turn
+                                                  : std::numeric_limits<double>::infinity();
             d2 = d * d;
         }
         wall_d2 = std::max(wall_d2, d2);
@@ -176,9 +179,17 @@ bool Simulation::needs_rebuild(double max_d2, double wall_d2) const {
     return reach > 0.5 * skin || walls.size() != wall_origin_at_build_.size();
 }
 
+void Simulation::check_turning_walls() const {
+    for (const Wall& w : walls)
+        if (w.turning() && !(w.reach > 0.0))
+            throw std::invalid_argument("wall '" + w.name + "' turns but has no reach (the largest distance from its "
+                                        "origin at which a particle can touch it, m, > 0)");
+}
+
 void Simulation::step() {
     if (!initialized_) initialize();
     for (auto& c : controllers_) c(*this);
+    check_turning_walls();
     // First half kick, drift and the largest displacement since the last
     // neighbour build, in one pass over the particles.
     const int N = static_cast<int>(particles.size());
@@ -238,6 +249,7 @@ bool Simulation::team_loop() const {
 std::uint64_t Simulation::run(std::uint64_t n_steps, const StepObserver& after) {
     if (!initialized_) initialize();
     if (n_steps == 0) return 0;
+    check_turning_walls();
     if (!team_loop()) {
         for (std::uint64_t s = 0; s < n_steps; ++s) {
             step();

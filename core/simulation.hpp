@@ -122,6 +122,8 @@ private:
     // particle active and free (a property of the whole system).
     [[nodiscard]] bool plain_integration() const;
     double advance_walls();  // moves every wall by one step; returns the largest squared wall displacement since the last build
+    // std::invalid_argument for a wall that turns without a reach (serial, before a step)
+    void check_turning_walls() const;
     [[nodiscard]] bool needs_rebuild(double max_d2, double wall_d2) const;
     [[nodiscard]] bool team_loop() const;  // run() may keep one team of threads for many steps
     void run_team(std::uint64_t n_steps);

@@ -19,9 +19,6 @@ void Wall::advance(double dt) {
     if (!turning()) return;
     const double w = angular_velocity.norm();
     if (!(w > 0.0)) return;  // a spin so small that its norm underflows turns nothing
-    if (!(reach > 0.0))
-        throw std::invalid_argument("wall '" + name + "' turns but has no reach (the largest distance from its origin "
-                                    "at which a particle can touch it, m, > 0)");
     const Eigen::AngleAxisd r(w * dt, angular_velocity / w);
     normal = (r * normal).normalized();
     u = (r * u).normalized();

@@ -66,6 +66,7 @@ struct Wall {
     }
     // Moves the wall over dt: the origin by velocity dt, the normal and the
     // plate axis by the exact rotation of angular_velocity dt about the origin.
+    // (Simulation refuses a turning wall without a reach before it steps.)
     void advance(double dt);
 };
 

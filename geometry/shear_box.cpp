@@ -102,6 +102,13 @@ double ShearBox::lid_tilt(const Simulation& sim) const {
     return std::atan2(-n.x(), -n.z());
 }
 
+double ShearBox::lid_height_at(const Simulation& sim, const Vec3& x) const {
+    const Wall& w = sim.walls[static_cast<std::size_t>(lid_)];
+    if (w.normal.x() == 0.0 && w.normal.y() == 0.0) return w.origin.z();
+    // the plane n . (p - o) = 0 at p = (x, y, z)
+    return w.origin.z() - (w.normal.x() * (x.x() - w.origin.x()) + w.normal.y() * (x.y() - w.origin.y())) / w.normal.z();
+}
+
 double ShearBox::lid_tilt_moment(const Simulation& sim) const {
     return sim.walls[static_cast<std::size_t>(lid_)].torque.y();
 }

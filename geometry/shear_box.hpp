@@ -65,6 +65,9 @@ public:
     void set_lid_velocity(Simulation& sim, double vz) const;   // m/s along z (negative: down)
     void set_lid_tilt_rate(Simulation& sim, double wy) const;  // rad/s about the lid's centre line along y
     [[nodiscard]] double lid_tilt(const Simulation& sim) const;         // rad about y (0: level)
+    // The height of the lid's face above the point (x, y) of x (m): its centre
+    // height when it is level, the tilted plane's height there when it is not.
+    [[nodiscard]] double lid_height_at(const Simulation& sim, const Vec3& x) const;
     [[nodiscard]] double lid_tilt_moment(const Simulation& sim) const;  // N m, the particles' moment on the lid about y
     // The rotational stiffness of the sample under the lid about its centre
     // line, N m/rad: the lid's normal stiffness times the second moment of

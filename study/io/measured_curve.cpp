@@ -280,9 +280,22 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
     const Line header = lines[li++];
     char sep = c.delimiter == ";" ? ';' : c.delimiter == "\t" ? '\t' : ',';
     if (c.delimiter == "auto") {
+        // the candidate the header holds most often outside double quotes; with a
+        // decimal comma, ',' cannot separate the fields
+        const auto outside_quotes = [&](char cand) {
+            std::size_t n = 0;
+            bool quoted = false;
+            for (const char ch : header.text) {
+                if (ch == '"') quoted = !quoted;
+                else if (ch == cand && !quoted) ++n;
+            }
+            return n;
+        };
         std::size_t best = 0;
+        if (c.decimal == ",") sep = ';';
         for (const char cand : {',', ';', '\t'}) {
-            const auto n = static_cast<std::size_t>(std::count(header.text.begin(), header.text.end(), cand));
+            if (cand == ',' && c.decimal == ",") continue;
+            const std::size_t n = outside_quotes(cand);
             if (n > best) {
                 best = n;
                 sep = cand;
@@ -359,10 +372,15 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         if (vertical) t.vertical_displacement_m.push_back(value(iv) * fv);
         line_of.push_back(ln.number);
     }
-    if (stress)  // tau -> F = tau A, the area at the displacement from the first point (or at it)
+    if (stress)  // tau -> F = tau A, the area at the displacement as recorded (or at 0)
         for (std::size_t i = 0; i < t.size(); ++i) {
-            const double x = c.stress_area == "corrected" ? t.displacement_m[i] - t.displacement_m.front() : 0.0;
-            const double a = shear_plane_area(opt.box_shape, *opt.specimen_width_m, std::max(0.0, x));
+            const double x = c.stress_area == "corrected" ? std::max(0.0, t.displacement_m[i]) : 0.0;
+            double a = 0.0;
+            try {
+                a = shear_plane_area(opt.box_shape, *opt.specimen_width_m, x);
+            } catch (const std::invalid_argument&) {
+                a = 0.0;
+            }
             if (!(a > 0.0))
                 throw MeasuredDataError(path, std::to_string(line_of[i]),
                                         "the displacement " + mm(x) + " leaves no shearing plane in a box of width " +

@@ -131,7 +131,8 @@ struct CsvColumns {
     std::string force_unit = "N";          // N | kN
     std::string vertical_unit = "mm";      // mm | m | um
     // The field separator: ",", ";", "\t", or "auto" (the one of the three
-    // the header line holds most often; "," when it holds none).
+    // the header line holds most often outside double quotes; "," when it
+    // holds none; never "," with a decimal comma).
     std::string delimiter = "auto";
     // The decimal mark: "." or "," (European exports: "1,25" with ";" between
     // the fields; "," is refused with the "," separator).
@@ -139,8 +140,8 @@ struct CsvColumns {
     // Instead of a force column, a shear stress column (a record that reports
     // tau): turned into the force F = tau A, with A the shearing plane's area
     // of the specimen (CsvReadOptions::specimen_width_m and box_shape) at the
-    // displacement from the record's first point ("corrected", A(x) as
-    // BS 1377-7 reports tau) or at that point ("initial", A0).
+    // displacement as recorded ("corrected", A(x) as BS 1377-7 reports tau;
+    // the laboratory computed it from the same column) or at 0 ("initial", A0).
     std::string shear_stress;              // "" = the force column is read
     std::string stress_unit = "kPa";       // Pa | kPa | MPa
     std::string stress_area;               // corrected | initial (needed with shear_stress)

@@ -295,10 +295,12 @@ Simulation make_box_simulation(const ShearCase& c, ShearBox& box, double lid_hei
 }
 
 std::size_t remove_lost(Simulation& sim, const ShearBox& box, double margin) {
-    const double off = box.offset(sim), lid_z = box.lid_height(sim);
+    const double off = box.offset(sim);
     std::size_t gone = 0;
     for (std::size_t i = 0; i < sim.particles.size(); ++i)
-        if (sim.particles.active[i] && !box.contains(sim.particles.x[i], off, lid_z, margin)) {
+        // the lid's face above the particle: a tilted lid stands higher on one side
+        if (sim.particles.active[i] &&
+            !box.contains(sim.particles.x[i], off, box.lid_height_at(sim, sim.particles.x[i]), margin)) {
             sim.particles.active[i] = 0;
             sim.particles.v[i].setZero();
             ++gone;

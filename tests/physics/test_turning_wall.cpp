@@ -57,16 +57,26 @@ TEST(TurningWallFrame, NormalAndAxisFollowTheExactRotation) {
     // a point of the surface moves at omega x (p - origin)
     const Vec3 pt = w.origin + 0.02 * w.u;
     EXPECT_LT((w.point_velocity(pt) - omega * axis.cross(0.02 * w.u)).norm(), 1e-15);
-    // a wall that turns without a reach cannot tell the neighbour list how far it moves
     // a spin whose norm underflows (a filter decaying towards 0) turns nothing
     Wall tiny = make_plane("t", 0, Vec3::Zero(), Vec3::UnitZ());
     tiny.reach = 0.05;
     tiny.angular_velocity = Vec3(0, 1e-170, 0);
     tiny.advance(dt);
     EXPECT_EQ(tiny.normal, Vec3::UnitZ());
-    Wall bad = make_plane("q", 0, Vec3::Zero(), Vec3::UnitZ());
+    // a wall that turns without a reach cannot tell the neighbour list how far
+    // it moves: the simulation refuses to step it (before any thread starts)
+    Simulation sim;
+    const int ms = verify_detail::material_index(sim, benchmark_material("soil"));
+    sim.materials.set_interaction(ms, ms, verify_detail::interaction(0.3, 0.5));
+    sim.set_contact_model(make_contact_model(LawSpec{}));
+    sim.particles.add(1, ms, 0.002, 2650.0, Vec3(0, 0, 0.01));
+    Wall bad = make_plane("q", ms, Vec3::Zero(), Vec3::UnitZ());
     bad.angular_velocity = Vec3(0, 1, 0);
-    EXPECT_THROW(bad.advance(dt), std::invalid_argument);
+    sim.walls.push_back(bad);
+    sim.set_time_step(dt);
+    sim.initialize();
+    EXPECT_THROW(sim.step(), std::invalid_argument);
+    EXPECT_THROW((void)sim.run(10), std::invalid_argument);
 }
 
 // A lid (a plane facing down, turning about its origin on the z axis) over

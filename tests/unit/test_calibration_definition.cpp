@@ -113,7 +113,7 @@ TEST(CalibrationDefinition, AStressColumnIsTurnedIntoForceOnTheCasesBox) {
     const CalibrationDefinition force = read(f), stress = read(j);
     ASSERT_EQ(stress.tests[0].measured.size(), force.tests[0].measured.size());
     const std::size_t k = 30;
-    const double x = force.tests[0].measured.displacement_m[k];  // from the record's first point (0)
+    const double x = force.tests[0].measured.displacement_m[k];  // as recorded
     EXPECT_NEAR(stress.tests[0].measured.shear_force_N[k], force.tests[0].measured.shear_force_N[k] * 1e3 * 0.06 * (0.06 - x),
                 1e-9 * stress.tests[0].measured.shear_force_N[k]);
     // both a force and a stress column, a stress without its area, a stress

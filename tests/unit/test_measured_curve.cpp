@@ -138,7 +138,24 @@ TEST(MeasuredCsv, SemicolonAndTabSeparatorsFoundFromTheHeader) {
     // read with the decimal point, "3,25" is text in a number; a comma mark with
     // comma separators cannot be split
     EXPECT_TRUE(contains(csv_error("euro2.csv", euro, csv_options()), "column 'x_mm'"));
+    o.columns.delimiter = ",";
     EXPECT_TRUE(contains(csv_error("euro3.csv", csv_text(), o), "needs another field separator"));
+    // found from the header: a decimal comma rules ',' out (header names with
+    // commas in them), and separators inside quotes do not count
+    std::string named = euro;
+    named.replace(0, named.find('\n'), "x, mm;F, N;v, mm");
+    o = csv_options();
+    o.columns.displacement = "x, mm";
+    o.columns.shear_force = "F, N";
+    o.columns.vertical_displacement = "v, mm";
+    o.columns.decimal = ",";
+    EXPECT_DOUBLE_EQ(read_measured_csv(write_file("named.csv", named), o).shear_force_N[3], 30.5);
+    std::string quoted = csv_text();
+    quoted.replace(0, quoted.find('\n'), "\"x; mm\",\"F; N\",v_mm,note");
+    o = csv_options();
+    o.columns.displacement = "x; mm";
+    o.columns.shear_force = "F; N";
+    EXPECT_DOUBLE_EQ(read_measured_csv(write_file("quoted.csv", quoted), o).shear_force_N[4], 40.0);
 }
 
 TEST(MeasuredCsv, AShearStressColumnBecomesTheForceOnTheBoxArea) {
@@ -167,6 +184,12 @@ TEST(MeasuredCsv, AShearStressColumnBecomesTheForceOnTheBoxArea) {
     o.columns.stress_area = "initial";
     o.specimen_width_m.reset();
     EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "specimen's width"));
+    // a displacement past the box's width leaves no plane: refused with its line
+    o.specimen_width_m = 0.002;  // 2 mm: the record reaches 2.4 mm
+    o.columns.stress_area = "corrected";
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "leaves no shearing plane"));
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "stress.csv:22"));
+    o.columns.stress_area = "initial";
     o.specimen_width_m = 0.06;
     o.columns.stress_unit = "psi";
     EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "unknown stress unit 'psi'"));

@@ -3,6 +3,7 @@
 // shapes; and the box geometry predicates.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "contact/registry.hpp"
@@ -75,6 +76,31 @@ TEST(ShearBox, ContainsFollowsTheOffsetAboveTheShearPlane) {
     EXPECT_FALSE(box.contains(Vec3(0.035, 0.0, 0.006), off, 0.02, 0.0));  // lower half, fixed ring
     EXPECT_FALSE(box.contains(Vec3(0.0, 0.0, 0.021), off, 0.02, 0.0));    // above the lid
     EXPECT_FALSE(box.contains(Vec3(0.0, 0.0, -0.001), off, 0.02, 0.0));   // below the floor
+}
+
+TEST(ShearBox, ATiltedLidStandsHigherOnItsRaisedSide) {
+    // The lid turned by theta about its centre line: its face stands
+    // tan(theta) x higher or lower at x from the centre (to round-off), the
+    // tilt reads back, and a particle under the raised edge is still inside
+    // the box where a level lid at the centre height would count it lost.
+    Simulation sim;
+    ShearBox box;
+    ShearBoxSpec spec;
+    spec.lid_tilt = 1.0;
+    (void)sim.materials.add({"steel", 7.9e10, 0.3, 7850.0});
+    box.install(sim, spec, 0.02);
+    EXPECT_EQ(box.lid_height_at(sim, Vec3(0.025, 0.01, 0.0)), 0.02);  // level: the centre height, bit for bit
+    const double theta = -0.04;  // the +x edge up
+    box.set_lid_tilt_rate(sim, theta / 1e-3);
+    sim.walls[static_cast<std::size_t>(box.lid())].advance(1e-3);
+    box.set_lid_tilt_rate(sim, 0.0);
+    EXPECT_NEAR(box.lid_tilt(sim), theta, 1e-15);
+    const double x = 0.025;
+    EXPECT_NEAR(box.lid_height_at(sim, Vec3(x, 0.01, 0.0)), 0.02 - std::tan(theta) * x, 1e-15);
+    EXPECT_NEAR(box.lid_height_at(sim, Vec3(-x, 0.0, 0.0)), 0.02 + std::tan(theta) * x, 1e-15);
+    const Vec3 under_edge(x, 0.0, 0.0205);
+    EXPECT_FALSE(box.contains(under_edge, 0.0, 0.02, 0.0));
+    EXPECT_TRUE(box.contains(under_edge, 0.0, box.lid_height_at(sim, under_edge), 0.0));
 }
 
 }  // namespace
