@@ -2,7 +2,8 @@
 // TiltServo) on the tiny Enschede sample: a free lid carries (nearly) no
 // moment while it is within its seat, a level one carries the sample's; the
 // tilt stays within lid_max_tilt; the run passes its energy bound with the
-// turning lid's work counted; the level lid's run is the one without the key.
+// turning lid's work counted; the level lid's run is the one without the key;
+// two threads give the one-thread run.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -58,6 +59,19 @@ TEST(LidTiltShear, AFreeLidShedsTheMomentALevelLidCarries) {
     EXPECT_LE(tilt_max, 0.1 + 1e-12);
     // a real change of the test, not of its bookkeeping
     EXPECT_NE(free.curve.back().shear_force, level.curve.back().shear_force);
+
+    // the free lid's run on two threads (the shear stage threaded on this
+    // small sample) is the one-thread run, bit for bit
+    ShearRunOptions o2;
+    o2.quiet = true;
+    o2.threads = 2;
+    o2.shear_parallel_threshold = 0;
+    const ShearResult two = run_direct_shear(read_shear_case(d, "tiny_enschede.json"), o2);
+    ASSERT_EQ(two.curve.size(), free.curve.size());
+    for (std::size_t k = 0; k < free.curve.size(); ++k) {
+        EXPECT_EQ(two.curve[k].shear_force, free.curve[k].shear_force) << k;
+        EXPECT_EQ(two.curve[k].lid_tilt, free.curve[k].lid_tilt) << k;
+    }
 }
 
 }  // namespace
