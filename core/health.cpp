@@ -48,7 +48,7 @@ void Simulation::health_baseline() {
         const double h = -w.origin.dot(down);
         lo = std::min(lo, h);
         hi = std::max(hi, h);
-        b.input = std::max(b.input, w.velocity.norm() + w.angular_velocity.norm() * w.reach);
+        b.input = std::max(b.input, w.max_surface_speed());
     }
     for (int m = 0; m < materials.size(); ++m) {
         const Material& mat = materials.material(m);
@@ -128,7 +128,7 @@ void Simulation::check_health() {
     };
     // what the boundaries can give now: the fastest wall and fixed particle so far
     HealthBaseline& b = health_base_;
-    for (const Wall& w : walls) b.input = std::max(b.input, w.velocity.norm() + w.angular_velocity.norm() * w.reach);
+    for (const Wall& w : walls) b.input = std::max(b.input, w.max_surface_speed());
     for (std::size_t i = 0; i < p.size(); ++i)
         if (p.active[i] && p.fixed[i]) {
             const double s = p.v[i].norm();

@@ -60,6 +60,8 @@ struct Wall {
     [[nodiscard]] inline bool closest(const Vec3& x, double r, double& dist, Vec3& n) const;
     [[nodiscard]] bool turning() const { return angular_velocity.x() != 0.0 || angular_velocity.y() != 0.0 ||
                                                 angular_velocity.z() != 0.0; }
+    // The fastest its surface can move within its reach (m/s).
+    [[nodiscard]] double max_surface_speed() const { return velocity.norm() + angular_velocity.norm() * reach; }
     // The surface velocity at the point p (m/s).
     [[nodiscard]] Vec3 point_velocity(const Vec3& p) const {
         return turning() ? Vec3(velocity + angular_velocity.cross(p - origin)) : velocity;

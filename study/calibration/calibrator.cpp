@@ -102,7 +102,7 @@ public:
     }
 
     // The evaluations made before (CalibrationOptions::prior): in the
-    // history first, ok, no residual vector, no budget.
+    // history first, ok, with their residual vectors, no budget.
     void add_prior(const std::vector<PriorEvaluation>& prior) {
         for (const PriorEvaluation& p : prior) {
             if (p.unit.size() != params_.size())

@@ -218,6 +218,7 @@ BatchOutcome replicate_best(const CalibrationDefinition& d, const CalibrationRes
     // DIR/runs/best_retry), the tests that failed only; what fails again
     // stays failed, and the report says how many replicates each test has.
     std::vector<EvaluationRequest> again;
+    std::vector<std::size_t> again_of;  // the replicate each retry stands for
     std::vector<std::size_t> failed_tests;
     for (std::size_t k = 0; k < nrep; ++k) {
         bool any = false;
@@ -232,6 +233,7 @@ BatchOutcome replicate_best(const CalibrationDefinition& d, const CalibrationRes
         q.seed = d.first_seed + 2'000'000 + k;
         q.attempt = 3;  // the retry of a replicate (its own case ids)
         again.push_back(q);
+        again_of.push_back(k);
     }
     if (again.empty()) return fin;
     std::sort(failed_tests.begin(), failed_tests.end());
@@ -241,7 +243,7 @@ BatchOutcome replicate_best(const CalibrationDefinition& d, const CalibrationRes
         return fin;
     }
     for (std::size_t a = 0; a < again.size(); ++a) {
-        const std::size_t k = again[a].index - 9000;
+        const std::size_t k = again_of[a];
         for (std::size_t t : failed_tests)
             if (fin.curves[k][t].displacement_m.empty() && !re.curves[a][t].displacement_m.empty())
                 fin.curves[k][t] = re.curves[a][t];

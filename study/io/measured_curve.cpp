@@ -269,6 +269,9 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         throw MeasuredDataError(path, "", "a shear stress column needs the specimen's width (m) to give the force");
     if (c.delimiter != "auto" && c.delimiter != "," && c.delimiter != ";" && c.delimiter != "\t")
         throw MeasuredDataError(path, "", "unknown delimiter '" + c.delimiter + "' (expected \",\", \";\", \"\\t\" or \"auto\")");
+    if (c.decimal != "." && c.decimal != ",")
+        throw MeasuredDataError(path, "", "unknown decimal mark '" + c.decimal + "' (expected \".\" or \",\")");
+    const bool comma = c.decimal == ",";
     const std::string text = read_whole_file(path);
     const bool ends_with_newline = !text.empty() && text.back() == '\n';
     const std::vector<Line> lines = split_lines(text);
@@ -292,9 +295,9 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
             return n;
         };
         std::size_t best = 0;
-        if (c.decimal == ",") sep = ';';
+        if (comma) sep = ';';
         for (const char cand : {',', ';', '\t'}) {
-            if (cand == ',' && c.decimal == ",") continue;
+            if (cand == ',' && comma) continue;
             const std::size_t n = outside_quotes(cand);
             if (n > best) {
                 best = n;
@@ -302,9 +305,6 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
             }
         }
     }
-    if (c.decimal != "." && c.decimal != ",")
-        throw MeasuredDataError(path, "", "unknown decimal mark '" + c.decimal + "' (expected \".\" or \",\")");
-    const bool comma = c.decimal == ",";
     if (comma && sep == ',')
         throw MeasuredDataError(path, std::to_string(header.number),
                                 "the decimal mark ',' needs another field separator than ',' (the header is split at ',')");

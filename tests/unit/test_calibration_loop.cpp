@@ -21,6 +21,18 @@ namespace {
 
 using namespace analytic_sim;
 
+// Both fitted parameters (a, b) identified, their 90 % intervals holding the
+// least-squares fit to the measured curve.
+void expect_intervals_hold_the_best_fit(const CalibrationResult& r, const MeasuredTest& meas) {
+    const Eigen::Vector2d best = least_squares_fit(meas);
+    for (int i = 0; i < 2; ++i) {
+        const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(i)];
+        EXPECT_TRUE(p.unit.identified) << p.name;
+        EXPECT_LE(p.lower, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
+        EXPECT_GE(p.upper, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
+    }
+}
+
 TEST(CalibrationLoop, RecoversSyntheticParametersAndFlagsTheInertOne) {
     // 3 N of noise per point on the measured curve and on every evaluation.
     const MeasuredTest meas = measured_from(synthetic(k_a, k_b, 3.0, 987654321));
@@ -37,12 +49,9 @@ TEST(CalibrationLoop, RecoversSyntheticParametersAndFlagsTheInertOne) {
     // must hold them. Whether it holds the nominal truth is a 90 % event for
     // one curve (this one's best fit lies 1.6 sd from it); the slow test
     // CalibrationCoverage counts it over 20 curves.
-    const Eigen::Vector2d best = least_squares_fit(meas);
+    expect_intervals_hold_the_best_fit(r, meas);
     for (int i = 0; i < 2; ++i) {
         const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(i)];
-        EXPECT_TRUE(p.unit.identified) << p.name;
-        EXPECT_LE(p.lower, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
-        EXPECT_GE(p.upper, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
         // Not wider than 3 % of the value: 90 % of the least-squares spread is +-0.2 %.
         EXPECT_LT(p.upper - p.lower, 0.03 * p.value) << p.name;
     }
@@ -105,13 +114,7 @@ TEST(CalibrationLoop, PriorEvaluationsJoinTheSurrogateAndAreNeverRunAgain) {
     // with the priors' residual vectors the local model sees them too: both
     // parameters identified, their intervals holding the least-squares fit
     // (as the first calibration's do, above), the inert one not identified
-    const Eigen::Vector2d best = least_squares_fit(meas);
-    for (int i = 0; i < 2; ++i) {
-        const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(i)];
-        EXPECT_TRUE(p.unit.identified) << p.name;
-        EXPECT_LE(p.lower, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
-        EXPECT_GE(p.upper, best(i)) << p.name << " [" << p.lower << ", " << p.upper << "]";
-    }
+    expect_intervals_hold_the_best_fit(r, meas);
     EXPECT_FALSE(r.parameters[2].unit.identified);
     // a prior point outside the bounds, or with a misfit that is not a number: refused
     CalibrationOptions bad = options();
