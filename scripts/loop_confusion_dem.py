@@ -12,7 +12,12 @@ it sees is the hidden effect plus the seed scatter of one packing against the
 mean of three, plus the noise: the situation of a real test.
 
     scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
-                                  [--dem-candidates ...] [--radius-scale S] [--share K/N]
+                                  [--dem-candidates ...] [--radius-scale S] [--loads N ...] [--share K/N]
+
+--loads N ... makes one "measured" test per normal load (N, default 300), each on a
+packing seed of its own, with the same hidden effect and parameter in every test (an
+apparatus acts alike on every test it records), the noise scaled to each test's peak.
+With three loads or more the loop's cross-validation across the loads takes part.
 
 A re-simulated kind (lid_tilt, wall_friction) makes the "measured" curve with
 that case key set instead; --dem-candidates adds re-simulated candidates to the
@@ -152,6 +157,8 @@ def main():
     ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
     ap.add_argument("--radius-scale", type=float, default=1.0,
                     help="factor on the sphere radii and the time step (more spheres below 1)")
+    ap.add_argument("--loads", nargs="*", type=float, default=[LOAD],
+                    help="normal loads in N, one measured test each (default 300)")
     ap.add_argument("--share", default="",
                     help="K/N: run only the cases k with k mod N = K - 1 (N processes side by side on one OUT; "
                          "a last run without --share collects them all)")
@@ -170,6 +177,8 @@ def main():
     for k in a.dem_candidates:
         if k not in DEM:
             sys.exit(f"--dem-candidates: unknown candidate {k!r}; known: {', '.join(DEM)}")
+    if not a.loads or any(not (v > 0.0 and math.isfinite(v)) for v in a.loads) or len(set(a.loads)) != len(a.loads):
+        sys.exit(f"--loads: expected distinct positive normal loads in N, got {a.loads}")
     if not (0.3 <= a.radius_scale <= 1.5):
         sys.exit(f"--radius-scale: expected a factor in [0.3, 1.5], got {a.radius_scale}")
     os.makedirs(a.out, exist_ok=True)
@@ -193,32 +202,41 @@ def main():
             value = draw(rng, kind) if kind in PARAMS or kind in DEM else None
             report = os.path.join(d, "out", "report.json")
             if not os.path.exists(report):
-                if not os.path.exists(os.path.join(d, "truth", "curve.csv")):
-                    run([a.shearlab, "shear", case_path, "--out", os.path.join(d, "truth"), "--threads", "1",
-                         "--quiet", "--cache", cache, "--set", f"contact.friction={friction}",
-                         "--set", f"sample.seed={seed}"]
-                        + (["--set", f"{DEM[kind][0]}={value}"] if kind in DEM else []), os.path.join(d, "truth.log"))
-                with open(os.path.join(d, "truth", "curve.csv")) as f:
-                    cur = list(csv.DictReader(f))
-                x = [float(r["shear_displacement_mm"]) * 1e-3 for r in cur]
-                fo = [float(r["shear_force_N"]) for r in cur]
-                peak = max(fo)
-                if kind in PARAMS:
-                    fr = apply_hidden(kind, value, x, fo)
-                elif kind in OUTSIDE:
-                    fr = apply_outside(kind, x, fo, peak)
-                else:
-                    fr = fo
-                nrng = random.Random(a.seed + 7919 * (ki * 100 + j))
-                with open(os.path.join(d, "measured.csv"), "w") as f:
-                    f.write("horizontal_displacement_mm,shear_force_N\n")
-                    for xi, fi in zip(x, fr):
-                        f.write(f"{xi * 1e3:.6f},{fi + nrng.gauss(0.0, a.noise * peak):.6f}\n")
+                tests = []
+                for li, load in enumerate(a.loads):
+                    one = len(a.loads) == 1
+                    tag = "" if one else f"_{int(round(load))}n"
+                    truth = os.path.join(d, "truth" + tag)
+                    tseed = seed if one else seed + 1000 * li
+                    if not os.path.exists(os.path.join(truth, "curve.csv")):
+                        run([a.shearlab, "shear", case_path, "--out", truth, "--threads", "1",
+                             "--quiet", "--cache", cache, "--set", f"contact.friction={friction}",
+                             "--set", f"sample.seed={tseed}", "--set", f"protocol.normal_load={load}"]
+                            + (["--set", f"{DEM[kind][0]}={value}"] if kind in DEM else []),
+                            os.path.join(d, f"truth{tag}.log"))
+                    with open(os.path.join(truth, "curve.csv")) as f:
+                        cur = list(csv.DictReader(f))
+                    x = [float(r["shear_displacement_mm"]) * 1e-3 for r in cur]
+                    fo = [float(r["shear_force_N"]) for r in cur]
+                    peak = max(fo)
+                    if kind in PARAMS:
+                        fr = apply_hidden(kind, value, x, fo)
+                    elif kind in OUTSIDE:
+                        fr = apply_outside(kind, x, fo, peak)
+                    else:
+                        fr = fo
+                    nrng = random.Random(a.seed + 7919 * (ki * 100 + j) + 104729 * li)
+                    meas = os.path.join(d, f"measured{tag}.csv")
+                    with open(meas, "w") as f:
+                        f.write("horizontal_displacement_mm,shear_force_N\n")
+                        for xi, fi in zip(x, fr):
+                            f.write(f"{xi * 1e3:.6f},{fi + nrng.gauss(0.0, a.noise * peak):.6f}\n")
+                    tests.append({"name": "synthetic" if one else f"synthetic{tag}",
+                                  "file": os.path.abspath(meas), "format": "csv", "normal_load": load})
                 loop = {
                     "description": f"loop confusion case {kind} {j}",
                     "base_case": os.path.abspath(case_path),
-                    "tests": [{"name": "synthetic", "file": os.path.abspath(os.path.join(d, "measured.csv")),
-                               "format": "csv", "normal_load": LOAD}],
+                    "tests": tests,
                     "preparation": {"zero_force_points": 0, "displacement_origin": False},
                     "parameters": [{"name": "friction", "path": "contact.friction", "min": 0.3, "max": 0.9}],
                     "seeds": {"first": 1, "pool": max(3, a.replicates)},

@@ -15,6 +15,9 @@ namespace {
 
 // ln S + 1e-12: a perfect fit (S = 0, a deterministic synthetic test) stays finite.
 constexpr double k_misfit_floor = 1e-12;
+// The wide cloud of the local model's check: at least this many of the
+// surrogate's length scales along every parameter (at most half the cube).
+constexpr double k_wide_cloud_length_scales = 1.0;
 constexpr double k_z95 = 1.6448536269514722;  // standard normal 0.95 quantile
 double to_log(double s) { return std::log(s + k_misfit_floor); }
 
@@ -167,7 +170,8 @@ struct LocalModel {
 };
 
 LocalModel fit_local_model(const std::vector<Evaluation>& hist, const std::vector<std::vector<double>>& res,
-                           const Eigen::VectorXd& centre, const std::vector<double>& length_scales) {
+                           const Eigen::VectorXd& centre, const std::vector<double>& length_scales,
+                           double min_spread_scale = 0.0) {
     const std::size_t d = static_cast<std::size_t>(centre.size());
     LocalModel m;
     std::size_t n = 0;
@@ -187,6 +191,19 @@ LocalModel fit_local_model(const std::vector<Evaluation>& hist, const std::vecto
     std::sort(near.begin(), near.end());
     std::size_t K = std::min(near.size(), std::max<std::size_t>(4 * d, 2 * d + 4));
     if (n == 0 || K < 2 * d + 3) return m;
+    if (min_spread_scale > 0.0) {
+        const auto spans = [&](std::size_t k_pts) {
+            for (std::size_t k = 0; k < d; ++k) {
+                const double want = std::min(min_spread_scale * length_scales[k], 0.5);
+                double got = 0.0;
+                for (std::size_t r = 0; r < k_pts; ++r)
+                    got = std::max(got, std::abs(hist[near[r].second].unit[k] - centre(static_cast<Eigen::Index>(k))));
+                if (got < want) return false;
+            }
+            return true;
+        };
+        while (K < near.size() && !spans(K)) ++K;
+    }
     const Eigen::Index di = static_cast<Eigen::Index>(d), ni = static_cast<Eigen::Index>(n);
     Eigen::MatrixXd A, B;
     Eigen::LDLT<Eigen::MatrixXd> ldlt;
@@ -329,19 +346,24 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
     }
 
     const LocalModel lm = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales);
+    // The same model on a cloud that spans at least one GP length scale along
+    // every axis (at most half the cube): the check on a narrow cloud's slopes.
+    const LocalModel wide = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales,
+                                            k_wide_cloud_length_scales);
     std::vector<std::vector<double>> rr;
     if (lm.ok)
         for (std::vector<double>& r : rep_res)
             if (static_cast<Eigen::Index>(r.size()) == lm.c.size()) rr.push_back(std::move(r));
-    std::function<double(const Eigen::VectorXd&)> log_density;
-    if (lm.ok) {
+    // The likelihood of a local model (the header comment); `report` writes
+    // its sigma^2, n_eff, packing sd and method into the result.
+    const auto local_density = [&](const LocalModel& m, bool report) -> std::function<double(const Eigen::VectorXd&)> {
         // The residual at the estimate: the replicates' mean, else the model's value there.
-        const Eigen::Index n = lm.c.size();
+        const Eigen::Index n = m.c.size();
         Eigen::VectorXd rbar = Eigen::VectorXd::Zero(n);
         double var_sim = 0.0;
         const double R = static_cast<double>(rr.size());
         if (rr.empty()) {
-            rbar = lm.c;
+            rbar = m.c;
         } else {
             for (const std::vector<double>& r : rr) rbar += Eigen::Map<const Eigen::VectorXd>(r.data(), n) / R;
             if (rr.size() >= 2)
@@ -350,16 +372,20 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
                                ((R - 1.0) * static_cast<double>(n));
         }
         // What the parameters cannot explain: rbar without its part along J's columns.
-        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(lm.J);
+        const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(m.J);
         const Eigen::Index rank = qr.rank();
         const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(n, rank);
         const Eigen::VectorXd perp = rbar - Q * (Q.transpose() * rbar);
         const double dof = static_cast<double>(std::max<Eigen::Index>(n - rank, 1));
-        res.sigma2_sim = var_sim;
+        if (report) res.sigma2_sim = var_sim;
         // rbar carries the measured curve's scatter and var_sim / R of the
         // replicates' own: both move the centre of the likelihood, both count.
-        res.sigma2 = std::max(perp.squaredNorm() / dof, k_misfit_floor);
-        res.n_eff = effective_observations(to_std(perp));
+        const double sigma2 = std::max(perp.squaredNorm() / dof, k_misfit_floor);
+        const double n_eff = effective_observations(to_std(perp));
+        if (report) {
+            res.sigma2 = sigma2;
+            res.n_eff = n_eff;
+        }
         // The likelihood is the Gaussian one of the linearised residuals, in
         // the parameters J resolves (columns not shrunk to zero; the others
         // stay flat, "not identified" as the bounds allow). Its covariance
@@ -378,19 +404,19 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         //    interval keeps its nominal coverage; rbar, a mean of R
         //    simulated curves, adds Cs / R.
         //    C = Cw + (t / z)^2 (Cs - Cw)_+ + Cs / R.
-        const Eigen::Index d_all = lm.J.cols();
+        const Eigen::Index d_all = m.J.cols();
         std::vector<Eigen::Index> act;
         for (Eigen::Index k = 0; k < d_all; ++k)
-            if (lm.J.col(k).squaredNorm() > 0.0) act.push_back(k);
+            if (m.J.col(k).squaredNorm() > 0.0) act.push_back(k);
         const Eigen::Index da = static_cast<Eigen::Index>(act.size());
         Eigen::MatrixXd P = Eigen::MatrixXd::Zero(d_all, d_all);  // precision
         Eigen::VectorXd mode = Eigen::VectorXd::Zero(d_all);      // offset of the likelihood's centre from u*
-        res.seed_parameter_sd.assign(static_cast<std::size_t>(d_all), 0.0);
+        if (report) res.seed_parameter_sd.assign(static_cast<std::size_t>(d_all), 0.0);
         if (da > 0) {
             Eigen::MatrixXd Ja(n, da);
-            for (Eigen::Index k = 0; k < da; ++k) Ja.col(k) = lm.J.col(act[static_cast<std::size_t>(k)]);
+            for (Eigen::Index k = 0; k < da; ++k) Ja.col(k) = m.J.col(act[static_cast<std::size_t>(k)]);
             const Eigen::LDLT<Eigen::MatrixXd> ga(Ja.transpose() * Ja);
-            const double s_w = res.sigma2 * static_cast<double>(n) / res.n_eff;
+            const double s_w = sigma2 * static_cast<double>(n) / n_eff;
             Eigen::MatrixXd C = s_w * ga.solve(Eigen::MatrixXd::Identity(da, da));
             if (rr.size() >= 2) {
                 Eigen::MatrixXd Cs = Eigen::MatrixXd::Zero(da, da);
@@ -404,7 +430,7 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
                 const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Cs - C);
                 const Eigen::MatrixXd pack = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).asDiagonal() *
                                              es.eigenvectors().transpose();
-                for (Eigen::Index k = 0; k < da; ++k)
+                for (Eigen::Index k = 0; k < da && report; ++k)
                     res.seed_parameter_sd[static_cast<std::size_t>(act[static_cast<std::size_t>(k)])] =
                         std::sqrt(pack(k, k));
                 C += t * t * pack + Cs / R;
@@ -415,24 +441,28 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
                 // kept inside the cloud the local model was fitted to, as the
                 // refinement steps are: beyond it the linear model is a guess
                 const Eigen::Index k = act[static_cast<std::size_t>(i)];
-                mode(k) = std::clamp(ma(i), -lm.spread(k), lm.spread(k));
+                mode(k) = std::clamp(ma(i), -m.spread(k), m.spread(k));
                 for (Eigen::Index j = 0; j < da; ++j)
                     P(k, act[static_cast<std::size_t>(j)]) = Pa(i, j);
             }
         }
-        log_density = [P, mode, ustar](const Eigen::VectorXd& u) {
+        std::function<double(const Eigen::VectorXd&)> density = [P, mode, ustar](const Eigen::VectorXd& u) {
             const Eigen::VectorXd e = u - ustar - mode;
             return -0.5 * e.dot(P * e);
         };
-        res.uncertainty_method =
+        if (report)
+            res.uncertainty_method =
             "Gaussian likelihood of the residuals' local linear model (least squares on the " +
-            std::to_string(lm.points) + " evaluations nearest the estimate, columns shrunk by their noise), sigma^2 "
+            std::to_string(m.points) + " evaluations nearest the estimate, columns shrunk by their noise), sigma^2 "
             "and n_eff from the residual left unexplained by the parameters" +
             (rr.size() >= 2 ? std::string(", plus the parameter covariance of a packing from ") +
                                   std::to_string(rr.size()) + " seed replicates (t-scaled)"
                             : rr.empty() ? std::string() : std::string(" and 1 seed replicate")) +
             ", flat prior on the bounds, adaptive importance sampling";
-    }
+        return density;
+    };
+    std::function<double(const Eigen::VectorXd&)> log_density;
+    if (lm.ok) log_density = local_density(lm, true);
     // The surrogate's view: -n_eff (Sbar(u) - Sbar(u*)) / (2 sigma^2) on the
     // GP's mean misfit, sigma^2 = Sbar(u*), n_eff the local model's (else
     // the evaluations' own, 1 when they report none). It sees every
@@ -470,6 +500,30 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         // mixture of the two.
         post = sample_posterior(log_density, d, po);
     }
+    // The densities the reported posterior mixes when the checks disagree
+    // with the local model (the header comment).
+    std::vector<std::function<double(const Eigen::VectorXd&)>> mix{log_density};
+    if (lm.ok && opt.wide_cloud_check && wide.ok && wide.points > lm.points) {
+        const std::function<double(const Eigen::VectorXd&)> wide_density = local_density(wide, false);
+        PosteriorOptions pw = po;
+        pw.seed = po.seed + 3333;
+        const PosteriorSummary wp = sample_posterior(wide_density, d, pw);
+        std::string apart;
+        for (std::size_t i = 0; i < d; ++i)
+            if (post.intervals[i].upper < wp.intervals[i].lower || wp.intervals[i].upper < post.intervals[i].lower) {
+                if (!apart.empty()) apart += ", ";
+                apart += params[i].name;
+            }
+        res.uncertainty_method += "; checked against the same model on the " + std::to_string(wide.points) +
+                                  " evaluations that span a length scale of the surrogate along every parameter";
+        if (!apart.empty()) {
+            res.uncertainty_method += ", whose interval of " + apart +
+                                      " does not overlap the narrow cloud's: the two posteriors are mixed";
+            mix.push_back(wide_density);
+            post = sample_posterior_mixture(mix, d, po);
+            res.mixed_with_wide_cloud = true;
+        }
+    }
     if (lm.ok && opt.surrogate_check) {
         PosteriorOptions ps = po;
         ps.seed = po.seed + 7777;
@@ -484,9 +538,9 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         }
         res.uncertainty_method += "; checked against the surrogate's posterior (" + surrogate_method + ")";
         if (!disputed.empty()) {
-            res.uncertainty_method += ", which does not resolve " + disputed +
-                                      ": the reported posterior is the equal mixture of the two";
-            post = sample_posterior_mixture({log_density, surrogate_density}, d, po);
+            res.uncertainty_method += ", which does not resolve " + disputed + ": the reported posterior mixes it in";
+            mix.push_back(surrogate_density);
+            post = sample_posterior_mixture(mix, d, po);
             res.mixed_with_surrogate = true;
         }
     }

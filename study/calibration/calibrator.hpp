@@ -72,13 +72,24 @@
 // Check. The local model sees the few evaluations nearest u*, each on its
 // own packing; on a small sample a packing's shift of the whole curve can
 // pass for a parameter's slope there and give a narrow interval around a
-// wrong value. The surrogate's likelihood above (every evaluation, scalar
-// misfits; n_eff the local model's when there is one) is therefore sampled
-// too. Where the local posterior resolves a
-// parameter (identified) and the surrogate's does not, the reported
-// posterior is the equal mixture of the two (posterior.hpp): the data's two
-// readings disagree, and the wider one is not ruled out. Otherwise the local
-// posterior is reported as it is. Tried and not kept (docs/calibration.md):
+// wrong value. Two other readings of the same evaluations are therefore
+// sampled too:
+//   - the same local model on a wide cloud: the nearest evaluations that
+//     reach at least one of the surrogate's length scales from u* along
+//     every parameter (at most half the cube). When the search has gathered
+//     its last points within a few hundredths of the cube, the narrow
+//     cloud's slopes are read over a distance where the packings' own
+//     differences are as large as the parameter's effect (on the
+//     Enschede-size sample the narrow cloud gave the friction 3.6 times the
+//     sensitivity the runs show, docs/calibration.md). Where a parameter's
+//     90 % intervals of the two do not overlap, the reported posterior is
+//     their equal mixture;
+//   - the surrogate's likelihood above (every evaluation, scalar misfits;
+//     n_eff the local model's when there is one). Where the (possibly
+//     mixed) local posterior resolves a parameter (identified) and the
+//     surrogate's does not, the surrogate's joins the equal mixture.
+// The data's readings disagree there, and the wider one is not ruled out
+// (posterior.hpp). Otherwise the local posterior is reported as it is. Tried and not kept (docs/calibration.md):
 // a wild cluster bootstrap of the local model, one intercept per pool
 // packing, and the equal mixture always.
 // Assumption: the misfit is (mostly) a mean of squared residuals; weights on
@@ -148,6 +159,10 @@ struct CalibrationOptions {
     // Sample the surrogate's posterior as a check on the local model's
     // (header comment); false reports the local model's alone.
     bool surrogate_check = true;
+    // Refit the local model on a cloud spanning a surrogate length scale
+    // along every parameter and mix its posterior in where the two intervals
+    // do not overlap (header comment, "Check").
+    bool wide_cloud_check = true;
     PosteriorOptions posterior;
 };
 
@@ -200,6 +215,7 @@ struct CalibrationResult {
     // per parameter: the surrogate's posterior resolves it (the check above)
     std::vector<bool> surrogate_identified;
     bool mixed_with_surrogate = false;  // the reported posterior is the mixture
+    bool mixed_with_wide_cloud = false;  // ... with the wide cloud's local model
     double posterior_ess = 0.0;
     std::vector<Eigen::VectorXd> posterior_draws;  // physical values, equally weighted
     std::size_t points_used = 0, failed = 0, rounds = 0;

@@ -510,6 +510,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     out["correlation"] = corr;
     out["uncertainty_method"] = cr.uncertainty_method;
     out["uncertainty_mixed_with_surrogate"] = cr.mixed_with_surrogate;
+    out["uncertainty_mixed_with_wide_cloud"] = cr.mixed_with_wide_cloud;
     out["noise"] = {{"seed_noise_sd_log_misfit", cr.seed_noise_sd_log},
                     {"surrogate_noise_sd_log_misfit", cr.gp_noise_sd_log},
                     {"sigma2", cr.sigma2},

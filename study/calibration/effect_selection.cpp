@@ -746,6 +746,55 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             }
         }
     }
+    // A level of its own for every test (2 tests or more): each test's
+    // calibrated level refitted alone, one parameter per test. The measured
+    // specimens are independent packings, each stronger or weaker than the
+    // model's mean; a candidate that explains the residual no better than
+    // that, for its parameter count, is fitted to the specimens' levels.
+    std::optional<CandidateResult> levels;
+    if (opt.force_scale && opt.level_per_test && g.size() >= 2) {
+        const auto t0 = std::chrono::steady_clock::now();
+        CandidateResult c;
+        c.name = "level_per_test";
+        c.site = "apparatus";
+        c.note = "reference: every test's calibrated force level refitted on its own, no effect";
+        c.fitted = true;
+        c.k = g.size();
+        const Layout one_scale = layout_of({}, opt);
+        std::vector<std::vector<double>> force(g.size()), vertical(g.size());
+        double s_sum = 0.0;
+        for (std::size_t t = 0; t < g.size(); ++t) {
+            const std::vector<GridTest> one{g[t]};
+            const Fit f = fit_layout(one_scale, one, opt);
+            s_sum += f.misfit;
+            c.evaluations += f.evaluations;
+            c.parameters.push_back({"force_scale." + g[t].name, "-", f.p.back(), k_inf, false});
+            const Curves ct = evaluate(one_scale, f.p, one);
+            force[t] = ct.force[0];
+            vertical[t] = ct.vertical[0];
+        }
+        c.misfit = s_sum / static_cast<double>(g.size());
+        Curves all;
+        all.force = std::move(force);
+        all.vertical = std::move(vertical);
+        c.error_after = errors_of(all, g, opt);
+        c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        levels = std::move(c);
+    }
+    const auto vs_levels = [&](CandidateResult& c) {
+        c.beats_levels = true;
+        if (!levels) return true;
+        const double b_levels =
+            ne * std::log(std::max(levels->misfit, 1e-300)) + static_cast<double>(levels->k) * std::log(ne);
+        c.delta_bic_vs_levels = b_levels - c.bic;
+        c.beats_levels = c.delta_bic_vs_levels >= 0.0;
+        if (c.beats_levels) return true;
+        if (!c.note.empty()) c.note += "; ";
+        c.note += "not better than a level of its own for every test (Delta BIC ";
+        c.note += fmt(c.delta_bic_vs_levels);
+        c.note += ")";
+        return false;
+    };
     const auto vs_scale = [&](CandidateResult& c) {
         c.beats_scale = true;
         if (!carries_scale(c) || !scale_only) return true;
@@ -830,7 +879,9 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 ok = false;
             }
         }
-        c.supported = vs_scale(c) && ok;
+        const bool scale_ok = vs_scale(c);
+        const bool levels_ok = vs_levels(c);
+        c.supported = scale_ok && levels_ok && ok;
     };
     for (Scored& s : scored) assess(s, npos);
     // Pairs: among the best apparatus singles better than the model as it is,
@@ -867,6 +918,15 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         c.structure_removed = sp.removed;
         rep.force_scale_reference = c;
     }
+    if (levels) {
+        CandidateResult& c = *levels;
+        const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
+        c.delta_bic = sp.delta_bic;
+        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
+        c.error_reduction = sp.reduction;
+        c.structure_removed = sp.removed;
+        rep.level_per_test_reference = c;
+    }
 
     const Scored* win = nullptr;
     const Scored* best_any = nullptr;
@@ -889,7 +949,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         };
         for (const Scored& s : scored) {
             // A pair that does not beat its better member is that member.
-            if (&s == win || !s.result.fitted || !s.result.beats_scale || holds(s.result, win->result) ||
+            if (&s == win || !s.result.fitted || !s.result.beats_scale || !s.result.beats_levels ||
+                holds(s.result, win->result) ||
                 holds(win->result, s.result) || (s.result.effects.size() > 1 && !s.result.supported))
                 continue;
             if (s.result.delta_bic > win->result.delta_bic - opt.ambiguity_margin &&
@@ -996,7 +1057,8 @@ nlohmann::json to_json(const SelectionReport& r) {
         if (x.fitted) {
             e["criterion"] = {{"bic", num(x.bic)},
                               {"delta_bic", num(x.delta_bic)},
-                              {"delta_bic_vs_force_scale", num(x.delta_bic_vs_scale)}};
+                              {"delta_bic_vs_force_scale", num(x.delta_bic_vs_scale)},
+                              {"delta_bic_vs_level_per_test", num(x.delta_bic_vs_levels)}};
             e["parameters_added"] = x.k;
             e["parameters"] = params_json(x.parameters);
             e["misfit"] = num(x.misfit);
@@ -1065,6 +1127,15 @@ nlohmann::json to_json(const SelectionReport& r) {
                                                    {"misfit", num(f.misfit)},
                                                    {"parameters", params_json(f.parameters)},
                                                    {"error_after", errors_json(f.error_after)}};
+    }
+    if (r.level_per_test_reference) {
+        const CandidateResult& f = *r.level_per_test_reference;
+        j["criterion"]["level_per_test_reference"] = {{"bic", num(f.bic)},
+                                                      {"delta_bic", num(f.delta_bic)},
+                                                      {"misfit", num(f.misfit)},
+                                                      {"parameters_added", f.k},
+                                                      {"parameters", params_json(f.parameters)},
+                                                      {"error_after", errors_json(f.error_after)}};
     }
     j["reason"] = r.reason;
     return j;

@@ -149,6 +149,11 @@ struct SelectionOptions {
     // than the model as it is (and than the force scale alone, or its better
     // member, where those apply).
     bool cross_validation = true;
+    // With 2 tests or more (and force_scale on): a candidate must explain
+    // the residual at least as well, in BIC, as an own force level for every
+    // test (the measured specimens' independent packings), else its evidence
+    // is the specimens' level scatter.
+    bool level_per_test = true;
     ResidualOptions residual;
 };
 
@@ -199,6 +204,11 @@ struct CandidateResult {
     double whitened_threshold = std::numeric_limits<double>::quiet_NaN();
     bool noise_consistent_after = false;
     bool beats_scale = true;  // no force scale in it, or Delta BIC vs the scale alone >= the threshold
+    // with 2 tests or more: BIC(level per test) - BIC(this), and whether it
+    // is >= 0 (the candidate explains the residual at least as well as an
+    // own level for every test, what independent specimens give)
+    double delta_bic_vs_levels = std::numeric_limits<double>::quiet_NaN();
+    bool beats_levels = true;
     // leave-one-test-out: the mean over the tests of the left-out test's
     // NRMSE^2 with the parameters fitted on the others (NaN below 3 tests,
     // for a dem candidate, or with cross_validation off); cv_passes: below
@@ -243,6 +253,8 @@ struct SelectionReport {
     ErrorSummary error_before, error_after;
     std::vector<CandidateResult> candidates;
     std::optional<CandidateResult> force_scale_reference;  // the force scale alone (with force_scale on)
+    // a force scale of its own for every test (2 tests or more, force_scale on)
+    std::optional<CandidateResult> level_per_test_reference;
     PooledResidualStats residual_before, residual_after;
     double n_eff_criterion = 0.0;
     double misfit_before = 0.0, misfit_noise = 0.0;

@@ -188,7 +188,9 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     loose.min_error_reduction = 0.0;
     SelectionOptions loose_no_cv = loose;
     loose_no_cv.cross_validation = false;
-    std::size_t named_without_cv = 0;
+    SelectionOptions loose_neither = loose_no_cv;
+    loose_neither.level_per_test = false;
+    std::size_t named_without_cv = 0, named_without_either = 0;
     for (const Case& k : cases)
         for (const std::uint64_t seed : {11u, 12u}) {
             std::vector<LoopTest> tests;
@@ -206,11 +208,17 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
             const SelectionReport w = select_effect(tests, apparatus(), loose_no_cv);
             EXPECT_FALSE(std::isfinite(w.cv_misfit_before));
             if (w.decision == "effect") ++named_without_cv;
+            const SelectionReport v = select_effect(tests, apparatus(), loose_neither);
+            EXPECT_FALSE(v.level_per_test_reference.has_value());
+            if (v.decision == "effect") ++named_without_either;
         }
-    // without the cross-validation the permissive selection names 4 of the
-    // 12 (load_cell_gain twice for a gain, once for an offset, area_correction
-    // once): the condition is what refuses them
-    EXPECT_GE(named_without_cv, 3u);
+    // Without the cross-validation and the level per test the permissive
+    // selection names 4 of the 12 (load_cell_gain twice for a gain, once for
+    // an offset, area_correction once). Each of the two conditions refuses
+    // them alone: an effect in one test is explained as well by that test's
+    // own level.
+    EXPECT_GE(named_without_either, 3u);
+    EXPECT_EQ(named_without_cv, 0u);
 }
 
 TEST(EffectSelection, NamesAHiddenPair) {
