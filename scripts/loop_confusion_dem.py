@@ -14,6 +14,10 @@ mean of three, plus the noise: the situation of a real test.
     scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
                                   [--dem-candidates ...] [--radius-scale S] [--loads N ...] [--share K/N]
 
+--sample enschede uses the Enschede-size sample of scripts/calibration_identifiability.py
+instead (about 1,125 spheres of 1.8-2.7 mm grown to a solid fraction of 0.62, the time
+step at 0.3 of the Rayleigh step; about 5 s a run): --radius-scale does not apply to it.
+
 --loads N ... makes one "measured" test per normal load (N, default 300), each on a
 packing seed of its own, with the same hidden effect and parameter in every test (an
 apparatus acts alike on every test it records), the noise scaled to each test's peak.
@@ -40,6 +44,7 @@ import random
 import subprocess
 import sys
 
+from calibration_identifiability import base_case as enschede_size_case
 from tiny_enschede import tiny_enschede_case
 
 APPARATUS = ["load_train_compliance", "load_cell_offset", "load_cell_gain", "seating_slack",
@@ -157,6 +162,8 @@ def main():
     ap.add_argument("--replicates", type=int, default=3, help="seed replicates at the calibration's best point")
     ap.add_argument("--radius-scale", type=float, default=1.0,
                     help="factor on the sphere radii and the time step (more spheres below 1)")
+    ap.add_argument("--sample", choices=["tiny", "enschede"], default="tiny",
+                    help="the tiny sample (default) or the Enschede-size one")
     ap.add_argument("--loads", nargs="*", type=float, default=[LOAD],
                     help="normal loads in N, one measured test each (default 300)")
     ap.add_argument("--share", default="",
@@ -182,10 +189,16 @@ def main():
     if not (0.3 <= a.radius_scale <= 1.5):
         sys.exit(f"--radius-scale: expected a factor in [0.3, 1.5], got {a.radius_scale}")
     os.makedirs(a.out, exist_ok=True)
-    case_path = os.path.join(a.out, "tiny.json")
-    case = tiny_enschede_case(0.005, 1.5e-5 * a.radius_scale, LOAD, settle_rayleigh_fraction=0.0)
-    for k in ("min", "max"):
-        case["sample"]["radius"][k] *= a.radius_scale
+    case_path = os.path.join(a.out, f"{a.sample}.json")
+    if a.sample == "enschede":
+        if a.radius_scale != 1.0:
+            sys.exit("--radius-scale applies to the tiny sample only")
+        case = enschede_size_case()
+        case["protocol"]["normal_load"] = LOAD
+    else:
+        case = tiny_enschede_case(0.005, 1.5e-5 * a.radius_scale, LOAD, settle_rayleigh_fraction=0.0)
+        for k in ("min", "max"):
+            case["sample"]["radius"][k] *= a.radius_scale
     with open(case_path, "w") as f:
         json.dump(case, f, indent=1)
     cache = os.path.join(a.out, "cache")
