@@ -192,17 +192,27 @@ LocalModel fit_local_model(const std::vector<Evaluation>& hist, const std::vecto
     std::size_t K = std::min(near.size(), std::max<std::size_t>(4 * d, 2 * d + 4));
     if (n == 0 || K < 2 * d + 3) return m;
     if (min_spread_scale > 0.0) {
-        const auto spans = [&](std::size_t k_pts) {
-            for (std::size_t k = 0; k < d; ++k) {
-                const double want = std::min(min_spread_scale * length_scales[k], 0.5);
-                double got = 0.0;
-                for (std::size_t r = 0; r < k_pts; ++r)
-                    got = std::max(got, std::abs(hist[near[r].second].unit[k] - centre(static_cast<Eigen::Index>(k))));
-                if (got < want) return false;
-            }
+        // Per axis: the spread wanted, at most half the cube and at most what
+        // the evaluations reach at all; the nearest points are taken until
+        // every axis has it.
+        std::vector<double> want(d), got(d, 0.0);
+        for (std::size_t k = 0; k < d; ++k) {
+            double reach = 0.0;
+            for (const auto& e : near)
+                reach = std::max(reach, std::abs(hist[e.second].unit[k] - centre(static_cast<Eigen::Index>(k))));
+            want[k] = std::min({min_spread_scale * length_scales[k], 0.5, reach});
+        }
+        const auto take = [&](std::size_t r) {
+            for (std::size_t k = 0; k < d; ++k)
+                got[k] = std::max(got[k], std::abs(hist[near[r].second].unit[k] - centre(static_cast<Eigen::Index>(k))));
+        };
+        const auto spans = [&] {
+            for (std::size_t k = 0; k < d; ++k)
+                if (got[k] < want[k]) return false;
             return true;
         };
-        while (K < near.size() && !spans(K)) ++K;
+        for (std::size_t r = 0; r < K; ++r) take(r);
+        while (K < near.size() && !spans()) take(K++);
     }
     const Eigen::Index di = static_cast<Eigen::Index>(d), ni = static_cast<Eigen::Index>(n);
     Eigen::MatrixXd A, B;
@@ -346,8 +356,9 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
     }
 
     const LocalModel lm = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales);
-    // The same model on a cloud that spans at least one GP length scale along
-    // every axis (at most half the cube): the check on a narrow cloud's slopes.
+    // The same model on a cloud that reaches one GP length scale from u* along
+    // every axis (at most half the cube, at most what the evaluations reach):
+    // the check on a narrow cloud's slopes.
     const LocalModel wide = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales,
                                             k_wide_cloud_length_scales);
     std::vector<std::vector<double>> rr;
@@ -494,10 +505,8 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         post = sample_posterior(surrogate_density, d, po);
         for (std::size_t i = 0; i < d; ++i) res.surrogate_identified.push_back(post.intervals[i].identified);
     } else {
-        // The local model's posterior, checked against the surrogate's (see
-        // the header comment): where the local model resolves a parameter
-        // that the surrogate does not, the reported posterior is the equal
-        // mixture of the two.
+        // The local model's posterior, checked below against the wide
+        // cloud's and the surrogate's (the header comment, "Check").
         post = sample_posterior(log_density, d, po);
     }
     // The densities the reported posterior mixes when the checks disagree
@@ -509,13 +518,17 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
         pw.seed = po.seed + 3333;
         const PosteriorSummary wp = sample_posterior(wide_density, d, pw);
         std::string apart;
+        // Only disjoint intervals: an equal mixture spans both of them then,
+        // while a mixture with a sharp posterior inside a broad one can have
+        // a narrower central interval than the broad one alone.
         for (std::size_t i = 0; i < d; ++i)
             if (post.intervals[i].upper < wp.intervals[i].lower || wp.intervals[i].upper < post.intervals[i].lower) {
                 if (!apart.empty()) apart += ", ";
                 apart += params[i].name;
             }
         res.uncertainty_method += "; checked against the same model on the " + std::to_string(wide.points) +
-                                  " evaluations that span a length scale of the surrogate along every parameter";
+                                  " nearest evaluations that reach a length scale of the surrogate (at most half the "
+                                  "bounds) along every parameter";
         if (!apart.empty()) {
             res.uncertainty_method += ", whose interval of " + apart +
                                       " does not overlap the narrow cloud's: the two posteriors are mixed";

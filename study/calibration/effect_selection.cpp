@@ -768,7 +768,9 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             const Fit f = fit_layout(one_scale, one, opt);
             s_sum += f.misfit;
             c.evaluations += f.evaluations;
-            c.parameters.push_back({"force_scale." + g[t].name, "-", f.p.back(), k_inf, false});
+            const double v = f.p.back(), span = opt.scale_upper - opt.scale_lower;
+            c.parameters.push_back({"force_scale." + g[t].name, "-", v, k_inf,
+                                    v <= opt.scale_lower + 1e-6 * span || v >= opt.scale_upper - 1e-6 * span});
             const Curves ct = evaluate(one_scale, f.p, one);
             force[t] = ct.force[0];
             vertical[t] = ct.vertical[0];

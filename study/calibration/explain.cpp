@@ -172,11 +172,13 @@ nlohmann::json calibration_json(const CalibrationDefinition& d, const DemCalibra
     nlohmann::json ps = nlohmann::json::array();
     for (std::size_t i = 0; i < rep.result.parameters.size(); ++i) {
         const ParameterEstimate& p = rep.result.parameters[i];
+        const char* at = estimate_at_bound(p.value, d.parameters[i].lower, d.parameters[i].upper);
         ps.push_back({{"name", p.name},
                       {"unit", d.parameters[i].unit},
                       {"value", p.value},
                       {"interval_90", {p.lower, p.upper}},
-                      {"identified", p.unit.identified}});
+                      {"identified", p.unit.identified},
+                      {"estimate_at_bound", at ? nlohmann::json(at) : nlohmann::json(nullptr)}});
     }
     return {{"parameters", ps}, {"points_used", rep.result.points_used}, {"failed", rep.result.failed}};
 }
@@ -403,6 +405,13 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
              num(p.at("value").get<double>()) + " | " + num(p.at("interval_90")[0].get<double>()) + " – " +
              num(p.at("interval_90")[1].get<double>()) + " | " + (p.at("identified").get<bool>() ? "yes" : "no") +
              " |\n";
+    for (const auto& p : calibration.at("parameters"))
+        if (p.contains("estimate_at_bound") && p.at("estimate_at_bound").is_string())
+            s += "\nThe calibrated " + p.at("name").get<std::string>() + " sits on the " +
+                 p.at("estimate_at_bound").get<std::string>() +
+                 " bound of its search: the fit wanted a value beyond that bound, and the residual below "
+                 "carries what the bound holds back. An effect named on it may stand in for that; widen the bound "
+                 "and calibrate again before reading the decision.\n";
     if (!r.effect_parameters.empty()) {
         s += "\n## The effect's parameters\n\n| parameter | value | standard error | unit |\n|---|---|---|---|\n";
         for (const FittedParameter& p : r.effect_parameters)

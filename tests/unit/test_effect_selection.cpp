@@ -172,10 +172,11 @@ TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
 TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     // Three normal loads; only the 300 N record carries the effect (an
     // artefact of one test). One parameter for every test cannot carry over
-    // from that test to the others, and the left-out tests show it. With the
-    // default thresholds the in-sample conditions already refuse these; with
-    // permissive ones (Delta BIC 2, no structure or error condition) only the
-    // cross-validation stands between the artefact and a name.
+    // from that test to the others, and the left-out tests show it; and that
+    // test's own level explains it as well. With the default thresholds the
+    // in-sample conditions already refuse these; with permissive ones (Delta
+    // BIC 2, no structure or error condition) the cross-validation and the
+    // level per test stand between the artefact and a name, each alone.
     struct Case {
         const char* effect;
         double value;
@@ -190,7 +191,9 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     loose_no_cv.cross_validation = false;
     SelectionOptions loose_neither = loose_no_cv;
     loose_neither.level_per_test = false;
-    std::size_t named_without_cv = 0, named_without_either = 0;
+    SelectionOptions loose_cv_only = loose;
+    loose_cv_only.level_per_test = false;
+    std::size_t named_without_cv = 0, named_without_either = 0, named_cv_only = 0;
     for (const Case& k : cases)
         for (const std::uint64_t seed : {11u, 12u}) {
             std::vector<LoopTest> tests;
@@ -208,6 +211,8 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
             const SelectionReport w = select_effect(tests, apparatus(), loose_no_cv);
             EXPECT_FALSE(std::isfinite(w.cv_misfit_before));
             if (w.decision == "effect") ++named_without_cv;
+            const SelectionReport u = select_effect(tests, apparatus(), loose_cv_only);
+            if (u.decision == "effect") ++named_cv_only;
             const SelectionReport v = select_effect(tests, apparatus(), loose_neither);
             EXPECT_FALSE(v.level_per_test_reference.has_value());
             if (v.decision == "effect") ++named_without_either;
@@ -218,7 +223,65 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     // them alone: an effect in one test is explained as well by that test's
     // own level.
     EXPECT_GE(named_without_either, 3u);
-    EXPECT_EQ(named_without_cv, 0u);
+    EXPECT_EQ(named_without_cv, 0u);  // the level per test alone
+    EXPECT_EQ(named_cv_only, 0u);     // the cross-validation alone
+}
+
+TEST(EffectSelection, LevelPerTestStandsForIndependentSpecimens) {
+    // Three loads, no effect, but the 500 N specimen 15 % weaker than the
+    // model (a packing far out in the band, as a DEM-made test had). Each
+    // test's own level fits that (scales 1, 1, 0.85 within the noise,
+    // inside the scale's bounds 0.8-1.25); a gain or an offset shared by the tests cannot, yet with the
+    // reference off the permissive selection supports them. With it on, no
+    // candidate is supported.
+    // The same three tests with a real gain of 1.2 in all of them: the gain
+    // passes the reference (one parameter against three that fit no better).
+    SelectionOptions loose;
+    loose.bic_threshold = 2.0;
+    loose.min_structure_removed = 0.0;
+    loose.min_error_reduction = 0.0;
+    loose.cross_validation = false;
+    SelectionOptions loose_off = loose;
+    loose_off.level_per_test = false;
+    std::vector<LoopTest> weak, gained;
+    for (const double peak : {150.0, 300.0, 500.0}) {
+        LoopTest t = make_test("", {}, 40 + static_cast<std::uint64_t>(peak), Extra::none, peak);
+        if (peak == 500.0)
+            for (double& f : t.measured.force_N) f *= 0.85;
+        weak.push_back(t);
+        gained.push_back(make_test("load_cell_gain", {1.2}, 60 + static_cast<std::uint64_t>(peak), Extra::none, peak));
+    }
+    const SelectionReport on = select_effect(weak, apparatus(), loose);
+    ASSERT_TRUE(on.level_per_test_reference.has_value());
+    const std::vector<FittedParameter>& lv = on.level_per_test_reference->parameters;
+    ASSERT_EQ(lv.size(), 3u);
+    EXPECT_NEAR(lv[0].value, 1.0, 0.03);  // 3 N of noise on peaks of 150-500 N
+    EXPECT_NEAR(lv[1].value, 1.0, 0.03);
+    EXPECT_NEAR(lv[2].value, 0.85, 0.03);
+    for (const FittedParameter& q : lv) EXPECT_FALSE(q.at_bound) << q.name;
+    const auto supported = [](const SelectionReport& r) {
+        std::size_t n = 0;
+        for (const CandidateResult& c : r.candidates) n += c.supported ? 1 : 0;
+        return n;
+    };
+    EXPECT_NE(on.decision, "effect") << on.reason;
+    EXPECT_EQ(supported(on), 0u);
+    const SelectionReport off = select_effect(weak, apparatus(), loose_off);
+    EXPECT_FALSE(off.level_per_test_reference.has_value());
+    EXPECT_GE(supported(off), 1u) << off.reason;  // what the reference refuses (an offset, a gain)
+    const nlohmann::json j = to_json(on);
+    EXPECT_TRUE(j["criterion"].contains("level_per_test_reference"));
+    EXPECT_TRUE(j["candidates"][0]["criterion"].contains("delta_bic_vs_level_per_test"));
+
+    const SelectionReport g = select_effect(gained, apparatus());
+    EXPECT_EQ(g.decision, "effect") << g.reason;
+    ASSERT_TRUE(g.effect.has_value());
+    EXPECT_EQ(*g.effect, "load_cell_gain");
+    for (const CandidateResult& c : g.candidates)
+        if (c.name == "load_cell_gain") {
+            EXPECT_TRUE(c.beats_levels);
+            EXPECT_GE(c.delta_bic_vs_levels, 0.0);
+        }
 }
 
 TEST(EffectSelection, NamesAHiddenPair) {

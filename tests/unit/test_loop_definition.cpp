@@ -146,3 +146,31 @@ TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+TEST(LoopReport, SaysWhenTheCalibrationEndsOnABound) {
+    // A calibrated estimate on a bound of its search leaves the bound's misfit
+    // in the residual, which an effect may then stand in for: report.md says
+    // so, and says nothing for an estimate inside its bounds.
+    SelectionReport r;
+    r.decision = "none";
+    r.reason = "no candidate supported";
+    const auto cal = [](const nlohmann::json& at) {
+        return nlohmann::json{{"parameters",
+                               {{{"name", "friction"},
+                                 {"unit", "-"},
+                                 {"value", 0.9},
+                                 {"interval_90", {0.5, 0.9}},
+                                 {"identified", true},
+                                 {"estimate_at_bound", at}}}}};
+    };
+    const std::string on = loop_report_markdown(r, cal("upper"));
+    EXPECT_NE(on.find("The calibrated friction sits on the upper bound of its search"), std::string::npos) << on;
+    const std::string inside = loop_report_markdown(r, cal(nullptr));
+    EXPECT_EQ(inside.find("sits on the"), std::string::npos) << inside;
+}
+
+}  // namespace
+}  // namespace shearlab
