@@ -1021,6 +1021,20 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     return rep;
 }
 
+void withhold_effect(SelectionReport& r, const std::string& why) {
+    if (r.decision != "effect" || !r.effect) return;
+    r.withheld_effect = r.effect;
+    r.withheld_reason = why;
+    r.reason = "not named: " + *r.effect + " (" + r.reason + ") is supported, but " + why;
+    r.decision = "unexplained";
+    r.effect.reset();
+    r.effect_parameters.clear();
+    r.error_after = r.error_before;
+    r.residual_after = r.residual_before;
+    r.structure = describe(r.residual_before, r.options);
+    for (LoopCurves& c : r.curves) c.after_N = c.before_N;
+}
+
 namespace {
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
@@ -1140,6 +1154,8 @@ nlohmann::json to_json(const SelectionReport& r) {
                                                       {"error_after", errors_json(f.error_after)}};
     }
     j["reason"] = r.reason;
+    if (r.withheld_effect)
+        j["withheld"] = {{"effect", *r.withheld_effect}, {"reason", r.withheld_reason}};
     return j;
 }
 

@@ -154,6 +154,9 @@ struct SelectionOptions {
     // test (the measured specimens' independent packings), else its evidence
     // is the specimens' level scatter.
     bool level_per_test = true;
+    // `shearlab explain`: an effect is not named while an estimate of the
+    // calibration sits on a bound of its search (withhold_effect)
+    bool withhold_at_calibration_bound = true;
     ResidualOptions residual;
 };
 
@@ -266,6 +269,10 @@ struct SelectionReport {
     std::vector<std::string> structure;  // what remains, in words
     std::vector<LoopCurves> curves;      // per test
     std::string reason;
+    // an effect the evidence supported but that was not named
+    // (withhold_effect): its name and why
+    std::optional<std::string> withheld_effect;
+    std::string withheld_reason;
     SelectionOptions options;
 };
 
@@ -279,6 +286,11 @@ struct SelectionReport {
 [[nodiscard]] SelectionReport select_effect(const std::vector<LoopTest>& tests,
                                             const std::vector<const EffectDefinition*>& candidates,
                                             const SelectionOptions& opt = {}, const DemRefit& dem = {});
+
+// Turns a decision `effect` into `unexplained` without naming it: the effect
+// goes to withheld_effect with `why`, and the error, residual and curves
+// after are those before. Nothing happens to another decision.
+void withhold_effect(SelectionReport& r, const std::string& why);
 
 // report.json: decision, effect (name or null), effect_parameters {name:
 // {value, stderr, unit}}, error_before / error_after {nrmse, peak_error_rel,

@@ -51,7 +51,7 @@ SelectionOptions read_selection(const JsonReader& root) {
     s.require_object();
     s.only_keys({"bic_threshold", "min_error_reduction", "min_structure_removed", "ambiguity_margin", "noise_runs_z",
                  "noise_variance_ratio", "force_scale", "scale_min", "scale_max", "starts", "pair_candidates",
-                 "cross_validation", "level_per_test"});
+                 "cross_validation", "level_per_test", "withhold_at_calibration_bound"});
     o.bic_threshold = s.number_or("bic_threshold", o.bic_threshold, Range::non_negative(), "-");
     o.min_error_reduction = s.number_or("min_error_reduction", o.min_error_reduction, Range::closed(0, 1), "-");
     o.min_structure_removed = s.number_or("min_structure_removed", o.min_structure_removed, Range::closed(0, 1), "-");
@@ -61,6 +61,7 @@ SelectionOptions read_selection(const JsonReader& root) {
     o.force_scale = s.boolean_or("force_scale", o.force_scale);
     o.cross_validation = s.boolean_or("cross_validation", o.cross_validation);
     o.level_per_test = s.boolean_or("level_per_test", o.level_per_test);
+    o.withhold_at_calibration_bound = s.boolean_or("withhold_at_calibration_bound", o.withhold_at_calibration_bound);
     o.scale_lower = s.number_or("scale_min", o.scale_lower, Range::open(0.0, 1.0), "-");
     o.scale_upper = s.number_or("scale_max", o.scale_upper, Range::at_least(1.0), "-");
     if (!(o.scale_upper > 1.0 || o.scale_lower < 1.0) && o.force_scale)
@@ -376,6 +377,15 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
         " test(s)");
     rep.selection = select_effect(tests, l.effects, l.selection, refit);
     if (rep.interrupted) return rep;
+    if (l.selection.withhold_at_calibration_bound) {
+        const std::vector<std::string> at = calibration_estimates_at_bound(d, cal.result);
+        std::string list;
+        for (const std::string& a : at) list += (list.empty() ? "" : ", ") + a;
+        if (!at.empty())
+            withhold_effect(rep.selection, "the calibration ended with " + list +
+                                               ": the residual carries what that bound holds back, which the effect "
+                                               "may stand in for; widen the bound and calibrate again");
+    }
     rep.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
     // 4. the report
@@ -394,6 +404,19 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
     return rep;
 }
 
+std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d, const CalibrationResult& r) {
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < r.parameters.size() && i < d.parameters.size(); ++i) {
+        const ParameterEstimate& p = r.parameters[i];
+        const char* at = estimate_at_bound(p.value, d.parameters[i].lower, d.parameters[i].upper);
+        if (at)
+            out.push_back(p.name + " = " + format_number(p.value, 4) +
+                          (d.parameters[i].unit.empty() || d.parameters[i].unit == "-" ? "" : " " + d.parameters[i].unit) +
+                          " on its " + at + " bound");
+    }
+    return out;
+}
+
 std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json& calibration) {
     std::string s = "# Closing the loop\n\n";
     s += "**Decision: " + r.decision + "**";
@@ -410,8 +433,8 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
             s += "\nThe calibrated " + p.at("name").get<std::string>() + " sits on the " +
                  p.at("estimate_at_bound").get<std::string>() +
                  " bound of its search: the fit wanted a value beyond that bound, and the residual below "
-                 "carries what the bound holds back. An effect named on it may stand in for that; widen the bound "
-                 "and calibrate again before reading the decision.\n";
+                 "carries what the bound holds back. An effect may stand in for that, so none is named while it "
+                 "lasts; widen the bound and calibrate again.\n";
     if (!r.effect_parameters.empty()) {
         s += "\n## The effect's parameters\n\n| parameter | value | standard error | unit |\n|---|---|---|---|\n";
         for (const FittedParameter& p : r.effect_parameters)

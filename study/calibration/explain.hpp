@@ -40,6 +40,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "study/calibration/calibrator.hpp"
 #include "study/calibration/effect_selection.hpp"
 #include "study/calibration/effects.hpp"
 #include "study/io/calibration_definition.hpp"
@@ -75,6 +76,12 @@ struct ExplainReport {
 };
 
 [[nodiscard]] ExplainReport run_explain(const LoopDefinition& d, const ExplainOptions& o);
+
+// The calibrated estimates that sit on a bound of their search, each as
+// "NAME = VALUE UNIT on its lower|upper bound": the loop names no effect while
+// there is one (SelectionOptions::withhold_at_calibration_bound).
+[[nodiscard]] std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d,
+                                                                      const CalibrationResult& r);
 
 // report.md for a person: the decision and why, the errors before and after
 // per test, the candidates, the residual's structure.

@@ -363,6 +363,32 @@ TEST(EffectSelection, ReportJsonHasTheIssueKeys) {
     EXPECT_TRUE(j["candidates"][0]["criterion"].contains("delta_bic"));
 }
 
+TEST(EffectSelection, AWithheldEffectIsNotNamed) {
+    // withhold_effect (explain: a calibrated estimate on a bound): the
+    // decision becomes unexplained, the effect is kept aside with the reason,
+    // and the error and curves after are those before.
+    SelectionReport r = select_effect({make_test("logger_lag", {0.15e-3}, 5)}, apparatus());
+    ASSERT_EQ(r.decision, "effect");
+    withhold_effect(r, "the calibration ended with friction = 0.3 on its lower bound");
+    EXPECT_EQ(r.decision, "unexplained");
+    EXPECT_FALSE(r.effect.has_value());
+    ASSERT_TRUE(r.withheld_effect.has_value());
+    EXPECT_EQ(*r.withheld_effect, "logger_lag");
+    EXPECT_TRUE(r.effect_parameters.empty());
+    EXPECT_EQ(r.error_after.nrmse, r.error_before.nrmse);
+    for (const LoopCurves& c : r.curves) EXPECT_EQ(c.after_N, c.before_N);
+    const nlohmann::json j = to_json(r);
+    EXPECT_TRUE(j["effect"].is_null());
+    EXPECT_EQ(j["withheld"]["effect"], "logger_lag");
+    EXPECT_NE(r.reason.find("not named: logger_lag"), std::string::npos) << r.reason;
+    // another decision is left as it is
+    SelectionReport n = select_effect({make_test("", {}, 8)}, apparatus());
+    const std::string before = n.decision;
+    withhold_effect(n, "x");
+    EXPECT_EQ(n.decision, before);
+    EXPECT_FALSE(n.withheld_effect.has_value());
+}
+
 TEST(EffectSelection, ReportFileReadsBack) {
     // report.json as written is the JSON of the report, and says the same
     // (nulls for non-finite numbers: an unfitted dem row has no criterion).

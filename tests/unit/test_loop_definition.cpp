@@ -168,8 +168,31 @@ TEST(LoopReport, SaysWhenTheCalibrationEndsOnABound) {
     };
     const std::string on = loop_report_markdown(r, cal("upper"));
     EXPECT_NE(on.find("The calibrated friction sits on the upper bound of its search"), std::string::npos) << on;
+    EXPECT_NE(on.find("none is named while it lasts"), std::string::npos) << on;
     const std::string inside = loop_report_markdown(r, cal(nullptr));
     EXPECT_EQ(inside.find("sits on the"), std::string::npos) << inside;
+}
+
+TEST(LoopReport, EstimatesOnABoundAreListed) {
+    // The guard of run_explain: which calibrated estimates sit on a bound.
+    CalibrationDefinition d;
+    d.parameters = {{"friction", {"contact.friction"}, 0.3, 0.9, false, "-"},
+                    {"shear_modulus", {"material.shear_modulus"}, 5e7, 6e8, true, "Pa"}};
+    CalibrationResult r;
+    r.parameters.resize(2);
+    r.parameters[0].name = "friction";
+    r.parameters[1].name = "shear_modulus";
+    r.parameters[0].value = 0.3;
+    r.parameters[1].value = 1.5e8;
+    std::vector<std::string> at = calibration_estimates_at_bound(d, r);
+    ASSERT_EQ(at.size(), 1u);
+    EXPECT_EQ(at[0], "friction = 0.3 on its lower bound");
+    r.parameters[0].value = 0.45;
+    EXPECT_TRUE(calibration_estimates_at_bound(d, r).empty());
+    r.parameters[1].value = 6e8;
+    at = calibration_estimates_at_bound(d, r);
+    ASSERT_EQ(at.size(), 1u);
+    EXPECT_EQ(at[0], "shear_modulus = 6e+08 Pa on its upper bound");
 }
 
 }  // namespace
