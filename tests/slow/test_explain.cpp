@@ -77,7 +77,11 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
         {"base_case", "tiny.json"},
         {"tests", {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}}},
         {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
-        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.3}, {"max", 0.9}}}},
+        // friction from 0.1: the slack delays the rise, which the calibration
+        // partly takes as a lower friction; with a lower bound of 0.3 the
+        // estimate ended on it in a fresh clone's run (truth 0.6), and an
+        // estimate on a bound withholds every name (docs/loop.md, "Withheld")
+        {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.1}, {"max", 0.9}}}},
         // 6 replicates: the seed band of this sample is correlated over the
         // whole record, and from 3 replicates it has too few degrees of
         // freedom (2-7) for the loop to tell a slack from one more packing
