@@ -79,8 +79,8 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
         {"preparation", {{"zero_force_points", 0}, {"displacement_origin", false}}},
         // friction from 0.1: the slack delays the rise, which the calibration
         // partly takes as a lower friction; with a lower bound of 0.3 the
-        // estimate ended on it in a fresh clone's run (truth 0.6), and an
-        // estimate on a bound withholds every name (docs/loop.md, "Withheld")
+        // estimate ended on it (truth 0.6), and an estimate on a bound
+        // withholds every name (docs/loop.md, "Withheld")
         {"parameters", {{{"name", "friction"}, {"path", "contact.friction"}, {"min", 0.1}, {"max", 0.9}}}},
         // 6 replicates: the seed band of this sample is correlated over the
         // whole record, and from 3 replicates it has too few degrees of
