@@ -77,6 +77,21 @@ def draw_truth(rng):
     return t
 
 
+def write_rows_csv(path, rows):
+    """rows (dicts with the same keys, in order) as a CSV with a header, atomically."""
+    cols = list(rows[0].keys())
+    lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
+def check_common_args(args, fail):
+    """--noise and --shearlab, as the sweep drivers share them."""
+    if not (0.0 <= args.noise < 1.0):
+        fail(f"--noise: expected a fraction of the largest force in [0, 1), got {args.noise}")
+    if not os.access(args.shearlab, os.X_OK):
+        fail(f"--shearlab: {args.shearlab} is not an executable (build it first)")
+
+
 def run(cmd, log):
     with open(log, "w") as f:
         r = subprocess.run(cmd, stdout=f, stderr=subprocess.STDOUT)
@@ -180,20 +195,15 @@ def main():
         fail(f"--trials: expected an integer >= 1, got {args.trials}")
     if args.replay and not args.replay.replace("_", "").isalnum():
         fail(f"--replay: expected a tag of letters, digits and _, got {args.replay!r}")
-    if not (0.0 <= args.noise < 1.0):
-        fail(f"--noise: expected a fraction of the largest force in [0, 1), got {args.noise}")
-    if not os.access(args.shearlab, os.X_OK):
-        fail(f"--shearlab: {args.shearlab} is not an executable (build it first)")
+    check_common_args(args, fail)
     os.makedirs(args.out, exist_ok=True)
     rows = []
     start = time.time()
     for k in range(args.trials):
         t0 = time.time()
         rows += trial(k, args, args.seed)
-        cols = list(rows[0].keys())
-        lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
         tag = f"_{args.replay}" if args.replay else ""
-        write_atomic(os.path.join(args.out, f"coverage{tag}.csv"), "\n".join(lines) + "\n")
+        write_rows_csv(os.path.join(args.out, f"coverage{tag}.csv"), rows)
         write_atomic(os.path.join(args.out, f"coverage{tag}.json"),
                      json.dumps({"trials_done": k + 1, "noise": args.noise, "points": args.points,
                                  "tally": tally(rows)}, indent=2) + "\n")

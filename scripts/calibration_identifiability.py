@@ -41,7 +41,7 @@ import statistics
 import sys
 import time
 
-from calibration_coverage import read_curve, run, write_atomic
+from calibration_coverage import check_common_args, read_curve, run, write_atomic, write_rows_csv
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -201,10 +201,7 @@ def main():
         fail(f"--loads: expected positive normal loads in N, got {args.loads!r}")
     if args.seeds_per_truth < 1:
         fail(f"--seeds-per-truth: expected an integer >= 1, got {args.seeds_per_truth}")
-    if not (0.0 <= args.noise < 1.0):
-        fail(f"--noise: expected a fraction of the largest force in [0, 1), got {args.noise}")
-    if not os.access(args.shearlab, os.X_OK):
-        fail(f"--shearlab: {args.shearlab} is not an executable (build it first)")
+    check_common_args(args, fail)
     os.makedirs(args.out, exist_ok=True)
     rows = []
     start = time.time()
@@ -216,9 +213,7 @@ def main():
             for r in trial(k, truth, args, loads):
                 r["truth_index"] = ti
                 rows.append(r)
-            cols = list(rows[0].keys())
-            lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
-            write_atomic(os.path.join(args.out, "identifiability.csv"), "\n".join(lines) + "\n")
+            write_rows_csv(os.path.join(args.out, "identifiability.csv"), rows)
             write_atomic(os.path.join(args.out, "identifiability.json"),
                          json.dumps({"trials_done": k + 1, "loads_N": loads, "noise": args.noise,
                                      "points": args.points, "truths": summarise(rows, truths)}, indent=2) + "\n")

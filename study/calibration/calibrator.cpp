@@ -195,16 +195,17 @@ LocalModel fit_local_model(const std::vector<Evaluation>& hist, const std::vecto
         // Per axis: the spread wanted, at most half the cube and at most what
         // the evaluations reach at all; the nearest points are taken until
         // every axis has it.
+        const auto off = [&](std::size_t r, std::size_t k) {
+            return std::abs(hist[near[r].second].unit[k] - centre(static_cast<Eigen::Index>(k)));
+        };
         std::vector<double> want(d), got(d, 0.0);
         for (std::size_t k = 0; k < d; ++k) {
             double reach = 0.0;
-            for (const auto& e : near)
-                reach = std::max(reach, std::abs(hist[e.second].unit[k] - centre(static_cast<Eigen::Index>(k))));
+            for (std::size_t r = 0; r < near.size(); ++r) reach = std::max(reach, off(r, k));
             want[k] = std::min({min_spread_scale * length_scales[k], 0.5, reach});
         }
         const auto take = [&](std::size_t r) {
-            for (std::size_t k = 0; k < d; ++k)
-                got[k] = std::max(got[k], std::abs(hist[near[r].second].unit[k] - centre(static_cast<Eigen::Index>(k))));
+            for (std::size_t k = 0; k < d; ++k) got[k] = std::max(got[k], off(r, k));
         };
         const auto spans = [&] {
             for (std::size_t k = 0; k < d; ++k)

@@ -349,6 +349,22 @@ std::string join_names(const std::vector<const EffectDefinition*>& e) {
 
 // One candidate fitted, with its curves kept for the report.
 // The candidate's fit includes the overall force scale.
+// BIC on the effective sample size: n_e ln S + k ln n_e.
+double bic_of(double s, std::size_t k, double n_e) {
+    return n_e * std::log(std::max(s, 1e-300)) + static_cast<double>(k) * std::log(n_e);
+}
+
+// A fitted value within 1e-6 of the range from a bound of it.
+bool at_bound_of(double v, double lower, double upper) {
+    return v <= lower + 1e-6 * (upper - lower) || v >= upper - 1e-6 * (upper - lower);
+}
+
+// Appends a clause to a candidate's note ("; " between clauses).
+void add_note(CandidateResult& c, const std::string& text) {
+    if (!c.note.empty()) c.note += "; ";
+    c.note += text;
+}
+
 bool carries_scale(const CandidateResult& c) {
     return std::any_of(c.parameters.begin(), c.parameters.end(),
                        [](const FittedParameter& q) { return q.name == "force_scale"; });
@@ -387,7 +403,7 @@ Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, cons
             fp.unit = q.unit;
             fp.value = f.p[at];
             fp.stderr_value = se[at];
-            fp.at_bound = f.p[at] <= q.lower + 1e-6 * (q.upper - q.lower) || f.p[at] >= q.upper - 1e-6 * (q.upper - q.lower);
+            fp.at_bound = at_bound_of(f.p[at], q.lower, q.upper);
             c.parameters.push_back(fp);
             ++at;
         }
@@ -589,10 +605,7 @@ Support support(double s_before, std::size_t k_before, double s_after, std::size
                 double s_noise, bool after_is_noise, const SelectionOptions& opt) {
     Support r;
     const double floor_s = 1e-300;
-    const auto bic = [n_e](double s, std::size_t k) {
-        return n_e * std::log(std::max(s, 1e-300)) + static_cast<double>(k) * std::log(n_e);
-    };
-    r.delta_bic = bic(s_before, k_before) - bic(s_after, k_after);
+    r.delta_bic = bic_of(s_before, k_before, n_e) - bic_of(s_after, k_after, n_e);
     r.reduction = 1.0 - std::sqrt(std::max(s_after, 0.0) / std::max(s_before, floor_s));
     r.removed = s_before > s_noise ? (s_before - s_after) / (s_before - s_noise) : 0.0;
     r.ok = r.delta_bic >= opt.bic_threshold && (r.reduction >= opt.min_error_reduction || after_is_noise) &&
@@ -768,9 +781,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             const Fit f = fit_layout(one_scale, one, opt);
             s_sum += f.misfit;
             c.evaluations += f.evaluations;
-            const double v = f.p.back(), span = opt.scale_upper - opt.scale_lower;
-            c.parameters.push_back({"force_scale." + g[t].name, "-", v, k_inf,
-                                    v <= opt.scale_lower + 1e-6 * span || v >= opt.scale_upper - 1e-6 * span});
+            c.parameters.push_back({"force_scale." + g[t].name, "-", f.p.back(), k_inf,
+                                    at_bound_of(f.p.back(), opt.scale_lower, opt.scale_upper)});
             const Curves ct = evaluate(one_scale, f.p, one);
             force[t] = ct.force[0];
             vertical[t] = ct.vertical[0];
@@ -786,15 +798,10 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     const auto vs_levels = [&](CandidateResult& c) {
         c.beats_levels = true;
         if (!levels) return true;
-        const double b_levels =
-            ne * std::log(std::max(levels->misfit, 1e-300)) + static_cast<double>(levels->k) * std::log(ne);
-        c.delta_bic_vs_levels = b_levels - c.bic;
+        c.delta_bic_vs_levels = bic_of(levels->misfit, levels->k, ne) - c.bic;
         c.beats_levels = c.delta_bic_vs_levels >= 0.0;
         if (c.beats_levels) return true;
-        if (!c.note.empty()) c.note += "; ";
-        c.note += "not better than a level of its own for every test (Delta BIC ";
-        c.note += fmt(c.delta_bic_vs_levels);
-        c.note += ")";
+        add_note(c, "not better than a level of its own for every test (Delta BIC " + fmt(c.delta_bic_vs_levels) + ")");
         return false;
     };
     const auto vs_scale = [&](CandidateResult& c) {
@@ -807,10 +814,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         // is left for the effect can be small against the noise yet certain.
         c.beats_scale = vs.delta_bic >= opt.bic_threshold;
         if (c.beats_scale) return true;
-        if (!c.note.empty()) c.note += "; ";
-        c.note += "not better than the force scale alone (Delta BIC ";
-        c.note += fmt(vs.delta_bic);
-        c.note += ")";
+        add_note(c, "not better than the force scale alone (Delta BIC " + fmt(vs.delta_bic) + ")");
         return false;
     };
     // member[i]: for a pair, the index of its better single; npos otherwise.
@@ -823,7 +827,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         c.note.clear();
         const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, is_noise(c), opt);
         c.delta_bic = sp.delta_bic;
-        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
+        c.bic = bic_of(c.misfit, c.k, ne);
         c.error_reduction = sp.reduction;
         c.structure_removed = sp.removed;
         bool ok = sp.ok;
@@ -848,12 +852,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             const double kk = static_cast<double>(c.k);
             c.whitened_threshold = kk * f_quantile_upper(kk, whitener.band_dof, opt.noise_runs_z);
             if (!(c.whitened_delta_ss >= c.whitened_threshold)) {
-                if (!c.note.empty()) c.note += "; ";
-                c.note += "within the correlated seed noise (whitened Delta SS ";
-                c.note += fmt(c.whitened_delta_ss);
-                c.note += " < ";
-                c.note += fmt(c.whitened_threshold);
-                c.note += ")";
+                add_note(c, "within the correlated seed noise (whitened Delta SS " + fmt(c.whitened_delta_ss) + " < " +
+                                fmt(c.whitened_threshold) + ")");
                 ok = false;
             }
         }
@@ -875,9 +875,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             }
             c.cv_passes = c.cv_misfit < ref;
             if (!c.cv_passes) {
-                if (!c.note.empty()) c.note += "; ";
-                c.note += "does not predict the left-out tests better than " + against + " (leave-one-test-out NRMSE " +
-                          fmt(100.0 * std::sqrt(c.cv_misfit)) + " % against " + fmt(100.0 * std::sqrt(ref)) + " %)";
+                add_note(c, "does not predict the left-out tests better than " + against + " (leave-one-test-out NRMSE " +
+                                fmt(100.0 * std::sqrt(c.cv_misfit)) + " % against " + fmt(100.0 * std::sqrt(ref)) + " %)");
                 ok = false;
             }
         }
@@ -911,24 +910,17 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     ne = std::max(n_e_of(scored), 2.0);
     rep.n_eff_criterion = ne;
     for (std::size_t i = 0; i < scored.size(); ++i) assess(scored[i], member[i]);
-    if (scale_only) {
-        CandidateResult& c = scale_only->result;
+    // A reference judged against the model as it is, with the final n_e.
+    const auto judged = [&](CandidateResult c) {
         const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
         c.delta_bic = sp.delta_bic;
-        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
+        c.bic = bic_of(c.misfit, c.k, ne);
         c.error_reduction = sp.reduction;
         c.structure_removed = sp.removed;
-        rep.force_scale_reference = c;
-    }
-    if (levels) {
-        CandidateResult& c = *levels;
-        const Support sp = support(rep.misfit_before, 0, c.misfit, c.k, ne, rep.misfit_noise, false, opt);
-        c.delta_bic = sp.delta_bic;
-        c.bic = ne * std::log(std::max(c.misfit, 1e-300)) + static_cast<double>(c.k) * std::log(ne);
-        c.error_reduction = sp.reduction;
-        c.structure_removed = sp.removed;
-        rep.level_per_test_reference = c;
-    }
+        return c;
+    };
+    if (scale_only) rep.force_scale_reference = judged(scale_only->result);
+    if (levels) rep.level_per_test_reference = judged(*levels);
 
     const Scored* win = nullptr;
     const Scored* best_any = nullptr;
