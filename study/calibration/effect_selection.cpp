@@ -109,6 +109,9 @@ struct Layout {
     std::vector<const EffectDefinition*> effects;  // in registry order
     std::vector<EffectParameter> params;           // flat
     bool scale = false;
+    // the last `levels` parameters are one force scale per test, in test
+    // order (0: one scale for every test, the last parameter)
+    std::size_t levels = 0;
 };
 
 Layout layout_of(std::vector<const EffectDefinition*> effects, const SelectionOptions& opt) {
@@ -129,6 +132,20 @@ Layout layout_of(std::vector<const EffectDefinition*> effects, const SelectionOp
     return l;
 }
 
+// The layout of the effects with a force scale of its own for every one of
+// `tests` tests instead of one shared scale; nullopt when the effects carry
+// no scale (a force factor: with a level per test it has nothing of its own).
+std::optional<Layout> layout_with_levels(const std::vector<const EffectDefinition*>& effects,
+                                         const SelectionOptions& opt, std::size_t tests) {
+    Layout l = layout_of(effects, opt);
+    if (!l.scale) return std::nullopt;
+    const EffectParameter one = l.params.back();
+    l.params.pop_back();
+    for (std::size_t t = 0; t < tests; ++t) l.params.push_back(one);
+    l.levels = tests;
+    return l;
+}
+
 // The model with the effects at p, on each test's grid: force and vertical.
 struct Curves {
     std::vector<std::vector<double>> force, vertical;
@@ -139,8 +156,10 @@ Curves evaluate(const Layout& l, const std::vector<double>& p, const std::vector
     Curves c;
     for (std::size_t t = 0; t < g.size(); ++t) {
         SignalCurve s = models ? (*models)[t] : g[t].source->model;
-        if (l.scale)
-            for (double& f : s.force_N) f *= p.back();
+        if (l.scale) {
+            const double k = l.levels > 0 ? p[p.size() - l.levels + t] : p.back();
+            for (double& f : s.force_N) f *= k;
+        }
         std::size_t at = 0;
         for (const EffectDefinition* e : l.effects) {
             const std::vector<double> q(p.begin() + static_cast<std::ptrdiff_t>(at),
@@ -225,7 +244,9 @@ struct Fit {
     std::size_t evaluations = 0;
 };
 
-Fit fit_layout(const Layout& l, const std::vector<GridTest>& g, const SelectionOptions& opt) {
+// `start`: an extra first start in physical units (empty: none).
+Fit fit_layout(const Layout& l, const std::vector<GridTest>& g, const SelectionOptions& opt,
+               const std::vector<double>& start = {}) {
     const std::size_t k = l.params.size();
     auto physical = [&l](const std::vector<double>& u) {
         std::vector<double> p(u.size());
@@ -237,11 +258,15 @@ Fit fit_layout(const Layout& l, const std::vector<GridTest>& g, const SelectionO
     static constexpr std::size_t primes[] = {2, 3, 5, 7, 11, 13, 17, 19};
     Fit best;
     const std::vector<double> lo(k, 0.0), hi(k, 1.0);
-    for (std::size_t s = 0; s < std::max<std::size_t>(opt.starts, 1); ++s) {
+    const bool given = start.size() == k;
+    for (std::size_t s = 0; s < std::max<std::size_t>(opt.starts, 1) + (given ? 1 : 0); ++s) {
         std::vector<double> u0(k);
-        for (std::size_t i = 0; i < k; ++i)
-            u0[i] = s == 0 ? (l.params[i].neutral - l.params[i].lower) / (l.params[i].upper - l.params[i].lower)
-                           : van_der_corput(s, primes[i % 8]);
+        for (std::size_t i = 0; i < k; ++i) {
+            const double span = l.params[i].upper - l.params[i].lower;
+            if (given && s == 0) u0[i] = std::clamp((start[i] - l.params[i].lower) / span, 0.0, 1.0);
+            else if (s == (given ? 1u : 0u)) u0[i] = (l.params[i].neutral - l.params[i].lower) / span;
+            else u0[i] = van_der_corput(s - (given ? 1 : 0), primes[i % 8]);
+        }
         // BOBYQA needs two dimensions at least; one parameter is searched by
         // Nelder-Mead's bounded cousin (Rowan's Sbplx).
         const nlopt_algorithm alg = k >= 2 ? NLOPT_LN_BOBYQA : NLOPT_LN_SBPLX;
@@ -373,6 +398,11 @@ bool carries_scale(const CandidateResult& c) {
 struct Scored {
     CandidateResult result;
     Curves curves;
+    std::vector<const EffectDefinition*> effects;  // an apparatus candidate's rows
+    std::vector<double> p;                         // its fitted parameters (physical)
+    bool nested_done = false;                      // the fit with a level per test (select_effect)
+    double nested_misfit = std::numeric_limits<double>::quiet_NaN();
+    std::size_t nested_k = 0;
 };
 
 Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, const std::vector<GridTest>& g,
@@ -386,6 +416,8 @@ Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, cons
     c.site = "apparatus";
     const Fit f = fit_layout(l, g, opt);
     s.curves = evaluate(l, f.p, g);
+    s.effects = l.effects;
+    s.p = f.p;
     c.fitted = true;
     c.misfit = f.misfit;
     c.k = l.params.size();
@@ -795,13 +827,47 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         levels = std::move(c);
     }
-    const auto vs_levels = [&](CandidateResult& c) {
+    // The candidate fitted with a level of its own for every test (its
+    // effect's parameters shared, one force scale per test), once per
+    // candidate: what the effect explains beyond the specimens' levels.
+    const auto nested_fit = [&](Scored& s) {
+        if (s.nested_done) return;
+        s.nested_done = true;
+        if (!levels || !opt.level_per_test_nested || s.result.site != "apparatus" || s.effects.empty()) return;
+        const std::optional<Layout> l = layout_with_levels(s.effects, opt, g.size());
+        if (!l) return;
+        std::vector<double> start(s.p.begin(), s.p.end() - 1);  // the effect's values, then its scale per test
+        for (std::size_t t = 0; t < g.size(); ++t) start.push_back(s.p.back());
+        const Fit f = fit_layout(*l, g, opt, start);
+        s.nested_misfit = f.misfit;
+        s.nested_k = l->params.size();
+        s.result.evaluations += f.evaluations;
+    };
+    const auto vs_levels = [&](Scored& s) {
+        CandidateResult& c = s.result;
         c.beats_levels = true;
+        c.delta_bic_beyond_levels = std::numeric_limits<double>::quiet_NaN();
         if (!levels) return true;
         c.delta_bic_vs_levels = bic_of(levels->misfit, levels->k, ne) - c.bic;
         c.beats_levels = c.delta_bic_vs_levels >= 0.0;
         if (c.beats_levels) return true;
-        add_note(c, "not better than a level of its own for every test (Delta BIC " + fmt(c.delta_bic_vs_levels) + ")");
+        // Or nested: the effect, added to a level of its own for every test,
+        // must explain more than those levels alone, by the criterion's
+        // threshold (a shared effect whose signature is not a level: an
+        // offset at the start of every record, a shift of the rise).
+        nested_fit(s);
+        if (std::isfinite(s.nested_misfit)) {
+            c.delta_bic_beyond_levels = bic_of(levels->misfit, levels->k, ne) - bic_of(s.nested_misfit, s.nested_k, ne);
+            if (c.delta_bic_beyond_levels >= opt.bic_threshold) {
+                c.beats_levels = true;
+                return true;
+            }
+        }
+        add_note(c, "not better than a level of its own for every test (Delta BIC " + fmt(c.delta_bic_vs_levels) +
+                        (std::isfinite(c.delta_bic_beyond_levels)
+                             ? ", and " + fmt(c.delta_bic_beyond_levels) + " added to those levels"
+                             : std::string()) +
+                        ")");
         return false;
     };
     const auto vs_scale = [&](CandidateResult& c) {
@@ -881,7 +947,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             }
         }
         const bool scale_ok = vs_scale(c);
-        const bool levels_ok = vs_levels(c);
+        const bool levels_ok = vs_levels(s);
         c.supported = scale_ok && levels_ok && ok;
     };
     for (Scored& s : scored) assess(s, npos);
@@ -1066,7 +1132,8 @@ nlohmann::json to_json(const SelectionReport& r) {
             e["criterion"] = {{"bic", num(x.bic)},
                               {"delta_bic", num(x.delta_bic)},
                               {"delta_bic_vs_force_scale", num(x.delta_bic_vs_scale)},
-                              {"delta_bic_vs_level_per_test", num(x.delta_bic_vs_levels)}};
+                              {"delta_bic_vs_level_per_test", num(x.delta_bic_vs_levels)},
+                              {"delta_bic_beyond_level_per_test", num(x.delta_bic_beyond_levels)}};
             e["parameters_added"] = x.k;
             e["parameters"] = params_json(x.parameters);
             e["misfit"] = num(x.misfit);

@@ -154,6 +154,11 @@ struct SelectionOptions {
     // test (the measured specimens' independent packings), else its evidence
     // is the specimens' level scatter.
     bool level_per_test = true;
+    // ... or, nested, the effect with a level of its own for every test must
+    // beat those levels alone by bic_threshold (an apparatus candidate that
+    // carries the force scale): evidence for the effect beyond the
+    // specimens' levels
+    bool level_per_test_nested = true;
     // `shearlab explain`: an effect is not named while an estimate of the
     // calibration sits on a bound of its search (withhold_effect)
     bool withhold_at_calibration_bound = true;
@@ -211,6 +216,10 @@ struct CandidateResult {
     // is >= 0 (the candidate explains the residual at least as well as an
     // own level for every test, what independent specimens give)
     double delta_bic_vs_levels = std::numeric_limits<double>::quiet_NaN();
+    // when that is < 0: BIC(level per test) - BIC(this effect with a level of
+    // its own for every test), the nested test (NaN when not made: a force
+    // factor, a dem candidate, or the first test passed)
+    double delta_bic_beyond_levels = std::numeric_limits<double>::quiet_NaN();
     bool beats_levels = true;
     // leave-one-test-out: the mean over the tests of the left-out test's
     // NRMSE^2 with the parameters fitted on the others (NaN below 3 tests,

@@ -51,7 +51,8 @@ SelectionOptions read_selection(const JsonReader& root) {
     s.require_object();
     s.only_keys({"bic_threshold", "min_error_reduction", "min_structure_removed", "ambiguity_margin", "noise_runs_z",
                  "noise_variance_ratio", "force_scale", "scale_min", "scale_max", "starts", "pair_candidates",
-                 "cross_validation", "level_per_test", "withhold_at_calibration_bound"});
+                 "cross_validation", "level_per_test", "level_per_test_nested",
+                 "withhold_at_calibration_bound"});
     o.bic_threshold = s.number_or("bic_threshold", o.bic_threshold, Range::non_negative(), "-");
     o.min_error_reduction = s.number_or("min_error_reduction", o.min_error_reduction, Range::closed(0, 1), "-");
     o.min_structure_removed = s.number_or("min_structure_removed", o.min_structure_removed, Range::closed(0, 1), "-");
@@ -61,6 +62,7 @@ SelectionOptions read_selection(const JsonReader& root) {
     o.force_scale = s.boolean_or("force_scale", o.force_scale);
     o.cross_validation = s.boolean_or("cross_validation", o.cross_validation);
     o.level_per_test = s.boolean_or("level_per_test", o.level_per_test);
+    o.level_per_test_nested = s.boolean_or("level_per_test_nested", o.level_per_test_nested);
     o.withhold_at_calibration_bound = s.boolean_or("withhold_at_calibration_bound", o.withhold_at_calibration_bound);
     o.scale_lower = s.number_or("scale_min", o.scale_lower, Range::open(0.0, 1.0), "-");
     o.scale_upper = s.number_or("scale_max", o.scale_upper, Range::at_least(1.0), "-");

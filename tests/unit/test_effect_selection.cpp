@@ -189,11 +189,14 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     loose.min_error_reduction = 0.0;
     SelectionOptions loose_no_cv = loose;
     loose_no_cv.cross_validation = false;
+    loose_no_cv.level_per_test_nested = false;  // the level per test in its first form alone
+    SelectionOptions loose_nested_no_cv = loose;
+    loose_nested_no_cv.cross_validation = false;
     SelectionOptions loose_neither = loose_no_cv;
     loose_neither.level_per_test = false;
     SelectionOptions loose_cv_only = loose;
     loose_cv_only.level_per_test = false;
-    std::size_t named_without_cv = 0, named_without_either = 0, named_cv_only = 0;
+    std::size_t named_without_cv = 0, named_without_either = 0, named_cv_only = 0, named_nested_no_cv = 0;
     for (const Case& k : cases)
         for (const std::uint64_t seed : {11u, 12u}) {
             std::vector<LoopTest> tests;
@@ -211,6 +214,8 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
             const SelectionReport w = select_effect(tests, apparatus(), loose_no_cv);
             EXPECT_FALSE(std::isfinite(w.cv_misfit_before));
             if (w.decision == "effect") ++named_without_cv;
+            const SelectionReport n = select_effect(tests, apparatus(), loose_nested_no_cv);
+            if (n.decision == "effect") ++named_nested_no_cv;
             const SelectionReport u = select_effect(tests, apparatus(), loose_cv_only);
             if (u.decision == "effect") ++named_cv_only;
             const SelectionReport v = select_effect(tests, apparatus(), loose_neither);
@@ -223,8 +228,14 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     // them alone: an effect in one test is explained as well by that test's
     // own level.
     EXPECT_GE(named_without_either, 3u);
-    EXPECT_EQ(named_without_cv, 0u);  // the level per test alone
+    EXPECT_EQ(named_without_cv, 0u);  // the level per test alone, its first form
     EXPECT_EQ(named_cv_only, 0u);     // the cross-validation alone
+    // The nested form of the level per test (an effect added to a level of
+    // its own for every test) guards against a level artefact, not against a
+    // shape in one record: alone, with these permissive thresholds, it lets
+    // one-test area corrections (and an offset as a pair) through. The
+    // cross-validation refuses them (the permissive run with both on, above).
+    EXPECT_GE(named_nested_no_cv, 1u);
 }
 
 TEST(EffectSelection, LevelPerTestStandsForIndependentSpecimens) {
@@ -641,6 +652,7 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
         std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", wrong, recovered, named);
     }
 }
+
 
 }  // namespace
 }  // namespace shearlab
