@@ -90,6 +90,8 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
                                       {"protocol.max_displacement", run["protocol"]["max_displacement"]}}}});
             if (d.tests[t].solid_fraction)
                 doc["cases"].back()["set"]["sample.preparation.target_solid_fraction"] = *d.tests[t].solid_fraction;
+            if (d.tests[t].specimen_height_m)
+                doc["cases"].back()["set"]["sample.height"] = *d.tests[t].specimen_height_m;
             refs.push_back({r, t, id});
         }
     }
@@ -286,6 +288,10 @@ BestPointReport best_point_report(const CalibrationDefinition& d, const BatchOut
         }
         nlohmann::json j = {{"name", ts.name}, {"file", ts.file}, {"held_out", ts.held_out},
                             {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()}};
+        if (ts.specimen_height_m) {
+            j["specimen_height_m"] = *ts.specimen_height_m;
+            j["specimen_height_from"] = ts.specimen_height_from_file ? "file" : "calibration";
+        }
         if (ts.solid_fraction) {
             j["target_solid_fraction"] = *ts.solid_fraction;
             j["solid_fraction_from"] = ts.solid_fraction_from_file ? "file" : "calibration";

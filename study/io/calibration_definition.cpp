@@ -62,7 +62,7 @@ PreparationOptions read_preparation(const JsonReader& r) {
 CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep,
                               const ShearCase& base) {
     r.require_object();
-    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction"});
+    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction", "specimen_height"});
     CalibrationTestSpec t;
     t.name = r.string("name");
     if (!is_column_name(t.name))
@@ -94,6 +94,18 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
     } catch (const std::exception& e) {
         r.fail("file", std::string("expected a readable measured curve, got: ") + e.what());
     }
+    if (t.measured.specimen_width_m) {
+        const double w = *t.measured.specimen_width_m, wc = base.box.width;
+        const bool square = base.box.shape == ShearBoxSpec::Shape::square;
+        const bool same_shape = (t.measured.box_shape == BoxShape::square) == square;
+        if (!same_shape || std::abs(w - wc) > 1e-3 * wc)
+            r.fail("file", "the file '" + t.file + "' is a test in a " +
+                               (t.measured.box_shape == BoxShape::square ? "square" : "circular") + " box of " +
+                               format_number(w * 1e3, 6) + " mm, the base case's box (/box/shape, /box/width) is " +
+                               (square ? "square" : "circular") + " of " + format_number(wc * 1e3, 6) +
+                               " mm: every force scales with the box's area, so set \"box.width\" (and "
+                               "\"box.shape\") in \"set\" to the file's box, or use a case of that box");
+    }
     if (t.normal_load_N) t.normal_load = *t.normal_load_N;
     else if (t.measured.normal_load_N) t.normal_load = *t.measured.normal_load_N;
     else if (t.measured.normal_stress_Pa && t.measured.specimen_width_m)
@@ -102,6 +114,32 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
     else
         r.fail("normal_load", "expected the normal load in N: the file '" + t.file + "' does not give it");
     return t;
+}
+
+// The test's specimen height from `r`'s "specimen_height" (nullptr: the
+// default, "from_file"): see the header.
+void read_specimen_height(const JsonReader* r, const nlohmann::json& base_doc, CalibrationTestSpec& t) {
+    const bool by_count = base_doc.contains("sample") && base_doc["sample"].contains("count");
+    std::string mode = "from_file";
+    if (r && r->json().at("specimen_height").is_string()) {
+        mode = r->choice("specimen_height", {"from_file", "case"});
+    } else if (r) {
+        const double h = r->number("specimen_height", Range::open(0.0, 1.0), "m");
+        if (by_count)
+            r->fail("specimen_height", "the base case sizes its sample by /sample/count: a specimen height needs "
+                                       "/sample/height instead (e.g. in \"set\")");
+        t.specimen_height_m = h;
+        return;
+    }
+    if (mode == "case" || !t.measured.specimen_height_m) return;
+    if (by_count) {
+        if (r)
+            r->fail("specimen_height", "the base case sizes its sample by /sample/count: \"from_file\" needs "
+                                       "/sample/height instead (e.g. in \"set\"), or say \"case\"");
+        return;
+    }
+    t.specimen_height_m = *t.measured.specimen_height_m;
+    t.specimen_height_from_file = true;
 }
 
 // The test's target solid fraction from `r`'s "solid_fraction": a number, or
@@ -185,6 +223,7 @@ nlohmann::json calibration_case_doc(const CalibrationDefinition& d, const std::v
     const double base_travel = doc["protocol"].value("max_displacement", 0.0);
     if (!(base_travel >= travel)) set_case_value(doc, "protocol.max_displacement", travel, d.file);
     set_case_value(doc, "sample.seed", seed, d.file);
+    if (test.specimen_height_m) set_case_value(doc, "sample.height", *test.specimen_height_m, d.file);
     if (test.solid_fraction)
         set_case_value(doc, "sample.preparation.target_solid_fraction", *test.solid_fraction, d.file);
     return doc;
@@ -194,7 +233,7 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
     const JsonReader root(doc, file);
     root.require_object();
     root.only_keys({"description", "base_case", "set", "tests", "preparation", "parameters", "objective", "metrics",
-                    "seeds", "budget", "stop", "solid_fraction"});
+                    "seeds", "budget", "stop", "solid_fraction", "specimen_height"});
     CalibrationDefinition d;
     d.file = file;
     d.source = doc;
@@ -230,6 +269,8 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         CalibrationTestSpec t = read_test(e, base_dir, prep, base);
         if (e.has("solid_fraction")) read_solid_fraction(e, base, t);
         else if (root.has("solid_fraction")) read_solid_fraction(root, base, t);
+        read_specimen_height(e.has("specimen_height") ? &e : root.has("specimen_height") ? &root : nullptr,
+                             d.base_doc, t);
         if (!names.insert(t.name).second) e.fail("name", "expected a unique test name, got \"" + t.name + "\" twice");
         d.tests.push_back(std::move(t));
     }

@@ -18,6 +18,7 @@
 //        "normal_load": 441.0}
 //     ],
 //     "solid_fraction": "from_file",                 // optional, every test's default
+//     "specimen_height": "from_file",                // optional (the default), or "case"; per test also m
 //     "preparation": {"zero_force_points": 3, "displacement_origin": true, "resample_points": 200},
 //     "parameters": [
 //       {"name": "friction", "path": "contact.friction", "min": 0.2, "max": 0.9},
@@ -47,6 +48,14 @@
 // plan area x specimen height) from its file (a DST-1 .ini gives the sample
 // weight, width and height); the runs of the test are prepared to it
 // (/sample/preparation/target_solid_fraction).
+// Specimen height (per test or for all): "from_file" (the default) sets the
+// runs' /sample/height to the height the file gives (a DST-1 .ini does; a
+// file without it keeps the case's), "case" keeps the base case's, a number
+// is the height in m. A base case sized by /sample/count keeps its count
+// (only an explicit height is then an error). The box: a file that gives its
+// box (a DST-1 .ini: Box Area) must match the base case's /box/width within
+// 0.1 %, else the file is refused with both widths (a different box would
+// scale every force by its area).
 // Parameters: a dotted path of the case (`path`, or `paths` tied to one value),
 // bounds, scale linear|log, a unit (known for the usual paths, else required).
 // Seeds: with a pool, evaluations share a few packings (each settled once and
@@ -85,6 +94,8 @@ struct CalibrationTestSpec {
     double normal_load = 0.0;             // N, what the runs use
     std::optional<double> solid_fraction;  // the runs' target solid fraction, when set
     bool solid_fraction_from_file = false;
+    std::optional<double> specimen_height_m;  // the runs' /sample/height, when set
+    bool specimen_height_from_file = false;
 };
 
 struct CalibrationParameterSpec {
@@ -115,7 +126,8 @@ struct CalibrationDefinition {
 };
 
 // The case document of one run: the base, the parameter values, the test's
-// normal load and a travel covering the measured curve, the packing seed.
+// normal load, specimen height and solid fraction, a travel covering the
+// measured curve, the packing seed.
 [[nodiscard]] nlohmann::json calibration_case_doc(const CalibrationDefinition& d, const std::vector<double>& values,
                                                   const CalibrationTestSpec& test, std::uint64_t seed);
 

@@ -178,6 +178,60 @@ TEST(CalibrationDefinition, SolidFractionFromTheFile) {
     EXPECT_NE(error_of(j).find("from_file"), std::string::npos) << error_of(j);
 }
 
+TEST(CalibrationDefinition, SpecimenHeightFromTheFileAndTheBoxChecked) {
+    // lab.ini gives 25 mm; the case's sample is 25 mm too, so set it to 30
+    // mm first to see which one the run takes.
+    nlohmann::json j = good();
+    j["set"] = {{"sample.height", 0.030}};
+    j["tests"].push_back({{"name", "ini"}, {"file", "lab.ini"}, {"format", "dst1_ini"}});
+    CalibrationDefinition d = read(j);
+    EXPECT_FALSE(d.tests[0].specimen_height_m);  // the CSV gives no height: the case's
+    ASSERT_TRUE(d.tests[1].specimen_height_m);
+    EXPECT_DOUBLE_EQ(*d.tests[1].specimen_height_m, 0.025);
+    EXPECT_TRUE(d.tests[1].specimen_height_from_file);
+    ShearCase c = read_shear_case(calibration_case_doc(d, {0.5, 1e8}, d.tests[1], 3), "run");
+    ASSERT_TRUE(c.sample.height);
+    EXPECT_DOUBLE_EQ(*c.sample.height, 0.025);
+    c = read_shear_case(calibration_case_doc(d, {0.5, 1e8}, d.tests[0], 3), "run");
+    EXPECT_DOUBLE_EQ(*c.sample.height, 0.030);
+    // "case" keeps the case's; a number is the height in m
+    j["specimen_height"] = "case";
+    d = read(j);
+    EXPECT_FALSE(d.tests[1].specimen_height_m);
+    j["tests"][1]["specimen_height"] = 0.027;
+    d = read(j);
+    ASSERT_TRUE(d.tests[1].specimen_height_m);
+    EXPECT_DOUBLE_EQ(*d.tests[1].specimen_height_m, 0.027);
+    EXPECT_FALSE(d.tests[1].specimen_height_from_file);
+    j["tests"][1]["specimen_height"] = "from_the_file";
+    std::string e = error_of(j);
+    EXPECT_NE(e.find("/tests/1/specimen_height"), std::string::npos) << e;
+    j["tests"][1]["specimen_height"] = 0.010;  // below the shear plane: the run is not a valid case
+    e = error_of(j);
+    EXPECT_NE(e.find("height"), std::string::npos) << e;
+    j["tests"][1].erase("specimen_height");
+    j.erase("specimen_height");
+    // a base case sized by its particle count keeps it; an explicit height is refused
+    j["set"] = {{"sample", {{"radius", {{"distribution", "uniform"}, {"min", 1.8e-3}, {"max", 2.7e-3}}},
+                            {"count", 900},
+                            {"seed", 1}}}};
+    d = read(j);
+    EXPECT_FALSE(d.tests[1].specimen_height_m);
+    j["specimen_height"] = "from_file";
+    e = error_of(j);
+    EXPECT_NE(e.find("cal.json: /specimen_height"), std::string::npos) << e;
+    EXPECT_NE(e.find("/sample/count"), std::string::npos) << e;
+    j.erase("specimen_height");
+    j.erase("set");
+    // the file's box (lab.ini: 3600 mm^2, a 60 mm square) against the case's
+    j["set"] = {{"box.width", 0.1}};
+    e = error_of(j);
+    EXPECT_NE(e.find("/tests/1/file"), std::string::npos) << e;
+    EXPECT_NE(e.find("60 mm"), std::string::npos) << e;
+    EXPECT_NE(e.find("100 mm"), std::string::npos) << e;
+    EXPECT_NE(e.find("box.width"), std::string::npos) << e;
+}
+
 TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {
     {
         nlohmann::json j = good();
