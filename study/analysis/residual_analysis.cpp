@@ -52,6 +52,65 @@ Line fit_line(const std::vector<double>& x, const std::vector<double>& y) {
     return l;
 }
 
+// 1.4826 times the median absolute deviation from the median: the sd of a
+// normal sample, robust to the few large values an event makes.
+double robust_sd(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+    std::nth_element(v.begin(), mid, v.end());
+    const double med = *mid;
+    for (double& x : v) x = std::abs(x - med);
+    std::nth_element(v.begin(), mid, v.end());
+    return 1.4826 * *mid;
+}
+
+std::vector<double> steps_of(const std::vector<double>& v) {
+    std::vector<double> d;
+    for (std::size_t i = 1; i < v.size(); ++i) d.push_back(v[i] - v[i - 1]);
+    return d;
+}
+
+// The events of the header comment.
+std::vector<ResidualEvent> find_events(const ResidualInput& in, const std::vector<double>& r, double range,
+                                       const ResidualOptions& opt, double& sigma) {
+    std::vector<ResidualEvent> out;
+    const std::vector<double> d = steps_of(r);
+    sigma = robust_sd(d);
+    const double sigma_v = in.measured_v_m.empty() ? 0.0 : robust_sd(steps_of(in.measured_v_m));
+    const auto flagged = [&](std::size_t i) {
+        return in.measured_N[i + 1] < in.measured_N[i] && std::abs(d[i]) > opt.event_sd * sigma &&
+               std::abs(d[i]) > opt.event_fraction * range;
+    };
+    std::size_t floor = 0;  // the previous event's end: events never overlap
+    for (std::size_t i = 0; i < d.size(); ++i) {
+        if (!flagged(i)) continue;
+        // one event: flagged points closer than event_merge_m to the last one
+        std::size_t j = i;
+        for (std::size_t k = i + 1; k < d.size() && in.x_m[k] - in.x_m[j + 1] < opt.event_merge_m; ++k)
+            if (flagged(k)) j = k;
+        // its edges: the neighbouring steps that fall too, by more than 3 sd
+        // (a drop spread over a few readings)
+        std::size_t a = i;
+        while (a > floor && d[a - 1] < -3.0 * sigma && in.measured_N[a] < in.measured_N[a - 1]) --a;
+        while (j + 1 < d.size() && d[j + 1] < -3.0 * sigma && in.measured_N[j + 2] < in.measured_N[j + 1]) ++j;
+        ResidualEvent e;
+        e.x_start_m = in.x_m[a];
+        e.x_end_m = in.x_m[j + 1];
+        e.change_N = r[j + 1] - r[a];
+        e.change_sd = sigma > 0.0 ? std::abs(e.change_N) / sigma : std::numeric_limits<double>::infinity();
+        if (!in.measured_v_m.empty()) {
+            e.has_vertical = true;
+            e.vertical_change_m = in.measured_v_m[j + 1] - in.measured_v_m[a];
+            e.vertical_change_sd = sigma_v > 0.0 ? std::abs(e.vertical_change_m) / sigma_v
+                                                 : (e.vertical_change_m == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
+        }
+        out.push_back(e);
+        i = j;
+        floor = j + 1;
+    }
+    return out;
+}
+
 void check_input(const ResidualInput& in) {
     const std::size_t n = in.x_m.size();
     const std::string who = "residual analysis of '" + in.name + "'";
@@ -277,6 +336,7 @@ ResidualStats analyse_residual(const ResidualInput& in, const ResidualOptions& o
     double dd = 0.0;
     for (std::size_t i = 1; i < n; ++i) dd += (r[i] - r[i - 1]) * (r[i] - r[i - 1]);
     s.noise_var_vn_N2 = dd / (2.0 * static_cast<double>(n - 1));
+    s.events = find_events(in, r, s.force_range_N, opt, s.step_sd_N);
     return s;
 }
 
@@ -382,6 +442,16 @@ nlohmann::json to_json(const ResidualStats& s, bool with_spectrum) {
     j["seed_band_rms_N"] = num(s.seed_band_rms_N);
     j["variance_ratio"] = num(s.variance_ratio);
     j["noise_var_von_neumann_N2"] = s.noise_var_vn_N2;
+    j["step_sd_N"] = s.step_sd_N;
+    nlohmann::json ev = nlohmann::json::array();
+    for (const ResidualEvent& e : s.events)
+        ev.push_back({{"x_start_mm", e.x_start_m * 1e3},
+                      {"x_end_mm", e.x_end_m * 1e3},
+                      {"change_N", e.change_N},
+                      {"change_sd", num(e.change_sd)},
+                      {"vertical_change_mm", e.has_vertical ? nlohmann::json(e.vertical_change_m * 1e3) : nlohmann::json(nullptr)},
+                      {"vertical_change_sd", e.has_vertical ? num(e.vertical_change_sd) : nlohmann::json(nullptr)}});
+    j["events"] = ev;
     return j;
 }
 

@@ -34,6 +34,19 @@
 //   variance_ratio mean(r^2) / mean(s^2) (about zero: an offset is not
 //                  noise); ~1 when the residual is the model's noise; NaN
 //                  without a seed band
+//   events         abrupt drops of the measured record that the model does
+//                  not make: d_i = r_{i+1} - r_i with its robust sd sigma =
+//                  1.4826 MAD(d); a point i is flagged when the measured force
+//                  falls (F_{i+1} < F_i), |d_i| > event_sd sigma and |d_i| >
+//                  event_fraction of the measured force range; flagged points
+//                  less than event_merge_m apart are one event, from x_i to
+//                  x_{j+1} (widened by the neighbouring steps that fall by
+//                  more than 3 sigma too), its
+//                  change r_{j+1} - r_i, and the measured vertical displacement's
+//                  change over the same points beside it (with its own sd of one
+//                  step, when measured). A seating step, a grain jammed and
+//                  released, material lost through the gap: a local event that
+//                  no smooth effect makes, reported, never fitted
 //   noise_var_vn   von Neumann's estimate of the white-noise variance,
 //                  sum (r_{i+1} - r_i)^2 / (2 (n - 1)): blind to structure
 //                  that is smooth on the grid spacing, so it stands in for the
@@ -75,6 +88,18 @@ struct ResidualInput {
 struct ResidualOptions {
     double slope_cutoff_m = 0.25e-3;  // low-pass of the model before its slope and peak
     double peak_fraction = 0.9;       // peak window: model >= this fraction of its peak
+    double event_sd = 8.0;            // events: |d| beyond this many robust sd of one step
+    double event_fraction = 0.05;     // ... and beyond this fraction of the measured force range
+    double event_merge_m = 0.1e-3;    // flagged steps closer than this are one event
+};
+
+struct ResidualEvent {
+    double x_start_m = 0.0, x_end_m = 0.0;
+    double change_N = 0.0;   // of the residual over the event (a drop: < 0)
+    double change_sd = 0.0;  // |change| over the robust sd of one step
+    bool has_vertical = false;
+    double vertical_change_m = 0.0;  // of the measured vertical displacement over the same points
+    double vertical_change_sd = 0.0;
 };
 
 struct SpectrumSummary {
@@ -105,6 +130,8 @@ struct ResidualStats {
     double variance_ratio = std::numeric_limits<double>::quiet_NaN();  // NaN without a seed band
     double seed_band_rms_N = std::numeric_limits<double>::quiet_NaN();
     double noise_var_vn_N2 = 0.0;
+    double step_sd_N = 0.0;  // robust sd of one step of the residual (events)
+    std::vector<ResidualEvent> events;
 };
 
 struct LoadScaling {

@@ -219,10 +219,8 @@ std::vector<ResidualInput> residual_inputs(const Curves& c, const std::vector<Gr
         r.measured_N = g[t].measured;
         r.model_N = c.force[t];
         r.model_sd_N = g[t].sd;
-        if (!g[t].measured_v.empty() && !c.vertical[t].empty()) {
-            r.measured_v_m = g[t].measured_v;
-            r.model_v_m = c.vertical[t];
-        }
+        r.measured_v_m = g[t].measured_v;  // the events read it alone; the dilation residual with the model's
+        if (!g[t].measured_v.empty() && !c.vertical[t].empty()) r.model_v_m = c.vertical[t];
         in.push_back(std::move(r));
     }
     return in;
@@ -690,6 +688,27 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
             s += " mm";
         }
         d.push_back(s);
+        for (const ResidualEvent& e : t.events) {
+            std::string w = t.name;
+            w += ": an abrupt drop of the measured force by ";
+            w += fmt(-e.change_N);
+            w += " N against the model (";
+            w += fmt(e.change_sd, 2);
+            w += " sd of one step) between ";
+            w += fmt(e.x_start_m * 1e3);
+            w += " and ";
+            w += fmt(e.x_end_m * 1e3);
+            w += " mm";
+            if (e.has_vertical) {
+                w += ", the vertical displacement changing by ";
+                w += fmt(e.vertical_change_m * 1e3);
+                w += " mm (";
+                w += fmt(e.vertical_change_sd, 2);
+                w += " sd of one step) over the same points";
+            }
+            w += ": a local event of the record, which no smooth effect makes";
+            d.push_back(w);
+        }
     }
     if (p.load_scaling.kind != "n/a") {
         std::string s = "across normal loads: ";

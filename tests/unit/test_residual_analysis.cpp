@@ -168,5 +168,51 @@ TEST(ResidualAnalysis, RefusesBadInput) {
     EXPECT_THROW((void)analyse_residual(s), std::invalid_argument);
 }
 
+TEST(ResidualAnalysis, AnAbruptDropIsALocalEvent) {
+    // 2 N of white noise on the model (the measured record's own scatter),
+    // then a drop of 40 N over two steps at 2.5 mm, the vertical
+    // displacement falling 0.3 mm with it; the steep rise of the model at
+    // the start (up to 7 N per step) is no event, nor are the noise's steps.
+    std::vector<double> r = white(401, 21, 2.0);
+    ResidualInput clean = peaked_case(r);
+    for (std::size_t i = 0; i < 401; ++i) clean.measured_v_m.push_back(1e-4 * static_cast<double>(i) / 400.0);
+    const ResidualStats none = analyse_residual(clean);
+    EXPECT_TRUE(none.events.empty());
+    EXPECT_NEAR(none.step_sd_N, 2.0 * std::sqrt(2.0), 0.5);  // the sd of a difference of two
+    ResidualInput step = clean;
+    for (std::size_t i = 251; i < 401; ++i) {
+        const double d = i == 251 ? 20.0 : 40.0;  // 2.50 -> 2.52 mm
+        step.measured_N[i] -= d;
+        step.measured_v_m[i] -= i == 251 ? 1.5e-4 : 3e-4;
+    }
+    const ResidualStats s = analyse_residual(step);
+    ASSERT_EQ(s.events.size(), 1u);
+    const ResidualEvent& e = s.events[0];
+    EXPECT_NEAR(e.x_start_m, 2.50e-3, 1.5e-5);
+    EXPECT_NEAR(e.x_end_m, 2.52e-3, 1.5e-5);
+    EXPECT_NEAR(e.change_N, -40.0, 4.0 * 2.0);  // the noise of its two end points
+    EXPECT_GT(e.change_sd, 8.0);
+    ASSERT_TRUE(e.has_vertical);
+    EXPECT_NEAR(e.vertical_change_m, -3e-4, 1e-6);
+    // a rise of the same size is not a drop of the record: not an event
+    ResidualInput up = clean;
+    for (std::size_t i = 251; i < 401; ++i) up.measured_N[i] += 40.0;
+    EXPECT_TRUE(analyse_residual(up).events.empty());
+    // a drop under 5 % of the force range (300 N: 15 N) is not one either
+    ResidualInput small = clean;
+    for (std::size_t i = 251; i < 401; ++i) small.measured_N[i] -= 12.0;
+    EXPECT_TRUE(analyse_residual(small).events.empty());
+    // two drops 0.05 mm apart are one event; 0.3 mm apart, two
+    ResidualInput two = clean;
+    for (std::size_t i = 251; i < 401; ++i) two.measured_N[i] -= i >= 256 ? 60.0 : 30.0;
+    ASSERT_EQ(analyse_residual(two).events.size(), 1u);
+    EXPECT_NEAR(analyse_residual(two).events[0].change_N, -60.0, 8.0);
+    for (std::size_t i = 281; i < 401; ++i) two.measured_N[i] -= 30.0;
+    EXPECT_EQ(analyse_residual(two).events.size(), 2u);
+    const nlohmann::json j = to_json(s);
+    ASSERT_EQ(j["events"].size(), 1u);
+    EXPECT_NEAR(j["events"][0]["x_start_mm"].get<double>(), 2.50, 0.015);
+}
+
 }  // namespace
 }  // namespace shearlab
