@@ -10,6 +10,7 @@ Reads DIR/report.json and DIR/curves.csv and draws, as PNG files in FIGDIR
                      the title has the decision and the pooled NRMSE before and
                      after;
   loop_residual.png  per test: the residual measured - model before and after
+                     (the abrupt drops the residual analysis found shaded)
                      against displacement (top), and the amplitude spectrum of
                      each residual against wavenumber, 1/mm (bottom: periodic
                      content shows as a peak; the spectrum of the residual
@@ -105,6 +106,8 @@ def make(a):
     fig.savefig(os.path.join(figdir, "loop_curves.png"), dpi=110)
     plt.close(fig)
 
+    events = {t["name"]: t.get("events", [])
+              for t in report.get("residual_structure", {}).get("before", {}).get("tests", [])}
     fig, axs = plt.subplots(2, n, figsize=(4.6 * n + 1, 7.5), squeeze=False)
     for j, (name, idx) in enumerate(groups.items()):
         x = c["shear_displacement_mm"][idx]
@@ -113,6 +116,9 @@ def make(a):
         ax.axhline(0.0, color="grey", linewidth=0.8)
         ax.plot(x, rb, color="tab:blue", linewidth=1.0, label="before")
         ax.plot(x, ra, color="tab:red", linewidth=1.0, label="after")
+        for k, e in enumerate(events.get(name, [])):  # local events of the residual analysis
+            ax.axvspan(e["x_start_mm"], max(e["x_end_mm"], e["x_start_mm"] + 0.02), color="tab:orange",
+                       alpha=0.35, label="abrupt drop" if k == 0 else None)
         ax.set_title(f"{name}: residual (measured - model)", fontsize=10)
         ax.set_xlabel("shear displacement (mm)")
         ax.set_ylabel("residual (N)")
