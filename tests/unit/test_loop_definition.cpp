@@ -130,6 +130,7 @@ TEST(LoopDefinition, ShippedEnschedeLoopsMatchTheirCalibration) {
         {"enschede_loose_dense_loop.json", "enschede_loose_dense.json"},
         {"enschede_loose_dense_loop_lid.json", "enschede_loose_dense.json"},
         {"enschede_loose_medium_loop_apparatus.json", "enschede_loose_medium.json"},
+        {"enschede_loose_dense_wide_loop_apparatus.json", "enschede_loose_dense_wide.json"},
     };
     for (const auto& [name, calibration] : loops) {
         const LoopDefinition l = load_loop(dir + name);
