@@ -10,7 +10,9 @@
 //                 "min_structure_removed": 0.75, "ambiguity_margin": 6,
 //                 "noise_runs_z": 3, "noise_variance_ratio": 2,
 //                 "force_scale": true, "scale_min": 0.8, "scale_max": 1.25,
-//                 "starts": 3, "pair_candidates": 3},          // optional
+//                 "starts": 3, "pair_candidates": 3, "cross_validation": true,
+//                 "level_per_test": true, "level_per_test_nested": true,
+//                 "withhold_at_calibration_bound": true},      // optional
 //   "dem_refit": {"points": 0, "batch": 2, "replicates": 3}    // optional
 //
 // The calibration runs in DIR/calibration (or, with --from, in that finished
