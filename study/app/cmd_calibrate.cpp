@@ -34,6 +34,9 @@ int cmd_calibrate(const std::vector<std::string>& args) {
     c.run.cache_dir = default_cache_dir();
     return run_batch_command("shearlab calibrate", k_usage, "calibration", args, c, nullptr, [&] {
         const CalibrationDefinition d = load_calibration(c.file);
+        // what the readers noticed in a measured file (a header value not entered, ...)
+        for (const CalibrationTestSpec& t : d.tests)
+            for (const std::string& n : t.measured.notes) std::cerr << "shearlab calibrate: test " << t.name << ": " << n << "\n";
         const auto lock = lock_batch_output(c);  // one writer per output directory (a batch's shares together)
         DemCalibrationOptions o;
         o.out_dir = c.out_dir;

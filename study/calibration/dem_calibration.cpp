@@ -287,7 +287,8 @@ BestPointReport best_point_report(const CalibrationDefinition& d, const BatchOut
             }
         }
         nlohmann::json j = {{"name", ts.name}, {"file", ts.file}, {"held_out", ts.held_out},
-                            {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()}};
+                            {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()},
+                            {"file_notes", ts.measured.notes}};
         if (ts.specimen_height_m) {
             j["specimen_height_m"] = *ts.specimen_height_m;
             j["specimen_height_from"] = ts.specimen_height_from_file ? "file" : "calibration";

@@ -644,6 +644,7 @@ Support support(double s_before, std::size_t k_before, double s_after, std::size
 }
 
 std::string fmt(double v, int digits = 3) {
+    if (std::isnan(v)) return "n/a";  // an empty window (no post-peak part), a statistic not made
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.*g", digits, v);
     return buf;

@@ -94,6 +94,18 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
     } catch (const std::exception& e) {
         r.fail("file", std::string("expected a readable measured curve, got: ") + e.what());
     }
+    {
+        const auto [lo, hi] = std::minmax_element(t.measured.shear_force_N.begin(), t.measured.shear_force_N.end());
+        if (!(*hi > *lo))
+            r.fail("file", "the file '" + t.file + "' has a shear force that never varies (" +
+                               format_number(*lo, 6) + " N at every point): nothing to fit");
+        const double travel = t.measured.displacement_m.back();
+        if (travel >= 0.5 * base.box.width)
+            r.fail("file", "the file '" + t.file + "' reaches a shear displacement of " +
+                               format_number(travel * 1e3, 6) + " mm, half the base case's box (/box/width " +
+                               format_number(base.box.width * 1e3, 6) +
+                               " mm) or more: check the displacement unit, or the box");
+    }
     if (t.measured.specimen_width_m) {
         const double w = *t.measured.specimen_width_m, wc = base.box.width;
         const bool square = base.box.shape == ShearBoxSpec::Shape::square;
@@ -155,9 +167,18 @@ void read_solid_fraction(const JsonReader& r, const ShearCase& base, Calibration
             r.fail("solid_fraction", "expected a number in (0.3, 0.74) or \"from_file\", got \"" +
                                          r.string("solid_fraction") + "\"");
         const MeasuredTest& m = t.measured;
-        if (!m.specimen_mass_kg || !m.specimen_height_m || !m.specimen_width_m)
+        if (!m.specimen_mass_kg || !m.specimen_height_m || !m.specimen_width_m) {
+            std::string missing;
+            const auto miss = [&missing](bool absent, const char* what) {
+                if (absent) missing += (missing.empty() ? "" : ", ") + std::string(what);
+            };
+            miss(!m.specimen_mass_kg, "the mass (DST-1: Sample Weight)");
+            miss(!m.specimen_height_m, "the height (Sample Height)");
+            miss(!m.specimen_width_m, "the width (Box Area)");
             r.fail("solid_fraction", "\"from_file\" needs the specimen's mass, height and width, and the file '" +
-                                         t.file + "' (test " + t.name + ") does not give them all");
+                                         t.file + "' (test " + t.name + ") does not give " + missing +
+                                         " (a DST-1 file writes 0 for a value not entered)");
+        }
         const double phi = *m.specimen_mass_kg / (base.material.density *
                                                   shear_plane_area(m.box_shape, *m.specimen_width_m, 0.0) *
                                                   *m.specimen_height_m);
@@ -174,7 +195,7 @@ void read_solid_fraction(const JsonReader& r, const ShearCase& base, Calibration
     }
 }
 
-CalibrationParameterSpec read_parameter(const JsonReader& r) {
+CalibrationParameterSpec read_parameter(const JsonReader& r, const nlohmann::json& base_doc, const std::string& file) {
     r.require_object();
     r.only_keys({"name", "path", "paths", "min", "max", "scale", "unit"});
     CalibrationParameterSpec p;
@@ -194,9 +215,24 @@ CalibrationParameterSpec read_parameter(const JsonReader& r) {
     p.upper = r.number("max", any, "the parameter's unit");
     if (!(p.upper > p.lower))
         r.fail("max", "expected a number > min (" + format_number(p.lower) + "), got " + format_number(p.upper));
-    if (r.has("unit")) p.unit = r.string("unit");
-    else {
-        p.unit = case_key_unit(p.paths.front());
+    const std::string known = case_key_unit(p.paths.front());
+    if (!r.has("unit") && known.empty()) {
+        // an unknown path is named as such, before its unit is asked for
+        nlohmann::json doc = base_doc;
+        try {
+            set_case_value(doc, p.paths.front(), 0.5 * (p.lower + p.upper), file);
+            (void)read_shear_case(doc, file);
+        } catch (const SpecError& e) {
+            r.fail(which, "expected a number key of the base case, got '" + p.paths.front() + "': " + e.what());
+        }
+    }
+    if (r.has("unit")) {
+        p.unit = r.string("unit");
+        if (!known.empty() && p.unit != known)
+            r.fail("unit", "case key '" + p.paths.front() + "' is in " + known + ", got \"" + p.unit +
+                               "\" (leave \"unit\" out, or give \"" + known + "\")");
+    } else {
+        p.unit = known;
         if (p.unit.empty())
             r.fail("unit", "expected a unit string (\"-\" for a dimensionless number) for case key '" +
                                p.paths.front() + "', got none");
@@ -278,10 +314,15 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
 
     std::set<std::string> pnames, ppaths;
     for (const JsonReader& e : root.array("parameters", 1)) {
-        CalibrationParameterSpec p = read_parameter(e);
+        CalibrationParameterSpec p = read_parameter(e, d.base_doc, file);
         if (!pnames.insert(p.name).second) e.fail("name", "expected a unique parameter name, got \"" + p.name + "\" twice");
         for (const std::string& q : p.paths)
             if (!ppaths.insert(q).second) e.fail("path", "case key '" + q + "' is set by two parameters");
+        if (root.has("set"))
+            for (const std::string& q : p.paths)
+                if (root.at("set").json().contains(q))
+                    e.fail("path", "case key '" + q + "' is fitted here and also set in \"set\" (the fit would overwrite "
+                                   "it): remove it from one of them");
         d.parameters.push_back(std::move(p));
     }
     if (d.parameters.size() > 8) root.fail("parameters", "expected at most 8 parameters, got " +

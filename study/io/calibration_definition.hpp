@@ -19,7 +19,7 @@
 //     ],
 //     "solid_fraction": "from_file",                 // optional, every test's default
 //     "specimen_height": "from_file",                // optional (the default), or "case"; per test also m
-//     "preparation": {"zero_force_points": 3, "displacement_origin": true, "resample_points": 200},
+//     "preparation": {"zero_force_points": 3, "displacement_origin": true, "resample_step": 1e-5},
 //     "parameters": [
 //       {"name": "friction", "path": "contact.friction", "min": 0.2, "max": 0.9},
 //       {"name": "shear_modulus", "path": "material.shear_modulus", "min": 3e7, "max": 1e9,

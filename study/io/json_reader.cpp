@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cctype>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 namespace shearlab {
 
@@ -99,28 +103,116 @@ std::string pointer_escape(std::string_view key) {
     return out;
 }
 
+namespace {
+
+// "line L, column C" of byte offset `end` of text.
+std::string line_column(const std::string& text, std::size_t end) {
+    std::size_t line = 1, col = 1;
+    end = std::min(end, text.size());
+    for (std::size_t i = 0; i < end; ++i) {
+        if (text[i] == '\n') {
+            ++line;
+            col = 1;
+        } else {
+            ++col;
+        }
+    }
+    return "line " + std::to_string(line) + ", column " + std::to_string(col);
+}
+
+// The first number literal outside strings whose value is not a finite
+// double (1e400): its offset and text; npos when there is none.
+std::pair<std::size_t, std::string> first_overflowing_number(const std::string& text) {
+    bool in_string = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (in_string) {
+            if (c == '\\') ++i;
+            else if (c == '"') in_string = false;
+            continue;
+        }
+        if (c == '"') {
+            in_string = true;
+            continue;
+        }
+        if (c == '-' || (c >= '0' && c <= '9')) {
+            std::size_t j = i;
+            while (j < text.size() && (std::isdigit(static_cast<unsigned char>(text[j])) || text[j] == '-' ||
+                                       text[j] == '+' || text[j] == '.' || text[j] == 'e' || text[j] == 'E'))
+                ++j;
+            const std::string token = text.substr(i, j - i);
+            if (!std::isfinite(std::strtod(token.c_str(), nullptr))) return {i, token};
+            i = j - 1;
+        }
+    }
+    return {std::string::npos, ""};
+}
+
+// The JSON path ("/tests/0/name") of the frames of the duplicate-key check.
+struct KeyFrame {
+    bool array = false;
+    std::size_t index = 0;
+    std::string key;
+    std::vector<std::string> keys;
+};
+
+std::string path_of(const std::vector<KeyFrame>& frames, const std::string& last) {
+    std::string p;
+    for (std::size_t k = 0; k + 1 < frames.size(); ++k)
+        p += "/" + (frames[k].array ? std::to_string(frames[k].index) : frames[k].key);
+    return p + "/" + last;
+}
+
+}  // namespace
+
 nlohmann::json load_json_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw SpecError(path, "", "expected a readable JSON file, got no such file (or it cannot be opened)");
     std::stringstream ss;
     ss << in.rdbuf();
     const std::string text = ss.str();
-    try {
-        return nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
-        // Convert the byte offset into line:column for the message.
-        std::size_t line = 1, col = 1;
-        const std::size_t end = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-        for (std::size_t i = 0; i < end; ++i) {
-            if (text[i] == '\n') {
-                ++line;
-                col = 1;
-            } else {
-                ++col;
+    // A key given twice in one object would be read as its last value, the
+    // first silently dropped: refused, with its JSON path.
+    std::vector<KeyFrame> frames;
+    const auto after_value = [&frames] {
+        if (!frames.empty() && frames.back().array) ++frames.back().index;
+    };
+    const nlohmann::json::parser_callback_t check = [&](int, nlohmann::json::parse_event_t event,
+                                                        nlohmann::json& parsed) {
+        using E = nlohmann::json::parse_event_t;
+        switch (event) {
+            case E::object_start: frames.push_back({}); break;
+            case E::array_start: frames.push_back({true, 0, "", {}}); break;
+            case E::object_end:
+            case E::array_end:
+                if (!frames.empty()) frames.pop_back();
+                after_value();
+                break;
+            case E::key: {
+                KeyFrame& f = frames.back();
+                const std::string k = parsed.get<std::string>();
+                if (std::find(f.keys.begin(), f.keys.end(), k) != f.keys.end())
+                    throw SpecError(path, path_of(frames, k),
+                                    "expected every key once in its object, got \"" + k +
+                                        "\" twice (the first value would be dropped)");
+                f.keys.push_back(k);
+                f.key = k;
+                break;
             }
+            case E::value: after_value(); break;
         }
-        throw SpecError(path, "", "expected valid JSON, got a syntax error at line " + std::to_string(line) +
-                                      ", column " + std::to_string(col) + " (" + e.what() + ")");
+        return true;
+    };
+    try {
+        return nlohmann::json::parse(text, check);
+    } catch (const nlohmann::json::parse_error& e) {
+        throw SpecError(path, "", "expected valid JSON, got a syntax error at " +
+                                      line_column(text, e.byte > 0 ? e.byte - 1 : 0) + " (" + e.what() + ")");
+    } catch (const nlohmann::json::out_of_range& e) {
+        const auto [at, token] = first_overflowing_number(text);
+        if (at == std::string::npos) throw SpecError(path, "", std::string("expected valid JSON, got ") + e.what());
+        throw SpecError(path, "", "expected numbers within the range of a double (about 1.8e308), got " + token +
+                                      " at " + line_column(text, at));
     }
 }
 

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <numbers>
 #include <sstream>
@@ -186,10 +187,19 @@ std::optional<double> ini_scalar(const std::string& path, const IniSection* sec,
     return v;
 }
 
-// A header quantity that the DST-1 writes as 0 when it was not entered.
-std::optional<double> ini_positive(const std::string& path, const IniSection* sec, std::string_view key) {
+// A header quantity that the DST-1 writes as 0 when it was not entered: 0 is
+// taken as absent (and noted), a negative value is refused with its line.
+std::optional<double> ini_positive(const std::string& path, const IniSection* sec, std::string_view key,
+                                   std::vector<std::string>& notes) {
     const std::optional<double> v = ini_scalar(path, sec, key);
-    if (v && *v > 0.0) return v;
+    if (!v) return std::nullopt;
+    if (*v < 0.0)
+        throw MeasuredDataError(path, std::to_string(sec->entries.find(key)->second.line),
+                                "[" + sec->name + "] " + std::string(key) +
+                                    ": expected a positive value (0 when it was not entered), got " +
+                                    format_number(*v, 6));
+    if (*v > 0.0) return v;
+    notes.push_back("[" + sec->name + "] " + std::string(key) + " is 0 (not entered): not read from the file");
     return std::nullopt;
 }
 
@@ -249,6 +259,32 @@ double stress_unit_factor(const std::string& unit) {
     if (unit == "MPa") return 1e6;
     throw std::invalid_argument("unknown stress unit '" + unit + "' (expected Pa, kPa or MPa)");
 }
+
+// Values no laboratory shear test records: a unit given wrong (mm read as m,
+// N as kN) or a corrupted file, refused rather than simulated. `where(i)`
+// names the line of point i.
+namespace {
+
+void check_plausible(const std::string& path, const MeasuredTest& t,
+                     const std::function<std::string(std::size_t)>& where) {
+    constexpr double k_max_force_N = 1e7, k_max_travel_m = 0.5, k_max_vertical_m = 0.5;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+        if (std::abs(t.shear_force_N[i]) > k_max_force_N)
+            throw MeasuredDataError(path, where(i),
+                                    "a shear force of " + format_number(t.shear_force_N[i], 6) +
+                                        " N: expected at most 1e7 N in magnitude (check the force unit)");
+        if (i < t.vertical_displacement_m.size() && std::abs(t.vertical_displacement_m[i]) > k_max_vertical_m)
+            throw MeasuredDataError(path, where(i),
+                                    "a vertical displacement of " + mm(t.vertical_displacement_m[i]) +
+                                        ": expected at most 500 mm in magnitude (check the vertical unit)");
+    }
+    if (t.size() > 0 && t.displacement_m.back() - t.displacement_m.front() > k_max_travel_m)
+        throw MeasuredDataError(path, where(t.size() - 1),
+                                "the displacement spans " + mm(t.displacement_m.back() - t.displacement_m.front()) +
+                                    ": expected at most 500 mm of travel (check the displacement unit)");
+}
+
+}  // namespace
 
 MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt) {
     const CsvColumns& c = opt.columns;
@@ -397,6 +433,7 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         throw MeasuredDataError(path, "",
                                 too_few_points_message(t.size(), opt.min_points,
                                                        t.displacement_m.empty() ? 0.0 : t.displacement_m.back()));
+    check_plausible(path, t, [&line_of](std::size_t i) { return std::to_string(line_of[i]); });
     t.normal_load_N = opt.normal_load_N;
     t.normal_stress_Pa = opt.normal_stress_Pa;
     t.specimen_width_m = opt.specimen_width_m;
@@ -458,6 +495,7 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
     t.shear_force_N = f;
     for (std::size_t i = 0; i < x.size(); ++i) t.displacement_m[i] = x[i] * 1e-3;
     for (double z : v) t.vertical_displacement_m.push_back(z * 1e-3);
+    check_plausible(path, t, [&](std::size_t) { return line_of("Force"); });
     if (stage->entries.count("Vertical Displacement") == 0)
         t.notes.push_back(sec + " has no Vertical Displacement: the dilation is not read (a file cut short after "
                                 "its Force?)");
@@ -465,16 +503,17 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
     const IniSection* phys = find_section(secs, "Physical Properties");
     const IniSection* app = find_section(secs, "Apparatus Sizes");
     const IniSection* cons = find_section(secs, "Consolidation Stage");
-    if (const auto h = ini_positive(path, phys, "Sample Height")) t.specimen_height_m = *h * 1e-3;
-    if (const auto m = ini_positive(path, phys, "Sample Weight")) t.specimen_mass_kg = *m * 1e-3;
-    const std::optional<double> area_mm2 = ini_positive(path, app, "Box Area");
+    if (const auto h = ini_positive(path, phys, "Sample Height", t.notes)) t.specimen_height_m = *h * 1e-3;
+    if (const auto m = ini_positive(path, phys, "Sample Weight", t.notes)) t.specimen_mass_kg = *m * 1e-3;
+    const std::optional<double> area_mm2 = ini_positive(path, app, "Box Area", t.notes);
     if (area_mm2) t.specimen_width_m = std::sqrt(*area_mm2) * 1e-3;
     t.box_shape = BoxShape::square;
-    std::optional<double> weight = ini_positive(path, stage, "Weight Applied");
-    if (!weight) weight = ini_positive(path, cons, "Weight Applied");
+    std::optional<double> weight = ini_positive(path, stage, "Weight Applied", t.notes);
+    if (!weight) weight = ini_positive(path, cons, "Weight Applied", t.notes);
     if (weight) t.normal_load_N = *weight * k_dst1_gravity;
-    if (const auto s = ini_positive(path, cons, "Stress Applied")) t.normal_stress_Pa = *s * 1e3;
-    if (const auto r = ini_positive(path, stage, "Rate of Shear Displacement")) t.shear_rate_m_per_s = *r * 1e-3 / 60.0;
+    if (const auto s = ini_positive(path, cons, "Stress Applied", t.notes)) t.normal_stress_Pa = *s * 1e3;
+    if (const auto r = ini_positive(path, stage, "Rate of Shear Displacement", t.notes))
+        t.shear_rate_m_per_s = *r * 1e-3 / 60.0;
     if (t.normal_load_N && t.normal_stress_Pa && area_mm2) {
         const double from_load = *t.normal_load_N / (*area_mm2 * 1e-6);
         if (std::abs(from_load - *t.normal_stress_Pa) > 0.01 * *t.normal_stress_Pa)

@@ -232,6 +232,50 @@ TEST(CalibrationDefinition, SpecimenHeightFromTheFileAndTheBoxChecked) {
     EXPECT_NE(e.find("box.width"), std::string::npos) << e;
 }
 
+TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
+    // a record whose force never varies
+    {
+        std::ofstream f(scratch() / "flat.csv");
+        f << "d_mm,F_N\n";
+        for (int i = 0; i < 40; ++i) f << 0.05 * i << ",50\n";
+    }
+    nlohmann::json j = good();
+    j["tests"][0]["file"] = "flat.csv";
+    std::string e = error_of(j);
+    EXPECT_NE(e.find("/tests/0/file"), std::string::npos) << e;
+    EXPECT_NE(e.find("never varies"), std::string::npos) << e;
+    // a record longer than half the case's box (a unit given wrong)
+    j = good();
+    j["tests"][0]["columns"]["displacement_unit"] = "um";  // 2.95 mm read as um: fine
+    EXPECT_EQ(error_of(j), "");
+    j["set"] = {{"box.width", 0.005}, {"sample.radius.min", 0.2e-3}, {"sample.radius.max", 0.3e-3},
+                {"box.gap", 0.1e-3}, {"protocol.max_displacement", 0.002}};
+    j["tests"][0]["columns"].erase("displacement_unit");
+    e = error_of(j);
+    EXPECT_NE(e.find("/tests/0/file"), std::string::npos) << e;
+    EXPECT_NE(e.find("half the base case's box"), std::string::npos) << e;
+    // a fitted key also set in "set"
+    j = good();
+    j["set"] = {{"contact.friction", 0.4}};
+    e = error_of(j);
+    EXPECT_NE(e.find("/parameters/0/path"), std::string::npos) << e;
+    EXPECT_NE(e.find("also set"), std::string::npos) << e;
+    // a unit that is not the case key's
+    j = good();
+    j["parameters"][1]["unit"] = "kg";
+    e = error_of(j);
+    EXPECT_NE(e.find("/parameters/1/unit"), std::string::npos) << e;
+    EXPECT_NE(e.find("is in Pa"), std::string::npos) << e;
+    j["parameters"][1]["unit"] = "Pa";
+    EXPECT_EQ(error_of(j), "");
+    // a path that is no key of the case is named as such, not asked its unit
+    j = good();
+    j["parameters"][0]["path"] = "contact.frictionn";
+    e = error_of(j);
+    EXPECT_NE(e.find("/parameters/0/path"), std::string::npos) << e;
+    EXPECT_NE(e.find("expected a number key of the base case"), std::string::npos) << e;
+}
+
 TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {
     {
         nlohmann::json j = good();

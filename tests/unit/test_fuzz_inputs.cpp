@@ -479,10 +479,11 @@ TEST_F(Fuzz, MeasuredCsvAndIni) {
     named_case("csv", "the header only", cp, c60.substr(0, row_start(c60, 1)), Outcome::refused, csv, corig);
     named_case("csv", "CRLF line ends", cp, each_row([](const std::string& l) { return l + "\r"; }), Outcome::same,
                csv, corig);
-    // a huge file: 400,000 rows (12 MB), read within the time bound
+    // a huge file: 400,000 rows (12 MB), read within the time bound; its
+    // 20 m of travel is no laboratory test, and is refused as such
     const std::string huge = csv_text(400000);
     write(cp, huge);
-    named_case("csv", "400,000 rows (12 MB)", cp, huge, Outcome::first_points, csv, corig);
+    named_case("csv", "400,000 rows (12 MB)", cp, huge, Outcome::refused, csv, corig, "expected at most 500 mm of travel");
 
     // named mutations of the .ini
     const std::string i60 = ini_text(60);
@@ -545,7 +546,7 @@ TEST_F(Fuzz, MeasuredCsvAndIni) {
     }
     const std::string ihuge = ini_text(200000);
     write(ip, ihuge);
-    named_case("ini", "200,000 points (5 MB)", ip, ihuge, Outcome::first_points, ini, iorig);
+    named_case("ini", "200,000 points (5 MB)", ip, ihuge, Outcome::refused, ini, iorig, "expected at most 500 mm of travel");
 }
 
 // Whole-program runs of mutated inputs with a timeout: exit code 1 and the

@@ -294,6 +294,40 @@ TEST(MeasuredDst1, ReadsHeaderAndArraysInSi) {
     EXPECT_TRUE(t.notes.empty());  // 45 kg x 9.81 / 3600 mm^2 = 122.625 kPa exactly
 }
 
+TEST(MeasuredDst1, AHeaderValueNotEnteredIsNotedANegativeOneRefused) {
+    // the DST-1 writes 0 for a value not entered: not read, and noted
+    std::string text = ini_text(30);
+    text.replace(text.find("Sample Height=25.000000"), 23, "Sample Height=0.000000");
+    const MeasuredTest t = read_measured_dst1(write_file("zero.ini", text));
+    EXPECT_FALSE(t.specimen_height_m);
+    ASSERT_EQ(t.notes.size(), 1u);
+    EXPECT_TRUE(contains(t.notes[0], "Sample Height is 0")) << t.notes[0];
+    // a negative one is no value at all: refused with its line
+    text = ini_text(30);
+    text.replace(text.find("Box Area=3600.000000"), 20, "Box Area=-3600.000000");
+    const std::string e = ini_error("negative.ini", text);
+    EXPECT_TRUE(contains(e, "negative.ini:9")) << e;
+    EXPECT_TRUE(contains(e, "Box Area")) << e;
+    EXPECT_TRUE(contains(e, "expected a positive value")) << e;
+}
+
+TEST(MeasuredCsv, ValuesNoShearTestRecordsAreRefused) {
+    // a unit given wrong or a corrupted number: refused with the line
+    std::string text = csv_text();
+    text.replace(text.find("\n0.5,50,"), 8, "\n0.5,1e300,");
+    std::string e = csv_error("huge_force.csv", text);
+    EXPECT_TRUE(contains(e, "huge_force.csv:7")) << e;
+    EXPECT_TRUE(contains(e, "at most 1e7 N")) << e;
+    // millimetres read as metres: 2.4 m of travel
+    CsvReadOptions metres = csv_options();
+    metres.columns.displacement_unit = "m";
+    e = csv_error("metres.csv", csv_text(), metres);
+    EXPECT_TRUE(contains(e, "check the displacement unit")) << e;
+    EXPECT_TRUE(contains(e, "metres.csv:26")) << e;
+    // in mm it reads
+    EXPECT_EQ(csv_error("mm.csv", csv_text()), "");
+}
+
 TEST(MeasuredDst1, UnclosedQuoteAtTheEndLooksTruncated) {
     std::string text = ini_text(30);
     text = text.substr(0, text.size() - 20);
