@@ -483,6 +483,34 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
     }
     s.box_area = sample_area(read_shear_case(s.base_doc, base_name).box);
     expand_cases(s);
+    // What the cases can give, known before any run: a fit needs more
+    // distinct values of its parameter than its degree, and a force at a
+    // displacement needs every case to shear that far.
+    if (root.has("fits")) {
+        std::size_t k = 0;
+        for (const JsonReader& e : root.array("fits")) {
+            const StudyFit& f = s.fits[k++];
+            std::size_t at = 0;
+            while (s.parameters[at].name != f.parameter) ++at;
+            std::set<double> distinct;
+            for (const StudyCase& c : s.cases) distinct.insert(c.values[at]);
+            if (distinct.size() < static_cast<std::size_t>(f.degree) + 1)
+                e.fail("degree", "a degree-" + std::to_string(f.degree) + " fit needs at least " +
+                                     std::to_string(f.degree + 1) + " distinct values of '" + f.parameter +
+                                     "', and the design gives " + std::to_string(distinct.size()));
+        }
+    }
+    if (root.has("metrics") && root.at("metrics").has("force_at")) {
+        double shortest = std::numeric_limits<double>::infinity();
+        for (const StudyCase& c : s.cases) shortest = std::min(shortest, c.parsed.protocol.max_displacement);
+        std::size_t k = 0;
+        for (const JsonReader& e : root.at("metrics").array("force_at", 1)) {
+            const double d = s.metrics.force_at_m[k++];
+            if (d > shortest)
+                e.fail_expected("a displacement (m) within the shortest travel of the cases (" +
+                                format_number(shortest * 1e3, 6) + " mm, /protocol/max_displacement)");
+        }
+    }
     return s;
 }
 

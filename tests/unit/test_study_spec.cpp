@@ -118,6 +118,20 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
         d["parameters"][0]["unit"] = "Pa";
         expect_error(d, "/parameters/0/path", "base case");
     }
+    {  // a fit of a higher degree than the design's distinct values allow (3 moduli)
+        nlohmann::json d = oat();
+        d["fits"] = {{{"parameter", "shear_modulus"}, {"metric", "peak_shear_force_N"}, {"degree", 3}}};
+        expect_error(d, "/fits/0/degree", "at least 4 distinct values of 'shear_modulus'");
+        d["fits"][0]["degree"] = 2;
+        EXPECT_NO_THROW((void)read(d));
+    }
+    {  // a force at a displacement beyond every case's travel (15 mm)
+        nlohmann::json d = oat();
+        d["metrics"] = {{"force_at", {0.005, 0.05}}};
+        expect_error(d, "/metrics/force_at/1", "within the shortest travel of the cases (15 mm");
+        d["metrics"]["force_at"] = {0.005, 0.015};
+        EXPECT_NO_THROW((void)read(d));
+    }
     {  // empty value list
         nlohmann::json d = oat();
         d["parameters"][1]["values"] = nlohmann::json::array();
