@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -36,7 +37,17 @@ std::string_view trim(std::string_view s) {
 // A quoted or long text for a message.
 std::string shown(std::string_view s) {
     constexpr std::size_t k_max = 40;
-    std::string t(s.substr(0, k_max));
+    std::string t;
+    for (const char c : s.substr(0, k_max)) {  // a control byte (a NUL, a broken file) as \xNN
+        const auto u = static_cast<unsigned char>(c);
+        if (u < 0x20 || u == 0x7f) {
+            char b[8];
+            std::snprintf(b, sizeof b, "\\x%02x", u);
+            t += b;
+        } else {
+            t += c;
+        }
+    }
     if (s.size() > k_max) t += "...";
     return "'" + t + "'";
 }
