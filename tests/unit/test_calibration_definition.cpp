@@ -268,6 +268,12 @@ TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
     EXPECT_NE(e.find("is in Pa"), std::string::npos) << e;
     j["parameters"][1]["unit"] = "Pa";
     EXPECT_EQ(error_of(j), "");
+    // a base case that is a calibration file
+    j = good();
+    j["base_case"] = std::string(SHEARLAB_DATA_DIR) + "/calibrations/enschede_loose_dense.json";
+    e = error_of(j);
+    EXPECT_NE(e.find("/base_case"), std::string::npos) << e;
+    EXPECT_NE(e.find("expected a shear case file"), std::string::npos) << e;
     // a path that is no key of the case is named as such, not asked its unit
     j = good();
     j["parameters"][0]["path"] = "contact.frictionn";
