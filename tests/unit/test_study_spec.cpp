@@ -132,6 +132,11 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
         d["metrics"]["force_at"] = {0.005, 0.015};
         EXPECT_NO_THROW((void)read(d));
     }
+    {  // a base case that is a study file
+        nlohmann::json d = oat();
+        d["base_case"] = "studies/table2.json";
+        expect_error(d, "/base_case", "expected a shear case file");
+    }
     {  // empty value list
         nlohmann::json d = oat();
         d["parameters"][1]["values"] = nlohmann::json::array();
