@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <stdexcept>
@@ -30,9 +31,12 @@ void Simulation::set_time_step(double dt, bool allow_above_rayleigh) {
     if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("time step must be a positive number of seconds");
     dt_ = dt;
     const TimeStepReport r = time_step_report();
-    if (!allow_above_rayleigh && std::isfinite(r.rayleigh) && dt > r.rayleigh)
-        throw std::invalid_argument("time step " + std::to_string(dt) + " s exceeds the Rayleigh step " +
-                                    std::to_string(r.rayleigh) + " s (set allow_above_rayleigh to force it)");
+    if (!allow_above_rayleigh && std::isfinite(r.rayleigh) && dt > r.rayleigh) {
+        char msg[160];
+        std::snprintf(msg, sizeof msg, "time step %.6g s exceeds the Rayleigh step %.6g s of the smallest particle",
+                      dt, r.rayleigh);
+        throw std::invalid_argument(msg);
+    }
 }
 
 void Simulation::set_time_step_fraction(double fraction) {

@@ -307,6 +307,30 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         if (q.record_every > q.max_displacement)
             p.fail("record_every", "expected at most max_displacement, got " + format_number(q.record_every, 6) + " m");
         if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");
+        // The step against the Rayleigh step of the smallest sphere
+        // (/sample/radius/min) in each material it runs with: the case's own
+        // /material (re-equilibration, loading, shearing) and the settling's
+        // /protocol/settle_material (the settling step is never below
+        // time_step). Refused here, before any settling; the run checks it
+        // again on the spheres present.
+        const auto check_rayleigh = [&](const Material& m, const std::string& where) {
+            const double r = c.sample.radius.min;
+            const double t_r = rayleigh_time_step(r, m.density, m.shear_modulus, m.poisson_ratio);
+            if (!(q.time_step <= t_r))
+                p.fail("time_step",
+                       "expected a step <= the Rayleigh step " + format_number(t_r, 6) +
+                           " s of the smallest sphere (/sample/radius/min " + format_number(r * 1e3, 6) + " mm) in " +
+                           where + " (shear_modulus " + format_number(m.shear_modulus, 6) + " Pa, density " +
+                           format_number(m.density, 6) + " kg/m^3, poisson_ratio " + format_number(m.poisson_ratio, 6) +
+                           "), got " + format_number(q.time_step, 6) + " s (" + format_number(q.time_step / t_r, 4) +
+                           " times it); use a smaller /protocol/time_step, or {\"rayleigh_fraction\": f} with f <= 0.5 "
+                           "for a step that follows /material");
+        };
+        check_rayleigh(c.material, "/material");
+        check_rayleigh(q.settle_material, p.has("settle_material")
+                                              ? "/protocol/settle_material, the material the sample is settled with"
+                                              : "the material the sample is settled with (the default of "
+                                                "/protocol/settle_material)");
         if (p.has("settle_friction"))
             q.settle_friction = p.number("settle_friction", Range::non_negative(), "-");
         if (p.has("settle_rolling_friction"))

@@ -274,7 +274,7 @@ std::unique_ptr<ShearRun> place_sample(const ShearCase& c, const std::vector<Sph
     for (const SphereRow& r : rows) sim.particles.add(r.id, 0, r.radius, c.material.density, r.x);
     for (const double m : sim.particles.mass) run->sample_mass += m;
     run->packing_count = rows.size();
-    sim.set_time_step(c.protocol.time_step);
+    set_case_time_step(sim, c, c.protocol.time_step, "shear test's");
     // neighbours close in memory (and a thread's block compact in space):
     // the packing's rows come in deposition order
     sim.sort_particles_spatially();

@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 
 #include "core/timestep.hpp"
+#include "study/io/json_reader.hpp"
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
 #include "study/protocol/radius_expansion.hpp"
@@ -183,7 +185,7 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
         sim.particles.add(static_cast<std::int64_t>(i + 1), 0, rows[i].radius, c.material.density, rows[i].x);
     double r_min = c.sample.radius.max;
     for (const SphereRow& r : rows) r_min = std::min(r_min, r.radius);
-    sim.set_time_step(settling_time_step(c, r_min));
+    set_case_time_step(sim, c, settling_time_step(c, r_min), "settling");
     sim.local_damping = c.protocol.settle_damping;
     sim.sort_particles_spatially();  // neighbours close in memory, each thread's block compact in space
     sim.initialize();
@@ -250,6 +252,23 @@ double settling_time_step(const ShearCase& c, double r_min) {
     if (!(f > 0.0) || !(r_min > 0.0)) return c.protocol.time_step;
     const double t_r = rayleigh_time_step(r_min, c.material.density, c.material.shear_modulus, c.material.poisson_ratio);
     return std::max(c.protocol.time_step, f * t_r);
+}
+
+void set_case_time_step(Simulation& sim, const ShearCase& c, double dt, const std::string& stage) {
+    try {
+        sim.set_time_step(dt);
+    } catch (const std::invalid_argument&) {
+        double r_min = std::numeric_limits<double>::infinity();
+        for (const double r : sim.particles.radius) r_min = std::min(r_min, r);
+        const Material& m = c.material;
+        throw SpecError(c.file, "/protocol/time_step",
+                        "the " + stage + " step " + format_number(dt, 6) + " s exceeds the Rayleigh step " +
+                            format_number(sim.time_step_report().rayleigh, 6) + " s of the smallest sphere present (radius " +
+                            format_number(r_min * 1e3, 6) + " mm; shear_modulus " + format_number(m.shear_modulus, 6) +
+                            " Pa, density " + format_number(m.density, 6) + " kg/m^3, poisson_ratio " +
+                            format_number(m.poisson_ratio, 6) +
+                            "); use a smaller /protocol/time_step, or {\"rayleigh_fraction\": f} with f <= 0.5");
+    }
 }
 
 std::string packing_hash(const ShearCase& run_case) { return hash_of(packing_key(run_case)); }

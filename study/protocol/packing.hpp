@@ -49,6 +49,11 @@ inline constexpr int k_packing_revision = 3;
 // of r_min in the settling material, never below /protocol/time_step
 // (fraction 0: the time_step). Only the deposit at rest is kept.
 [[nodiscard]] double settling_time_step(const ShearCase& c, double r_min);
+// sim.set_time_step(dt) for a stage of case `c` (`stage` names it in the
+// message; the spheres are in c.material); a step above the Rayleigh step
+// of the spheres present is a SpecError naming the case file and
+// /protocol/time_step.
+void set_case_time_step(Simulation& sim, const ShearCase& c, double dt, const std::string& stage);
 [[nodiscard]] std::string packing_hash(const ShearCase& c);
 
 // Loads the packing of a case from `cache_dir` (empty: no cache), or settles

@@ -169,7 +169,7 @@ std::vector<SphereRow> prepare_by_radius_expansion(const ShearCase& c, bool quie
         sim.particles.reserve(grains.size());
         for (const Grain& s : grains)
             sim.particles.add(s.id, 0, lambda * s.r0, gc.material.density, s.x, s.v, s.w);
-        sim.set_time_step(c.protocol.time_step);
+        set_case_time_step(sim, c, c.protocol.time_step, "radius growth");
         sim.sort_particles_spatially();  // read back by id below
         sim.initialize();
         bool relaxed = false;
@@ -235,7 +235,7 @@ std::vector<SphereRow> prepare_by_radius_expansion(const ShearCase& c, bool quie
         sim.particles.add(s.id, 0, lambda * s.r0, c.material.density, s.x);
         r_min = std::min(r_min, lambda * s.r0);
     }
-    sim.set_time_step(settling_time_step(c, r_min));
+    set_case_time_step(sim, c, settling_time_step(c, r_min), "settling");
     sim.sort_particles_spatially();
     sim.initialize();
     progress.start_stage("settle");

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <string>
 
+#include "core/simulation.hpp"
 #include "geometry/servo.hpp"
 #include "study/io/shear_case.hpp"
 #include "study/io/json_reader.hpp"
+#include "study/protocol/packing.hpp"
 
 namespace shearlab {
 namespace {
@@ -148,6 +150,78 @@ TEST(ShearCase, TimeStepAsAFractionOfTheRayleighStep) {
     doc["protocol"]["time_step"] = "auto";
     e = error_of(doc);
     EXPECT_NE(e.find("/protocol/time_step"), std::string::npos) << e;
+}
+
+// A fixed step above the Rayleigh step of the smallest sphere is refused when
+// the case is read (before any settling), naming the file, /protocol/time_step,
+// the material that sets the Rayleigh step and both steps in significant
+// digits; the settling material is checked too.
+TEST(ShearCase, TimeStepAboveTheRayleighStepIsRefusedWhenRead) {
+    auto doc = calibrated();
+    doc["material"]["shear_modulus"] = 1e15;
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step: expected a step <= the Rayleigh step 6.1"), std::string::npos) << e;
+    EXPECT_NE(e.find("e-09 s of the smallest sphere (/sample/radius/min 1.33 mm) in /material (shear_modulus 1e+15 Pa"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("got 5e-06 s"), std::string::npos) << e;
+    EXPECT_NE(e.find("a smaller /protocol/time_step, or {\"rayleigh_fraction\": f}"), std::string::npos) << e;
+    EXPECT_EQ(e.find("allow_above_rayleigh"), std::string::npos) << e;
+    EXPECT_EQ(e.find("0.000000"), std::string::npos) << e;
+    // the same material with a step that follows it reads
+    doc["protocol"]["time_step"] = {{"rayleigh_fraction", 0.2}};
+    doc["protocol"]["max_steps"] = 1e12;
+    EXPECT_EQ(error_of(doc), "");
+
+    doc = calibrated();
+    doc["material"]["density"] = 1e-10;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find("density 1e-10 kg/m^3"), std::string::npos) << e;
+    doc = calibrated();
+    doc["protocol"]["time_step"] = 1e-3;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find("got 0.001 s"), std::string::npos) << e;
+
+    // a case with its own settling material: both the run's and the settling's
+    nlohmann::json en = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
+    EXPECT_EQ(error_of(en), "");
+    en["material"]["shear_modulus"] = 1e15;
+    e = error_of(en);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find(" in /material (shear_modulus 1e+15 Pa"), std::string::npos) << e;
+    en["material"]["shear_modulus"] = 1e8;
+    en["protocol"]["settle_material"]["shear_modulus"] = 1e15;
+    e = error_of(en);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find(" in /protocol/settle_material, the material the sample is settled with (shear_modulus 1e+15 Pa"),
+              std::string::npos)
+        << e;
+}
+
+// The same step checked on the spheres present when a stage starts (a radius
+// expansion can make them smaller than /sample/radius/min): the case file,
+// /protocol/time_step and both steps in significant digits.
+TEST(ShearCase, StageTimeStepAboveTheRayleighStepNamesTheCase) {
+    const ShearCase c = read_shear_case(calibrated(), "case.json");
+    Simulation sim;
+    sim.materials = case_materials(c);
+    sim.particles.add(1, 0, 1e-4, c.material.density, Vec3(0.0, 0.0, 0.01));
+    EXPECT_NO_THROW(set_case_time_step(sim, c, 1e-6, "shear test's"));
+    try {
+        set_case_time_step(sim, c, 5e-6, "shear test's");
+        ADD_FAILURE() << "accepted";
+    } catch (const SpecError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("case.json: /protocol/time_step: the shear test's step 5e-06 s exceeds the Rayleigh step 3.7"),
+                  std::string::npos)
+            << m;
+        EXPECT_NE(m.find("e-06 s of the smallest sphere present (radius 0.1 mm; shear_modulus 1.488e+07 Pa"),
+                  std::string::npos)
+            << m;
+        EXPECT_NE(m.find("rayleigh_fraction"), std::string::npos) << m;
+    }
 }
 
 // /sample/preparation/target_solid_fraction_offset is added to the target
