@@ -264,6 +264,31 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         } else {
             q.time_step = p.number_or("time_step", q.time_step, Range::positive(), "s");
         }
+        if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");
+        // The step against the Rayleigh step of the smallest sphere
+        // (/sample/radius/min) in each material it runs with: the case's own
+        // /material (re-equilibration, loading, shearing) and the settling's
+        // /protocol/settle_material (the settling step is never below
+        // time_step). Refused here, before any settling; the run checks it
+        // again on the spheres present.
+        const auto check_rayleigh = [&](const Material& m, const std::string& where) {
+            const double r = c.sample.radius.min;
+            const double t_r = rayleigh_time_step(r, m.density, m.shear_modulus, m.poisson_ratio);
+            if (!(q.time_step <= t_r))
+                p.fail("time_step",
+                       "expected a step <= the Rayleigh step " + format_number(t_r, 6) +
+                           " s of the smallest sphere (/sample/radius/min " + format_number(r * 1e3, 6) + " mm) in " +
+                           where + " (shear_modulus " + format_number(m.shear_modulus, 6) + " Pa, density " +
+                           format_number(m.density, 6) + " kg/m^3, poisson_ratio " + format_number(m.poisson_ratio, 6) +
+                           "), got " + format_number(q.time_step, 6) + " s (" + format_number(q.time_step / t_r, 4) +
+                           " times it); use a smaller /protocol/time_step, or {\"rayleigh_fraction\": f} with f <= 0.5 "
+                           "for a step that follows /material");
+        };
+        check_rayleigh(c.material, "/material");
+        check_rayleigh(q.settle_material, p.has("settle_material")
+                                              ? "/protocol/settle_material, the material the sample is settled with"
+                                              : "the material the sample is settled with (the default of "
+                                                "/protocol/settle_material)");
         q.settle_speed = p.number_or("settle_speed", q.settle_speed, Range::positive(), "m/s");
         q.settle_max_time = p.number_or("settle_max_time", q.settle_max_time, Range::positive(), "s");
         q.settle_check_every = p.number_or("settle_check_every", q.settle_check_every, Range::positive(), "s");
@@ -297,6 +322,26 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         check_steps("load_max_time", q.load_max_time / q.time_step, "load_max_time / time_step");
         check_steps("shear_speed", q.max_displacement / (q.shear_speed * q.time_step),
                     "max_displacement / (shear_speed x time_step)");
+        // The ring's travel per step, at most 1 % of the smallest sphere's
+        // radius. A contact carries its load at an overlap of a few % of a
+        // radius (below ~4 % at the highest load of enschede_sand.json,
+        // data/cases/README.md), built up over many steps; a ring that
+        // advances 1 % of a radius a step pushes a sphere through that whole
+        // working overlap in a few steps, so the forces follow the step and
+        // not the contact law, and the curve is no quasi-static test (1e3 m/s
+        // gave a "peak" at 520 mm of a 3 mm travel). The bound is about 50
+        // times the default travel (0.05 m/s x 5e-6 s = 0.25 um, 0.019 % of
+        // 1.33 mm): 2.66 m/s with the default step and radii.
+        constexpr double k_max_travel_per_step = 0.01;  // of /sample/radius/min
+        const double travel = q.shear_speed * q.time_step;
+        if (!(travel <= k_max_travel_per_step * c.sample.radius.min))
+            p.fail("shear_speed",
+                   "moves the ring " + format_number(travel * 1e3, 4) + " mm per time step (shear_speed x time_step, "
+                   "with time_step " + format_number(q.time_step, 4) + " s), more than 1 % of the smallest sphere's "
+                   "radius (/sample/radius/min " + format_number(c.sample.radius.min * 1e3, 6) +
+                   " mm); expected a shear_speed <= " +
+                   format_number(k_max_travel_per_step * c.sample.radius.min / q.time_step, 4) +
+                   " m/s for a quasi-static test, got " + format_number(q.shear_speed, 6) + " m/s");
         if (q.max_displacement >= 0.5 * c.box.width)
             p.fail("max_displacement", "expected less than half the box width (" + format_number(500.0 * c.box.width, 6) +
                                            " mm), got " + format_number(q.max_displacement * 1e3, 6) + " mm");
@@ -306,31 +351,6 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
                                  "openings the offset makes, and particles may escape (they are counted)");
         if (q.record_every > q.max_displacement)
             p.fail("record_every", "expected at most max_displacement, got " + format_number(q.record_every, 6) + " m");
-        if (p.has("settle_material")) q.settle_material = read_material(p.at("settle_material"), "soil");
-        // The step against the Rayleigh step of the smallest sphere
-        // (/sample/radius/min) in each material it runs with: the case's own
-        // /material (re-equilibration, loading, shearing) and the settling's
-        // /protocol/settle_material (the settling step is never below
-        // time_step). Refused here, before any settling; the run checks it
-        // again on the spheres present.
-        const auto check_rayleigh = [&](const Material& m, const std::string& where) {
-            const double r = c.sample.radius.min;
-            const double t_r = rayleigh_time_step(r, m.density, m.shear_modulus, m.poisson_ratio);
-            if (!(q.time_step <= t_r))
-                p.fail("time_step",
-                       "expected a step <= the Rayleigh step " + format_number(t_r, 6) +
-                           " s of the smallest sphere (/sample/radius/min " + format_number(r * 1e3, 6) + " mm) in " +
-                           where + " (shear_modulus " + format_number(m.shear_modulus, 6) + " Pa, density " +
-                           format_number(m.density, 6) + " kg/m^3, poisson_ratio " + format_number(m.poisson_ratio, 6) +
-                           "), got " + format_number(q.time_step, 6) + " s (" + format_number(q.time_step / t_r, 4) +
-                           " times it); use a smaller /protocol/time_step, or {\"rayleigh_fraction\": f} with f <= 0.5 "
-                           "for a step that follows /material");
-        };
-        check_rayleigh(c.material, "/material");
-        check_rayleigh(q.settle_material, p.has("settle_material")
-                                              ? "/protocol/settle_material, the material the sample is settled with"
-                                              : "the material the sample is settled with (the default of "
-                                                "/protocol/settle_material)");
         if (p.has("settle_friction"))
             q.settle_friction = p.number("settle_friction", Range::non_negative(), "-");
         if (p.has("settle_rolling_friction"))

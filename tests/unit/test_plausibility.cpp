@@ -46,6 +46,23 @@ TEST(Plausibility, ShearCaseStepCountsAboveTheBoundAreRefused) {
     EXPECT_NE(error_of_case({"protocol.shear_speed=1e-6"}).find("/protocol/shear_speed"), std::string::npos);
 }
 
+// A ring that moves more than 1 % of the smallest radius a step is refused
+// when the case is read, with the step the run computes (also from a
+// rayleigh_fraction); the speeds the shipped cases and studies use read.
+TEST(Plausibility, ShearSpeedAboveOnePercentOfARadiusPerStepIsRefused) {
+    const std::string a = error_of_case({"protocol.shear_speed=1e3"});
+    EXPECT_NE(a.find("calibrated.json: /protocol/shear_speed: moves the ring 5 mm per time step"), std::string::npos) << a;
+    EXPECT_NE(a.find("more than 1 % of the smallest sphere's radius (/sample/radius/min 1.33 mm)"), std::string::npos) << a;
+    EXPECT_NE(a.find("expected a shear_speed <= 2.66 m/s"), std::string::npos) << a;
+    EXPECT_EQ(error_of_case({"protocol.shear_speed=2.6"}), "");
+    EXPECT_NE(error_of_case({"protocol.shear_speed=2.7"}).find("/protocol/shear_speed"), std::string::npos);
+    // a step from the material: 0.5 of the Rayleigh step (25 us) lets 0.53 m/s through, not 0.6
+    EXPECT_EQ(error_of_case({"protocol.time_step={\"rayleigh_fraction\": 0.5}", "protocol.shear_speed=0.5"}), "");
+    const std::string b = error_of_case({"protocol.time_step={\"rayleigh_fraction\": 0.5}", "protocol.shear_speed=0.6"});
+    EXPECT_NE(b.find("/protocol/shear_speed: moves the ring 0.01503 mm per time step"), std::string::npos) << b;
+    EXPECT_NE(b.find("with time_step 2.505e-05 s"), std::string::npos) << b;
+}
+
 json scene(double gap, double max_overlap = -1.0) {
     json j = json::parse(R"({
       "materials": [{"name": "soil", "shear_modulus": 1.0e7, "poisson_ratio": 0.25, "density": 2000}],
