@@ -285,18 +285,22 @@ double BondModel::characteristic_time(const Particles& p) const {
         const double inv_m = inv(i, p.inv_mass) + inv(j, p.inv_mass);  // 1/m*
         const double inv_i = inv(i, p.inv_inertia) + inv(j, p.inv_inertia);
         if (inv_m == 0.0 && inv_i == 0.0) continue;
-        const BondParams& prm = params(b);
-        const BondSection& s = bonds_.section[b];
-        const double k_n = prm.normal_stiffness * s.area, k_t = prm.shear_stiffness * s.area;
-        const double k_tw = prm.shear_stiffness * s.polar, k_b = prm.normal_stiffness * 0.5 * s.polar;
-        const double lever = std::max(p.radius[i], p.radius[j]);
-        // translational springs, and the rotational springs including the shear
-        // spring seen through the lever arm (k_t l^2)
-        const double k_rot = std::max({k_tw, k_b, k_t * lever * lever});
-        if (inv_m > 0.0) t_min = std::min(t_min, std::sqrt(1.0 / (inv_m * std::max(k_n, k_t))));
-        if (inv_i > 0.0) t_min = std::min(t_min, std::sqrt(1.0 / (inv_i * k_rot)));
+        t_min = std::min(t_min, bond_spring_time(params(b), bonds_.section[b], inv_m, inv_i,
+                                                 std::max(p.radius[i], p.radius[j])));
     }
     return std::isfinite(t_min) ? t_min : 0.0;
+}
+
+double bond_spring_time(const BondParams& prm, const BondSection& s, double inv_m, double inv_i, double lever) {
+    const double k_n = prm.normal_stiffness * s.area, k_t = prm.shear_stiffness * s.area;
+    const double k_tw = prm.shear_stiffness * s.polar, k_b = prm.normal_stiffness * 0.5 * s.polar;
+    // translational springs, and the rotational springs including the shear
+    // spring seen through the lever arm (k_t l^2)
+    const double k_rot = std::max({k_tw, k_b, k_t * lever * lever});
+    double t = std::numeric_limits<double>::infinity();
+    if (inv_m > 0.0) t = std::min(t, std::sqrt(1.0 / (inv_m * std::max(k_n, k_t))));
+    if (inv_i > 0.0) t = std::min(t, std::sqrt(1.0 / (inv_i * k_rot)));
+    return t;
 }
 
 void attach_bonds(Simulation& sim, const std::shared_ptr<BondModel>& model, double bond_time) {

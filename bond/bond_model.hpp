@@ -91,6 +91,7 @@ public:
     // (normal, shear with its rotational coupling, twist, bending), s. Velocity
     // Verlet is stable for dt < 2 sqrt(m*/k) for one spring; a particle with
     // several bonds needs less: keep dt <= 0.2 of this value (0 when no bonds).
+    // Refused by the shear protocol above k_bond_step_limit x this value.
     [[nodiscard]] double characteristic_time(const Particles& p) const;
 
 private:
@@ -124,6 +125,19 @@ private:
     double peak_sigma_ = 0.0;
     double peak_tau_ = 0.0;
 };
+
+// The shortest oscillation time sqrt(m*/k) of one bond's springs (the term of
+// BondModel::characteristic_time): inv_m = 1/m_i + 1/m_j (1/kg), inv_i the
+// same for the moments of inertia (1/(kg m^2); 0 for a fixed particle), lever
+// the larger radius (m). Infinity when neither particle can move.
+[[nodiscard]] double bond_spring_time(const BondParams& prm, const BondSection& s, double inv_m, double inv_i,
+                                      double lever);
+
+// A time step above this multiple of the bonds' characteristic time is
+// refused before a run: velocity Verlet is unstable for dt > 2 sqrt(m*/k)
+// even for one isolated spring (10 times the 0.2 that is advised), so such a
+// run would blow up, not give data.
+inline constexpr double k_bond_step_limit = 2.0;
 
 // Adds `model` to `sim` as a force source and a controller that installs the
 // bonds at the first step starting at or after `bond_time` (s; 0 = at the first

@@ -1,6 +1,9 @@
 #include "study/io/bond_parameters.hpp"
 
 #include <cmath>
+#include <initializer_list>
+#include <limits>
+#include <utility>
 #include <stdexcept>
 
 #include "study/io/json_reader.hpp"
@@ -102,6 +105,96 @@ BondTable make_bond_table(const BondParameters& spec, const MaterialTable& mats)
 std::shared_ptr<BondModel> make_bond_model(const BondParameters& spec, const MaterialTable& mats) {
     return std::make_shared<BondModel>(make_bond_table(spec, mats),
                                        BondInstallRule{spec.contact_gap, spec.contact_radius_scale});
+}
+
+std::optional<BondPairProblem> implausible_bond_pair(const BondPairSpec& b, const BondedSpheres& s) {
+    BondParams prm;
+    prm.radius = b.radius.value_or(0.0);
+    prm.radius_scale = b.radius_scale.value_or(0.0);
+    prm.normal_stiffness = b.normal_stiffness;
+    prm.shear_stiffness = b.shear_stiffness;
+    prm.normal_strength = b.normal_strength;
+    prm.shear_strength = b.shear_strength;
+    const std::string rkey = b.radius ? "radius" : "radius_scale";
+    std::string spheres = "spheres of radius " + format_number(s.r_min * 1e3, 6);
+    if (s.r_max > s.r_min) spheres += " to " + format_number(s.r_max * 1e3, 6);
+    spheres += " mm";
+    // the radius against the spheres it joins
+    if (b.radius && !(*b.radius >= k_min_bond_radius_fraction * s.r_min))
+        return BondPairProblem{"radius", "expected a bond radius of at least " + format_number(k_min_bond_radius_fraction, 6) +
+                                             " of the smallest sphere's radius (" + format_number(s.r_min * 1e3, 6) +
+                                             " mm: >= " + format_number(k_min_bond_radius_fraction * s.r_min, 6) +
+                                             " m), got " + format_number(*b.radius, 6) + " m"};
+    if (b.radius_scale && !(*b.radius_scale >= k_min_bond_radius_fraction))
+        return BondPairProblem{"radius_scale", "expected at least " + format_number(k_min_bond_radius_fraction, 6) +
+                                                   " (x the smaller sphere's radius), got " +
+                                                   format_number(*b.radius_scale, 6)};
+    // the products a bond forms, at the smallest and the largest section
+    const double l = s.r_max;  // a stretch, a shear or a lever arm of one largest radius, a turn of 1 rad
+    for (const double r_b : {prm.bond_radius(s.r_min, s.r_min), prm.bond_radius(s.r_max, s.r_max)}) {
+        const BondSection sec = bond_section(r_b);
+        const auto finite = [](std::initializer_list<double> xs) {
+            for (const double x : xs)
+                if (!std::isfinite(x)) return false;
+            return true;
+        };
+        const auto refuse = [&](const std::string& key, const std::string& what, const std::string& got) {
+            return BondPairProblem{key, "expected a value for which the bond's " + what + " are finite numbers (bond radius " +
+                                            format_number(r_b, 6) + " m, " + spheres +
+                                            ", stretched, sheared and levered by one largest radius, turned by 1 rad), got " +
+                                            got};
+        };
+        if (!(sec.polar >= std::numeric_limits<double>::min()) || !finite({sec.area, sec.polar}))
+            return refuse(rkey, "section area and polar moment",
+                          format_number(b.radius ? *b.radius : *b.radius_scale, 6) + (b.radius ? " m" : ""));
+        const double k_n = prm.normal_stiffness * sec.area, k_b = prm.normal_stiffness * 0.5 * sec.polar;
+        if (!finite({k_n * l, 0.5 * k_n * l * l, k_b, 0.5 * k_b, k_n * l / sec.area + 2.0 * k_b * r_b / sec.polar}))
+            return refuse("normal_stiffness", "normal force, bending moment, stress and energy",
+                          format_number(b.normal_stiffness, 6) + " N/m^3");
+        const double k_t = prm.shear_stiffness * sec.area, k_tw = prm.shear_stiffness * sec.polar;
+        if (!finite({k_t * l, 0.5 * k_t * l * l, k_t * l * l, k_tw, 0.5 * k_tw,
+                     k_t * l / sec.area + k_tw * r_b / sec.polar}))
+            return refuse("shear_stiffness", "shear force, twisting moment, stress and energy",
+                          format_number(b.shear_stiffness, 6) + " N/m^3");
+        const double f_n = prm.normal_strength * sec.area, m_b = prm.normal_strength * sec.polar / r_b;
+        if (!finite({f_n, m_b}))
+            return refuse("normal_strength", "force and moment at the normal strength",
+                          format_number(b.normal_strength, 6) + " Pa");
+        const double f_t = prm.shear_strength * sec.area, m_t = prm.shear_strength * sec.polar / r_b;
+        if (!finite({f_t, m_t}))
+            return refuse("shear_strength", "force and moment at the shear strength",
+                          format_number(b.shear_strength, 6) + " Pa");
+    }
+    // the springs against the step: the pairs of the smallest and largest
+    // spheres bound BondModel::characteristic_time (the lightest pair, and
+    // the lightest sphere on the longest lever)
+    double t_c = std::numeric_limits<double>::infinity();
+    const auto sphere = [&](double r, double& inv_m, double& inv_i) {
+        const double m = s.density * 4.0 / 3.0 * k_pi * r * r * r;
+        inv_m = 1.0 / m;
+        inv_i = 1.0 / (0.4 * m * r * r);
+    };
+    for (const auto& [ri, rj] : {std::pair{s.r_min, s.r_min}, std::pair{s.r_min, s.r_max}, std::pair{s.r_max, s.r_max}}) {
+        double mi = 0.0, ii = 0.0, mj = 0.0, ij = 0.0;
+        sphere(ri, mi, ii);
+        sphere(rj, mj, ij);
+        t_c = std::min(t_c, bond_spring_time(prm, bond_section(prm.bond_radius(ri, rj)), mi + mj, ii + ij,
+                                             std::max(ri, rj)));
+    }
+    if (s.time_step > 0.0 && !(s.time_step <= k_bond_step_limit * t_c)) {
+        const std::string key = b.normal_stiffness >= b.shear_stiffness ? "normal_stiffness" : "shear_stiffness";
+        return BondPairProblem{
+            key, "the bond's springs (normal_stiffness " + format_number(b.normal_stiffness, 6) + " N/m^3, shear_stiffness " +
+                     format_number(b.shear_stiffness, 6) + " N/m^3, " + rkey + " " +
+                     format_number(b.radius ? *b.radius : *b.radius_scale, 6) + (b.radius ? " m" : "") + ", " + spheres +
+                     ", density " + format_number(s.density, 6) + " kg/m^3) oscillate in sqrt(m*/k) = " +
+                     format_number(t_c, 4) + " s, and velocity Verlet is unstable above " +
+                     format_number(k_bond_step_limit, 2) + " times that: expected " + s.time_step_path + " <= " +
+                     format_number(k_bond_step_limit * t_c, 4) + " s, got " + format_number(s.time_step, 4) +
+                     " s; use a smaller " + s.time_step_path + " (0.2 of the spring time, " +
+                     format_number(0.2 * t_c, 4) + " s, is advised), softer or thinner bonds"};
+    }
+    return std::nullopt;
 }
 
 BondParameters read_bond_parameters(const JsonReader& r, const MaterialTable& mats) {

@@ -64,6 +64,42 @@ void validate_bond_parameters(const BondParameters& spec, const MaterialTable& m
 [[nodiscard]] BondTable make_bond_table(const BondParameters& spec, const MaterialTable& mats);
 [[nodiscard]] std::shared_ptr<BondModel> make_bond_model(const BondParameters& spec, const MaterialTable& mats);
 
+// The spheres a pair's bonds join and the step they run with, for
+// implausible_bond_pair.
+struct BondedSpheres {
+    double r_min = 0.0;             // m, the smallest radius
+    double r_max = 0.0;             // m, the largest
+    double density = 0.0;           // kg/m^3
+    double time_step = 0.0;         // s
+    std::string time_step_path;     // its JSON path, for the message (e.g. /protocol/time_step)
+};
+
+// One implausible value of a pair: its key ("radius", "radius_scale",
+// "normal_stiffness", ...) and the message.
+struct BondPairProblem {
+    std::string key;
+    std::string what;
+};
+
+// The bond radius (radius, or radius_scale x the smaller radius) may not be
+// below this fraction of the radius of the spheres it joins.
+inline constexpr double k_min_bond_radius_fraction = 1e-3;
+
+// Values of a pair that are well typed and positive but cannot give data, in
+// this order (the first found):
+//  - a bond radius below k_min_bond_radius_fraction of the smallest sphere's
+//    radius (radius_scale below it): such a bond carries nothing, and its
+//    section (R^4) underflows (1e-300 m gave NaN stresses);
+//  - stiffness, strength and radius whose products are not finite: the
+//    forces, moments, stresses and stored energy of a bond stretched,
+//    sheared and levered by one largest radius and turned by 1 rad, and its
+//    force and moment at the strengths (a strength of 1e300 Pa, never
+//    reached, is allowed);
+//  - springs whose characteristic time (BondModel::characteristic_time,
+//    estimated for the pairs of the smallest and largest spheres) is below
+//    time_step / k_bond_step_limit: the run would blow up.
+[[nodiscard]] std::optional<BondPairProblem> implausible_bond_pair(const BondPairSpec& b, const BondedSpheres& s);
+
 // Reads a "bonds" object (format above). Structural and range errors, unknown
 // keys and unknown material names are SpecErrors "FILE: /json/path: ...".
 [[nodiscard]] BondParameters read_bond_parameters(const JsonReader& r, const MaterialTable& mats);

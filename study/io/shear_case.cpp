@@ -371,6 +371,11 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         } catch (const std::invalid_argument& e) {
             throw SpecError(file, "/bond", e.what());
         }
+        // values that cannot give data: against the spheres they join and the step
+        if (const auto bad = implausible_bond_pair(c.bonds.pairs.front(),
+                                                   {c.sample.radius.min, c.sample.radius.max, c.material.density,
+                                                    c.protocol.time_step, "/protocol/time_step"}))
+            root.at("bond").fail(bad->key, bad->what);
     }
     return c;
 }

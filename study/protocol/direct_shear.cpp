@@ -304,8 +304,14 @@ void reequilibrate(ShearRun& run, Progress& progress) {
 // Stage 3: the parallel bonds between the particles in contact now.
 void install_bonds(ShearRun& run) {
     if (!run.c.bonded) return;
-    run.bonds = make_bond_model(run.c.bonds, run.sim.materials);
-    attach_bonds(run.sim, run.bonds, run.sim.time());
+    Simulation& sim = run.sim;
+    run.bonds = make_bond_model(run.c.bonds, sim.materials);
+    // installed now, to check their springs before the run goes on; the
+    // first step's controller (attach_bonds) sees the same positions and
+    // finds no pair left to bond
+    run.bonds->install(sim.particles, sim.domain, sim.time());
+    check_bond_time_step(run.c, *run.bonds, sim.particles, sim.dt());
+    attach_bonds(sim, run.bonds, sim.time());
 }
 
 // Stage 4: the lid comes down under the servo until its force has stayed
@@ -630,6 +636,24 @@ nlohmann::json to_json(const ShearSummary& s) {
     if (!s.frames.is_null()) j["vtk_frames"] = s.frames;
     j["wall_time_s"] = s.wall_time_s;
     return j;
+}
+
+void check_bond_time_step(const ShearCase& c, const BondModel& bonds, const Particles& p, double dt) {
+    const double t_c = bonds.characteristic_time(p);
+    if (!(t_c > 0.0) || dt <= k_bond_step_limit * t_c) return;
+    const BondPairSpec& b = c.bonds.pairs.front();
+    const std::string radius = b.radius ? "/bond/radius " + format_number(*b.radius, 6) + " m"
+                                        : "/bond/radius_scale " + format_number(b.radius_scale.value_or(0.0), 6);
+    throw SpecError(c.file, "/protocol/time_step",
+                    "the " + std::to_string(bonds.counts().intact) + " bonds installed (/bond/normal_stiffness " +
+                        format_number(b.normal_stiffness, 6) + " N/m^3, /bond/shear_stiffness " +
+                        format_number(b.shear_stiffness, 6) + " N/m^3, " + radius +
+                        ") oscillate in sqrt(m*/k) = " + format_number(t_c, 4) +
+                        " s on the spheres present, and velocity Verlet is unstable above " +
+                        format_number(k_bond_step_limit, 2) + " times that: expected a time step <= " +
+                        format_number(k_bond_step_limit * t_c, 4) + " s, got " + format_number(dt, 4) +
+                        " s; use a smaller /protocol/time_step (0.2 of the spring time, " + format_number(0.2 * t_c, 4) +
+                        " s, is advised), or softer or thinner bonds");
 }
 
 ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {

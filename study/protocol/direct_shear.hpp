@@ -143,6 +143,10 @@ struct ShearResult {
 };
 
 [[nodiscard]] ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o);
+// The bonds just installed against the step (stage 3): a time step above
+// k_bond_step_limit x bonds.characteristic_time(p) is a SpecError naming the
+// case file, /protocol/time_step and the bond keys.
+void check_bond_time_step(const ShearCase& c, const BondModel& bonds, const Particles& p, double dt);
 // Writes curve.csv (units in the column names) atomically.
 void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& curve);
 

@@ -262,5 +262,79 @@ TEST(BondSpecJson, ReadsAndRejectsWithFileAndPath) {
               std::string::npos);
 }
 
+// The read-time estimate of implausible_bond_pair (spheres of one radius)
+// is BondModel::characteristic_time of such a pair, and the step is refused
+// above k_bond_step_limit (2) times it, naming the step's path and the key.
+TEST(BondSpecValidation, StepAboveTwiceTheSpringTimeIsImplausible) {
+    const Particles p = row({0.0});
+    BondModel m(one_material(), {1e-6, 1.0});
+    (void)m.install(p, Domain{}, 0.0);
+    const double t_c = m.characteristic_time(p);
+    BondPairSpec b;
+    b.material_a = b.material_b = "soil";
+    b.radius = 0.5e-3;
+    b.normal_stiffness = b.shear_stiffness = 1e12;
+    b.normal_strength = b.shear_strength = 1e6;
+    EXPECT_FALSE(implausible_bond_pair(b, {1e-3, 1e-3, 2600.0, 1.99 * t_c, "/time_step"}).has_value());
+    const auto bad = implausible_bond_pair(b, {1e-3, 1e-3, 2600.0, 2.01 * t_c, "/time_step"});
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "normal_stiffness");
+    EXPECT_NE(bad->what.find("oscillate in sqrt(m*/k) = " + format_number(t_c, 4) + " s"), std::string::npos)
+        << bad->what;
+    EXPECT_NE(bad->what.find("expected /time_step <= " + format_number(2.0 * t_c, 4) + " s"), std::string::npos)
+        << bad->what;
+    // the pair's own spring time is the model's
+    EXPECT_DOUBLE_EQ(bond_spring_time(params(), bond_section(0.5e-3), p.inv_mass[0] + p.inv_mass[1],
+                                      p.inv_inertia[0] + p.inv_inertia[1], 1e-3),
+                     t_c);
+}
+
+// A bond radius below 1e-3 of the smallest sphere's (1e-300 m gave NaN
+// stresses) and products that overflow are refused, naming the key.
+TEST(BondSpecValidation, ThinBondsAndOverflowingProductsAreImplausible) {
+    BondPairSpec b;
+    b.radius = 0.5e-3;
+    b.normal_stiffness = b.shear_stiffness = 1e12;
+    b.normal_strength = b.shear_strength = 1e6;
+    const BondedSpheres s{1e-3, 2e-3, 2600.0, 0.0, "/time_step"};  // no step: the products only
+    EXPECT_FALSE(implausible_bond_pair(b, s).has_value());
+    b.radius = 1e-300;
+    auto bad = implausible_bond_pair(b, s);
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "radius");
+    EXPECT_NE(bad->what.find("expected a bond radius of at least 0.001 of the smallest sphere's radius (1 mm: >= 1e-06 m), got 1e-300 m"),
+              std::string::npos)
+        << bad->what;
+    b.radius = 1e100;
+    bad = implausible_bond_pair(b, s);
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "radius");
+    b.radius.reset();
+    b.radius_scale = 1e-4;
+    bad = implausible_bond_pair(b, s);
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "radius_scale");
+    b.radius_scale = 1e3;  // a 2 m bond: its stiffness x area overflows
+    b.normal_stiffness = 1e308;
+    bad = implausible_bond_pair(b, s);
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "normal_stiffness");
+    EXPECT_NE(bad->what.find("normal force, bending moment, stress and energy are finite numbers"), std::string::npos)
+        << bad->what;
+    EXPECT_NE(bad->what.find("got 1e+308 N/m^3"), std::string::npos) << bad->what;
+    b.normal_stiffness = 1e12;
+    b.shear_stiffness = 1e308;
+    bad = implausible_bond_pair(b, s);
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "shear_stiffness");
+    b.shear_stiffness = 1e12;
+    b.shear_strength = 1e308;
+    bad = implausible_bond_pair(b, s);
+    ASSERT_TRUE(bad.has_value());
+    EXPECT_EQ(bad->key, "shear_strength");
+    b.radius_scale = 0.5;
+    EXPECT_FALSE(implausible_bond_pair(b, s).has_value());  // a strength of 1e308 Pa: never reached, allowed
+}
+
 }  // namespace
 }  // namespace shearlab

@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "core/simulation.hpp"
 #include "geometry/servo.hpp"
 #include "study/io/shear_case.hpp"
 #include "study/io/json_reader.hpp"
+#include "study/protocol/direct_shear.hpp"
 #include "study/protocol/packing.hpp"
 
 namespace shearlab {
@@ -221,6 +223,71 @@ TEST(ShearCase, StageTimeStepAboveTheRayleighStepNamesTheCase) {
                   std::string::npos)
             << m;
         EXPECT_NE(m.find("rayleigh_fraction"), std::string::npos) << m;
+    }
+}
+
+// Bond values that would give NaN or inf (a 1e-300 m bond radius, a 1e300
+// N/m^3 stiffness whose springs need a step 1e144 times shorter) are refused
+// when the case is read, naming the bond key (and for the springs the step);
+// the extremes of the shipped bonded studies read.
+TEST(ShearCase, ImplausibleBondValuesAreRefusedWhenRead) {
+    auto doc = calibrated();
+    doc["bond"]["radius"] = 1e-300;
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /bond/radius: expected a bond radius of at least 0.001 of the smallest sphere's "
+                     "radius (1.33 mm: >= 1.33e-06 m), got 1e-300 m"),
+              std::string::npos)
+        << e;
+    doc["bond"].erase("radius");
+    doc["bond"]["radius_scale"] = 1e-6;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /bond/radius_scale: expected at least 0.001"), std::string::npos) << e;
+
+    doc = calibrated();
+    doc["bond"]["normal_stiffness"] = 1e300;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /bond/normal_stiffness: the bond's springs (normal_stiffness 1e+300 N/m^3"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("expected /protocol/time_step <= "), std::string::npos) << e;
+    EXPECT_NE(e.find("got 5e-06 s; use a smaller /protocol/time_step"), std::string::npos) << e;
+    doc["bond"]["normal_stiffness"] = 9.5e6;
+    doc["bond"]["shear_stiffness"] = 1e300;
+    EXPECT_NE(error_of(doc).find("case.json: /bond/shear_stiffness: the bond's springs"), std::string::npos);
+
+    // bond_regime.json's stiffest and thickest bonds, table2.json's thinnest,
+    // an unbreakable strength: all read
+    for (const auto& [radius, stiffness] : {std::pair{1.5e-3, 7e9}, std::pair{0.5e-3, 7e9}, std::pair{0.5e-3, 1e6}}) {
+        doc = calibrated();
+        doc["bond"]["radius"] = radius;
+        doc["bond"]["normal_stiffness"] = doc["bond"]["shear_stiffness"] = stiffness;
+        doc["bond"]["normal_strength"] = doc["bond"]["shear_strength"] = 1e300;
+        EXPECT_EQ(error_of(doc), "") << radius << " m, " << stiffness << " N/m^3";
+    }
+}
+
+// The bonds installed are checked against the step on the spheres present
+// (a radius expansion can make them smaller than /sample/radius/min).
+TEST(ShearCase, InstalledBondsNeedingAShorterStepAreRefused) {
+    const ShearCase c = read_shear_case(calibrated(), "case.json");
+    Particles p;
+    p.add(1, 0, 1e-3, c.material.density, Vec3(0.0, 0.0, 0.0));
+    p.add(2, 0, 1e-3, c.material.density, Vec3(2e-3, 0.0, 0.0));
+    const auto model = make_bond_model(c.bonds, case_materials(c));
+    ASSERT_EQ(model->install(p, Domain{}, 0.0), 1u);
+    const double t_c = model->characteristic_time(p);
+    EXPECT_NO_THROW(check_bond_time_step(c, *model, p, 2.0 * t_c));
+    try {
+        check_bond_time_step(c, *model, p, 2.1 * t_c);
+        ADD_FAILURE() << "accepted";
+    } catch (const SpecError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("case.json: /protocol/time_step: the 1 bonds installed (/bond/normal_stiffness 9.5e+06 N/m^3, "
+                         "/bond/shear_stiffness 9.5e+06 N/m^3, /bond/radius 0.00093 m) oscillate in sqrt(m*/k) = " +
+                         format_number(t_c, 4) + " s"),
+                  std::string::npos)
+            << m;
+        EXPECT_NE(m.find("expected a time step <= " + format_number(2.0 * t_c, 4) + " s"), std::string::npos) << m;
     }
 }
 
