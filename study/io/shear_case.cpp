@@ -9,6 +9,13 @@ namespace shearlab {
 
 namespace {
 
+// The most particles a case may have (/sample/count, or the count its
+// height makes): 5e6 spheres take about four days for the default case's
+// 660,000 settling and shear steps at the ~1e7 particle-steps/s measured on
+// two cores (docs/performance.md), and gigabytes of memory; a box of 1e6 m
+// asked for 1e17 and died of std::bad_alloc.
+constexpr double k_max_sample_particles = 5e6;
+
 Material read_material(const JsonReader& r, const std::string& name) {
     r.require_object();
     r.only_keys({"shear_modulus", "poisson_ratio", "density"});
@@ -217,7 +224,7 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         c.sample.radius = read_radius_spec(s.at("radius"));
         const std::string which = s.one_of_keys({"height", "count"});
         if (which == "height") c.sample.height = s.number("height", Range::positive(), "m");
-        else c.sample.count = s.integer("count", 1, 10'000'000);
+        else c.sample.count = s.integer("count", 1, static_cast<std::int64_t>(k_max_sample_particles));
         c.sample.seed = static_cast<std::uint64_t>(s.integer_or("seed", 1, 0, std::numeric_limits<std::int64_t>::max()));
         c.sample.solid_fraction_guess = s.number_or("solid_fraction_guess", 0.58, Range::open(0.0, 0.74), "-");
         if (s.has("preparation")) read_preparation(s, c);
@@ -241,6 +248,25 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         if (2.0 * c.sample.radius.max >= 0.5 * c.box.width)
             s.fail("radius", "expected particles smaller than a quarter of the box width, got diameter " +
                                  format_number(2e3 * c.sample.radius.max, 6) + " mm");
+        // the particle count a height makes (as study/protocol/packing.cpp
+        // and radius_expansion.cpp compute it), before anything is allocated
+        if (c.sample.height) {
+            const bool grown = c.sample.preparation.method == SamplePreparation::Method::radius_expansion;
+            const double fraction = grown ? c.sample.preparation.target_solid_fraction : c.sample.solid_fraction_guess;
+            const double n = *c.sample.height * sample_area(c.box) * fraction / c.sample.radius.mean_volume();
+            std::string radii = format_number(c.sample.radius.min * 1e3, 6);
+            if (c.sample.radius.max > c.sample.radius.min) radii += "-" + format_number(c.sample.radius.max * 1e3, 6);
+            if (!(n <= k_max_sample_particles))
+                s.fail("height", "gives about " + format_number(n, 3) + " particles (/sample/height " +
+                                     format_number(*c.sample.height * 1e3, 6) + " mm x the area of /box/width " +
+                                     format_number(c.box.width * 1e3, 6) + " mm x " +
+                                     (grown ? "/sample/preparation/target_solid_fraction " : "/sample/solid_fraction_guess ") +
+                                     format_number(fraction, 3) + " / the mean volume of /sample/radius, " + radii +
+                                     " mm), above the bound of " +
+                                     format_number(k_max_sample_particles, 3) +
+                                     " particles; use a narrower /box/width, a lower /sample/height or larger "
+                                     "/sample/radius");
+        }
     }
     {
         const JsonReader p = root.at("protocol");

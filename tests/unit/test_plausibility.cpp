@@ -63,6 +63,44 @@ TEST(Plausibility, ShearSpeedAboveOnePercentOfARadiusPerStepIsRefused) {
     EXPECT_NE(b.find("with time_step 2.505e-05 s"), std::string::npos) << b;
 }
 
+// A sample of more than 5e6 particles (a height over a wide box, or a count)
+// is refused when the case is read, with the estimate and the keys that make
+// it; a box of 1e6 m died of std::bad_alloc.
+TEST(Plausibility, SampleOfTooManyParticlesIsRefused) {
+    const std::string file = std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json";
+    const auto error_of = [&](const std::vector<std::string>& overrides) {
+        try {
+            (void)load_shear_case(file, overrides);
+        } catch (const SpecError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const std::string a = error_of({"box.width=1e6"});
+    EXPECT_NE(a.find("enschede_sand.json: /sample/height: gives about 3.02e+17 particles (/sample/height 25 mm x the "
+                     "area of /box/width 1e+09 mm x /sample/solid_fraction_guess 0.6 / the mean volume of "
+                     "/sample/radius, 1.8-2.7 mm), above the bound of 5e+06 particles"),
+              std::string::npos)
+        << a;
+    EXPECT_NE(a.find("a narrower /box/width"), std::string::npos) << a;
+    // 0.5 m square: 1.5e6 particles, allowed
+    EXPECT_EQ(error_of({"box.width=0.5", "protocol.max_displacement=0.005"}), "");
+    const std::string b = error_of_case({"sample.radius={\"distribution\": \"constant\", \"value\": 1e-5}"});
+    EXPECT_NE(b.find("calibrated.json: /sample/height: gives about 6.75e+09 particles"), std::string::npos) << b;
+    EXPECT_NE(b.find("/sample/radius, 0.01 mm)"), std::string::npos) << b;
+    json doc = load_json_file(file);
+    doc["sample"].erase("height");
+    doc["sample"]["count"] = 6000000;
+    try {
+        (void)read_shear_case(doc, "case.json");
+        ADD_FAILURE() << "accepted";
+    } catch (const SpecError& e) {
+        EXPECT_NE(std::string(e.what()).find("case.json: /sample/count: expected an integer in [1, 5000000]"),
+                  std::string::npos)
+            << e.what();
+    }
+}
+
 json scene(double gap, double max_overlap = -1.0) {
     json j = json::parse(R"({
       "materials": [{"name": "soil", "shear_modulus": 1.0e7, "poisson_ratio": 0.25, "density": 2000}],
