@@ -10,6 +10,14 @@
 //         else positional.push_back(r.positional());  // throws on an unknown option
 //     }
 //
+// The reader remembers every option `is` was asked about: by the time the
+// chain of `is` reaches positional() (or reject()) for an argument, that is
+// every option the command takes, and an unknown option's message lists them.
+// So take the positional argument before deciding it is one too many:
+//
+//         else if (const std::string& p = r.positional(); file.empty()) file = p;
+//         else throw std::invalid_argument("more than one file given ...");
+//
 // The batch commands (study, calibrate, explain) share one shape, written
 // once in run_batch_command(): a definition file, --out DIR, the batch options
 // (batch_option()), SIGINT/SIGTERM asking the run to stop (finished cases are
@@ -42,7 +50,12 @@ public:
     // Moves to the next argument; false when there is none.
     bool next() { return ++i_ < args_.size(); }
     [[nodiscard]] const std::string& current() const { return args_[i_]; }
-    [[nodiscard]] bool is(const char* option) const { return current() == option; }
+    [[nodiscard]] bool is(const char* option) const {
+        bool seen = false;
+        for (const std::string& o : options_) seen = seen || o == option;
+        if (!seen) options_.emplace_back(option);
+        return current() == option;
+    }
 
     // The value following the current option.
     const std::string& value() {
@@ -70,14 +83,25 @@ public:
             throw std::invalid_argument("option " + opt + " expects a number > 0, got '" + v + "'");
         return x;
     }
-    // The current argument as a positional one; an unknown option is an error.
+    // The current argument as a positional one; an unknown option (an
+    // argument starting with '-') is an error listing the options.
     const std::string& positional() const {
-        if (!current().empty() && current()[0] == '-') throw std::invalid_argument("unknown option '" + current() + "'");
+        if (!current().empty() && current()[0] == '-') reject();
         return current();
+    }
+    // The current argument is not one the command takes: "unknown option
+    // '--x' (options: --out, ...)", or "unexpected argument 'x' (...)".
+    [[noreturn]] void reject() const {
+        std::string known;
+        for (const std::string& o : options_) known += (known.empty() ? "" : ", ") + o;
+        const bool option = !current().empty() && current()[0] == '-';
+        throw std::invalid_argument((option ? "unknown option '" : "unexpected argument '") + current() +
+                                    "' (options: " + known + ")");
     }
 
 private:
     const std::vector<std::string>& args_;
+    mutable std::vector<std::string> options_;  // every option asked about by `is`, in order
     std::size_t i_ = static_cast<std::size_t>(-1);
 };
 
@@ -160,10 +184,10 @@ inline int run_batch_command(const char* name, const char* usage, const char* wh
             if (r.is("--shard")) c.share = true;
             if (r.is("--out")) c.out_dir = r.value();
             else if (batch_option(r, c.run) || (own && own(r))) continue;
-            else if (c.file.empty()) c.file = r.positional();
+            else if (const std::string& f = r.positional(); c.file.empty()) c.file = f;
             else
                 throw std::invalid_argument(std::string("more than one ") + what + " file given ('" + c.file + "', '" +
-                                            r.current() + "')");
+                                            f + "')");
         }
         if (c.file.empty() && !file_optional) throw std::invalid_argument(std::string("no ") + what + " file given");
         if (c.out_dir.empty()) throw std::invalid_argument("--out DIR is required");

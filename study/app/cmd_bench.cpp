@@ -22,7 +22,7 @@ int cmd_bench(const std::vector<std::string>& args) {
             else if (a.is("--parallel-threshold")) o.parallel_threshold = static_cast<long>(a.integer(0));
             else if (a.is("--json")) json = true;
             else if (a.is("--no-checks")) o.checks = false;
-            else throw std::invalid_argument("unknown argument '" + a.current() + "'");
+            else a.reject();
         }
         const BenchResult r = run_bench(o);
         if (json) {

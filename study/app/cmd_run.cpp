@@ -39,8 +39,8 @@ int cmd_run(const std::vector<std::string>& args) {
             if (r.is("--out")) out_dir = r.value();
             else if (r.is("--threads")) threads = static_cast<int>(r.integer(1, 4096));
             else if (r.is("--quiet")) quiet = true;
-            else if (scene_path.empty()) scene_path = r.positional();
-            else throw std::invalid_argument("more than one scene file given ('" + scene_path + "', '" + r.current() + "')");
+            else if (const std::string& f = r.positional(); scene_path.empty()) scene_path = f;
+            else throw std::invalid_argument("more than one scene file given ('" + scene_path + "', '" + f + "')");
         }
         if (scene_path.empty() || out_dir.empty()) throw std::invalid_argument("needs a scene file and --out DIR");
     } catch (const std::invalid_argument& e) {

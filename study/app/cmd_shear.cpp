@@ -77,8 +77,8 @@ int cmd_shear(const std::vector<std::string>& args) {
             else if (r.is("--vtk-every")) o.vtk_every = r.number_positive() * 1e-3;  // mm -> m
             else if (r.is("--plot")) plot = true;
             else if (r.is("--measured")) measured = r.value();
-            else if (case_file.empty()) case_file = r.positional();
-            else throw std::invalid_argument("more than one case file given ('" + case_file + "', '" + r.current() + "')");
+            else if (const std::string& f = r.positional(); case_file.empty()) case_file = f;
+            else throw std::invalid_argument("more than one case file given ('" + case_file + "', '" + f + "')");
         }
         if (case_file.empty()) throw std::invalid_argument("no case file given");
         if (o.out_dir.empty()) throw std::invalid_argument("--out DIR is required");

@@ -46,7 +46,7 @@ int cmd_verify(const std::vector<std::string>& args) {
             else if (r.is("--csv")) csv_path = r.value();
             else if (r.is("--case")) only = r.value();
             else if (r.is("--threads")) threads = static_cast<int>(r.integer(1, 4096));
-            else throw std::invalid_argument("unknown argument '" + r.current() + "'");
+            else r.reject();
         }
     } catch (const std::invalid_argument& e) {
         std::cerr << "shearlab verify: " << e.what()

@@ -3,9 +3,13 @@
 // each other, and the exit codes of run_batch_command (usage 2, run error 1).
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "study/app/args.hpp"
@@ -91,6 +95,63 @@ TEST(BatchArgs, CommandExitCodes) {
               1);
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+}
+
+// An argument starting with "-" that no option matches is an unknown option,
+// listing the options the command asked about, also after the file (it was
+// taken for a second file).
+TEST(BatchArgs, UnknownOptionListsTheOptions) {
+    const std::vector<std::string> args = {"a.json", "--out", "d", "--frobnicate"};
+    ArgReader r(args);
+    std::string file, out;
+    try {
+        while (r.next()) {
+            if (r.is("--out")) out = r.value();
+            else if (r.is("--quiet")) continue;
+            else if (const std::string& f = r.positional(); file.empty()) file = f;
+            else throw std::invalid_argument("more than one file");
+        }
+        ADD_FAILURE() << "accepted";
+    } catch (const std::invalid_argument& e) {
+        EXPECT_EQ(std::string(e.what()), "unknown option '--frobnicate' (options: --out, --quiet)");
+    }
+    BatchCommand c;
+    testing::internal::CaptureStderr();
+    EXPECT_EQ(run_batch_command("t", "usage\n", "study", args, c, nullptr, [] { return 0; }), 2);
+    const std::string err = testing::internal::GetCapturedStderr();
+    EXPECT_NE(err.find("t: unknown option '--frobnicate' (options: --shard, --out, --jobs, --threads, --cache, "
+                       "--no-cache, --quiet, --progress-every, --shard-wait, --slurm)"),
+              std::string::npos)
+        << err;
+}
+
+// Every command of the program: exit 2 and the unknown option named with the
+// command's options (shear, run, study, calibrate, explain after a file;
+// bench and verify, which take none).
+TEST(BatchArgs, EveryCommandReportsAnUnknownOption) {
+    const std::string bin = SHEARLAB_BINARY;
+    const std::string data = SHEARLAB_DATA_DIR;
+    for (const auto& [cmd, option] : std::vector<std::pair<std::string, std::string>>{
+             {"shear " + data + "/cases/calibrated.json --out /nonexistent/x", "--set"},
+             {"run " + data + "/scenes/two_sphere_impact.json --out /nonexistent/x", "--threads"},
+             {"study " + data + "/studies/tiny.json --out /nonexistent/x", "--jobs"},
+             {"calibrate " + data + "/calibrations/enschede_loose.json --out /nonexistent/x", "--jobs"},
+             {"explain " + data + "/calibrations/enschede_loose_loop.json --out /nonexistent/x", "--from"},
+             {"study collect /nonexistent/x", "--quiet"},
+             {"bench", "--packing"},
+             {"verify", "--case"}}) {
+        const std::string line = "timeout 20 " + bin + " " + cmd + " --frobnicate 2>&1";
+        FILE* p = ::popen(line.c_str(), "r");
+        ASSERT_NE(p, nullptr);
+        std::string out;
+        char buf[512];
+        while (std::fgets(buf, sizeof buf, p)) out += buf;
+        const int rc = ::pclose(p);
+        EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << cmd << ": " << rc << "\n" << out;
+        EXPECT_NE(out.find("unknown option '--frobnicate' (options: "), std::string::npos) << cmd << ": " << out;
+        EXPECT_NE(out.find(option), std::string::npos) << cmd << ": " << out;
+        EXPECT_EQ(out.find("more than one"), std::string::npos) << cmd << ": " << out;
+    }
 }
 
 }  // namespace
