@@ -154,6 +154,14 @@ void apply_override(nlohmann::json& doc, const std::string& assignment, const st
         value = nlohmann::json::parse(text);
     } catch (const nlohmann::json::parse_error&) {
         value = text;
+    } catch (const nlohmann::json::out_of_range&) {
+        // a number beyond the double range (1e400): not a string either
+        std::string path;
+        std::stringstream ss(key);
+        for (std::string part; std::getline(ss, part, '.');) path += "/" + pointer_escape(part);
+        throw SpecError(file, path,
+                        "--set " + key + "=" + text + ": the value '" + text +
+                            "' is out of the double range (expected numbers of magnitude below about 1.8e308)");
     }
     set_case_value(doc, key, value, file);
 }

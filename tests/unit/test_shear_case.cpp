@@ -321,6 +321,25 @@ TEST(ShearCase, UnknownKeyAndOverride) {
     EXPECT_THROW(apply_override(ok, "no_equals_sign", "case.json"), SpecError);
 }
 
+// A --set number beyond the double range names the key (it was nlohmann's
+// "number overflow parsing '1e400'", with no key).
+TEST(ShearCase, OverrideBeyondTheDoubleRangeNamesTheKey) {
+    auto doc = calibrated();
+    for (const std::string v : {"1e400", "-1e400", "[1, 1e400]"}) {
+        try {
+            apply_override(doc, "material.shear_modulus=" + v, "case.json");
+            ADD_FAILURE() << v << " accepted";
+        } catch (const SpecError& e) {
+            EXPECT_EQ(std::string(e.what()), "case.json: /material/shear_modulus: --set material.shear_modulus=" + v +
+                                                 ": the value '" + v +
+                                                 "' is out of the double range (expected numbers of magnitude below "
+                                                 "about 1.8e308)");
+            EXPECT_EQ(e.path(), "/material/shear_modulus");
+        }
+    }
+    EXPECT_DOUBLE_EQ(doc["material"]["shear_modulus"].get<double>(), 1.488e7);  // unchanged
+}
+
 // The servo against a linear spring sample F = k (z0 - z): it must reach the
 // target within 1 % and never overshoot it by more than 1 % (a stiffness
 // estimate equal to the true k, as the lid's summed contact stiffness is).
