@@ -46,6 +46,61 @@ TEST(Plausibility, ShearCaseStepCountsAboveTheBoundAreRefused) {
     EXPECT_NE(error_of_case({"protocol.shear_speed=1e-6"}).find("/protocol/shear_speed"), std::string::npos);
 }
 
+// A ring that moves more than 1 % of the smallest radius a step is refused
+// when the case is read, with the step the run computes (also from a
+// rayleigh_fraction); the speeds the shipped cases and studies use read.
+TEST(Plausibility, ShearSpeedAboveOnePercentOfARadiusPerStepIsRefused) {
+    const std::string a = error_of_case({"protocol.shear_speed=1e3"});
+    EXPECT_NE(a.find("calibrated.json: /protocol/shear_speed: moves the ring 5 mm per time step"), std::string::npos) << a;
+    EXPECT_NE(a.find("more than 1 % of the smallest sphere's radius (/sample/radius/min 1.33 mm)"), std::string::npos) << a;
+    EXPECT_NE(a.find("expected a shear_speed <= 2.66 m/s"), std::string::npos) << a;
+    EXPECT_EQ(error_of_case({"protocol.shear_speed=2.6"}), "");
+    EXPECT_NE(error_of_case({"protocol.shear_speed=2.7"}).find("/protocol/shear_speed"), std::string::npos);
+    // a step from the material: 0.5 of the Rayleigh step (25 us) lets 0.53 m/s through, not 0.6
+    EXPECT_EQ(error_of_case({"protocol.time_step={\"rayleigh_fraction\": 0.5}", "protocol.shear_speed=0.5"}), "");
+    const std::string b = error_of_case({"protocol.time_step={\"rayleigh_fraction\": 0.5}", "protocol.shear_speed=0.6"});
+    EXPECT_NE(b.find("/protocol/shear_speed: moves the ring 0.01503 mm per time step"), std::string::npos) << b;
+    EXPECT_NE(b.find("with time_step 2.505e-05 s"), std::string::npos) << b;
+}
+
+// A sample of more than 5e6 particles (a height over a wide box, or a count)
+// is refused when the case is read, with the estimate and the keys that make
+// it; a box of 1e6 m died of std::bad_alloc.
+TEST(Plausibility, SampleOfTooManyParticlesIsRefused) {
+    const std::string file = std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json";
+    const auto error_of = [&](const std::vector<std::string>& overrides) {
+        try {
+            (void)load_shear_case(file, overrides);
+        } catch (const SpecError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const std::string a = error_of({"box.width=1e6"});
+    EXPECT_NE(a.find("enschede_sand.json: /sample/height: gives about 3.02e+17 particles (/sample/height 25 mm x the "
+                     "area of /box/width 1e+09 mm x /sample/solid_fraction_guess 0.6 / the mean volume of "
+                     "/sample/radius, 1.8-2.7 mm), above the bound of 5e+06 particles"),
+              std::string::npos)
+        << a;
+    EXPECT_NE(a.find("a narrower /box/width"), std::string::npos) << a;
+    // 0.5 m square: 1.5e6 particles, allowed
+    EXPECT_EQ(error_of({"box.width=0.5", "protocol.max_displacement=0.005"}), "");
+    const std::string b = error_of_case({"sample.radius={\"distribution\": \"constant\", \"value\": 1e-5}"});
+    EXPECT_NE(b.find("calibrated.json: /sample/height: gives about 6.75e+09 particles"), std::string::npos) << b;
+    EXPECT_NE(b.find("/sample/radius, 0.01 mm)"), std::string::npos) << b;
+    json doc = load_json_file(file);
+    doc["sample"].erase("height");
+    doc["sample"]["count"] = 6000000;
+    try {
+        (void)read_shear_case(doc, "case.json");
+        ADD_FAILURE() << "accepted";
+    } catch (const SpecError& e) {
+        EXPECT_NE(std::string(e.what()).find("case.json: /sample/count: expected an integer in [1, 5000000]"),
+                  std::string::npos)
+            << e.what();
+    }
+}
+
 json scene(double gap, double max_overlap = -1.0) {
     json j = json::parse(R"({
       "materials": [{"name": "soil", "shear_modulus": 1.0e7, "poisson_ratio": 0.25, "density": 2000}],

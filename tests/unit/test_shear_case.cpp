@@ -3,10 +3,14 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 
+#include "core/simulation.hpp"
 #include "geometry/servo.hpp"
 #include "study/io/shear_case.hpp"
 #include "study/io/json_reader.hpp"
+#include "study/protocol/direct_shear.hpp"
+#include "study/protocol/packing.hpp"
 
 namespace shearlab {
 namespace {
@@ -150,6 +154,143 @@ TEST(ShearCase, TimeStepAsAFractionOfTheRayleighStep) {
     EXPECT_NE(e.find("/protocol/time_step"), std::string::npos) << e;
 }
 
+// A fixed step above the Rayleigh step of the smallest sphere is refused when
+// the case is read (before any settling), naming the file, /protocol/time_step,
+// the material that sets the Rayleigh step and both steps in significant
+// digits; the settling material is checked too.
+TEST(ShearCase, TimeStepAboveTheRayleighStepIsRefusedWhenRead) {
+    auto doc = calibrated();
+    doc["material"]["shear_modulus"] = 1e15;
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step: expected a step <= the Rayleigh step 6.1"), std::string::npos) << e;
+    EXPECT_NE(e.find("e-09 s of the smallest sphere (/sample/radius/min 1.33 mm) in /material (shear_modulus 1e+15 Pa"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("got 5e-06 s"), std::string::npos) << e;
+    EXPECT_NE(e.find("a smaller /protocol/time_step, or {\"rayleigh_fraction\": f}"), std::string::npos) << e;
+    EXPECT_EQ(e.find("allow_above_rayleigh"), std::string::npos) << e;
+    EXPECT_EQ(e.find("0.000000"), std::string::npos) << e;
+    // the same material with a step that follows it reads
+    doc["protocol"]["time_step"] = {{"rayleigh_fraction", 0.2}};
+    doc["protocol"]["max_steps"] = 1e12;
+    EXPECT_EQ(error_of(doc), "");
+
+    doc = calibrated();
+    doc["material"]["density"] = 1e-10;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find("density 1e-10 kg/m^3"), std::string::npos) << e;
+    doc = calibrated();
+    doc["protocol"]["time_step"] = 1e-3;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find("got 0.001 s"), std::string::npos) << e;
+
+    // a case with its own settling material: both the run's and the settling's
+    nlohmann::json en = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
+    EXPECT_EQ(error_of(en), "");
+    en["material"]["shear_modulus"] = 1e15;
+    e = error_of(en);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find(" in /material (shear_modulus 1e+15 Pa"), std::string::npos) << e;
+    en["material"]["shear_modulus"] = 1e8;
+    en["protocol"]["settle_material"]["shear_modulus"] = 1e15;
+    e = error_of(en);
+    EXPECT_NE(e.find("case.json: /protocol/time_step"), std::string::npos) << e;
+    EXPECT_NE(e.find(" in /protocol/settle_material, the material the sample is settled with (shear_modulus 1e+15 Pa"),
+              std::string::npos)
+        << e;
+}
+
+// The same step checked on the spheres present when a stage starts (a radius
+// expansion can make them smaller than /sample/radius/min): the case file,
+// /protocol/time_step and both steps in significant digits.
+TEST(ShearCase, StageTimeStepAboveTheRayleighStepNamesTheCase) {
+    const ShearCase c = read_shear_case(calibrated(), "case.json");
+    Simulation sim;
+    sim.materials = case_materials(c);
+    sim.particles.add(1, 0, 1e-4, c.material.density, Vec3(0.0, 0.0, 0.01));
+    EXPECT_NO_THROW(set_case_time_step(sim, c, 1e-6, "shear test's"));
+    try {
+        set_case_time_step(sim, c, 5e-6, "shear test's");
+        ADD_FAILURE() << "accepted";
+    } catch (const SpecError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("case.json: /protocol/time_step: the shear test's step 5e-06 s exceeds the Rayleigh step 3.7"),
+                  std::string::npos)
+            << m;
+        EXPECT_NE(m.find("e-06 s of the smallest sphere present (radius 0.1 mm; shear_modulus 1.488e+07 Pa"),
+                  std::string::npos)
+            << m;
+        EXPECT_NE(m.find("rayleigh_fraction"), std::string::npos) << m;
+    }
+}
+
+// Bond values that would give NaN or inf (a 1e-300 m bond radius, a 1e300
+// N/m^3 stiffness whose springs need a step 1e144 times shorter) are refused
+// when the case is read, naming the bond key (and for the springs the step);
+// the extremes of the shipped bonded studies read.
+TEST(ShearCase, ImplausibleBondValuesAreRefusedWhenRead) {
+    auto doc = calibrated();
+    doc["bond"]["radius"] = 1e-300;
+    std::string e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /bond/radius: expected a bond radius of at least 0.001 of the smallest sphere's "
+                     "radius (1.33 mm: >= 1.33e-06 m), got 1e-300 m"),
+              std::string::npos)
+        << e;
+    doc["bond"].erase("radius");
+    doc["bond"]["radius_scale"] = 1e-6;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /bond/radius_scale: expected at least 0.001"), std::string::npos) << e;
+
+    doc = calibrated();
+    doc["bond"]["normal_stiffness"] = 1e300;
+    e = error_of(doc);
+    EXPECT_NE(e.find("case.json: /bond/normal_stiffness: the bond's springs (normal_stiffness 1e+300 N/m^3"),
+              std::string::npos)
+        << e;
+    EXPECT_NE(e.find("expected /protocol/time_step <= "), std::string::npos) << e;
+    EXPECT_NE(e.find("got 5e-06 s; use a smaller /protocol/time_step"), std::string::npos) << e;
+    doc["bond"]["normal_stiffness"] = 9.5e6;
+    doc["bond"]["shear_stiffness"] = 1e300;
+    EXPECT_NE(error_of(doc).find("case.json: /bond/shear_stiffness: the bond's springs"), std::string::npos);
+
+    // bond_regime.json's stiffest and thickest bonds, table2.json's thinnest,
+    // an unbreakable strength: all read
+    for (const auto& [radius, stiffness] : {std::pair{1.5e-3, 7e9}, std::pair{0.5e-3, 7e9}, std::pair{0.5e-3, 1e6}}) {
+        doc = calibrated();
+        doc["bond"]["radius"] = radius;
+        doc["bond"]["normal_stiffness"] = doc["bond"]["shear_stiffness"] = stiffness;
+        doc["bond"]["normal_strength"] = doc["bond"]["shear_strength"] = 1e300;
+        EXPECT_EQ(error_of(doc), "") << radius << " m, " << stiffness << " N/m^3";
+    }
+}
+
+// The bonds installed are checked against the step on the spheres present
+// (a radius expansion can make them smaller than /sample/radius/min).
+TEST(ShearCase, InstalledBondsNeedingAShorterStepAreRefused) {
+    const ShearCase c = read_shear_case(calibrated(), "case.json");
+    Particles p;
+    p.add(1, 0, 1e-3, c.material.density, Vec3(0.0, 0.0, 0.0));
+    p.add(2, 0, 1e-3, c.material.density, Vec3(2e-3, 0.0, 0.0));
+    const auto model = make_bond_model(c.bonds, case_materials(c));
+    ASSERT_EQ(model->install(p, Domain{}, 0.0), 1u);
+    const double t_c = model->characteristic_time(p);
+    EXPECT_NO_THROW(check_bond_time_step(c, *model, p, 2.0 * t_c));
+    try {
+        check_bond_time_step(c, *model, p, 2.1 * t_c);
+        ADD_FAILURE() << "accepted";
+    } catch (const SpecError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("case.json: /protocol/time_step: the 1 bonds installed (/bond/normal_stiffness 9.5e+06 N/m^3, "
+                         "/bond/shear_stiffness 9.5e+06 N/m^3, /bond/radius 0.00093 m) oscillate in sqrt(m*/k) = " +
+                         format_number(t_c, 4) + " s"),
+                  std::string::npos)
+            << m;
+        EXPECT_NE(m.find("expected a time step <= " + format_number(2.0 * t_c, 4) + " s"), std::string::npos) << m;
+    }
+}
+
 // /sample/preparation/target_solid_fraction_offset is added to the target
 // (a calibration can fit it on top of the files' solid fractions), and a sum
 // outside (0.3, 0.74) is refused naming the offset.
@@ -178,6 +319,25 @@ TEST(ShearCase, UnknownKeyAndOverride) {
     EXPECT_DOUBLE_EQ(read_shear_case(ok, "case.json").material.shear_modulus, 2e7);
     EXPECT_THROW(apply_override(ok, "materal.shear_modulus=2e7", "case.json"), SpecError);
     EXPECT_THROW(apply_override(ok, "no_equals_sign", "case.json"), SpecError);
+}
+
+// A --set number beyond the double range names the key (it was nlohmann's
+// "number overflow parsing '1e400'", with no key).
+TEST(ShearCase, OverrideBeyondTheDoubleRangeNamesTheKey) {
+    auto doc = calibrated();
+    for (const std::string v : {"1e400", "-1e400", "[1, 1e400]"}) {
+        try {
+            apply_override(doc, "material.shear_modulus=" + v, "case.json");
+            ADD_FAILURE() << v << " accepted";
+        } catch (const SpecError& e) {
+            EXPECT_EQ(std::string(e.what()), "case.json: /material/shear_modulus: --set material.shear_modulus=" + v +
+                                                 ": the value '" + v +
+                                                 "' is out of the double range (expected numbers of magnitude below "
+                                                 "about 1.8e308)");
+            EXPECT_EQ(e.path(), "/material/shear_modulus");
+        }
+    }
+    EXPECT_DOUBLE_EQ(doc["material"]["shear_modulus"].get<double>(), 1.488e7);  // unchanged
 }
 
 // The servo against a linear spring sample F = k (z0 - z): it must reach the
