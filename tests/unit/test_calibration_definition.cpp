@@ -249,7 +249,7 @@ TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
     j["tests"][0]["columns"]["displacement_unit"] = "um";  // 2.95 mm read as um: fine
     EXPECT_EQ(error_of(j), "");
     j["set"] = {{"box.width", 0.005}, {"sample.radius.min", 0.2e-3}, {"sample.radius.max", 0.3e-3},
-                {"box.gap", 0.1e-3}, {"protocol.max_displacement", 0.002}};
+                {"box.gap", 0.1e-3}, {"protocol.max_displacement", 0.002}, {"protocol.time_step", 1e-6}};
     j["tests"][0]["columns"].erase("displacement_unit");
     e = error_of(j);
     EXPECT_NE(e.find("/tests/0/file"), std::string::npos) << e;
