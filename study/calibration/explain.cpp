@@ -463,6 +463,13 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
                   ? ", by the force scale alone (" + pct(std::sqrt(r.force_scale_reference->cv_misfit)) + ")"
                   : std::string()) +
              " and by a pair's better member.";
+    if (r.level_per_test_reference)
+        s += std::string(" A level of its own for every test (the specimens' scatter, BIC ") +
+             num(r.level_per_test_reference->bic, 4) + "): a candidate must do as well in BIC" +
+             (r.options.level_per_test_nested ? ", or, added to those levels, beat them by Delta BIC >= " +
+                                                    num(r.options.bic_threshold, 3)
+                                              : std::string()) +
+             ".";
     s += "\n\n";
     s += std::string("| candidate | site | k | Delta BIC | error reduction | structure removed |") +
          (cv ? " left-out NRMSE |" : "") + " supported | note |\n|---|---|---|---|---|---|" + (cv ? "---|" : "") +

@@ -172,6 +172,16 @@ TEST(LoopReport, SaysWhenTheCalibrationEndsOnABound) {
     EXPECT_NE(on.find("none is named while it lasts"), std::string::npos) << on;
     const std::string inside = loop_report_markdown(r, cal(nullptr));
     EXPECT_EQ(inside.find("sits on the"), std::string::npos) << inside;
+    // the level-per-test condition is stated when it took part, in the form used
+    EXPECT_EQ(inside.find("A level of its own for every test"), std::string::npos) << inside;
+    r.level_per_test_reference = CandidateResult{};
+    r.level_per_test_reference->bic = -120.0;
+    std::string md = loop_report_markdown(r, cal(nullptr));
+    EXPECT_NE(md.find("A level of its own for every test (the specimens' scatter, BIC -120)"), std::string::npos) << md;
+    EXPECT_NE(md.find("added to those levels, beat them by Delta BIC >= 10"), std::string::npos) << md;
+    r.options.level_per_test_nested = false;
+    md = loop_report_markdown(r, cal(nullptr));
+    EXPECT_EQ(md.find("added to those levels"), std::string::npos) << md;
 }
 
 TEST(LoopReport, EstimatesOnABoundAreListed) {
