@@ -17,21 +17,7 @@ import json
 import os
 import sys
 
-
-def interp(xs, ys, x):
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[-1]:
-        return ys[-1]
-    lo, hi = 0, len(xs) - 1
-    while hi - lo > 1:
-        m = (lo + hi) // 2
-        if xs[m] <= x:
-            lo = m
-        else:
-            hi = m
-    t = (x - xs[lo]) / (xs[hi] - xs[lo])
-    return ys[lo] + t * (ys[hi] - ys[lo])
+from loop_confusion_dem import interp
 
 
 def main():

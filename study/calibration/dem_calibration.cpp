@@ -90,8 +90,7 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
                                       {"protocol.max_displacement", run["protocol"]["max_displacement"]}}}});
             if (d.tests[t].solid_fraction)
                 doc["cases"].back()["set"]["sample.preparation.target_solid_fraction"] = *d.tests[t].solid_fraction;
-            if (d.tests[t].specimen_height_m)
-                doc["cases"].back()["set"]["sample.height"] = *d.tests[t].specimen_height_m;
+            if (d.tests[t].specimen_height_m) doc["cases"].back()["set"]["sample.height"] = run["sample"]["height"];
             refs.push_back({r, t, id});
         }
     }

@@ -85,20 +85,27 @@ void validate_bond_parameters(const BondParameters& spec, const MaterialTable& m
     throw std::invalid_argument(msg);
 }
 
+namespace {
+
+// The engine's parameters of one material pair's bonds.
+BondParams params_of(const BondPairSpec& b) {
+    BondParams p;
+    p.radius = b.radius.value_or(0.0);
+    p.radius_scale = b.radius_scale.value_or(0.0);
+    p.normal_stiffness = b.normal_stiffness;
+    p.shear_stiffness = b.shear_stiffness;
+    p.normal_strength = b.normal_strength;
+    p.shear_strength = b.shear_strength;
+    p.compression_breaks = b.compression_breaks;
+    return p;
+}
+
+}  // namespace
+
 BondTable make_bond_table(const BondParameters& spec, const MaterialTable& mats) {
     validate_bond_parameters(spec, mats);
     BondTable t(mats.size());
-    for (const BondPairSpec& b : spec.pairs) {
-        BondParams p;
-        p.radius = b.radius.value_or(0.0);
-        p.radius_scale = b.radius_scale.value_or(0.0);
-        p.normal_stiffness = b.normal_stiffness;
-        p.shear_stiffness = b.shear_stiffness;
-        p.normal_strength = b.normal_strength;
-        p.shear_strength = b.shear_strength;
-        p.compression_breaks = b.compression_breaks;
-        t.set(mats.index(b.material_a), mats.index(b.material_b), p);
-    }
+    for (const BondPairSpec& b : spec.pairs) t.set(mats.index(b.material_a), mats.index(b.material_b), params_of(b));
     return t;
 }
 
@@ -108,13 +115,7 @@ std::shared_ptr<BondModel> make_bond_model(const BondParameters& spec, const Mat
 }
 
 std::optional<BondPairProblem> implausible_bond_pair(const BondPairSpec& b, const BondedSpheres& s) {
-    BondParams prm;
-    prm.radius = b.radius.value_or(0.0);
-    prm.radius_scale = b.radius_scale.value_or(0.0);
-    prm.normal_stiffness = b.normal_stiffness;
-    prm.shear_stiffness = b.shear_stiffness;
-    prm.normal_strength = b.normal_strength;
-    prm.shear_strength = b.shear_strength;
+    const BondParams prm = params_of(b);
     const std::string rkey = b.radius ? "radius" : "radius_scale";
     std::string spheres = "spheres of radius " + format_number(s.r_min * 1e3, 6);
     if (s.r_max > s.r_min) spheres += " to " + format_number(s.r_max * 1e3, 6);
@@ -147,11 +148,12 @@ std::optional<BondPairProblem> implausible_bond_pair(const BondPairSpec& b, cons
         if (!(sec.polar >= std::numeric_limits<double>::min()) || !finite({sec.area, sec.polar}))
             return refuse(rkey, "section area and polar moment",
                           format_number(b.radius ? *b.radius : *b.radius_scale, 6) + (b.radius ? " m" : ""));
-        const double k_n = prm.normal_stiffness * sec.area, k_b = prm.normal_stiffness * 0.5 * sec.polar;
+        const BondSprings k = bond_springs(prm, sec);
+        const double k_n = k.k_n, k_b = k.k_b;
         if (!finite({k_n * l, 0.5 * k_n * l * l, k_b, 0.5 * k_b, k_n * l / sec.area + 2.0 * k_b * r_b / sec.polar}))
             return refuse("normal_stiffness", "normal force, bending moment, stress and energy",
                           format_number(b.normal_stiffness, 6) + " N/m^3");
-        const double k_t = prm.shear_stiffness * sec.area, k_tw = prm.shear_stiffness * sec.polar;
+        const double k_t = k.k_t, k_tw = k.k_tw;
         if (!finite({k_t * l, 0.5 * k_t * l * l, k_t * l * l, k_tw, 0.5 * k_tw,
                      k_t * l / sec.area + k_tw * r_b / sec.polar}))
             return refuse("shear_stiffness", "shear force, twisting moment, stress and energy",

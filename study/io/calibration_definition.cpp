@@ -281,11 +281,7 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
     } catch (const std::exception& e) {
         root.fail("base_case", std::string("expected a readable case file, got: ") + e.what());
     }
-    if (d.base_doc.is_object())
-        for (const char* k : {"base_case", "tests", "parameters", "design", "effects"})
-            if (d.base_doc.contains(k))
-                root.fail("base_case", "expected a shear case file (data/cases/), got '" + bp.string() +
-                                           "', which has \"" + k + "\": a calibration, loop or study file");
+    if (const std::string why = not_a_case_file(d.base_doc, bp.string()); !why.empty()) root.fail("base_case", why);
     if (root.has("set")) {
         const JsonReader set = root.at("set");
         set.require_object();

@@ -166,6 +166,15 @@ void apply_override(nlohmann::json& doc, const std::string& assignment, const st
     set_case_value(doc, key, value, file);
 }
 
+std::string not_a_case_file(const nlohmann::json& doc, const std::string& path) {
+    if (doc.is_object())
+        for (const char* k : {"base_case", "tests", "parameters", "design", "effects"})
+            if (doc.contains(k))
+                return "expected a shear case file (data/cases/), got '" + path + "', which has \"" + k +
+                       "\": a calibration, loop or study file";
+    return "";
+}
+
 ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
     const JsonReader root(doc, file);
     root.require_object();

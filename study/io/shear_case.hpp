@@ -159,6 +159,11 @@ void apply_override(nlohmann::json& doc, const std::string& assignment, const st
 
 // Reads and validates a case; throws SpecError naming file and JSON path.
 [[nodiscard]] ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file);
+
+// "" when doc (read from `path`) may be a shear case; else why it is none: it
+// holds a key of a calibration, loop or study file (a base_case pointing at
+// the wrong file).
+[[nodiscard]] std::string not_a_case_file(const nlohmann::json& doc, const std::string& path);
 [[nodiscard]] ShearCase load_shear_case(const std::string& path, const std::vector<std::string>& overrides = {});
 
 // Builds the material table of a case: 0 = particles, 1 = rings, 2 = plates (if given).

@@ -373,11 +373,7 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
         s.base_case_file = root.string("base_case");
         const std::filesystem::path bp = std::filesystem::path(base_dir) / s.base_case_file;
         s.base_doc = load_json_file(bp.string());
-        if (s.base_doc.is_object())
-            for (const char* k : {"base_case", "tests", "parameters", "design", "effects"})
-                if (s.base_doc.contains(k))
-                    root.fail("base_case", "expected a shear case file (data/cases/), got '" + bp.string() +
-                                               "', which has \"" + k + "\": a calibration, loop or study file");
+        if (const std::string why = not_a_case_file(s.base_doc, bp.string()); !why.empty()) root.fail("base_case", why);
         if (root.has("set")) {
             const JsonReader set = root.at("set");
             set.require_object();

@@ -232,6 +232,13 @@ TEST(CalibrationDefinition, SpecimenHeightFromTheFileAndTheBoxChecked) {
     EXPECT_NE(e.find("box.width"), std::string::npos) << e;
 }
 
+// The error of j names the JSON path `path` (with the file) and says `words`.
+void expect_refused(const nlohmann::json& j, const std::string& path, const std::string& words) {
+    const std::string e = error_of(j);
+    EXPECT_NE(e.find(path), std::string::npos) << e;
+    EXPECT_NE(e.find(words), std::string::npos) << e;
+}
+
 TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
     // a record whose force never varies
     {
@@ -241,9 +248,7 @@ TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
     }
     nlohmann::json j = good();
     j["tests"][0]["file"] = "flat.csv";
-    std::string e = error_of(j);
-    EXPECT_NE(e.find("/tests/0/file"), std::string::npos) << e;
-    EXPECT_NE(e.find("never varies"), std::string::npos) << e;
+    expect_refused(j, "/tests/0/file", "never varies");
     // a record longer than half the case's box (a unit given wrong)
     j = good();
     j["tests"][0]["columns"]["displacement_unit"] = "um";  // 2.95 mm read as um: fine
@@ -251,35 +256,25 @@ TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
     j["set"] = {{"box.width", 0.005}, {"sample.radius.min", 0.2e-3}, {"sample.radius.max", 0.3e-3},
                 {"box.gap", 0.1e-3}, {"protocol.max_displacement", 0.002}, {"protocol.time_step", 1e-6}};
     j["tests"][0]["columns"].erase("displacement_unit");
-    e = error_of(j);
-    EXPECT_NE(e.find("/tests/0/file"), std::string::npos) << e;
-    EXPECT_NE(e.find("half the base case's box"), std::string::npos) << e;
+    expect_refused(j, "/tests/0/file", "half the base case's box");
     // a fitted key also set in "set"
     j = good();
     j["set"] = {{"contact.friction", 0.4}};
-    e = error_of(j);
-    EXPECT_NE(e.find("/parameters/0/path"), std::string::npos) << e;
-    EXPECT_NE(e.find("also set"), std::string::npos) << e;
+    expect_refused(j, "/parameters/0/path", "also set");
     // a unit that is not the case key's
     j = good();
     j["parameters"][1]["unit"] = "kg";
-    e = error_of(j);
-    EXPECT_NE(e.find("/parameters/1/unit"), std::string::npos) << e;
-    EXPECT_NE(e.find("is in Pa"), std::string::npos) << e;
+    expect_refused(j, "/parameters/1/unit", "is in Pa");
     j["parameters"][1]["unit"] = "Pa";
     EXPECT_EQ(error_of(j), "");
     // a base case that is a calibration file
     j = good();
     j["base_case"] = std::string(SHEARLAB_DATA_DIR) + "/calibrations/enschede_loose_dense.json";
-    e = error_of(j);
-    EXPECT_NE(e.find("/base_case"), std::string::npos) << e;
-    EXPECT_NE(e.find("expected a shear case file"), std::string::npos) << e;
+    expect_refused(j, "/base_case", "expected a shear case file");
     // a path that is no key of the case is named as such, not asked its unit
     j = good();
     j["parameters"][0]["path"] = "contact.frictionn";
-    e = error_of(j);
-    EXPECT_NE(e.find("/parameters/0/path"), std::string::npos) << e;
-    EXPECT_NE(e.find("expected a number key of the base case"), std::string::npos) << e;
+    expect_refused(j, "/parameters/0/path", "expected a number key of the base case");
 }
 
 TEST(CalibrationDefinition, BadEntriesNameTheFileAndPath) {

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "study/calibration/effect_selection.hpp"
+#include "tests/unit/apparatus_effects.hpp"
 #include "study/io/measured_curve.hpp"
 #include "tests/temp_dir.hpp"
 
@@ -101,12 +102,7 @@ std::vector<double> draw(const EffectDefinition& e, Gauss& g) {
     return p;
 }
 
-std::vector<const EffectDefinition*> apparatus() {
-    std::vector<const EffectDefinition*> a;
-    for (const EffectDefinition& e : effect_registry())
-        if (e.site == EffectSite::apparatus) a.push_back(&e);
-    return a;
-}
+using test::apparatus;
 
 const FittedParameter* find(const std::vector<FittedParameter>& ps, const std::string& name) {
     for (const FittedParameter& p : ps)

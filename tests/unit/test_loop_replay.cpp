@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "study/calibration/effect_selection.hpp"
+#include "tests/unit/apparatus_effects.hpp"
 
 namespace shearlab {
 namespace {
@@ -72,12 +73,7 @@ std::vector<LoopTest> read_loop_replay(const std::string& path) {
     return tests;
 }
 
-std::vector<const EffectDefinition*> apparatus() {
-    std::vector<const EffectDefinition*> a;
-    for (const EffectDefinition& e : effect_registry())
-        if (e.site == EffectSite::apparatus) a.push_back(&e);
-    return a;
-}
+using test::apparatus;
 
 std::string replay(const char* name) { return std::string(SHEARLAB_DATA_DIR) + "/replays/" + name; }
 
