@@ -48,7 +48,7 @@ from calibration_identifiability import base_case as enschede_size_case
 from tiny_enschede import tiny_enschede_case
 
 APPARATUS = ["load_train_compliance", "load_cell_offset", "load_cell_gain", "seating_slack",
-             "displacement_offset", "area_correction", "logger_lag"]
+             "displacement_offset", "area_correction", "logger_lag", "load_cell_drift"]
 # name: (parameter, neutral, low bound, high bound); bounds as in the catalogue
 PARAMS = {
     "load_train_compliance": ("compliance", 0.0, 0.0, 1e-6),
@@ -58,8 +58,14 @@ PARAMS = {
     "displacement_offset": ("offset", 0.0, -0.3e-3, 0.3e-3),
     "area_correction": ("lambda", 0.0, -1.0, 1.0),
     "logger_lag": ("lag_length", 0.0, 0.0, 0.2e-3),
+    "load_cell_drift": ("rate", 0.0, -5e3, 5e3),
 }
-OUTSIDE = ["ripple", "step"]
+# outside the catalogue: a ripple of 5 % of the peak at 0.5 mm, a step of 10 % of
+# the peak at 2.5 mm, and a displacement transducer whose calibration factor is
+# 15 % high (x' = 1.15 x)
+OUTSIDE = ["ripple", "step", "transducer_gain"]
+# the kinds in the order of the first sweeps, so that their cases keep their seeds
+KINDS = ["none"] + APPARATUS[:7] + OUTSIDE[:2] + ["load_cell_drift", "transducer_gain"]
 # re-simulated effects: the "measured" curve is shearlab's run with the case key
 # set (name: (case key, parameter, neutral, low bound, high bound))
 DEM = {
@@ -103,6 +109,8 @@ def apply_hidden(kind, value, x, f):
         return [fi * value for fi in f]
     if kind == "area_correction":
         return [fi * WIDTH / (WIDTH - value * xi) for xi, fi in zip(x, f)]
+    if kind == "load_cell_drift":
+        return [fi + value * xi for xi, fi in zip(x, f)]
     if kind == "logger_lag":
         out = [f[0]]
         for i in range(1, len(f)):
@@ -137,6 +145,9 @@ def apply_outside(kind, x, f, peak):
         return [fi + 0.05 * peak * math.sin(2 * math.pi * xi / 0.5e-3) for xi, fi in zip(x, f)]
     if kind == "step":
         return [fi + (0.1 * peak if xi >= 2.5e-3 else 0.0) for xi, fi in zip(x, f)]
+    if kind == "transducer_gain":  # the true point i recorded at 1.15 x_i, read back on the true grid
+        xr = [1.15 * xi for xi in x]
+        return [interp(xr, f, xi) for xi in x]
     raise ValueError(kind)
 
 
@@ -152,8 +163,8 @@ def main():
     ap.add_argument("--shearlab", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--per-kind", type=int, default=3)
-    ap.add_argument("--kinds", nargs="*", default=["none"] + APPARATUS + OUTSIDE,
-                    help="hidden effects: none, the apparatus ones, ripple, step, or the re-simulated "
+    ap.add_argument("--kinds", nargs="*", default=KINDS,
+                    help="hidden effects: none, the apparatus ones, " + ", ".join(OUTSIDE) + ", or the re-simulated "
                          + ", ".join(DEM))
     ap.add_argument("--dem-candidates", nargs="*", default=[],
                     help="re-simulated candidates the loop tries besides the apparatus ones (" + ", ".join(DEM) + ")")

@@ -943,6 +943,29 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 ok = false;
             }
         }
+        // Adequacy: the residual after the candidate must pass the noise
+        // check of the decision `none` (through the whitener with correlated
+        // seed noise). A candidate that takes the larger part of a residual
+        // but leaves structure the noise cannot explain is not what the data
+        // lack; the decision is then `unexplained`, with its share reported.
+        if (opt.require_noise_after) {
+            bool adequate = false;
+            std::string stats;
+            if (whitener.active()) {
+                const NoiseCheck a = correlated_noise_check(whitener, g, s.curves, opt);
+                adequate = a.model == "correlated" && a.consistent;
+                stats = "whitened runs z " + fmt(a.runs_z) + ", Q " + fmt(a.q) + " against " + fmt(a.q_bound);
+            } else {
+                adequate = is_noise(c);
+                stats = "runs z " + fmt(c.runs_z_after) + ", misfit " +
+                        fmt(rep.misfit_noise > 0.0 ? c.misfit / rep.misfit_noise : k_inf) + " times the noise's";
+            }
+            c.adequate = adequate;
+            if (!adequate) {
+                add_note(c, "structure remains after it (" + stats + ")");
+                ok = false;
+            }
+        }
         // Cross-validation across the tests: the left-out tests predicted
         // better than by the model as it is, the force scale alone (when the
         // candidate carries it) and its better member (a pair).
@@ -1167,6 +1190,7 @@ nlohmann::json to_json(const SelectionReport& r) {
             if (std::isfinite(x.cv_misfit))
                 e["cross_validation"] = {{"left_out_nrmse", std::sqrt(x.cv_misfit)}, {"passes", x.cv_passes}};
             e["noise_consistent_after"] = x.noise_consistent_after;
+            e["leaves_noise_only"] = x.adequate;
             e["error_after"] = errors_json(x.error_after);
             e["residual_after"] = {{"n_eff", num(x.n_eff_after)}, {"runs_z", num(x.runs_z_after)}};
         }
@@ -1207,7 +1231,8 @@ nlohmann::json to_json(const SelectionReport& r) {
                         {"min_structure_removed", o.min_structure_removed},
                         {"noise_runs_z", o.noise_runs_z},
                         {"noise_variance_ratio", o.noise_variance_ratio},
-                        {"ambiguity_margin", o.ambiguity_margin}}},
+                        {"ambiguity_margin", o.ambiguity_margin},
+                        {"require_noise_after", o.require_noise_after}}},
                       {"cross_validation",
                        std::isfinite(r.cv_misfit_before)
                            ? nlohmann::json{{"kind", "leave one test out"},

@@ -162,6 +162,10 @@ struct SelectionOptions {
     // `shearlab explain`: an effect is not named while an estimate of the
     // calibration sits on a bound of its search (withhold_effect)
     bool withhold_at_calibration_bound = true;
+    // An effect is supported only when the residual after it passes the
+    // noise check of `none` (white, or through the whitener): what it leaves
+    // must be noise, else the decision is `unexplained`.
+    bool require_noise_after = true;
     ResidualOptions residual;
 };
 
@@ -211,6 +215,7 @@ struct CandidateResult {
     double whitened_delta_ss = std::numeric_limits<double>::quiet_NaN();
     double whitened_threshold = std::numeric_limits<double>::quiet_NaN();
     bool noise_consistent_after = false;
+    bool adequate = true;  // the residual after it passes the noise check (require_noise_after)
     bool beats_scale = true;  // no force scale in it, or Delta BIC vs the scale alone >= the threshold
     // with 2 tests or more: BIC(level per test) - BIC(this), and whether it
     // is >= 0 (the candidate explains the residual at least as well as an

@@ -72,6 +72,12 @@ SignalCurve area(const SignalCurve& c, const std::vector<double>& p, const Appar
     return o;
 }
 
+SignalCurve force_drift(const SignalCurve& c, const std::vector<double>& p, const ApparatusContext&) {
+    SignalCurve o = c;
+    for (std::size_t i = 0; i < o.x_m.size(); ++i) o.force_N[i] = c.force_N[i] + p[0] * c.x_m[i];
+    return o;
+}
+
 SignalCurve lag(const SignalCurve& c, const std::vector<double>& p, const ApparatusContext&) {
     const double l = p[0];
     if (!(l > 0.0)) return c;
@@ -142,6 +148,12 @@ std::vector<EffectDefinition> make_registry() {
         "a residual ~ -l dF/dx: negative on the rising limb, positive after the peak, the measured peak lower "
         "and later; correlates with -dF/dx",
         {{"lag_length", "m", 0.0, 0.2e-3, 0.0}}, app, &lag, {}, false);
+    row("load_cell_drift", "drift of the load cell's zero during the shearing",
+        "the zero taken before shearing drifts (temperature, creep of the cell or of its amplifier) at a "
+        "steady rate; at the constant shear rate the drift is r per metre of travel, F' = F + r x",
+        "a residual growing linearly from zero along the record, the same in newtons at every normal load "
+        "(where an area correction grows with the force)",
+        {{"rate", "N/m", -5e3, 5e3, 0.0}}, app, &force_drift, {}, false);
     row("wall_friction", "friction between the sample and the box walls separate from the grains'",
         "grains slide along the ring and lid: wall friction carries part of the shear and the normal load "
         "(arching), so the force on the shear plane depends on it independently of the inter-particle "

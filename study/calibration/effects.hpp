@@ -21,7 +21,7 @@
 //       the spring can follow (dF/dx < -1/C, a snap-back) the recorded
 //       displacement cannot go back: points with x' not above the largest
 //       earlier x' are dropped (the record jumps there).
-//   load_cell_offset       F0 (N): F' = F + F0 (a zero not taken, or drift).
+//   load_cell_offset       F0 (N): F' = F + F0 (a zero not taken).
 //   load_cell_gain         g (-): F' = g F (a calibration factor off).
 //   seating_slack          s (m): the box travels s before the shear plane
 //       is engaged (the ring seating against the specimen, play in the pins):
@@ -41,6 +41,10 @@
 //       constant tau at the shear rate v_s: l = v_s tau) applied along the
 //       record, F'_i = F'_{i-1} + (1 - exp(-(x_i - x_{i-1}) / l)) (F_i -
 //       F'_{i-1}), F'_0 = F_0, and the same for v. Residual ~ -l dF/dx.
+//   load_cell_drift        r (N/m): F' = F + r x, the zero drifting at a
+//       steady rate during the shearing (per metre of travel at the constant
+//       shear rate); nothing at x = 0, where the zero was taken. Residual
+//       ~ r x, the same newtons at every normal load.
 // DEM effects (case keys; their parameters are the key's values):
 //   wall_friction        wall_contact.friction separate from the
 //                        inter-particle friction

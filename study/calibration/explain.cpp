@@ -52,7 +52,7 @@ SelectionOptions read_selection(const JsonReader& root) {
     s.only_keys({"bic_threshold", "min_error_reduction", "min_structure_removed", "ambiguity_margin", "noise_runs_z",
                  "noise_variance_ratio", "force_scale", "scale_min", "scale_max", "starts", "pair_candidates",
                  "cross_validation", "level_per_test", "level_per_test_nested",
-                 "withhold_at_calibration_bound"});
+                 "withhold_at_calibration_bound", "require_noise_after"});
     o.bic_threshold = s.number_or("bic_threshold", o.bic_threshold, Range::non_negative(), "-");
     o.min_error_reduction = s.number_or("min_error_reduction", o.min_error_reduction, Range::closed(0, 1), "-");
     o.min_structure_removed = s.number_or("min_structure_removed", o.min_structure_removed, Range::closed(0, 1), "-");
@@ -64,6 +64,7 @@ SelectionOptions read_selection(const JsonReader& root) {
     o.level_per_test = s.boolean_or("level_per_test", o.level_per_test);
     o.level_per_test_nested = s.boolean_or("level_per_test_nested", o.level_per_test_nested);
     o.withhold_at_calibration_bound = s.boolean_or("withhold_at_calibration_bound", o.withhold_at_calibration_bound);
+    o.require_noise_after = s.boolean_or("require_noise_after", o.require_noise_after);
     o.scale_lower = s.number_or("scale_min", o.scale_lower, Range::open(0.0, 1.0), "-");
     o.scale_upper = s.number_or("scale_max", o.scale_upper, Range::at_least(1.0), "-");
     if (!(o.scale_upper > 1.0 || o.scale_lower < 1.0) && o.force_scale)
@@ -454,7 +455,8 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
     s += "\n## Candidates\n\nBIC on the effective sample size n_e = " + num(r.n_eff_criterion, 3) +
          "; supported: Delta BIC >= " + num(r.options.bic_threshold, 3) + ", error reduced by >= " +
          pct(r.options.min_error_reduction) + " (or noise left), structure removed >= " +
-         pct(r.options.min_structure_removed) + ".";
+         pct(r.options.min_structure_removed) + "." +
+         (r.options.require_noise_after ? " What a candidate leaves must pass the noise check of `none`." : "");
     const bool cv = std::isfinite(r.cv_misfit_before);
     if (cv)
         s += " Leave one test out: the left-out tests must be predicted better than by the model as it is (NRMSE " +

@@ -183,6 +183,7 @@ TEST(EffectSelection, AnEffectInOneTestOfThreeFailsCrossValidation) {
     loose.bic_threshold = 2.0;
     loose.min_structure_removed = 0.0;
     loose.min_error_reduction = 0.0;
+    loose.require_noise_after = false;  // the two guards under test, each alone
     SelectionOptions loose_no_cv = loose;
     loose_no_cv.cross_validation = false;
     loose_no_cv.level_per_test_nested = false;  // the level per test in its first form alone
@@ -248,6 +249,7 @@ TEST(EffectSelection, LevelPerTestStandsForIndependentSpecimens) {
     loose.min_structure_removed = 0.0;
     loose.min_error_reduction = 0.0;
     loose.cross_validation = false;
+    loose.require_noise_after = false;
     SelectionOptions loose_off = loose;
     loose_off.level_per_test = false;
     std::vector<LoopTest> weak, gained;
@@ -289,6 +291,62 @@ TEST(EffectSelection, LevelPerTestStandsForIndependentSpecimens) {
             EXPECT_TRUE(c.beats_levels);
             EXPECT_GE(c.delta_bic_vs_levels, 0.0);
         }
+}
+
+// A drift of the load cell's zero, the same newtons in every test (not a
+// level: it grows from zero along the record), over three loads: named, its
+// rate recovered within two standard errors, the error halved.
+TEST(EffectSelection, NamesAHiddenDriftOverSeveralLoads) {
+    std::vector<LoopTest> tests;
+    for (const double peak : {150.0, 300.0, 500.0})
+        tests.push_back(make_test("load_cell_drift", {-3500.0}, 70 + static_cast<std::uint64_t>(peak), Extra::none, peak));
+    const SelectionReport r = select_effect(tests, apparatus());
+    ASSERT_EQ(r.decision, "effect") << r.reason;
+    EXPECT_EQ(*r.effect, "load_cell_drift");
+    const FittedParameter* f = find(r.effect_parameters, "load_cell_drift.rate");
+    ASSERT_NE(f, nullptr);
+    EXPECT_LE(std::abs(f->value + 3500.0), 2.0 * f->stderr_value) << f->value << " +- " << f->stderr_value;
+    expect_error_drop(r);
+}
+
+// Adequacy: a candidate is named only when what it leaves passes the noise
+// check. A mid-record step (outside the catalogue) over three loads is taken
+// in large part by a drift, and without the condition the drift is named in
+// some seeds; with it, never, and the reason says that structure remains.
+// The same for a hidden drift when the drift is not among the candidates:
+// without the condition a shared load-cell offset is named for it.
+TEST(EffectSelection, AnEffectThatLeavesStructureIsNotNamed) {
+    SelectionOptions off;
+    off.require_noise_after = false;
+    std::vector<const EffectDefinition*> no_drift;
+    for (const EffectDefinition* e : apparatus())
+        if (e->name != "load_cell_drift") no_drift.push_back(e);
+    std::size_t step_named_off = 0, drift_named_off = 0;
+    std::string log;
+    for (std::uint64_t k = 0; k < 6; ++k) {
+        std::vector<LoopTest> step, drift;
+        for (const double peak : {300.0, 150.0, 500.0}) {
+            const auto seed = 1950 + 3 * k + static_cast<std::uint64_t>(peak);
+            step.push_back(make_test("", {}, seed, Extra::step, peak));
+            drift.push_back(make_test("load_cell_drift", {k % 2 ? -4000.0 : 4000.0}, seed + 7, Extra::none, peak));
+        }
+        const SelectionReport s_on = select_effect(step, apparatus());
+        const SelectionReport s_off = select_effect(step, apparatus(), off);
+        const SelectionReport d_on = select_effect(drift, no_drift);
+        const SelectionReport d_off = select_effect(drift, no_drift, off);
+        EXPECT_NE(s_on.decision, "effect") << "step, seed " << k << ": " << s_on.reason;
+        EXPECT_NE(d_on.decision, "effect") << "drift without its row, seed " << k << ": " << d_on.reason;
+        step_named_off += s_off.decision == "effect" ? 1 : 0;
+        drift_named_off += d_off.decision == "effect" ? 1 : 0;
+        log += "step: " + s_off.decision + " " + s_off.effect.value_or("") + " | drift without its row: " +
+               d_off.decision + " " + d_off.effect.value_or("") + "\n";
+        bool noted = false;
+        for (const CandidateResult& c : s_on.candidates) noted = noted || !c.adequate;
+        EXPECT_TRUE(noted) << "no candidate marked as leaving structure, seed " << k;
+    }
+    // what the condition stands between (with it off): names for both
+    EXPECT_GE(step_named_off, 2u) << log;
+    EXPECT_GE(drift_named_off, 3u) << log;
 }
 
 TEST(EffectSelection, NamesAHiddenPair) {
@@ -552,9 +610,9 @@ TEST(EffectSelection, NamesEffectsThroughCorrelatedSeedNoise) {
 }
 
 TEST(EffectSelection, ConfusionMatrix) {
-    // 20 cases: every apparatus effect twice (14), noise only (3), a ripple
+    // 22 cases: every apparatus effect twice (16), noise only (3), a ripple
     // (2), a mid-curve step (1). Right: the hidden effect named; `none` for
-    // noise only; anything but `effect` outside the catalogue. >= 90 % (18).
+    // noise only; anything but `effect` outside the catalogue. >= 90 % (20).
     const auto cands = apparatus();
     Gauss g(2024);
     std::size_t right = 0, total = 0, recovered = 0, named = 0;
@@ -589,10 +647,10 @@ TEST(EffectSelection, ConfusionMatrix) {
         const SelectionReport r = select_effect({make_test("", {}, 300 + total, x)}, cands);
         ++total;
         right += r.decision != "effect" ? 1 : 0;
-        log += std::string(x == Extra::ripple ? "ripple" : "step") + " -> " + r.decision + " " + r.effect.value_or("") + "\n";
+        log += std::string(x == Extra::ripple ? "ripple" : "step") + " -> " + r.decision + " " + r.effect.value_or("") + " " + r.reason + "\n";
     }
-    EXPECT_EQ(total, 20u);
-    EXPECT_GE(right, 18u) << log;
+    EXPECT_EQ(total, 2 * cands.size() + 6);
+    EXPECT_GE(static_cast<double>(right), 0.9 * static_cast<double>(total)) << log;
     // Parameter within two reported standard errors in >= 80 % of the named
     // cases (a 2-sigma interval holds the truth 95 % of the time when the
     // errors are right; 80 % allows for 14 cases and for the linearisation).
@@ -604,26 +662,32 @@ TEST(EffectSelection, ConfusionMatrix) {
 
 // A sweep for docs/loop.md, not part of the suite (run with
 // --gtest_also_run_disabled_tests): three loads (300, 150, 500 N) sharing one
-// hidden effect, 20 cases per kind, with and without the cross-validation.
+// hidden effect, 20 cases per kind, as the selection is, without the
+// cross-validation, and without the adequacy condition (require_noise_after).
 TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
     const auto cands = apparatus();
-    SelectionOptions no_cv;
+    std::vector<const EffectDefinition*> no_drift;
+    for (const EffectDefinition* e : cands)
+        if (e->name != "load_cell_drift") no_drift.push_back(e);
+    SelectionOptions no_cv, no_adequacy;
     no_cv.cross_validation = false;
-    for (const bool cv : {true, false}) {
-        const SelectionOptions opt = cv ? SelectionOptions{} : no_cv;
+    no_adequacy.require_noise_after = false;
+    for (const SelectionOptions& opt : {SelectionOptions{}, no_cv, no_adequacy}) {
         Gauss g(77);
         std::size_t seed = 5000, wrong = 0, recovered = 0, named = 0;
-        std::printf("cross-validation %s\n", opt.cross_validation ? "on" : "off");
-        const auto three = [&](const std::string& effect, const std::vector<double>& p, Extra x) {
+        std::printf("cross-validation %s, require_noise_after %s\n", opt.cross_validation ? "on" : "off",
+                    opt.require_noise_after ? "on" : "off");
+        const auto three = [&](const std::string& effect, const std::vector<double>& p, Extra x,
+                               const std::vector<const EffectDefinition*>& c) {
             std::vector<LoopTest> tests;
             for (const double peak : {300.0, 150.0, 500.0}) tests.push_back(make_test(effect, p, ++seed, x, peak));
-            return select_effect(tests, cands, opt);
+            return select_effect(tests, c, opt);
         };
         for (const EffectDefinition* e : cands) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
                 const std::vector<double> p = draw(*e, g);
-                const SelectionReport r = three(e->name, p, Extra::none);
+                const SelectionReport r = three(e->name, p, Extra::none, cands);
                 if (r.decision == "effect" && *r.effect == e->name) {
                     ++right;
                     ++named;
@@ -639,16 +703,82 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
                                        std::pair{"step", Extra::step}}) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
-                const SelectionReport r = three("", {}, x);
+                const SelectionReport r = three("", {}, x, cands);
                 right += (x == Extra::none ? r.decision == "none" : r.decision != "effect") ? 1 : 0;
                 if (r.decision == "effect") ++wrong;
+            }
+            std::printf("  %s: %zu/20\n", label, right);
+        }
+        // a drift of the load cell against the catalogue without its row: outside it
+        std::size_t outside_right = 0;
+        for (int k = 0; k < 20; ++k) {
+            const double rate = (k % 2 ? -1.0 : 1.0) * (2500.0 + 2500.0 * g.uniform());
+            const SelectionReport r = three("load_cell_drift", {rate}, Extra::none, no_drift);
+            outside_right += r.decision != "effect" ? 1 : 0;
+            if (r.decision == "effect") ++wrong;
+        }
+        std::printf("  drift_outside: %zu/20\n", outside_right);
+        std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", wrong, recovered, named);
+    }
+}
+
+
+// A sweep for docs/loop.md, not part of the suite: one test, 20 cases per
+// kind, with and without the adequacy condition (require_noise_after); the
+// kinds outside the catalogue are the ripple, the step, and a drift of the
+// load cell tried against the catalogue without its row.
+TEST(EffectSelection, DISABLED_OneTestSweep) {
+    const auto cands = apparatus();
+    std::vector<const EffectDefinition*> no_drift;
+    for (const EffectDefinition* e : cands)
+        if (e->name != "load_cell_drift") no_drift.push_back(e);
+    for (const bool adequacy : {true, false}) {
+        SelectionOptions opt;
+        opt.require_noise_after = adequacy;
+        Gauss g(91);
+        std::uint64_t seed = 9000;
+        std::size_t wrong = 0, recovered = 0, named = 0;
+        std::printf("require_noise_after %s\n", adequacy ? "on" : "off");
+        for (const EffectDefinition* e : cands) {
+            std::size_t right = 0;
+            for (int k = 0; k < 20; ++k) {
+                const std::vector<double> p = draw(*e, g);
+                const SelectionReport r = select_effect({make_test(e->name, p, ++seed)}, cands, opt);
+                if (r.decision == "effect" && *r.effect == e->name) {
+                    ++right;
+                    ++named;
+                    const FittedParameter* f = find(r.effect_parameters, e->name + "." + e->parameters[0].name);
+                    if (f && std::abs(f->value - p[0]) <= 2.0 * f->stderr_value) ++recovered;
+                } else if (r.decision == "effect") {
+                    ++wrong;
+                    std::printf("    %s named %s\n", e->name.c_str(), r.effect->c_str());
+                }
+            }
+            std::printf("  %s: %zu/20\n", e->name.c_str(), right);
+        }
+        for (const char* label : {"none", "ripple", "step", "drift_outside"}) {
+            const std::string l = label;
+            std::size_t right = 0;
+            for (int k = 0; k < 20; ++k) {
+                SelectionReport r;
+                if (l == "drift_outside") {
+                    const double rate = (k % 2 ? -1.0 : 1.0) * (2500.0 + 2500.0 * g.uniform());
+                    r = select_effect({make_test("load_cell_drift", {rate}, ++seed)}, no_drift, opt);
+                } else {
+                    const Extra x = l == "ripple" ? Extra::ripple : l == "step" ? Extra::step : Extra::none;
+                    r = select_effect({make_test("", {}, ++seed, x)}, cands, opt);
+                }
+                right += (l == "none" ? r.decision == "none" : r.decision != "effect") ? 1 : 0;
+                if (r.decision == "effect") {
+                    ++wrong;
+                    std::printf("    %s named %s\n", label, r.effect->c_str());
+                }
             }
             std::printf("  %s: %zu/20\n", label, right);
         }
         std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", wrong, recovered, named);
     }
 }
-
 
 }  // namespace
 }  // namespace shearlab

@@ -101,6 +101,20 @@ TEST(Effects, DisplacementOffsetShiftsX) {
     EXPECT_EQ(o.force_N, ramp().force_N);
 }
 
+TEST(Effects, LoadCellDriftGrowsLinearlyFromTheZero) {
+    // r = 2000 N/m: +0.2 N at 0.1 mm, +0.4 N at 0.2 mm, nothing at x = 0.
+    const SignalCurve o = apply_effect(row("load_cell_drift"), ramp(), {2000.0}, {});
+    EXPECT_EQ(o.x_m, ramp().x_m);
+    EXPECT_DOUBLE_EQ(o.force_N[0], 0.0);
+    EXPECT_NEAR(o.force_N[1], 100.2, 1e-12);
+    EXPECT_NEAR(o.force_N[2], 200.4, 1e-12);
+    EXPECT_EQ(o.vertical_m, ramp().vertical_m);
+    // The same newtons at any force level: a drift is not a gain.
+    const SignalCurve big{{0.0, 1e-4, 2e-4}, {0.0, 1000.0, 2000.0}, {}};
+    const SignalCurve b = apply_effect(row("load_cell_drift"), big, {-2000.0}, {});
+    EXPECT_NEAR(b.force_N[2] - 2000.0, o.force_N[2] - 200.0 - 0.8, 1e-9);
+}
+
 TEST(Effects, AreaCorrectionOfASquareBox) {
     // W = 60 mm, lambda = 1, x = 3 mm, F = 100 N: 100 * 60 / 57 = 105.2631579 N.
     const SignalCurve c{{0.0, 3e-3}, {50.0, 100.0}, {}};

@@ -68,11 +68,12 @@ TEST(LoopDefinition, ReadsTheCalibrationAndTheEffects) {
     EXPECT_EQ(l.calibration.parameters[0].name, "friction");
     nlohmann::json all = good();
     all["effects"] = "all";
-    all["selection"] = {{"bic_threshold", 12.0}, {"force_scale", false}};
+    all["selection"] = {{"bic_threshold", 12.0}, {"force_scale", false}, {"require_noise_after", false}};
     const LoopDefinition a = read(all);
     EXPECT_EQ(a.effects.size(), effect_registry().size());
     EXPECT_DOUBLE_EQ(a.selection.bic_threshold, 12.0);
     EXPECT_FALSE(a.selection.force_scale);
+    EXPECT_FALSE(a.selection.require_noise_after);
 }
 
 TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
