@@ -373,8 +373,11 @@ std::string join_names(const std::vector<const EffectDefinition*>& e) {
 // One candidate fitted, with its curves kept for the report.
 // The candidate's fit includes the overall force scale.
 // BIC on the effective sample size: n_e ln S + k ln n_e.
+// S is floored at 1e-8 (an NRMSE of 0.01 %, below any instrument's
+// resolution): below it ln S would reward the optimiser's round-off, and a
+// noise-free record would prefer whichever fit stopped closest to zero.
 double bic_of(double s, std::size_t k, double n_e) {
-    return n_e * std::log(std::max(s, 1e-300)) + static_cast<double>(k) * std::log(n_e);
+    return n_e * std::log(std::max(s, 1e-8)) + static_cast<double>(k) * std::log(n_e);
 }
 
 // A fitted value within 1e-6 of the range from a bound of it.
@@ -758,12 +761,20 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     rep.misfit_noise = noise_misfit(g, rep.residual_before);
     if (opt.cross_validation && g.size() >= 3) rep.cv_misfit_before = rep.misfit_before;
     const Whitener whitener = make_whitener(g, rep.residual_before);
+    // A residual whose mean square is at most a quarter of the noise's (its
+    // rms at most half the noise sd), or zero to round-off, is consistent with
+    // the noise whatever its runs: structure below the model's own noise cannot
+    // be told from it (a noise-free record fitted to round-off has long runs of
+    // nothing).
+    const auto below_noise = [&rep](double misfit) { return misfit <= std::max(0.25 * rep.misfit_noise, 1e-20); };
     {
         const PooledResidualStats& p = rep.residual_before;
         const double ratio = std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn;
-        rep.noise_consistent_before = p.runs_z >= -opt.noise_runs_z && ratio <= opt.noise_variance_ratio;
+        rep.noise_consistent_before =
+            (p.runs_z >= -opt.noise_runs_z && ratio <= opt.noise_variance_ratio) || below_noise(rep.misfit_before);
         rep.noise_check = correlated_noise_check(whitener, g, base, opt);
-        if (rep.noise_check.model == "correlated") rep.noise_consistent_before = rep.noise_check.consistent;
+        if (rep.noise_check.model == "correlated")
+            rep.noise_consistent_before = rep.noise_check.consistent || below_noise(rep.misfit_before);
     }
 
     // Singles.
@@ -784,8 +795,9 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     };
     double ne = std::max(n_e_of(scored), 2.0);
     const auto is_noise = [&](CandidateResult& c) {
-        c.noise_consistent_after = c.runs_z_after >= -opt.noise_runs_z &&
-                                   c.misfit <= opt.noise_variance_ratio * rep.misfit_noise;
+        c.noise_consistent_after =
+            (c.runs_z_after >= -opt.noise_runs_z && c.misfit <= opt.noise_variance_ratio * rep.misfit_noise) ||
+            below_noise(c.misfit);
         return c.noise_consistent_after;
     };
     // The force scale alone (the calibrated level refitted, no effect): a
@@ -953,7 +965,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             std::string stats;
             if (whitener.active()) {
                 const NoiseCheck a = correlated_noise_check(whitener, g, s.curves, opt);
-                adequate = a.model == "correlated" && a.consistent;
+                adequate = (a.model == "correlated" && a.consistent) || below_noise(c.misfit);
                 stats = "whitened runs z " + fmt(a.runs_z) + ", Q " + fmt(a.q) + " against " + fmt(a.q_bound);
             } else {
                 adequate = is_noise(c);

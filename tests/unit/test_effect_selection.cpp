@@ -349,6 +349,40 @@ TEST(EffectSelection, AnEffectThatLeavesStructureIsNotNamed) {
     EXPECT_GE(drift_named_off, 3u) << log;
 }
 
+// Noise-free records (a synthetic curve made without noise), with the seed
+// band at 3 N or at zero: the model exactly is `none`, a compliance or an
+// offset applied exactly is named. A residual fitted to round-off has long
+// runs of nothing, and ln S of a misfit near zero would reward whichever fit
+// stopped closest to it; both are read as what they are (below the noise, and
+// S floored at an NRMSE of 0.01 %).
+TEST(EffectSelection, NoiseFreeRecordsAreJudgedToo) {
+    for (const double sd : {3.0, 0.0})
+        for (const std::string effect : {"", "load_train_compliance", "load_cell_offset"}) {
+            LoopTest t;
+            t.name = "exact";
+            t.model = model_curve();
+            t.context = {0.06, 450.0};
+            t.model_sd_N.assign(t.model.x_m.size(), sd);
+            const std::vector<double> p{effect == "load_cell_offset" ? 10.0 : 5e-7};
+            const SignalCurve truth =
+                effect.empty() ? t.model : apply_effect(*select_effects({effect}).front(), t.model, p, t.context);
+            for (const double x : t.model.x_m) {
+                t.measured.x_m.push_back(x);
+                t.measured.force_N.push_back(at(truth, x));
+            }
+            const SelectionReport r = select_effect({t}, apparatus());
+            if (effect.empty()) {
+                EXPECT_EQ(r.decision, "none") << "band " << sd << ": " << r.reason;
+            } else {
+                ASSERT_EQ(r.decision, "effect") << effect << ", band " << sd << ": " << r.reason;
+                EXPECT_EQ(*r.effect, effect);
+                const FittedParameter* f = find(r.effect_parameters, effect + "." + (effect == "load_cell_offset" ? "offset" : "compliance"));
+                ASSERT_NE(f, nullptr);
+                EXPECT_NEAR(f->value, p[0], 0.01 * p[0]);
+            }
+        }
+}
+
 TEST(EffectSelection, NamesAHiddenPair) {
     // Compliance 5e-7 m/N and a -12 N load-cell offset together: the offset
     // alone explains little (the force scale takes part of it), so the pair
