@@ -380,15 +380,8 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
         " test(s)");
     rep.selection = select_effect(tests, l.effects, l.selection, refit);
     if (rep.interrupted) return rep;
-    if (l.selection.withhold_at_calibration_bound) {
-        const std::vector<std::string> at = calibration_estimates_at_bound(d, cal.result);
-        std::string list;
-        for (const std::string& a : at) list += (list.empty() ? "" : ", ") + a;
-        if (!at.empty())
-            withhold_effect(rep.selection, "the calibration ended with " + list +
-                                               ": the residual carries what that bound holds back, which the effect "
-                                               "may stand in for; widen the bound and calibrate again");
-    }
+    if (const std::string why = withhold_reason(d, cal.result, rep.selection, l.selection); !why.empty())
+        withhold_effect(rep.selection, why);
     rep.wall_time_s = std::chrono::duration<double>(Clock::now() - t0).count();
 
     // 4. the report
@@ -405,6 +398,39 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
     say("decision: " + rep.selection.decision + (rep.selection.effect ? " (" + *rep.selection.effect + ")" : "") +
         "; pooled NRMSE " + pct(rep.selection.error_before.nrmse) + " -> " + pct(rep.selection.error_after.nrmse));
     return rep;
+}
+
+std::string withhold_reason(const CalibrationDefinition& d, const CalibrationResult& r, const SelectionReport& s,
+                            const SelectionOptions& opt) {
+    if (s.decision != "effect" || !s.effect) return {};
+    if (opt.withhold_at_calibration_bound) {
+        const std::vector<std::string> at = calibration_estimates_at_bound(d, r);
+        std::string list;
+        for (const std::string& a : at) list += (list.empty() ? "" : ", ") + a;
+        if (!at.empty())
+            return "the calibration ended with " + list +
+                   ": the residual carries what that bound holds back, which the effect may stand in for; widen the "
+                   "bound and calibrate again";
+    }
+    bool force_factor = false;
+    for (const EffectDefinition& e : effect_registry()) {
+        if (!e.scales_force) continue;
+        const std::string& n = *s.effect;
+        for (std::size_t at = n.find(e.name); at != std::string::npos; at = n.find(e.name, at + 1)) {
+            const std::size_t end = at + e.name.size();
+            force_factor = force_factor || ((at == 0 || n[at - 1] == '+') && (end == n.size() || n[end] == '+'));
+        }
+    }
+    if (!force_factor) return {};
+    std::string free;
+    for (const ParameterEstimate& p : r.parameters)
+        if (!p.unit.identified)
+            free += (free.empty() ? "" : ", ") + p.name + " (90 % interval " + format_number(p.lower, 3) + " to " +
+                    format_number(p.upper, 3) + ")";
+    if (free.empty()) return {};
+    return "the calibration did not identify " + free +
+           ": the calibrated force level is free within that interval, and a force factor of the load cell cannot be "
+           "told from it";
 }
 
 std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d, const CalibrationResult& r) {

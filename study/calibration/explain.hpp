@@ -85,6 +85,15 @@ struct ExplainReport {
 [[nodiscard]] std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d,
                                                                       const CalibrationResult& r);
 
+// Why the effect a selection named is not to be named after this
+// calibration, or empty: an estimate on a bound of its search (with
+// opt.withhold_at_calibration_bound), or a force factor (a row with
+// scales_force, alone or in a pair) while a calibrated parameter is not
+// identified: the calibrated force level is then free within that
+// parameter's interval, and a gain of the load cell cannot be told from it.
+[[nodiscard]] std::string withhold_reason(const CalibrationDefinition& d, const CalibrationResult& r,
+                                          const SelectionReport& s, const SelectionOptions& opt);
+
 // report.md for a person: the decision and why, the errors before and after
 // per test, the candidates, the residual's structure.
 [[nodiscard]] std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json& calibration);

@@ -207,5 +207,45 @@ TEST(LoopReport, EstimatesOnABoundAreListed) {
     EXPECT_EQ(at[0], "shear_modulus = 6e+08 Pa on its upper bound");
 }
 
+TEST(LoopReport, AForceFactorIsWithheldWhileTheLevelIsNotIdentified) {
+    // A gain named after a calibration whose friction is not identified (its
+    // 90 % interval most of the range) is the level the calibration could not
+    // pin, not the load cell's: withheld. With the friction identified, or for
+    // an effect that is not a force factor, nothing is withheld; a pair that
+    // holds the gain is withheld too.
+    CalibrationDefinition d;
+    d.parameters = {{"friction", {"contact.friction"}, 0.3, 0.9, false, "-"}};
+    CalibrationResult r;
+    r.parameters.resize(1);
+    r.parameters[0].name = "friction";
+    r.parameters[0].value = 0.55;
+    r.parameters[0].lower = 0.33;
+    r.parameters[0].upper = 0.87;
+    r.parameters[0].unit.identified = false;
+    SelectionReport s;
+    s.decision = "effect";
+    s.effect = "load_cell_gain";
+    const SelectionOptions opt;
+    const std::string why = withhold_reason(d, r, s, opt);
+    EXPECT_NE(why.find("did not identify friction (90 % interval 0.33 to 0.87)"), std::string::npos) << why;
+    s.effect = "load_cell_offset+load_cell_gain";
+    EXPECT_FALSE(withhold_reason(d, r, s, opt).empty());
+    s.effect = "load_train_compliance";
+    EXPECT_TRUE(withhold_reason(d, r, s, opt).empty());
+    s.effect = "load_cell_gain";
+    r.parameters[0].unit.identified = true;
+    EXPECT_TRUE(withhold_reason(d, r, s, opt).empty());
+    // the bound rule comes first, and applies to any effect
+    r.parameters[0].value = 0.9;
+    s.effect = "load_train_compliance";
+    EXPECT_NE(withhold_reason(d, r, s, opt).find("on its upper bound"), std::string::npos);
+    SelectionOptions no_bound;
+    no_bound.withhold_at_calibration_bound = false;
+    EXPECT_TRUE(withhold_reason(d, r, s, no_bound).empty());
+    s.decision = "none";
+    s.effect.reset();
+    EXPECT_TRUE(withhold_reason(d, r, s, opt).empty());
+}
+
 }  // namespace
 }  // namespace shearlab
