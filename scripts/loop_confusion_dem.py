@@ -140,6 +140,33 @@ def apply_hidden(kind, value, x, f):
     return out
 
 
+def apply_hidden_vertical(kind, value, x, f, v):
+    """The vertical channel of the same record: the displacement maps move it with the
+    force (the transducers share the carriage), the logger filters it, the force-only
+    effects leave it."""
+    if kind == "logger_lag":
+        out = [v[0]]
+        for i in range(1, len(v)):
+            a = 1.0 - math.exp(-(x[i] - x[i - 1]) / value)
+            out.append(out[-1] + a * (v[i] - out[-1]))
+        return out
+    if kind == "transducer_gain":
+        xr = [1.15 * xi for xi in x]
+        return [interp(xr, v, xi) for xi in x]
+    if kind not in ("load_train_compliance", "seating_slack", "displacement_offset"):
+        return list(v)
+    if kind == "load_train_compliance":
+        xr = [xi + value * fi for xi, fi in zip(x, f)]
+    else:
+        xr = [xi + value for xi in x]
+    keep_x, keep_v = [], []
+    for xi, vi in zip(xr, v):
+        if not keep_x or xi > keep_x[-1]:
+            keep_x.append(xi)
+            keep_v.append(vi)
+    return [v[0] if (kind == "seating_slack" and xi < keep_x[0]) else interp(keep_x, keep_v, xi) for xi in x]
+
+
 def apply_outside(kind, x, f, peak):
     if kind == "ripple":
         return [fi + 0.05 * peak * math.sin(2 * math.pi * xi / 0.5e-3) for xi, fi in zip(x, f)]
@@ -180,6 +207,12 @@ def main():
     ap.add_argument("--share", default="",
                     help="K/N: run only the cases k with k mod N = K - 1 (N processes side by side on one OUT; "
                          "a last run without --share collects them all)")
+    ap.add_argument("--only", nargs="*", default=None,
+                    help="run only these of the kinds (each keeps the seeds of its place in --kinds)")
+    ap.add_argument("--vertical-noise", type=float, default=None,
+                    help="also write the vertical displacement, with this noise sd in mm, and fit it "
+                         "(objective weight --dilation-weight)")
+    ap.add_argument("--dilation-weight", type=float, default=1.0)
     a = ap.parse_args()
     share_k, share_n = 1, 1
     if a.share:
@@ -215,6 +248,8 @@ def main():
     cache = os.path.join(a.out, "cache")
     rows = []
     for ki, kind in enumerate(a.kinds):
+        if a.only is not None and kind not in a.only:
+            continue
         for j in range(a.per_kind):
             if (ki * a.per_kind + j) % share_n != share_k - 1:
                 continue
@@ -251,12 +286,23 @@ def main():
                         fr = fo
                     nrng = random.Random(a.seed + 7919 * (ki * 100 + j) + 104729 * li)
                     meas = os.path.join(d, f"measured{tag}.csv")
+                    vert = a.vertical_noise is not None
+                    vrng = random.Random(a.seed + 7919 * (ki * 100 + j) + 104729 * li + 1)  # the force's noise unchanged
+                    if vert:
+                        vo = [float(r["vertical_displacement_mm"]) * 1e-3 for r in cur]
+                        vr = apply_hidden_vertical(kind, value, x, fo, vo)
                     with open(meas, "w") as f:
-                        f.write("horizontal_displacement_mm,shear_force_N\n")
-                        for xi, fi in zip(x, fr):
-                            f.write(f"{xi * 1e3:.6f},{fi + nrng.gauss(0.0, a.noise * peak):.6f}\n")
-                    tests.append({"name": "synthetic" if one else f"synthetic{tag}",
-                                  "file": os.path.abspath(meas), "format": "csv", "normal_load": load})
+                        f.write("horizontal_displacement_mm,shear_force_N" + (",vertical_displacement_mm" if vert else "") + "\n")
+                        for i, (xi, fi) in enumerate(zip(x, fr)):
+                            line = f"{xi * 1e3:.6f},{fi + nrng.gauss(0.0, a.noise * peak):.6f}"
+                            if vert:
+                                line += f",{vr[i] * 1e3 + vrng.gauss(0.0, a.vertical_noise):.6f}"
+                            f.write(line + "\n")
+                    test = {"name": "synthetic" if one else f"synthetic{tag}",
+                            "file": os.path.abspath(meas), "format": "csv", "normal_load": load}
+                    if vert:
+                        test["columns"] = {"vertical_displacement": "vertical_displacement_mm"}
+                    tests.append(test)
                 loop = {
                     "description": f"loop confusion case {kind} {j}",
                     "base_case": os.path.abspath(case_path),
@@ -265,6 +311,7 @@ def main():
                     "parameters": [{"name": "friction", "path": "contact.friction", "min": 0.3, "max": 0.9}],
                     "seeds": {"first": 1, "pool": max(3, a.replicates)},
                     "budget": {"points": 11 + a.replicates, "batch": 2, "replicates": a.replicates},
+                    **({"objective": {"dilation": a.dilation_weight}} if a.vertical_noise is not None else {}),
                     "effects": APPARATUS + a.dem_candidates,
                 }
                 if a.dem_candidates:

@@ -11,22 +11,18 @@
 #include <fftw3.h>
 
 #include "core/vec.hpp"
+#include "study/analysis/fftw_util.hpp"
 #include "study/io/json_reader.hpp"
 
 namespace shearlab {
 
-namespace {
-
-// The FFTW planner (plan creation and destruction) is not thread-safe;
-// fftw_execute on a plan is. Several shear cases may be analysed at once.
 std::mutex& fftw_planner_mutex() {
     static std::mutex m;
     return m;
 }
 
-struct FftwFree {
-    void operator()(void* p) const { fftw_free(p); }
-};
+namespace {
+
 using RealBuffer = std::unique_ptr<double[], FftwFree>;
 using ComplexBuffer = std::unique_ptr<fftw_complex[], FftwFree>;
 

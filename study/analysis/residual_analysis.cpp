@@ -9,20 +9,13 @@
 #include <fftw3.h>
 
 #include "study/analysis/curve_metrics.hpp"
+#include "study/analysis/fftw_util.hpp"
 
 namespace shearlab {
 namespace {
 
 constexpr double k_nan = std::numeric_limits<double>::quiet_NaN();
 
-std::mutex& planner_mutex() {
-    static std::mutex m;
-    return m;
-}
-
-struct FftwFree {
-    void operator()(void* p) const { fftw_free(p); }
-};
 
 double mean_of(const std::vector<double>& v) {
     if (v.empty()) return 0.0;
@@ -211,7 +204,7 @@ SpectrumSummary residual_spectrum(const std::vector<double>& r, double dx) {
     if (!in || !out) throw std::runtime_error("residual_spectrum: FFTW could not allocate");
     fftw_plan plan = nullptr;
     {
-        const std::lock_guard<std::mutex> lock(planner_mutex());
+        const std::lock_guard<std::mutex> lock(fftw_planner_mutex());
         plan = fftw_plan_dft_r2c_1d(static_cast<int>(n), in.get(), out.get(), FFTW_ESTIMATE);
     }
     if (plan == nullptr) throw std::runtime_error("residual_spectrum: FFTW could not create a plan");
@@ -219,7 +212,7 @@ SpectrumSummary residual_spectrum(const std::vector<double>& r, double dx) {
     for (std::size_t i = 0; i < n; ++i) in[i] = r[i] - m;
     fftw_execute(plan);
     {
-        const std::lock_guard<std::mutex> lock(planner_mutex());
+        const std::lock_guard<std::mutex> lock(fftw_planner_mutex());
         fftw_destroy_plan(plan);
     }
     const double n2 = static_cast<double>(n) * static_cast<double>(n);

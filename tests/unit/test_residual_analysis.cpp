@@ -8,9 +8,11 @@
 #include <numbers>
 #include <random>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
+#include "study/analysis/curve_metrics.hpp"
 #include "study/analysis/residual_analysis.hpp"
 
 namespace shearlab {
@@ -158,6 +160,39 @@ TEST(ResidualAnalysis, LoadScalingNamesOffsetAndGrowth) {
     EXPECT_EQ(pg.load_scaling.kind, "grows_with_load");
     EXPECT_NEAR(pg.load_scaling.mean_slope, 0.02, 1e-12);
     EXPECT_EQ(pg.n, 3u * 401u);
+}
+
+// The residual spectrum and the metrics' low-pass filter plan FFTs under one
+// planner lock: run side by side on two threads (as two loops or a loop and a
+// study do), over lengths that make new plans each time, each gives the
+// numbers it gives alone.
+TEST(ResidualAnalysis, SpectrumAndLowPassSideBySideOnTwoThreads) {
+    std::vector<std::vector<double>> ys;
+    for (std::size_t n = 64; n < 64 + 120; ++n) {
+        std::vector<double> y(n);
+        for (std::size_t i = 0; i < n; ++i) y[i] = std::sin(0.3 * static_cast<double>(i)) + 0.01 * static_cast<double>(i % 7);
+        ys.push_back(std::move(y));
+    }
+    std::vector<SpectrumSummary> spec_alone;
+    std::vector<std::vector<double>> low_alone;
+    for (const auto& y : ys) {
+        spec_alone.push_back(residual_spectrum(y, 1e-5));
+        low_alone.push_back(spectral_lowpass(y, 1e-5, 2e-4));
+    }
+    std::vector<SpectrumSummary> spec(ys.size());
+    std::vector<std::vector<double>> low(ys.size());
+    std::thread a([&] {
+        for (std::size_t k = 0; k < ys.size(); ++k) spec[k] = residual_spectrum(ys[k], 1e-5);
+    });
+    std::thread b([&] {
+        for (std::size_t k = 0; k < ys.size(); ++k) low[k] = spectral_lowpass(ys[k], 1e-5, 2e-4);
+    });
+    a.join();
+    b.join();
+    for (std::size_t k = 0; k < ys.size(); ++k) {
+        EXPECT_EQ(spec[k].power, spec_alone[k].power) << "length " << ys[k].size();
+        EXPECT_EQ(low[k], low_alone[k]) << "length " << ys[k].size();
+    }
 }
 
 TEST(ResidualAnalysis, RefusesBadInput) {
