@@ -100,6 +100,40 @@ def interp(xs, ys, x):
     return ys[lo] + t * (ys[hi] - ys[lo])
 
 
+DISPLACEMENT_MAPS = ("load_train_compliance", "seating_slack", "displacement_offset")
+
+
+def first_order(x, y, length):
+    """The logger's first-order filter along the record (filter length in m)."""
+    out = [y[0]]
+    for i in range(1, len(y)):
+        a = 1.0 - math.exp(-(x[i] - x[i - 1]) / length)
+        out.append(out[-1] + a * (y[i] - out[-1]))
+    return out
+
+
+def remap(kind, value, x, f, y):
+    """Channel y of a displacement map: the true point i recorded at x'_i, read back on
+    the true grid (the record cannot go back; before the first recorded point of a slack
+    the channel holds its first value)."""
+    if kind == "load_train_compliance":
+        xr = [xi + value * fi for xi, fi in zip(x, f)]
+    else:
+        xr = [xi + value for xi in x]
+    keep_x, keep_y = [], []
+    for xi, yi in zip(xr, y):
+        if not keep_x or xi > keep_x[-1]:
+            keep_x.append(xi)
+            keep_y.append(yi)
+    return [y[0] if (kind == "seating_slack" and xi < keep_x[0]) else interp(keep_x, keep_y, xi) for xi in x]
+
+
+def stretched(x, y, k=1.15):
+    """Channel y recorded by a displacement transducer whose factor is k too high."""
+    xr = [k * xi for xi in x]
+    return [interp(xr, y, xi) for xi in x]
+
+
 def apply_hidden(kind, value, x, f):
     """The record an instrument with this effect writes of the true curve (x m, f N),
     read back on the true curve's own displacement points."""
@@ -112,32 +146,10 @@ def apply_hidden(kind, value, x, f):
     if kind == "load_cell_drift":
         return [fi + value * xi for xi, fi in zip(x, f)]
     if kind == "logger_lag":
-        out = [f[0]]
-        for i in range(1, len(f)):
-            a = 1.0 - math.exp(-(x[i] - x[i - 1]) / value)
-            out.append(out[-1] + a * (f[i] - out[-1]))
-        return out
-    # displacement maps: the recorded displacement of the true point i
-    if kind == "load_train_compliance":
-        xr = [xi + value * fi for xi, fi in zip(x, f)]
-    elif kind == "seating_slack":
-        xr = [xi + value for xi in x]
-    elif kind == "displacement_offset":
-        xr = [xi + value for xi in x]
-    else:
-        raise ValueError(kind)
-    keep_x, keep_f = [], []
-    for xi, fi in zip(xr, f):  # the record cannot go back
-        if not keep_x or xi > keep_x[-1]:
-            keep_x.append(xi)
-            keep_f.append(fi)
-    out = []
-    for xi in x:  # on the true grid; before the first recorded point the force is the first
-        if kind == "seating_slack" and xi < keep_x[0]:
-            out.append(f[0])
-        else:
-            out.append(interp(keep_x, keep_f, xi))
-    return out
+        return first_order(x, f, value)
+    if kind in DISPLACEMENT_MAPS:
+        return remap(kind, value, x, f, f)
+    raise ValueError(kind)
 
 
 def apply_hidden_vertical(kind, value, x, f, v):
@@ -145,26 +157,12 @@ def apply_hidden_vertical(kind, value, x, f, v):
     force (the transducers share the carriage), the logger filters it, the force-only
     effects leave it."""
     if kind == "logger_lag":
-        out = [v[0]]
-        for i in range(1, len(v)):
-            a = 1.0 - math.exp(-(x[i] - x[i - 1]) / value)
-            out.append(out[-1] + a * (v[i] - out[-1]))
-        return out
+        return first_order(x, v, value)
     if kind == "transducer_gain":
-        xr = [1.15 * xi for xi in x]
-        return [interp(xr, v, xi) for xi in x]
-    if kind not in ("load_train_compliance", "seating_slack", "displacement_offset"):
-        return list(v)
-    if kind == "load_train_compliance":
-        xr = [xi + value * fi for xi, fi in zip(x, f)]
-    else:
-        xr = [xi + value for xi in x]
-    keep_x, keep_v = [], []
-    for xi, vi in zip(xr, v):
-        if not keep_x or xi > keep_x[-1]:
-            keep_x.append(xi)
-            keep_v.append(vi)
-    return [v[0] if (kind == "seating_slack" and xi < keep_x[0]) else interp(keep_x, keep_v, xi) for xi in x]
+        return stretched(x, v)
+    if kind in DISPLACEMENT_MAPS:
+        return remap(kind, value, x, f, v)
+    return list(v)
 
 
 def apply_outside(kind, x, f, peak):
@@ -172,9 +170,8 @@ def apply_outside(kind, x, f, peak):
         return [fi + 0.05 * peak * math.sin(2 * math.pi * xi / 0.5e-3) for xi, fi in zip(x, f)]
     if kind == "step":
         return [fi + (0.1 * peak if xi >= 2.5e-3 else 0.0) for xi, fi in zip(x, f)]
-    if kind == "transducer_gain":  # the true point i recorded at 1.15 x_i, read back on the true grid
-        xr = [1.15 * xi for xi in x]
-        return [interp(xr, f, xi) for xi in x]
+    if kind == "transducer_gain":
+        return stretched(x, f)
     raise ValueError(kind)
 
 

@@ -694,6 +694,25 @@ TEST(EffectSelection, ConfusionMatrix) {
 }
 
 
+// The sweeps' count: the hidden effect named (and its parameter within two
+// reported standard errors), or another one named (printed).
+struct SweepTally {
+    std::size_t wrong = 0, recovered = 0, named = 0;
+    bool add(const SelectionReport& r, const EffectDefinition& e, double truth) {
+        if (r.decision == "effect" && *r.effect == e.name) {
+            ++named;
+            const FittedParameter* f = find(r.effect_parameters, e.name + "." + e.parameters[0].name);
+            if (f && std::abs(f->value - truth) <= 2.0 * f->stderr_value) ++recovered;
+            return true;
+        }
+        if (r.decision == "effect") {
+            ++wrong;
+            std::printf("    %s named %s\n", e.name.c_str(), r.effect->c_str());
+        }
+        return false;
+    }
+};
+
 // A sweep for docs/loop.md, not part of the suite (run with
 // --gtest_also_run_disabled_tests): three loads (300, 150, 500 N) sharing one
 // hidden effect, 20 cases per kind, as the selection is, without the
@@ -708,7 +727,8 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
     no_adequacy.require_noise_after = false;
     for (const SelectionOptions& opt : {SelectionOptions{}, no_cv, no_adequacy}) {
         Gauss g(77);
-        std::size_t seed = 5000, wrong = 0, recovered = 0, named = 0;
+        std::size_t seed = 5000;
+        SweepTally tally;
         std::printf("cross-validation %s, require_noise_after %s\n", opt.cross_validation ? "on" : "off",
                     opt.require_noise_after ? "on" : "off");
         const auto three = [&](const std::string& effect, const std::vector<double>& p, Extra x,
@@ -721,15 +741,7 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
                 const std::vector<double> p = draw(*e, g);
-                const SelectionReport r = three(e->name, p, Extra::none, cands);
-                if (r.decision == "effect" && *r.effect == e->name) {
-                    ++right;
-                    ++named;
-                    const FittedParameter* f = find(r.effect_parameters, e->name + "." + e->parameters[0].name);
-                    if (f && std::abs(f->value - p[0]) <= 2.0 * f->stderr_value) ++recovered;
-                } else if (r.decision == "effect") {
-                    ++wrong;
-                }
+                right += tally.add(three(e->name, p, Extra::none, cands), *e, p[0]) ? 1 : 0;
             }
             std::printf("  %s: %zu/20\n", e->name.c_str(), right);
         }
@@ -739,7 +751,7 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
             for (int k = 0; k < 20; ++k) {
                 const SelectionReport r = three("", {}, x, cands);
                 right += (x == Extra::none ? r.decision == "none" : r.decision != "effect") ? 1 : 0;
-                if (r.decision == "effect") ++wrong;
+                if (r.decision == "effect") ++tally.wrong;
             }
             std::printf("  %s: %zu/20\n", label, right);
         }
@@ -749,10 +761,10 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
             const double rate = (k % 2 ? -1.0 : 1.0) * (2500.0 + 2500.0 * g.uniform());
             const SelectionReport r = three("load_cell_drift", {rate}, Extra::none, no_drift);
             outside_right += r.decision != "effect" ? 1 : 0;
-            if (r.decision == "effect") ++wrong;
+            if (r.decision == "effect") ++tally.wrong;
         }
         std::printf("  drift_outside: %zu/20\n", outside_right);
-        std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", wrong, recovered, named);
+        std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", tally.wrong, tally.recovered, tally.named);
     }
 }
 
@@ -771,22 +783,13 @@ TEST(EffectSelection, DISABLED_OneTestSweep) {
         opt.require_noise_after = adequacy;
         Gauss g(91);
         std::uint64_t seed = 9000;
-        std::size_t wrong = 0, recovered = 0, named = 0;
+        SweepTally tally;
         std::printf("require_noise_after %s\n", adequacy ? "on" : "off");
         for (const EffectDefinition* e : cands) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
                 const std::vector<double> p = draw(*e, g);
-                const SelectionReport r = select_effect({make_test(e->name, p, ++seed)}, cands, opt);
-                if (r.decision == "effect" && *r.effect == e->name) {
-                    ++right;
-                    ++named;
-                    const FittedParameter* f = find(r.effect_parameters, e->name + "." + e->parameters[0].name);
-                    if (f && std::abs(f->value - p[0]) <= 2.0 * f->stderr_value) ++recovered;
-                } else if (r.decision == "effect") {
-                    ++wrong;
-                    std::printf("    %s named %s\n", e->name.c_str(), r.effect->c_str());
-                }
+                right += tally.add(select_effect({make_test(e->name, p, ++seed)}, cands, opt), *e, p[0]) ? 1 : 0;
             }
             std::printf("  %s: %zu/20\n", e->name.c_str(), right);
         }
@@ -804,13 +807,13 @@ TEST(EffectSelection, DISABLED_OneTestSweep) {
                 }
                 right += (l == "none" ? r.decision == "none" : r.decision != "effect") ? 1 : 0;
                 if (r.decision == "effect") {
-                    ++wrong;
+                    ++tally.wrong;
                     std::printf("    %s named %s\n", label, r.effect->c_str());
                 }
             }
             std::printf("  %s: %zu/20\n", label, right);
         }
-        std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", wrong, recovered, named);
+        std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", tally.wrong, tally.recovered, tally.named);
     }
 }
 
