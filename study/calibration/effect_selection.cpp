@@ -975,6 +975,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             c.adequate = adequate;
             if (!adequate) {
                 add_note(c, "structure remains after it (" + stats + ")");
+                c.noise_check_after = stats;
+                c.fails_only_adequacy = ok;  // so far every other condition holds
                 ok = false;
             }
         }
@@ -1004,6 +1006,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         const bool scale_ok = vs_scale(c);
         const bool levels_ok = vs_levels(s);
         c.supported = scale_ok && levels_ok && ok;
+        c.fails_only_adequacy = c.fails_only_adequacy && !c.adequate && scale_ok && levels_ok && c.cv_passes;
     };
     for (Scored& s : scored) assess(s, npos);
     // Pairs: among the best apparatus singles better than the model as it is,
@@ -1117,6 +1120,20 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 rep.reason += " and removes ";
                 rep.reason += fmt(100.0 * best_any->result.structure_removed, 2);
                 rep.reason += " % of the structure";
+                // the best supported but for what it leaves: the effect may be
+                // there, beside structure the catalogue does not hold
+                const Scored* part = nullptr;
+                for (const Scored& s : scored)
+                    if (s.result.fitted && s.result.fails_only_adequacy &&
+                        (part == nullptr || s.result.delta_bic > part->result.delta_bic))
+                        part = &s;
+                if (part) {
+                    rep.reason += "; ";
+                    rep.reason += part->result.name;
+                    rep.reason += " passes every condition but leaves structure the noise cannot explain (";
+                    rep.reason += part->result.noise_check_after;
+                    rep.reason += "): it may be in the data beside an effect the catalogue does not hold";
+                }
             }
         }
     }

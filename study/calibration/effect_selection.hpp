@@ -216,6 +216,8 @@ struct CandidateResult {
     double whitened_threshold = std::numeric_limits<double>::quiet_NaN();
     bool noise_consistent_after = false;
     bool adequate = true;  // the residual after it passes the noise check (require_noise_after)
+    bool fails_only_adequacy = false;  // supported but for that check
+    std::string noise_check_after;     // that check's statistics when it fails
     bool beats_scale = true;  // no force scale in it, or Delta BIC vs the scale alone >= the threshold
     // with 2 tests or more: BIC(level per test) - BIC(this), and whether it
     // is >= 0 (the candidate explains the residual at least as well as an

@@ -343,6 +343,10 @@ TEST(EffectSelection, AnEffectThatLeavesStructureIsNotNamed) {
         bool noted = false;
         for (const CandidateResult& c : s_on.candidates) noted = noted || !c.adequate;
         EXPECT_TRUE(noted) << "no candidate marked as leaving structure, seed " << k;
+        // where the named one of the permissive run passed every other condition, the reason says so
+        if (s_off.decision == "effect") {
+            EXPECT_NE(s_on.reason.find("passes every condition but leaves structure"), std::string::npos) << s_on.reason;
+        }
     }
     // what the condition stands between (with it off): names for both
     EXPECT_GE(step_named_off, 2u) << log;
