@@ -13,6 +13,7 @@ mean of three, plus the noise: the situation of a real test.
 
     scripts/loop_confusion_dem.py --shearlab build/shearlab --out OUT [--per-kind 3] [--replicates 3] [--kinds ...]
                                   [--dem-candidates ...] [--radius-scale S] [--loads N ...] [--share K/N]
+                                  [--only KIND ...] [--vertical-noise SD --dilation-weight W]
 
 --sample enschede uses the Enschede-size sample of scripts/calibration_identifiability.py
 instead (about 1,125 spheres of 1.8-2.7 mm grown to a solid fraction of 0.62, the time
@@ -26,6 +27,12 @@ With three loads or more the loop's cross-validation across the loads takes part
 A re-simulated kind (lid_tilt, wall_friction) makes the "measured" curve with
 that case key set instead; --dem-candidates adds re-simulated candidates to the
 loop (each refitted with the friction by DEM runs of its own).
+
+--vertical-noise SD (mm) also writes the vertical displacement of every record (the
+displacement maps and the logger act on it as on the force, the force-only effects leave
+it) with that noise, and the calibration fits it with the objective weight
+--dilation-weight W (default 1). --only KIND ... runs only those of the kinds, each with
+the seeds of its place in --kinds, so a sweep can be repeated on a subset.
 
 --radius-scale S multiplies the spheres' radii (and the time step, so that its
 fraction of the Rayleigh step stays) by S: S = 0.7 gives about 1 / 0.7^3 = 2.9 times

@@ -404,7 +404,7 @@ std::string withhold_reason(const CalibrationDefinition& d, const CalibrationRes
                             const SelectionOptions& opt) {
     if (s.decision != "effect" || !s.effect) return {};
     if (opt.withhold_at_calibration_bound) {
-        const std::vector<std::string> at = calibration_estimates_at_bound(d, r);
+        const std::vector<std::string> at = calibration_estimates_at_bound(d, r, k_withhold_near_bound);
         std::string list;
         for (const std::string& a : at) list += (list.empty() ? "" : ", ") + a;
         if (!at.empty())
@@ -433,15 +433,29 @@ std::string withhold_reason(const CalibrationDefinition& d, const CalibrationRes
            "told from it";
 }
 
-std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d, const CalibrationResult& r) {
+std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d, const CalibrationResult& r,
+                                                        double within) {
     std::vector<std::string> out;
     for (std::size_t i = 0; i < r.parameters.size() && i < d.parameters.size(); ++i) {
         const ParameterEstimate& p = r.parameters[i];
-        const char* at = estimate_at_bound(p.value, d.parameters[i].lower, d.parameters[i].upper);
+        const CalibrationParameterSpec& q = d.parameters[i];
+        const char* at = estimate_at_bound(p.value, q.lower, q.upper);
+        bool near = false;
+        if (!at && within > 0.0) {
+            // the estimate's place in the search's own coordinate (log for a log parameter)
+            const double u = q.log_scale && p.value > 0.0 && q.lower > 0.0
+                                 ? std::log(p.value / q.lower) / std::log(q.upper / q.lower)
+                                 : (p.value - q.lower) / (q.upper - q.lower);
+            if (u <= within) at = "lower";
+            if (u >= 1.0 - within) at = "upper";
+            near = at != nullptr;
+        }
         if (at)
             out.push_back(p.name + " = " + format_number(p.value, 4) +
-                          (d.parameters[i].unit.empty() || d.parameters[i].unit == "-" ? "" : " " + d.parameters[i].unit) +
-                          " on its " + at + " bound");
+                          (q.unit.empty() || q.unit == "-" ? "" : " " + q.unit) +
+                          (near ? " within " + format_number(100.0 * within, 3) + " % of the search from its " + at +
+                                      " bound"
+                                : " on its " + std::string(at) + " bound"));
     }
     return out;
 }

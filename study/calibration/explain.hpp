@@ -82,11 +82,17 @@ struct ExplainReport {
 // The calibrated estimates that sit on a bound of their search, each as
 // "NAME = VALUE UNIT on its lower|upper bound": the loop names no effect while
 // there is one (SelectionOptions::withhold_at_calibration_bound).
+// `within` > 0: also an estimate within that fraction of its search (in the
+// search's coordinate, log for a log parameter) from a bound.
 [[nodiscard]] std::vector<std::string> calibration_estimates_at_bound(const CalibrationDefinition& d,
-                                                                      const CalibrationResult& r);
+                                                                      const CalibrationResult& r, double within = 0.0);
+
+// How near a bound (fraction of the search) an estimate withholds an effect:
+// a surrogate's estimate that presses against a bound stops just short of it.
+inline constexpr double k_withhold_near_bound = 0.01;
 
 // Why the effect a selection named is not to be named after this
-// calibration, or empty: an estimate on a bound of its search (with
+// calibration, or empty: an estimate on or near a bound of its search (with
 // opt.withhold_at_calibration_bound), or a force factor (a row with
 // scales_force, alone or in a pair) while a calibrated parameter is not
 // identified: the calibrated force level is then free within that

@@ -205,6 +205,16 @@ TEST(LoopReport, EstimatesOnABoundAreListed) {
     at = calibration_estimates_at_bound(d, r);
     ASSERT_EQ(at.size(), 1u);
     EXPECT_EQ(at[0], "shear_modulus = 6e+08 Pa on its upper bound");
+    // near a bound: friction 0.3015 is 0.25 % of its search from 0.3; the
+    // modulus at 5.6e8 Pa is 2.8 % of its log search from 6e8
+    r.parameters[0].value = 0.3015;
+    r.parameters[1].value = 5.6e8;
+    EXPECT_TRUE(calibration_estimates_at_bound(d, r).empty());
+    at = calibration_estimates_at_bound(d, r, 0.01);
+    ASSERT_EQ(at.size(), 1u);
+    EXPECT_EQ(at[0], "friction = 0.3015 within 1 % of the search from its lower bound");
+    r.parameters[1].value = 5.9e8;  // 0.65 % of the log search
+    EXPECT_EQ(calibration_estimates_at_bound(d, r, 0.01).size(), 2u);
 }
 
 TEST(LoopReport, AForceFactorIsWithheldWhileTheLevelIsNotIdentified) {
@@ -235,7 +245,10 @@ TEST(LoopReport, AForceFactorIsWithheldWhileTheLevelIsNotIdentified) {
     s.effect = "load_cell_gain";
     r.parameters[0].unit.identified = true;
     EXPECT_TRUE(withhold_reason(d, r, s, opt).empty());
-    // the bound rule comes first, and applies to any effect
+    // the bound rule comes first, and applies to any effect, also just short of the bound
+    r.parameters[0].value = 0.8985;
+    s.effect = "load_train_compliance";
+    EXPECT_NE(withhold_reason(d, r, s, opt).find("within 1 % of the search from its upper bound"), std::string::npos);
     r.parameters[0].value = 0.9;
     s.effect = "load_train_compliance";
     EXPECT_NE(withhold_reason(d, r, s, opt).find("on its upper bound"), std::string::npos);
