@@ -8,7 +8,8 @@ Reads DIR/report.json and DIR/curves.csv and draws, as PNG files in FIGDIR
   loop_curves.png    per test: the measured shear force, the calibrated model
                      (before) and the model with the decided effect (after);
                      the title has the decision and the pooled NRMSE before and
-                     after;
+                     after; with a vertical channel in the record, a second row
+                     of the vertical displacement (measured, before, after);
   loop_residual.png  per test: the residual measured - model before and after
                      (the abrupt drops the residual analysis found shaded)
                      against displacement (top), and the amplitude spectrum of
@@ -26,6 +27,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from plot_shear import InputError, arrays, plotting, read_csv, read_json  # noqa: E402
 
 PROG = "plot_loop.py"
+VERTICAL_COLUMNS = ("measured_vertical_displacement_mm", "model_before_vertical_displacement_mm",
+                    "model_after_vertical_displacement_mm")
 CURVE_COLUMNS = ["test", "shear_displacement_mm", "measured_shear_force_N", "model_before_shear_force_N",
                  "model_after_shear_force_N", "residual_before_N", "residual_after_N"]
 DECISIONS = ("effect", "none", "unexplained")
@@ -75,7 +78,8 @@ def make(a):
     if not os.path.isdir(a.dir):
         raise InputError(f"{a.dir}: no such folder")
     report = read_report(report_path)
-    raw = read_csv(curves_path, CURVE_COLUMNS, text=("test",))
+    raw = read_csv(curves_path, CURVE_COLUMNS, optional=VERTICAL_COLUMNS, blank_is_nan=VERTICAL_COLUMNS,
+                   text=("test",))
     global np, plt
     np, plt = plotting()
     c = arrays(raw, text=("test",))
@@ -89,7 +93,21 @@ def make(a):
     title += (f"; pooled NRMSE {100 * report['error_before']['nrmse']:.3g} % before, "
               f"{100 * report['error_after']['nrmse']:.3g} % after")
 
-    fig, axs = plt.subplots(1, n, figsize=(4.6 * n + 1, 4.2), squeeze=False)
+    # a second row for the vertical displacement when the record has one
+    vertical = all(k in c for k in VERTICAL_COLUMNS) and bool(np.any(np.isfinite(c[VERTICAL_COLUMNS[0]])))
+    rows = 2 if vertical else 1
+    fig, axs = plt.subplots(rows, n, figsize=(4.6 * n + 1, 4.2 * rows), squeeze=False)
+    if vertical:
+        for ax, (name, idx) in zip(axs[1], groups.items()):
+            x = c["shear_displacement_mm"][idx]
+            for col, colour, style, label in ((VERTICAL_COLUMNS[0], "black", "-", "measured"),
+                                              (VERTICAL_COLUMNS[1], "tab:blue", "-", "model before"),
+                                              (VERTICAL_COLUMNS[2], "tab:red", "--", "model after")):
+                ax.plot(x, c[col][idx], color=colour, linewidth=1.2, linestyle=style, label=label)
+            ax.set_xlabel("shear displacement (mm)")
+            ax.set_ylabel("vertical displacement (mm)")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
     for ax, (name, idx) in zip(axs[0], groups.items()):
         x = c["shear_displacement_mm"][idx]
         ax.plot(x, c["measured_shear_force_N"][idx], color="black", linewidth=1.2, label="measured")

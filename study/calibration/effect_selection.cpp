@@ -1145,6 +1145,12 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         lc.measured_N = g[t].measured;
         lc.before_N = base.force[t];
         lc.after_N = rep.decision == "effect" && win ? win->curves.force[t] : base.force[t];
+        if (!g[t].measured_v.empty() && !base.vertical[t].empty()) {
+            lc.measured_v_m = g[t].measured_v;
+            lc.before_v_m = base.vertical[t];
+            lc.after_v_m = rep.decision == "effect" && win && !win->curves.vertical[t].empty() ? win->curves.vertical[t]
+                                                                                                 : base.vertical[t];
+        }
         rep.curves.push_back(std::move(lc));
     }
     for (Scored& s : scored) rep.candidates.push_back(std::move(s.result));
@@ -1162,7 +1168,10 @@ void withhold_effect(SelectionReport& r, const std::string& why) {
     r.error_after = r.error_before;
     r.residual_after = r.residual_before;
     r.structure = describe(r.residual_before, r.options);
-    for (LoopCurves& c : r.curves) c.after_N = c.before_N;
+    for (LoopCurves& c : r.curves) {
+        c.after_N = c.before_N;
+        c.after_v_m = c.before_v_m;
+    }
 }
 
 namespace {

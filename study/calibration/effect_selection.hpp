@@ -246,6 +246,9 @@ struct CandidateResult {
 struct LoopCurves {
     std::string name;
     std::vector<double> x_m, measured_N, before_N, after_N;
+    // the vertical displacement on the same grid, m: all three, or none when
+    // the record or the model has no vertical channel
+    std::vector<double> measured_v_m, before_v_m, after_v_m;
 };
 
 // The noise check of the residual before any effect, when the seed noise is

@@ -188,9 +188,16 @@ nlohmann::json calibration_json(const CalibrationDefinition& d, const DemCalibra
 }
 
 void write_curves_csv(const SelectionReport& r, const fs::path& path) {
+    const bool vertical = std::any_of(r.curves.begin(), r.curves.end(),
+                                      [](const LoopCurves& c) { return !c.measured_v_m.empty(); });
     std::string s =
         "test,shear_displacement_mm,measured_shear_force_N,model_before_shear_force_N,model_after_shear_force_N,"
-        "residual_before_N,residual_after_N\n";
+        "residual_before_N,residual_after_N";
+    // with a vertical channel: its three curves in mm (empty cells for a test without one)
+    if (vertical)
+        s += ",measured_vertical_displacement_mm,model_before_vertical_displacement_mm,"
+             "model_after_vertical_displacement_mm";
+    s += '\n';
     for (const LoopCurves& c : r.curves)
         for (std::size_t i = 0; i < c.x_m.size(); ++i) {
             s += c.name;
@@ -198,6 +205,16 @@ void write_curves_csv(const SelectionReport& r, const fs::path& path) {
                              c.measured_N[i] - c.before_N[i], c.measured_N[i] - c.after_N[i]}) {
                 s += ',';
                 append_number(s, v);
+            }
+            if (vertical) {
+                if (c.measured_v_m.size() == c.x_m.size()) {
+                    for (const std::vector<double>* v : {&c.measured_v_m, &c.before_v_m, &c.after_v_m}) {
+                        s += ',';
+                        append_number(s, (*v)[i] * 1e3);
+                    }
+                } else {
+                    s += ",,,";
+                }
             }
             s += '\n';
         }

@@ -333,19 +333,27 @@ class PlotCalibration(Base):
         self.assert_all_fail(cases)
 
 
-def loop_files(folder, decision="effect"):
+def loop_files(folder, decision="effect", vertical=False):
     """report.json and curves.csv of a synthetic loop: two tests, the model
-    before missing a seating slack of 0.4 mm, the model after with it."""
+    before missing a seating slack of 0.4 mm, the model after with it; with
+    vertical, the three vertical columns (blank for the second test, which
+    has no vertical channel)."""
     import math as m
     rows = ["test,shear_displacement_mm,measured_shear_force_N,model_before_shear_force_N,"
-            "model_after_shear_force_N,residual_before_N,residual_after_N"]
+            "model_after_shear_force_N,residual_before_N,residual_after_N"
+            + (",measured_vertical_displacement_mm,model_before_vertical_displacement_mm,"
+               "model_after_vertical_displacement_mm" if vertical else "")]
     for name, scale in (("t1_180n", 1.0), ("t2_450n", 2.2)):
         for i in range(80):
             x = 0.05 * i
             true = scale * 150.0 * (1.0 - m.exp(-x / 0.6))
             meas = scale * 150.0 * (1.0 - m.exp(-max(0.0, x - 0.4) / 0.6)) + 2.0 * m.sin(7.0 * i)
             after = scale * 150.0 * (1.0 - m.exp(-max(0.0, x - 0.38) / 0.6))
-            rows.append(f"{name},{x:.4f},{meas:.6g},{true:.6g},{after:.6g},{meas - true:.6g},{meas - after:.6g}")
+            row = f"{name},{x:.4f},{meas:.6g},{true:.6g},{after:.6g},{meas - true:.6g},{meas - after:.6g}"
+            if vertical:
+                row += (f",{0.1 * max(0.0, x - 0.4):.6g},{0.1 * x:.6g},{0.1 * max(0.0, x - 0.38):.6g}"
+                        if name == "t1_180n" else ",,,")
+            rows.append(row)
     write(os.path.join(folder, "curves.csv"), "\n".join(rows) + "\n")
     report = {"decision": decision, "effect": "seating_slack" if decision == "effect" else None,
               "error_before": {"nrmse": 0.086}, "error_after": {"nrmse": 0.028 if decision == "effect" else 0.086}}
@@ -368,6 +376,23 @@ class PlotLoop(Base):
         for name in ("loop_curves.png", "loop_residual.png"):
             self.assert_png(os.path.join(figs, name))
             self.assert_png(os.path.join(none, name))
+
+    def test_draws_the_vertical_row(self):
+        # a second row of panels when the curves carry the vertical displacement
+        plain = self.make_dir("plain")
+        vert = self.make_dir("vert", vertical=True)
+        for r in run_all([PLOT_LOOP, plain], [PLOT_LOOP, vert]):
+            self.assertEqual(r.returncode, 0, f"{r.args}: {r.stderr}")
+
+        def height(path):
+            self.assert_png(path)
+            with open(path, "rb") as f:
+                head = f.read(24)
+            return int.from_bytes(head[20:24], "big")  # IHDR: width, then height
+
+        h_plain = height(os.path.join(plain, "loop_curves.png"))
+        h_vert = height(os.path.join(vert, "loop_curves.png"))
+        self.assertGreater(h_vert, 1.8 * h_plain, "the vertical row is missing")
 
     def edited(self, name, file, edit):
         d = self.make_dir(name)

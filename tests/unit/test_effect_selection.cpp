@@ -387,6 +387,45 @@ TEST(EffectSelection, NoiseFreeRecordsAreJudgedToo) {
         }
 }
 
+// With a vertical channel in the record and the model, the loop's curves
+// carry it before and after: a hidden compliance moves the vertical
+// displacement along x with the force, and the named effect's curve is
+// closer to the measured one than the model's before it.
+TEST(EffectSelection, CurvesCarryTheVerticalChannel) {
+    LoopTest t = make_test("", {}, 21);
+    for (const double x : t.model.x_m) t.model.vertical_m.push_back(0.3e-3 * std::tanh(x / 1.5e-3) - 0.02e-3 * x / 1e-3);
+    const SignalCurve truth = apply_effect(*select_effects({"load_train_compliance"}).front(), t.model, {8e-7}, t.context);
+    Gauss g(22);
+    t.measured = {};
+    for (const double x : t.model.x_m) {
+        t.measured.x_m.push_back(x);
+        t.measured.force_N.push_back(at(truth, x) + k_noise * g());
+        // the vertical of the truth at x, linearly
+        std::size_t j = 0;
+        while (j + 2 < truth.x_m.size() && truth.x_m[j + 1] < x) ++j;
+        const double w = (x - truth.x_m[j]) / (truth.x_m[j + 1] - truth.x_m[j]);
+        t.measured.vertical_m.push_back(truth.vertical_m[j] + w * (truth.vertical_m[j + 1] - truth.vertical_m[j]));
+    }
+    const SelectionReport r = select_effect({t}, apparatus());
+    ASSERT_EQ(r.decision, "effect") << r.reason;
+    EXPECT_EQ(*r.effect, "load_train_compliance");
+    ASSERT_EQ(r.curves.size(), 1u);
+    const LoopCurves& c = r.curves[0];
+    ASSERT_EQ(c.measured_v_m.size(), c.x_m.size());
+    ASSERT_EQ(c.before_v_m.size(), c.x_m.size());
+    ASSERT_EQ(c.after_v_m.size(), c.x_m.size());
+    double before = 0.0, after = 0.0;
+    for (std::size_t i = 0; i < c.x_m.size(); ++i) {
+        before += std::pow(c.measured_v_m[i] - c.before_v_m[i], 2);
+        after += std::pow(c.measured_v_m[i] - c.after_v_m[i], 2);
+    }
+    EXPECT_LT(after, 0.25 * before) << "vertical misfit before " << before << ", after " << after;
+    // without a vertical channel in the record, none in the curves
+    const SelectionReport n = select_effect({make_test("load_train_compliance", {8e-7}, 23)}, apparatus());
+    ASSERT_FALSE(n.curves.empty());
+    EXPECT_TRUE(n.curves[0].measured_v_m.empty());
+}
+
 TEST(EffectSelection, NamesAHiddenPair) {
     // Compliance 5e-7 m/N and a -12 N load-cell offset together: the offset
     // alone explains little (the force scale takes part of it), so the pair
