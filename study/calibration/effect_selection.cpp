@@ -1099,9 +1099,9 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         rep.reason += ": Delta BIC ";
         rep.reason += fmt(win->result.delta_bic);
         rep.reason += ", error reduced by ";
-        rep.reason += fmt(100.0 * win->result.error_reduction, 2);
+        rep.reason += fmt(100.0 * win->result.error_reduction, 3);
         rep.reason += " %, ";
-        rep.reason += fmt(100.0 * win->result.structure_removed, 2);
+        rep.reason += fmt(100.0 * win->result.structure_removed, 3);
         rep.reason += " % of the structure removed";
     } else {
         rep.error_after = rep.error_before;
@@ -1118,7 +1118,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
                 rep.reason += ", has Delta BIC ";
                 rep.reason += fmt(best_any->result.delta_bic);
                 rep.reason += " and removes ";
-                rep.reason += fmt(100.0 * best_any->result.structure_removed, 2);
+                rep.reason += fmt(100.0 * best_any->result.structure_removed, 3);
                 rep.reason += " % of the structure";
                 // the best supported but for what it leaves: the effect may be
                 // there, beside structure the catalogue does not hold
