@@ -66,7 +66,9 @@ double at(const SignalCurve& c, double x) {
     return c.force_N[j] + (x - c.x_m[j]) / (c.x_m[j + 1] - c.x_m[j]) * (c.force_N[j + 1] - c.force_N[j]);
 }
 
-enum class Extra { none, ripple, step };
+// outside the catalogue: a ripple, a mid-record step, and a displacement
+// transducer 15 % high (the record at x reads the truth at x / 1.15)
+enum class Extra { none, ripple, step, stretch };
 
 // A test whose measured curve is the model with `effect` at `params` (none
 // when empty), an optional out-of-catalogue extra, and noise of `seed`.
@@ -81,7 +83,7 @@ LoopTest make_test(const std::string& effect, const std::vector<double>& params,
     if (!effect.empty()) truth = apply_effect(*select_effects({effect}).front(), t.model, params, t.context);
     Gauss g(seed);
     for (const double x : t.model.x_m) {
-        double f = at(truth, x) + k_noise * g();
+        double f = at(truth, extra == Extra::stretch ? x / 1.15 : x) + k_noise * g();
         if (extra == Extra::ripple) f += 10.0 * std::sin(2.0 * std::numbers::pi * x / 0.5e-3);
         if (extra == Extra::step && x > 2.5e-3) f += 25.0;
         t.measured.x_m.push_back(x);
@@ -789,7 +791,7 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
             std::printf("  %s: %zu/20\n", e->name.c_str(), right);
         }
         for (const auto& [label, x] : {std::pair{"none", Extra::none}, std::pair{"ripple", Extra::ripple},
-                                       std::pair{"step", Extra::step}}) {
+                                       std::pair{"step", Extra::step}, std::pair{"stretch", Extra::stretch}}) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
                 const SelectionReport r = three("", {}, x, cands);
@@ -836,7 +838,7 @@ TEST(EffectSelection, DISABLED_OneTestSweep) {
             }
             std::printf("  %s: %zu/20\n", e->name.c_str(), right);
         }
-        for (const char* label : {"none", "ripple", "step", "drift_outside"}) {
+        for (const char* label : {"none", "ripple", "step", "stretch", "drift_outside"}) {
             const std::string l = label;
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
@@ -845,7 +847,10 @@ TEST(EffectSelection, DISABLED_OneTestSweep) {
                     const double rate = (k % 2 ? -1.0 : 1.0) * (2500.0 + 2500.0 * g.uniform());
                     r = select_effect({make_test("load_cell_drift", {rate}, ++seed)}, no_drift, opt);
                 } else {
-                    const Extra x = l == "ripple" ? Extra::ripple : l == "step" ? Extra::step : Extra::none;
+                    const Extra x = l == "ripple"    ? Extra::ripple
+                                    : l == "step"    ? Extra::step
+                                    : l == "stretch" ? Extra::stretch
+                                                     : Extra::none;
                     r = select_effect({make_test("", {}, ++seed, x)}, cands, opt);
                 }
                 right += (l == "none" ? r.decision == "none" : r.decision != "effect") ? 1 : 0;
