@@ -497,9 +497,10 @@ double noise_misfit(const std::vector<GridTest>& g, const PooledResidualStats& b
         if (band) {
             for (const double v : g[t].sd) ms += v * v;
             ms /= static_cast<double>(g[t].sd.size());
-        } else {
-            ms = before.tests[t].noise_var_vn_N2;
         }
+        // no band, or a band of zero (one replicate, or none): the measured
+        // record's own point-to-point noise
+        if (!(ms > 0.0)) ms = before.tests[t].noise_var_vn_N2;
         s += ms / (g[t].range * g[t].range);
     }
     return s / static_cast<double>(g.size());
@@ -762,11 +763,11 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
     if (opt.cross_validation && g.size() >= 3) rep.cv_misfit_before = rep.misfit_before;
     const Whitener whitener = make_whitener(g, rep.residual_before);
     // A residual whose mean square is at most a quarter of the noise's (its
-    // rms at most half the noise sd), or zero to round-off, is consistent with
+    // rms at most half the noise sd), or below the BIC's floor of S, is consistent with
     // the noise whatever its runs: structure below the model's own noise cannot
     // be told from it (a noise-free record fitted to round-off has long runs of
     // nothing).
-    const auto below_noise = [&rep](double misfit) { return misfit <= std::max(0.25 * rep.misfit_noise, 1e-20); };
+    const auto below_noise = [&rep](double misfit) { return misfit <= std::max(0.25 * rep.misfit_noise, 1e-8); };
     {
         const PooledResidualStats& p = rep.residual_before;
         const double ratio = std::isfinite(p.variance_ratio) ? p.variance_ratio : p.noise_ratio_vn;
@@ -1145,11 +1146,14 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         lc.measured_N = g[t].measured;
         lc.before_N = base.force[t];
         lc.after_N = rep.decision == "effect" && win ? win->curves.force[t] : base.force[t];
-        if (!g[t].measured_v.empty() && !base.vertical[t].empty()) {
+        const bool named = rep.decision == "effect" && win;
+        // the vertical curves only where the record, the model and (when one is
+        // named) the effect's curves all have them: never a "model after" that
+        // the effect did not produce
+        if (!g[t].measured_v.empty() && !base.vertical[t].empty() && (!named || !win->curves.vertical[t].empty())) {
             lc.measured_v_m = g[t].measured_v;
             lc.before_v_m = base.vertical[t];
-            lc.after_v_m = rep.decision == "effect" && win && !win->curves.vertical[t].empty() ? win->curves.vertical[t]
-                                                                                                 : base.vertical[t];
+            lc.after_v_m = named ? win->curves.vertical[t] : base.vertical[t];
         }
         rep.curves.push_back(std::move(lc));
     }
@@ -1228,7 +1232,7 @@ nlohmann::json to_json(const SelectionReport& r) {
             if (std::isfinite(x.cv_misfit))
                 e["cross_validation"] = {{"left_out_nrmse", std::sqrt(x.cv_misfit)}, {"passes", x.cv_passes}};
             e["noise_consistent_after"] = x.noise_consistent_after;
-            e["leaves_noise_only"] = x.adequate;
+            if (r.options.require_noise_after) e["leaves_noise_only"] = x.adequate;
             e["error_after"] = errors_json(x.error_after);
             e["residual_after"] = {{"n_eff", num(x.n_eff_after)}, {"runs_z", num(x.runs_z_after)}};
         }

@@ -118,7 +118,7 @@ std::vector<EffectDefinition> make_registry() {
         "softer initial gradient), peak displaced by C F_peak; correlates with -dF/dx",
         {{"compliance", "m/N", 0.0, 1e-6, 0.0}}, app, &compliance, {}, false);
     row("load_cell_offset", "zero offset of the load cell",
-        "the force zero was not taken (or drifted) before shearing: every reading is shifted by F0",
+        "the force zero was not taken (or had drifted) before shearing: every reading is shifted by F0",
         "a constant residual over the whole record, the same at every normal load (load scaling: offset)",
         {{"offset", "N", -30.0, 30.0, 0.0}}, app, &force_offset, {}, false);
     row("load_cell_gain", "calibration factor of the load cell",

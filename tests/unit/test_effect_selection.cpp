@@ -428,6 +428,22 @@ TEST(EffectSelection, CurvesCarryTheVerticalChannel) {
     EXPECT_TRUE(n.curves[0].measured_v_m.empty());
 }
 
+// A seed band of zero (a calibration with one replicate, or none) is no
+// noise level: the record's own point-to-point noise stands in for it, as in
+// the decision `none`. A 20 N offset in 3 N of white noise is then named, and
+// the record without it is `none`.
+TEST(EffectSelection, AZeroSeedBandFallsBackToTheRecordsOwnNoise) {
+    LoopTest t = make_test("load_cell_offset", {20.0}, 24);
+    t.model_sd_N.assign(t.model.x_m.size(), 0.0);
+    const SelectionReport r = select_effect({t}, apparatus());
+    ASSERT_EQ(r.decision, "effect") << r.reason;
+    EXPECT_EQ(*r.effect, "load_cell_offset");
+    EXPECT_GT(r.misfit_noise, 0.0);
+    LoopTest n = make_test("", {}, 25);
+    n.model_sd_N.assign(n.model.x_m.size(), 0.0);
+    EXPECT_EQ(select_effect({n}, apparatus()).decision, "none");
+}
+
 TEST(EffectSelection, NamesAHiddenPair) {
     // Compliance 5e-7 m/N and a -12 N load-cell offset together: the offset
     // alone explains little (the force scale takes part of it), so the pair

@@ -165,7 +165,8 @@ TEST(ResidualAnalysis, LoadScalingNamesOffsetAndGrowth) {
 // The residual spectrum and the metrics' low-pass filter plan FFTs under one
 // planner lock: run side by side on two threads (as two loops or a loop and a
 // study do), over lengths that make new plans each time, each gives the
-// numbers it gives alone.
+// numbers it gives alone. A smoke test: a planner race rarely shows as wrong
+// numbers, so this fails on a crash or a corrupted plan, not on every race.
 TEST(ResidualAnalysis, SpectrumAndLowPassSideBySideOnTwoThreads) {
     std::vector<std::vector<double>> ys;
     for (std::size_t n = 64; n < 64 + 120; ++n) {
