@@ -961,6 +961,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         // seed noise). A candidate that takes the larger part of a residual
         // but leaves structure the noise cannot explain is not what the data
         // lack; the decision is then `unexplained`, with its share reported.
+        const bool ok_before_adequacy = ok;
+        c.adequate = true;
         if (opt.require_noise_after) {
             bool adequate = false;
             std::string stats;
@@ -977,7 +979,6 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             if (!adequate) {
                 add_note(c, "structure remains after it (" + stats + ")");
                 c.noise_check_after = stats;
-                c.fails_only_adequacy = ok;  // so far every other condition holds
                 ok = false;
             }
         }
@@ -1007,7 +1008,8 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         const bool scale_ok = vs_scale(c);
         const bool levels_ok = vs_levels(s);
         c.supported = scale_ok && levels_ok && ok;
-        c.fails_only_adequacy = c.fails_only_adequacy && !c.adequate && scale_ok && levels_ok && c.cv_passes;
+        // supported but for what it leaves
+        c.fails_only_adequacy = !c.adequate && ok_before_adequacy && c.cv_passes && scale_ok && levels_ok;
     };
     for (Scored& s : scored) assess(s, npos);
     // Pairs: among the best apparatus singles better than the model as it is,

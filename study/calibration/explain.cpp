@@ -429,15 +429,13 @@ std::string withhold_reason(const CalibrationDefinition& d, const CalibrationRes
                    ": the residual carries what that bound holds back, which the effect may stand in for; widen the "
                    "bound and calibrate again";
     }
-    bool force_factor = false;
-    for (const EffectDefinition& e : effect_registry()) {
-        if (!e.scales_force) continue;
-        const std::string& n = *s.effect;
-        for (std::size_t at = n.find(e.name); at != std::string::npos; at = n.find(e.name, at + 1)) {
-            const std::size_t end = at + e.name.size();
-            force_factor = force_factor || ((at == 0 || n[at - 1] == '+') && (end == n.size() || n[end] == '+'));
-        }
-    }
+    // the named candidate's rows: a force factor alone or in a pair
+    const auto named = std::find_if(s.candidates.begin(), s.candidates.end(),
+                                    [&s](const CandidateResult& c) { return c.name == *s.effect; });
+    const bool force_factor =
+        named != s.candidates.end() && std::any_of(named->effects.begin(), named->effects.end(), [](const std::string& n) {
+            return select_effects({n}).front()->scales_force;
+        });
     if (!force_factor) return {};
     std::string free;
     for (const ParameterEstimate& p : r.parameters)

@@ -235,6 +235,14 @@ TEST(LoopReport, AForceFactorIsWithheldWhileTheLevelIsNotIdentified) {
     SelectionReport s;
     s.decision = "effect";
     s.effect = "load_cell_gain";
+    // the candidates the selection reports, each with its rows
+    for (const std::vector<std::string>& rows : std::vector<std::vector<std::string>>{
+             {"load_cell_gain"}, {"load_cell_offset", "load_cell_gain"}, {"load_train_compliance"}}) {
+        CandidateResult c;
+        c.effects = rows;
+        c.name = rows.size() == 1 ? rows[0] : rows[0] + "+" + rows[1];
+        s.candidates.push_back(c);
+    }
     const SelectionOptions opt;
     const std::string why = withhold_reason(d, r, s, opt);
     EXPECT_NE(why.find("did not identify friction (90 % interval 0.33 to 0.87)"), std::string::npos) << why;
