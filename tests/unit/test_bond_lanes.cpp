@@ -6,11 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 #include <vector>
 
+#include "../physics/bond_rig.hpp"
 #include "bond/bond_lanes.hpp"
+#include "bond/bond_model.hpp"
 
 namespace shearlab {
 namespace {
@@ -135,6 +138,114 @@ TEST(BondLanes, SeriesMeetsTheExactCoefficientsAtTheLimit) {
         be = (1.0 - std::cos(t)) / t2;
         EXPECT_NEAR(as, ae, 4.5e-16) << t2;  // 4 ulp of 1
         EXPECT_NEAR(bs, be, 1e-9 * be) << t2;  // ulp(1) / (t^2 / 2) = 2.2e-10 relative
+    }
+}
+
+// The bond model's loads, step by step, against the scalar bond evaluated and
+// summed by hand (ascending bond index per particle): a lattice of 216
+// touching spheres, each moving and spinning at its own constant rate, its
+// 540 bonds breaking one after another until almost all have broken; one
+// sphere leaves the simulation half-way.
+// Every force and torque must agree, on one thread and on two, to 1e-12 of
+// the step's largest bond load: the reference is compiled in this file, where
+// GCC may contract the scalar kernel's products into fused multiply-adds
+// otherwise than in the library (the two then differ in the last bits; the
+// lanes' own bits are checked above), and a load lost or summed twice is
+// off by the whole load.
+TEST(BondLanes, TheModelsLoadsAreTheScalarBondsThroughBreaks) {
+    for (int threads : {1, 2}) {
+        const bondtest::ThreadGuard guard(threads);
+        Particles p;
+        std::mt19937_64 g(5);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        const int n = 6;
+        for (int a = 0; a < n; ++a)
+            for (int b = 0; b < n; ++b)
+                for (int c = 0; c < n; ++c) {
+                    const auto k = static_cast<std::int64_t>(p.size());
+                    p.add(k, 0, 1e-3, 2600.0, Vec3(2e-3 * a, 2e-3 * b, 2e-3 * c));
+                    p.v.back() = Vec3(u(g), u(g), u(g)) * 2e-3;
+                    p.omega.back() = Vec3(u(g), u(g), u(g)) * 2.0;
+                }
+        BondParams prm;
+        prm.radius = 0.5e-3;
+        prm.normal_stiffness = 1e12;
+        prm.shear_stiffness = 1e12;
+        prm.normal_strength = 1e6;
+        prm.shear_strength = 1e6;
+        BondTable table(1);
+        table.set(0, 0, prm);
+        BondModel m(table, {1e-9, 1.0});
+        m.set_serial(threads == 1);
+        const Domain d;
+        ASSERT_EQ(m.install(p, d, 0.0), 540u);
+        const BondList start = m.bonds();
+        const std::size_t nb = start.size();
+        std::vector<BondState> ref = start.state;
+        std::vector<std::uint8_t> intact(nb, 1);
+        const double dt = 1e-5;
+        std::size_t mismatched = 0;
+        for (int step = 0; step < 120; ++step) {
+            if (step == 60) p.active[100] = 0;
+            for (std::size_t k = 0; k < p.size(); ++k) {
+                p.f[k].setZero();
+                p.torque[k].setZero();
+            }
+            m.add_forces(p, d, dt);
+            // the reference: every intact bond between active spheres, then the sums
+            std::vector<BondResult> res(nb);
+            std::vector<std::uint8_t> summed(nb, 0);
+            for (std::size_t b = 0; b < nb; ++b) {
+                const auto i = static_cast<std::size_t>(start.i[b]), j = static_cast<std::size_t>(start.j[b]);
+                if (!intact[b] || !p.active[i] || !p.active[j]) continue;
+                const BondInput in{p.x[i] - p.x[j], p.radius[i], p.radius[j], p.v[i], p.v[j], p.omega[i],
+                                   p.omega[j]};
+                res[b] = ParallelBond::evaluate(prm, start.section[b], ref[b], in, dt);
+                if (broken(ref[b], prm, start.section[b]) != BondBreak::none) {
+                    intact[b] = 0;
+                    continue;
+                }
+                summed[b] = 1;
+            }
+            double f_scale = 0.0, t_scale = 0.0;  // the largest bond load of the step
+            for (std::size_t b = 0; b < nb; ++b) {
+                f_scale = std::max(f_scale, res[b].force_i.norm());
+                t_scale = std::max({t_scale, res[b].torque_i.norm(), res[b].torque_j.norm()});
+            }
+            for (std::size_t k = 0; k < p.size(); ++k) {
+                Vec3 fs = Vec3::Zero(), ts = Vec3::Zero();
+                for (std::size_t b = 0; b < nb; ++b) {
+                    if (!summed[b]) continue;
+                    if (static_cast<std::size_t>(start.i[b]) == k) {
+                        fs += res[b].force_i;
+                        ts += res[b].torque_i;
+                    } else if (static_cast<std::size_t>(start.j[b]) == k) {
+                        fs -= res[b].force_i;
+                        ts += res[b].torque_j;
+                    }
+                }
+                Vec3 f0 = Vec3::Zero(), t0 = Vec3::Zero();
+                f0 += fs;
+                t0 += ts;
+                if (!((p.f[k] - f0).norm() <= 1e-12 * f_scale && (p.torque[k] - t0).norm() <= 1e-12 * t_scale))
+                    ++mismatched;
+            }
+            for (std::size_t k = 0; k < p.size(); ++k) p.x[k] += dt * p.v[k];
+            m.set_clock((step + 1) * dt);
+        }
+        EXPECT_EQ(mismatched, 0u) << threads << " threads";
+        const std::size_t broke = m.counts().broken;
+        EXPECT_EQ(broke, nb - static_cast<std::size_t>(std::count(intact.begin(), intact.end(), 1)));
+        EXPECT_GT(broke, 9 * nb / 10) << "most bonds must break";
+        EXPECT_LT(broke, nb) << "some bonds must stay intact";
+        // the list's states are the reference's
+        const BondList& end = m.bonds();
+        std::size_t state_mismatched = 0;
+        for (std::size_t b = 0; b < nb; ++b)
+            if (intact[b] && !((end.state[b].ft - ref[b].ft).norm() <= 1e-12 * ref[b].ft.norm() &&
+                               std::abs(end.state[b].fn - ref[b].fn) <= 1e-12 * std::abs(ref[b].fn)))
+                ++state_mismatched;
+        EXPECT_EQ(state_mismatched, 0u);
     }
 }
 
