@@ -26,6 +26,20 @@ inline BondParams strong_params(double r_b) {
     return p;
 }
 
+// The bond of the unit tests' 1 mm spheres (one material): radius 0.5 mm,
+// stiffnesses 1e12 N/m^3, both strengths `strength` Pa.
+inline BondTable unit_bond_table(double strength = 1e6) {
+    BondParams p;
+    p.radius = 0.5e-3;
+    p.normal_stiffness = 1e12;
+    p.shear_stiffness = 1e12;
+    p.normal_strength = strength;
+    p.shear_strength = strength;
+    BondTable t(1);
+    t.set(0, 0, p);
+    return t;
+}
+
 // Extra forces from a callback (tip loads, drag).
 class CallbackForce final : public ForceSource {
 public:

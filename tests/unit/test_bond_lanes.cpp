@@ -167,14 +167,8 @@ TEST(BondLanes, TheModelsLoadsAreTheScalarBondsThroughBreaks) {
                     p.v.back() = Vec3(u(g), u(g), u(g)) * 2e-3;
                     p.omega.back() = Vec3(u(g), u(g), u(g)) * 2.0;
                 }
-        BondParams prm;
-        prm.radius = 0.5e-3;
-        prm.normal_stiffness = 1e12;
-        prm.shear_stiffness = 1e12;
-        prm.normal_strength = 1e6;
-        prm.shear_strength = 1e6;
-        BondTable table(1);
-        table.set(0, 0, prm);
+        const BondTable table = bondtest::unit_bond_table();
+        const BondParams& prm = table.at(0, 0);
         BondModel m(table, {1e-9, 1.0});
         m.set_serial(threads == 1);
         const Domain d;

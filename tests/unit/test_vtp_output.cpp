@@ -88,15 +88,7 @@ TEST(VtpOutput, BondsIntactAndBroken) {
     const bondtest::ThreadGuard serial(1);  // a 3-particle system: OpenMP barriers would dominate
     Particles p;
     for (int k = 0; k < 3; ++k) p.add(10 + k, 0, 1e-3, 2600.0, Vec3(2e-3 * k, 0, 0));
-    BondParams prm;
-    prm.radius = 0.5e-3;
-    prm.normal_stiffness = 1e12;
-    prm.shear_stiffness = 1e12;
-    prm.normal_strength = 1e6;
-    prm.shear_strength = 1e6;
-    BondTable t(1);
-    t.set(0, 0, prm);
-    BondModel m(t, {1e-6, 1.0});
+    BondModel m(bondtest::unit_bond_table(), {1e-6, 1.0});
     ASSERT_EQ(m.install(p, Domain{}, 0.0), 2u);
     // stretch bond 1 (particles 1-2) until it breaks in tension; bond 0 is
     // stretched and sheared a little
