@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -172,6 +173,7 @@ struct BatchCommand {
     std::string file, out_dir;
     BatchExecution run;
     bool share = false;  // --shard K/N was given (also 1/1: an array of one task)
+    bool wait_given = false;  // --shard-wait was given
 };
 
 inline int run_batch_command(const char* name, const char* usage, const char* what,
@@ -182,6 +184,7 @@ inline int run_batch_command(const char* name, const char* usage, const char* wh
         ArgReader r(args);
         while (r.next()) {
             if (r.is("--shard")) c.share = true;
+            if (r.is("--shard-wait")) c.wait_given = true;
             if (r.is("--out")) c.out_dir = r.value();
             else if (batch_option(r, c.run) || (own && own(r))) continue;
             else if (const std::string& f = r.positional(); c.file.empty()) c.file = f;
@@ -191,6 +194,13 @@ inline int run_batch_command(const char* name, const char* usage, const char* wh
         }
         if (c.file.empty() && !file_optional) throw std::invalid_argument(std::string("no ") + what + " file given");
         if (c.out_dir.empty()) throw std::invalid_argument("--out DIR is required");
+        if (c.wait_given && !c.share && c.run.mode != BatchMode::slurm)
+            throw std::invalid_argument("--shard-wait bounds the wait of a share (--shard K/N) or of a Slurm array "
+                                        "(--slurm N): give one of them, or leave --shard-wait out");
+        if (!c.run.cache_dir.empty() && std::filesystem::exists(c.run.cache_dir) &&
+            !std::filesystem::is_directory(c.run.cache_dir))
+            throw std::invalid_argument("--cache expects a directory, got '" + c.run.cache_dir +
+                                        "', which is a file");
     } catch (const std::exception& e) {
         std::cerr << name << ": " << e.what() << "\n" << usage;
         return 2;

@@ -40,7 +40,18 @@ CsvColumns read_columns(const JsonReader& r) {
     c.vertical_displacement = r.string_or("vertical_displacement", "");
     c.displacement_unit = r.choice_or("displacement_unit", c.displacement_unit, {"mm", "m", "um"});
     c.force_unit = r.choice_or("force_unit", c.force_unit, {"N", "kN"});
+    if (r.has("vertical_unit") && c.vertical_displacement.empty())
+        r.fail("vertical_unit", "expected only with a vertical_displacement column");
     c.vertical_unit = r.choice_or("vertical_unit", c.vertical_unit, {"mm", "m", "um"});
+    // one column, one role
+    const std::string force_key = c.shear_stress.empty() ? "shear_force" : "shear_stress";
+    const std::string force_col = c.shear_stress.empty() ? c.shear_force : c.shear_stress;
+    if (force_col == c.displacement)
+        r.fail(force_key, "expected another column than the displacement's (\"" + c.displacement + "\"), got the same");
+    if (!c.vertical_displacement.empty() && (c.vertical_displacement == c.displacement || c.vertical_displacement == force_col))
+        r.fail("vertical_displacement", "expected a column of its own, got \"" + c.vertical_displacement +
+                                            "\", which is already the " +
+                                            (c.vertical_displacement == c.displacement ? "displacement" : force_key));
     return c;
 }
 
@@ -125,6 +136,28 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
                         shear_plane_area(t.measured.box_shape, *t.measured.specimen_width_m, 0.0);
     else
         r.fail("normal_load", "expected the normal load in N: the file '" + t.file + "' does not give it");
+    // a record that cannot be a shear test as read: a unit or a sign is wrong
+    {
+        const auto [lowest, highest] =
+            std::minmax_element(t.measured.shear_force_N.begin(), t.measured.shear_force_N.end());
+        const double peak = *highest;
+        const double travel = t.measured.displacement_m.back() - t.measured.displacement_m.front();
+        const std::string units = t.format == "csv" ? " (/columns/force_unit, default N)" : "";
+        if (!(peak > -*lowest))
+            r.fail("file", "the file '" + t.file + "' has a shear force mostly below zero (from " +
+                               format_number(*lowest, 6) + " to " + format_number(peak, 6) +
+                               " N): a shear test resists the shear; is the force's sign reversed?");
+        if (travel < 0.5e-3)
+            r.fail("file", "the file '" + t.file + "' covers " + format_number(travel * 1e3, 6) +
+                               " mm of shear displacement, less than 0.5 mm: no shear curve" +
+                               (t.format == "csv" ? "; is /columns/displacement_unit (default mm) right?" : ""));
+        const double ratio = peak / t.normal_load;
+        if (ratio < 0.005 || ratio > 50.0)
+            r.fail("file", "the file '" + t.file + "' peaks at " + format_number(peak, 6) + " N of shear under " +
+                               format_number(t.normal_load, 6) + " N of normal load, a ratio of " +
+                               format_number(ratio, 3) + " where a soil gives 0.005 to 50: is the force unit" + units +
+                               " or the normal load right?");
+    }
     return t;
 }
 
@@ -216,6 +249,14 @@ CalibrationParameterSpec read_parameter(const JsonReader& r, const nlohmann::jso
     if (!(p.upper > p.lower))
         r.fail("max", "expected a number > min (" + format_number(p.lower) + "), got " + format_number(p.upper));
     const std::string known = case_key_unit(p.paths.front());
+    for (std::size_t k = 1; k < p.paths.size(); ++k)
+        if (case_key_unit(p.paths[k]) != known)
+            r.array("paths", 1)[k].fail("case key '" + p.paths[k] + "' is in " +
+                                     (case_key_unit(p.paths[k]).empty() ? std::string("an unknown unit")
+                                                                        : case_key_unit(p.paths[k])) +
+                                     ", the first path '" + p.paths.front() + "' in " +
+                                     (known.empty() ? std::string("an unknown unit") : known) +
+                                     ": one value can only set keys of one unit");
     if (!r.has("unit") && known.empty()) {
         // an unknown path is named as such, before its unit is asked for
         nlohmann::json doc = base_doc;
@@ -286,6 +327,10 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         const JsonReader set = root.at("set");
         set.require_object();
         for (const auto& [k, v] : set.json().items()) {
+            if (k == "sample.seed" || k == "protocol.normal_load")
+                set.fail(k, "'" + k + "' is set by the calibration for every run (" +
+                                (k == "sample.seed" ? "the seeds: /seeds" : "each test's load: /tests/i/normal_load") +
+                                "), so a value here would be ignored: remove it");
             try {
                 set_case_value(d.base_doc, k, v, file);
             } catch (const SpecError& e) {
@@ -333,10 +378,21 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         const JsonReader o = root.at("objective");
         o.require_object();
         o.only_keys({"peak_force", "displacement_at_peak", "dilation"});
-        d.weight_peak_force = o.number_or("peak_force", 0.0, Range::non_negative(), "-");
-        d.weight_displacement_at_peak = o.number_or("displacement_at_peak", 0.0, Range::non_negative(), "-");
-        d.weight_dilation = o.number_or("dilation", 0.0, Range::non_negative(), "-");
+        // weights of terms of order one beside the NRMSE: up to 1e3 times it
+        d.weight_peak_force = o.number_or("peak_force", 0.0, Range::closed(0.0, 1e3), "-");
+        d.weight_displacement_at_peak = o.number_or("displacement_at_peak", 0.0, Range::closed(0.0, 1e3), "-");
+        d.weight_dilation = o.number_or("dilation", 0.0, Range::closed(0.0, 1e3), "-");
     }
+    if (d.weight_dilation > 0.0)
+        for (std::size_t ti = 0; ti < d.tests.size(); ++ti)
+            if (!d.tests[ti].held_out && !d.tests[ti].measured.has_vertical())
+                root.at("objective").fail("dilation", "expected the vertical displacement in every fitted test, test \"" +
+                                                           d.tests[ti].name + "\" (/tests/" + std::to_string(ti) +
+                                                           ") has none" +
+                                                           (d.tests[ti].format == "csv"
+                                                                ? " (name its column: columns/vertical_displacement)"
+                                                                : "") +
+                                                           ": the dilation term would be left out");
     if (root.has("metrics")) d.metrics = read_metric_options_at(root.at("metrics"));
     if (root.has("seeds")) {
         const JsonReader s = root.at("seeds");
@@ -351,11 +407,11 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         b.only_keys({"points", "initial_points", "batch", "replicates"});
         d.budget = static_cast<std::size_t>(b.integer_or("points", 40, 2, 10000));
         d.initial_points = static_cast<std::size_t>(b.integer_or("initial_points", 0, 0, 10000));
+        if (d.initial_points == 1)
+            b.fail("initial_points", "expected 0 (the default design) or an integer >= 2 (a surrogate needs two "
+                                     "points), got 1");
         d.batch = static_cast<std::size_t>(b.integer_or("batch", 2, 1, 256));
         d.replicates = static_cast<std::size_t>(b.integer_or("replicates", 3, 0, 100));
-        if (d.seed_pool != 0 && d.seed_pool < d.replicates)
-            root.fail("seeds", "expected a seed pool of at least the replicates (" + std::to_string(d.replicates) +
-                                   "), got " + std::to_string(d.seed_pool));
         const std::size_t n0 = d.initial_points ? d.initial_points
                                                 : std::max<std::size_t>(4 * d.parameters.size(), d.parameters.size() + 3);
         const std::size_t least = n0 + k_calibration_refine_steps + d.replicates;
@@ -365,6 +421,10 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
                                  std::to_string(d.replicates) + "): " + std::to_string(least) + " points, got " +
                                  std::to_string(d.budget));
     }
+    if (d.seed_pool != 0 && d.seed_pool < d.replicates)
+        root.fail("seeds", "expected a seed pool (/seeds/pool) of at least the replicates (/budget/replicates, " +
+                               std::to_string(d.replicates) + (root.has("budget") ? "" : " by default") + "), got " +
+                               std::to_string(d.seed_pool));
     if (root.has("stop")) {
         const JsonReader s = root.at("stop");
         s.require_object();

@@ -7,6 +7,8 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -74,7 +76,22 @@ TEST(BatchArgs, CommandExitCodes) {
     EXPECT_EQ(run_batch_command("t", "usage\n", "study", {"a.json", "b.json", "--out", "d"}, c3, nullptr, body), 2);
     BatchCommand c4;
     EXPECT_EQ(run_batch_command("t", "usage\n", "study", {"a.json", "--out", "d", "--bogus"}, c4, nullptr, body), 2);
+    // --shard-wait with nothing to wait for; --cache naming a file
+    BatchCommand c4w;
+    EXPECT_EQ(run_batch_command("t", "usage\n", "study", {"a.json", "--out", "d", "--shard-wait", "5"}, c4w, nullptr,
+                                body),
+              2);
+    const std::string file = (std::filesystem::temp_directory_path() / "shearlab_cache_is_a_file").string();
+    std::ofstream(file) << "x";
+    BatchCommand c4c;
+    EXPECT_EQ(run_batch_command("t", "usage\n", "study", {"a.json", "--out", "d", "--cache", file}, c4c, nullptr, body),
+              2);
+    std::filesystem::remove(file);
     EXPECT_FALSE(ran);
+    BatchCommand c4s;
+    EXPECT_EQ(run_batch_command("t", "usage\n", "study", {"a.json", "--out", "d", "--shard", "1/2", "--shard-wait", "5"},
+                                c4s, nullptr, body_ok),
+              0);
     // a file optional, an own option, a run error: 1
     BatchCommand c5;
     std::string from;
@@ -119,8 +136,8 @@ TEST(BatchArgs, UnknownOptionListsTheOptions) {
     testing::internal::CaptureStderr();
     EXPECT_EQ(run_batch_command("t", "usage\n", "study", args, c, nullptr, [] { return 0; }), 2);
     const std::string err = testing::internal::GetCapturedStderr();
-    EXPECT_NE(err.find("t: unknown option '--frobnicate' (options: --shard, --out, --jobs, --threads, --cache, "
-                       "--no-cache, --quiet, --progress-every, --shard-wait, --slurm)"),
+    EXPECT_NE(err.find("t: unknown option '--frobnicate' (options: --shard, --shard-wait, --out, --jobs, --threads, "
+                       "--cache, --no-cache, --quiet, --progress-every, --slurm)"),
               std::string::npos)
         << err;
 }

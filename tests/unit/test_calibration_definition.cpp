@@ -235,8 +235,66 @@ TEST(CalibrationDefinition, SpecimenHeightFromTheFileAndTheBoxChecked) {
 // The error of j names the JSON path `path` (with the file) and says `words`.
 void expect_refused(const nlohmann::json& j, const std::string& path, const std::string& words) {
     const std::string e = error_of(j);
-    EXPECT_NE(e.find(path), std::string::npos) << e;
-    EXPECT_NE(e.find(words), std::string::npos) << e;
+    EXPECT_NE(e.find(path), std::string::npos) << path << ": " << e;
+    EXPECT_NE(e.find(words), std::string::npos) << words << ": " << e;
+}
+
+// Records and definitions that read without a syntax error but cannot be what
+// the user meant: each refused before any run, naming where to look.
+TEST(CalibrationDefinition, ImplausibleRecordsAndContradictionsAreRefused) {
+    {
+        std::ofstream f(scratch() / "negative.csv");
+        f << "d_mm,F_N\n";
+        for (int i = 0; i < 60; ++i) f << 0.05 * i << "," << -300.0 * 0.05 * i / (1.0 + 0.0025 * i * i) << "\n";
+    }
+    nlohmann::json j = good();
+    j["tests"][0]["file"] = "negative.csv";
+    expect_refused(j, "/tests/0/file", "sign reversed");
+    // a force in kN declared as N: 0.15 N of shear under 441 N
+    j = good();
+    j["tests"][0]["columns"]["force_unit"] = "kN";  // and the reverse: 150 kN under 441 N
+    expect_refused(j, "/tests/0/file", "force unit");
+    j = good();
+    j["tests"][0]["normal_load"] = 4.41e6;
+    expect_refused(j, "/tests/0/file", "normal load right");
+    // one column in two roles
+    j = good();
+    j["tests"][0]["columns"]["shear_force"] = "d_mm";
+    expect_refused(j, "/tests/0/columns/shear_force", "displacement");
+    j = good();
+    j["tests"][0]["columns"]["vertical_displacement"] = "F_N";
+    expect_refused(j, "/tests/0/columns/vertical_displacement", "shear_force");
+    j = good();
+    j["tests"][0]["columns"]["vertical_unit"] = "um";
+    expect_refused(j, "/tests/0/columns/vertical_unit", "vertical_displacement column");
+    // one value for keys of two units
+    j = good();
+    j["parameters"][0].erase("path");
+    j["parameters"][0]["paths"] = {"contact.friction", "material.shear_modulus"};
+    j["parameters"].erase(1);
+    expect_refused(j, "/parameters/0/paths/1", "one unit");
+    // weights far beyond the NRMSE's scale, one initial point, fewer seeds than replicates
+    j = good();
+    j["objective"] = {{"peak_force", 1e308}};
+    expect_refused(j, "/objective/peak_force", "");
+    j = good();
+    j["budget"]["initial_points"] = 1;
+    expect_refused(j, "/budget/initial_points", ">= 2");
+    j = good();
+    j.erase("budget");
+    j["seeds"] = {{"pool", 1}};
+    expect_refused(j, "/seeds", "by default");
+    // a dilation weight with a record that has no vertical displacement
+    j = good();
+    j["objective"] = {{"dilation", 1.0}};
+    expect_refused(j, "/objective/dilation", "vertical displacement");
+    // keys the calibration sets for every run
+    j = good();
+    j["set"] = {{"sample.seed", 5}};
+    expect_refused(j, "/set/sample.seed", "ignored");
+    j = good();
+    j["set"] = {{"protocol.normal_load", 1e4}};
+    expect_refused(j, "/set/protocol.normal_load", "ignored");
 }
 
 TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
@@ -251,8 +309,8 @@ TEST(CalibrationDefinition, WhatCannotBeFittedIsRefusedBeforeAnyRun) {
     expect_refused(j, "/tests/0/file", "never varies");
     // a record longer than half the case's box (a unit given wrong)
     j = good();
-    j["tests"][0]["columns"]["displacement_unit"] = "um";  // 2.95 mm read as um: fine
-    EXPECT_EQ(error_of(j), "");
+    j["tests"][0]["columns"]["displacement_unit"] = "um";  // 2.95 mm read as um: 3 um of travel
+    expect_refused(j, "/tests/0/file", "displacement_unit");
     j["set"] = {{"box.width", 0.005}, {"sample.radius.min", 0.2e-3}, {"sample.radius.max", 0.3e-3},
                 {"box.gap", 0.1e-3}, {"protocol.max_displacement", 0.002}, {"protocol.time_step", 1e-6}};
     j["tests"][0]["columns"].erase("displacement_unit");

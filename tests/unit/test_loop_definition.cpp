@@ -107,6 +107,15 @@ TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
     j = good();
     j["dem_refit"] = {{"points", 14}, {"sweeps", 2}};
     expect(j, "/dem_refit", "sweeps");
+    // a re-simulated effect whose runs at its bounds are not a valid case: the
+    // ring gap at its 2 mm bound raises the shear plane above a specimen that
+    // is high enough at the case's 0.5 mm
+    j = good();
+    j["set"] = {{"sample.height", 0.0185}};
+    j["effects"] = {"load_train_compliance", "ring_gap"};
+    expect(j, "/effects", "effect 'ring_gap' cannot be refitted");
+    j["effects"] = {"load_train_compliance"};
+    EXPECT_EQ(error_of(j), "");
     // a calibration entry is still checked by the calibration's reader
     j = good();
     j["budget"] = {{"points", 12}, {"replicaets", 3}};
