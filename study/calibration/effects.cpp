@@ -211,6 +211,9 @@ std::vector<const EffectDefinition*> select_effects(const std::vector<std::strin
         return out;
     }
     for (const std::string& n : names) {
+        if (n == "all")
+            throw std::invalid_argument("effects: \"all\" stands alone (every candidate); give it as \"effects\": "
+                                        "\"all\", or list the candidates without it");
         const auto it = std::find_if(t.begin(), t.end(), [&n](const EffectDefinition& e) { return e.name == n; });
         if (it == t.end()) {
             std::string known;

@@ -235,6 +235,9 @@ std::string num(double v, int digits = 4) { return std::isfinite(v) ? format_num
 LoopDefinition read_loop(const nlohmann::json& doc, const std::string& file, const std::string& base_dir) {
     const JsonReader root(doc, file);
     root.require_object();
+    std::vector<std::string> keys = calibration_keys();
+    keys.insert(keys.end(), {"effects", "selection", "dem_refit"});
+    root.only_keys(keys);
     LoopDefinition l;
     if (!root.has("effects")) root.fail("effects", "expected \"all\" or an array of effect names, got none");
     l.effects = read_effects(root);

@@ -309,8 +309,7 @@ nlohmann::json calibration_case_doc(const CalibrationDefinition& d, const std::v
 CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::string& file, const std::string& base_dir) {
     const JsonReader root(doc, file);
     root.require_object();
-    root.only_keys({"description", "base_case", "set", "tests", "preparation", "parameters", "objective", "metrics",
-                    "seeds", "budget", "stop", "solid_fraction", "specimen_height"});
+    root.only_keys(calibration_keys());
     CalibrationDefinition d;
     d.file = file;
     d.source = doc;
@@ -448,6 +447,14 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
             }
         }
     return d;
+}
+
+const std::vector<std::string>& calibration_keys() {
+    static const std::vector<std::string> keys = {"description", "base_case",  "set",      "tests",
+                                                  "preparation", "parameters", "objective", "metrics",
+                                                  "seeds",       "budget",     "stop",      "solid_fraction",
+                                                  "specimen_height"};
+    return keys;
 }
 
 CalibrationDefinition load_calibration(const std::string& path) {

@@ -133,6 +133,8 @@ struct CalibrationDefinition {
 
 // Reads, resolves and validates; throws SpecError naming file and JSON path.
 [[nodiscard]] CalibrationDefinition load_calibration(const std::string& path);
+// The top-level keys of a calibration file.
+[[nodiscard]] const std::vector<std::string>& calibration_keys();
 [[nodiscard]] CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::string& file,
                                                      const std::string& base_dir);
 

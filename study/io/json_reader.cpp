@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cctype>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -166,6 +167,9 @@ std::string path_of(const std::vector<KeyFrame>& frames, const std::string& last
 }  // namespace
 
 nlohmann::json load_json_file(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec))
+        throw SpecError(path, "", "expected a JSON file, got a directory");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw SpecError(path, "", "expected a readable JSON file, got no such file (or it cannot be opened)");
     std::stringstream ss;

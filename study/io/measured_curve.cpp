@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -75,6 +76,8 @@ std::string number_problem(NumberStatus st, std::string_view text) {
 }
 
 std::string read_whole_file(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw MeasuredDataError(path, "", "expected a file, got a directory");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw MeasuredDataError(path, "", "cannot open the file");
     std::ostringstream os;

@@ -288,6 +288,10 @@ TEST(CalibrationDefinition, ImplausibleRecordsAndContradictionsAreRefused) {
     j = good();
     j["objective"] = {{"dilation", 1.0}};
     expect_refused(j, "/objective/dilation", "vertical displacement");
+    // a directory where a measured file was expected
+    j = good();
+    j["tests"][0]["file"] = ".";
+    expect_refused(j, "/tests/0/file", "got a directory");
     // keys the calibration sets for every run
     j = good();
     j["set"] = {{"sample.seed", 5}};

@@ -60,4 +60,11 @@ TEST(JsonFile, ANumberBeyondADoubleIsRefusedWithItsLine) {
     EXPECT_EQ(e.find("json.exception"), std::string::npos) << e;
 }
 
+// A directory given as the file: said as such (it read as a syntax error at line 1).
+TEST(JsonFile, ADirectoryIsNotAFile) {
+    const test::TempDir d("json_dir");
+    const std::string e = error_of(d.path().string());
+    EXPECT_NE(e.find("got a directory"), std::string::npos) << e;
+}
+
 }  // namespace shearlab

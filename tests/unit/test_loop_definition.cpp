@@ -116,6 +116,13 @@ TEST(LoopDefinition, BadEntriesNameTheFileAndPath) {
     expect(j, "/effects", "effect 'ring_gap' cannot be refitted");
     j["effects"] = {"load_train_compliance"};
     EXPECT_EQ(error_of(j), "");
+    // "all" among names, and an unknown key at the top (the loop's own keys listed)
+    j = good();
+    j["effects"] = {"all", "seating_slack"};
+    expect(j, "/effects", "\"all\" stands alone");
+    j = good();
+    j["effect"] = "all";
+    expect(j, "/effect", "did you mean 'effects'");
     // a calibration entry is still checked by the calibration's reader
     j = good();
     j["budget"] = {{"points", 12}, {"replicaets", 3}};
