@@ -24,6 +24,7 @@
 // kept), usage errors with exit code 2 and run errors with exit code 1.
 #pragma once
 
+#include <algorithm>
 #include <charconv>
 #include <csignal>
 #include <cstdint>
@@ -106,6 +107,11 @@ private:
     std::size_t i_ = static_cast<std::size_t>(-1);
 };
 
+// --help or -h among a command's arguments: its usage on stdout, exit 0.
+inline bool wants_help(const std::vector<std::string>& args) {
+    return std::any_of(args.begin(), args.end(), [](const std::string& a) { return a == "--help" || a == "-h"; });
+}
+
 // "K/N" of --shard (1 <= K <= N) into k = K and n = N; std::invalid_argument
 // naming the option and the value otherwise.
 inline void parse_shard(const std::string& s, int& k, int& n) {
@@ -180,6 +186,10 @@ inline int run_batch_command(const char* name, const char* usage, const char* wh
                              const std::vector<std::string>& args, BatchCommand& c,
                              const std::function<bool(ArgReader&)>& own, const std::function<int()>& body,
                              bool file_optional = false) {
+    if (wants_help(args)) {
+        std::cout << usage;
+        return 0;
+    }
     try {
         ArgReader r(args);
         while (r.next()) {

@@ -8,7 +8,15 @@
 
 namespace shearlab::app {
 
+const char* const k_bench_usage =
+    "usage: shearlab bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--seed S] "
+    "[--parallel-threshold N] [--no-checks] [--json]\n";
+
 int cmd_bench(const std::vector<std::string>& args) {
+    if (wants_help(args)) {
+        std::cout << k_bench_usage;
+        return 0;
+    }
     BenchOptions o;
     bool json = false;
     try {
@@ -41,9 +49,7 @@ int cmd_bench(const std::vector<std::string>& args) {
         }
         return 0;
     } catch (const std::invalid_argument& e) {
-        std::cerr << "shearlab bench: " << e.what()
-                  << "\nusage: shearlab bench --case small|20k|100k --packing FILE [--steps N] [--threads T] [--seed S] "
-                     "[--parallel-threshold N] [--no-checks] [--json]\n";
+        std::cerr << "shearlab bench: " << e.what() << "\n" << k_bench_usage;
         return 2;
     } catch (const std::exception& e) {
         std::cerr << "shearlab bench: " << e.what() << "\n";

@@ -58,7 +58,15 @@ int draw_figures(const std::string& out_dir, const std::string& measured, bool b
 
 }  // namespace
 
+const char* const k_shear_usage =
+    "usage: shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] "
+    "[--cache DIR | --no-cache] [--vtk] [--vtk-every MM] [--plot [--measured FILE]]\n";
+
 int cmd_shear(const std::vector<std::string>& args) {
+    if (wants_help(args)) {
+        std::cout << k_shear_usage;
+        return 0;
+    }
     std::string case_file, measured;
     bool plot = false;
     std::vector<std::string> sets;
@@ -87,9 +95,7 @@ int cmd_shear(const std::vector<std::string>& args) {
             throw std::invalid_argument("--measured " + measured + ": no such file");
         o.peak_frames = plot;
     } catch (const std::exception& e) {
-        std::cerr << "shearlab shear: " << e.what()
-                  << "\nusage: shearlab shear CASE.json --out DIR [--set KEY=VALUE]... [--threads T] [--quiet] "
-                     "[--cache DIR | --no-cache] [--vtk] [--vtk-every MM] [--plot [--measured FILE]]\n";
+        std::cerr << "shearlab shear: " << e.what() << "\n" << k_shear_usage;
         return 2;
     }
     if (plot) {

@@ -34,7 +34,13 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
+const char* const k_verify_usage = "usage: shearlab verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n";
+
 int cmd_verify(const std::vector<std::string>& args) {
+    if (wants_help(args)) {
+        std::cout << k_verify_usage;
+        return 0;
+    }
     bool quiet = false;
     std::string csv_path;
     std::string only;
@@ -49,8 +55,7 @@ int cmd_verify(const std::vector<std::string>& args) {
             else r.reject();
         }
     } catch (const std::invalid_argument& e) {
-        std::cerr << "shearlab verify: " << e.what()
-                  << "\nusage: shearlab verify [--quiet] [--csv FILE] [--case NAME] [--threads T]\n";
+        std::cerr << "shearlab verify: " << e.what() << "\n" << k_verify_usage;
         return 2;
     }
     bool known = only.empty();

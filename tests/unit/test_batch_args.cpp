@@ -171,5 +171,23 @@ TEST(BatchArgs, EveryCommandReportsAnUnknownOption) {
     }
 }
 
+// --help (or -h) after any command: its usage on stdout, exit 0, nothing run.
+TEST(BatchArgs, EveryCommandPrintsItsUsageOnHelp) {
+    const std::string bin = SHEARLAB_BINARY;
+    for (const std::string cmd : {"shear", "run", "study", "calibrate", "explain", "bench", "verify"}) {
+        for (const char* flag : {"--help", "-h"}) {
+            const std::string line = "timeout 20 " + bin + " " + cmd + " " + flag + " 2>/dev/null";
+            FILE* p = ::popen(line.c_str(), "r");
+            ASSERT_NE(p, nullptr);
+            std::string out;
+            char buf[512];
+            while (std::fgets(buf, sizeof buf, p)) out += buf;
+            const int rc = ::pclose(p);
+            EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << cmd << " " << flag << ": " << rc << "\n" << out;
+            EXPECT_EQ(out.rfind("usage: shearlab " + cmd, 0), 0u) << cmd << " " << flag << ": " << out;
+        }
+    }
+}
+
 }  // namespace
 }  // namespace shearlab::app
