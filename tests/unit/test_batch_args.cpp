@@ -142,6 +142,15 @@ TEST(BatchArgs, UnknownOptionListsTheOptions) {
         << err;
 }
 
+// Runs `line` in a shell; its standard output into `out`; the wait status.
+int shell(const std::string& line, std::string& out) {
+    FILE* p = ::popen(line.c_str(), "r");
+    if (p == nullptr) return -1;
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+    return ::pclose(p);
+}
+
 // Every command of the program: exit 2 and the unknown option named with the
 // command's options (shear, run, study, calibrate, explain after a file;
 // bench and verify, which take none).
@@ -157,13 +166,8 @@ TEST(BatchArgs, EveryCommandReportsAnUnknownOption) {
              {"study collect /nonexistent/x", "--quiet"},
              {"bench", "--packing"},
              {"verify", "--case"}}) {
-        const std::string line = "timeout 20 " + bin + " " + cmd + " --frobnicate 2>&1";
-        FILE* p = ::popen(line.c_str(), "r");
-        ASSERT_NE(p, nullptr);
         std::string out;
-        char buf[512];
-        while (std::fgets(buf, sizeof buf, p)) out += buf;
-        const int rc = ::pclose(p);
+        const int rc = shell("timeout 20 " + bin + " " + cmd + " --frobnicate 2>&1", out);
         EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << cmd << ": " << rc << "\n" << out;
         EXPECT_NE(out.find("unknown option '--frobnicate' (options: "), std::string::npos) << cmd << ": " << out;
         EXPECT_NE(out.find(option), std::string::npos) << cmd << ": " << out;
@@ -176,13 +180,8 @@ TEST(BatchArgs, EveryCommandPrintsItsUsageOnHelp) {
     const std::string bin = SHEARLAB_BINARY;
     for (const std::string cmd : {"shear", "run", "study", "calibrate", "explain", "bench", "verify"}) {
         for (const char* flag : {"--help", "-h"}) {
-            const std::string line = "timeout 20 " + bin + " " + cmd + " " + flag + " 2>/dev/null";
-            FILE* p = ::popen(line.c_str(), "r");
-            ASSERT_NE(p, nullptr);
             std::string out;
-            char buf[512];
-            while (std::fgets(buf, sizeof buf, p)) out += buf;
-            const int rc = ::pclose(p);
+            const int rc = shell("timeout 20 " + bin + " " + cmd + " " + flag + " 2>/dev/null", out);
             EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 0) << cmd << " " << flag << ": " << rc << "\n" << out;
             EXPECT_EQ(out.rfind("usage: shearlab " + cmd, 0), 0u) << cmd << " " << flag << ": " << out;
         }
