@@ -517,9 +517,22 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
     const IniSection* phys = find_section(secs, "Physical Properties");
     const IniSection* app = find_section(secs, "Apparatus Sizes");
     const IniSection* cons = find_section(secs, "Consolidation Stage");
-    if (const auto h = ini_positive(path, phys, "Sample Height", t.notes)) t.specimen_height_m = *h * 1e-3;
+    // the DST-1 writes mm and mm^2: a value in m or m^2 is refused with its line
+    const auto in_unit = [&](const IniSection* where, std::string_view key, double value, double lo, double hi,
+                             const char* unit) {
+        if (value >= lo && value <= hi) return;
+        throw MeasuredDataError(path, std::to_string(where->entries.find(key)->second.line),
+                                "[" + where->name + "] " + std::string(key) + ": expected a value in " + unit + " (" +
+                                    format_number(lo, 6) + " to " + format_number(hi, 6) + " for a shear box), got " +
+                                    format_number(value, 6) + ": is it in another unit?");
+    };
+    if (const auto h = ini_positive(path, phys, "Sample Height", t.notes)) {
+        in_unit(phys, "Sample Height", *h, 1.0, 1000.0, "mm");
+        t.specimen_height_m = *h * 1e-3;
+    }
     if (const auto m = ini_positive(path, phys, "Sample Weight", t.notes)) t.specimen_mass_kg = *m * 1e-3;
     const std::optional<double> area_mm2 = ini_positive(path, app, "Box Area", t.notes);
+    if (area_mm2) in_unit(app, "Box Area", *area_mm2, 100.0, 1e6, "mm^2");
     if (area_mm2) t.specimen_width_m = std::sqrt(*area_mm2) * 1e-3;
     t.box_shape = BoxShape::square;
     std::optional<double> weight = ini_positive(path, stage, "Weight Applied", t.notes);

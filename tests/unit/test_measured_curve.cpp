@@ -305,10 +305,21 @@ TEST(MeasuredDst1, AHeaderValueNotEnteredIsNotedANegativeOneRefused) {
     // a negative one is no value at all: refused with its line
     text = ini_text(30);
     text.replace(text.find("Box Area=3600.000000"), 20, "Box Area=-3600.000000");
-    const std::string e = ini_error("negative.ini", text);
+    std::string e = ini_error("negative.ini", text);
     EXPECT_TRUE(contains(e, "negative.ini:9")) << e;
     EXPECT_TRUE(contains(e, "Box Area")) << e;
     EXPECT_TRUE(contains(e, "expected a positive value")) << e;
+    // a height in m, an area in m^2: the DST-1 writes mm and mm^2
+    text = ini_text(30);
+    text.replace(text.find("Sample Height=25.000000"), 23, "Sample Height=0.025000");
+    e = ini_error("metres.ini", text);
+    EXPECT_TRUE(contains(e, "Sample Height")) << e;
+    EXPECT_TRUE(contains(e, "expected a value in mm")) << e;
+    text = ini_text(30);
+    text.replace(text.find("Box Area=3600.000000"), 20, "Box Area=0.003600");
+    e = ini_error("square_metres.ini", text);
+    EXPECT_TRUE(contains(e, "square_metres.ini:9")) << e;
+    EXPECT_TRUE(contains(e, "mm^2")) << e;
 }
 
 TEST(MeasuredCsv, ValuesNoShearTestRecordsAreRefused) {
