@@ -268,21 +268,14 @@ LoopDefinition read_loop(const nlohmann::json& doc, const std::string& file, con
         if (r.d.seed_pool != 0 && r.d.seed_pool < r.d.replicates)
             root.fail("dem_refit", "expected replicates <= the seed pool (" + std::to_string(r.d.seed_pool) +
                                        "), got " + std::to_string(r.d.replicates));
-        // every run of the refit, each test with every parameter at both bounds, a valid case
-        for (const CalibrationTestSpec& t : r.d.tests)
-            for (int corner = 0; corner < 2; ++corner) {
-                std::vector<double> v;
-                for (const auto& q : r.d.parameters) v.push_back(corner ? q.upper : q.lower);
-                try {
-                    (void)read_shear_case(calibration_case_doc(r.d, v, t, r.d.first_seed),
-                                          file + " [effect " + e->name + ", test " + t.name + ", parameters at their " +
-                                              (corner ? "max" : "min") + "]");
-                } catch (const SpecError& err) {
-                    root.fail("effects", "effect '" + e->name + "' cannot be refitted on this case: a run with its " +
-                                             "parameters at their bounds is not a valid case (" + err.what() +
-                                             "); leave it out of \"effects\", or change the case");
-                }
-            }
+        // every run of the refit a valid case
+        try {
+            check_runs_at_bounds(r.d, "effect " + e->name + ", ");
+        } catch (const SpecError& err) {
+            root.fail("effects", "effect '" + e->name + "' cannot be refitted on this case: a run with its " +
+                                     "parameters at their bounds is not a valid case (" + err.what() +
+                                     "); leave it out of \"effects\", or change the case");
+        }
     }
     return l;
 }

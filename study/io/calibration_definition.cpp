@@ -249,14 +249,12 @@ CalibrationParameterSpec read_parameter(const JsonReader& r, const nlohmann::jso
     if (!(p.upper > p.lower))
         r.fail("max", "expected a number > min (" + format_number(p.lower) + "), got " + format_number(p.upper));
     const std::string known = case_key_unit(p.paths.front());
+    const auto shown_unit = [](const std::string& u) { return u.empty() ? std::string("an unknown unit") : u; };
     for (std::size_t k = 1; k < p.paths.size(); ++k)
-        if (case_key_unit(p.paths[k]) != known)
-            r.array("paths", 1)[k].fail("case key '" + p.paths[k] + "' is in " +
-                                     (case_key_unit(p.paths[k]).empty() ? std::string("an unknown unit")
-                                                                        : case_key_unit(p.paths[k])) +
-                                     ", the first path '" + p.paths.front() + "' in " +
-                                     (known.empty() ? std::string("an unknown unit") : known) +
-                                     ": one value can only set keys of one unit");
+        if (const std::string u = case_key_unit(p.paths[k]); u != known)
+            r.array("paths", 1)[k].fail("case key '" + p.paths[k] + "' is in " + shown_unit(u) + ", the first path '" +
+                                        p.paths.front() + "' in " + shown_unit(known) +
+                                        ": one value can only set keys of one unit");
     if (!r.has("unit") && known.empty()) {
         // an unknown path is named as such, before its unit is asked for
         nlohmann::json doc = base_doc;
@@ -432,21 +430,24 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         d.stop_patience = static_cast<std::size_t>(s.integer_or("patience", 2, 1, 100));
     }
 
-    // Every run the calibration can make must be a valid case: each test with
-    // every parameter at both bounds.
-    for (std::size_t ti = 0; ti < d.tests.size(); ++ti)
+    // Every run the calibration can make must be a valid case.
+    try {
+        check_runs_at_bounds(d, "");
+    } catch (const SpecError& e) {
+        root.fail("parameters", std::string("a run at the bounds is not a valid case: ") + e.what());
+    }
+    return d;
+}
+
+void check_runs_at_bounds(const CalibrationDefinition& d, const std::string& context) {
+    for (const CalibrationTestSpec& t : d.tests)
         for (int corner = 0; corner < 2; ++corner) {
             std::vector<double> v;
             for (const auto& p : d.parameters) v.push_back(corner ? p.upper : p.lower);
-            try {
-                (void)read_shear_case(calibration_case_doc(d, v, d.tests[ti], d.first_seed),
-                                      file + " [test " + d.tests[ti].name + ", parameters at their " +
-                                          (corner ? "max" : "min") + "]");
-            } catch (const SpecError& e) {
-                root.fail("parameters", std::string("a run at the bounds is not a valid case: ") + e.what());
-            }
+            (void)read_shear_case(calibration_case_doc(d, v, t, d.first_seed),
+                                  d.file + " [" + context + "test " + t.name + ", parameters at their " +
+                                      (corner ? "max" : "min") + "]");
         }
-    return d;
 }
 
 const std::vector<std::string>& calibration_keys() {

@@ -133,6 +133,10 @@ struct CalibrationDefinition {
 
 // Reads, resolves and validates; throws SpecError naming file and JSON path.
 [[nodiscard]] CalibrationDefinition load_calibration(const std::string& path);
+// Reads the case of every run `d` can make: each test with every parameter at
+// both bounds. Throws the first SpecError, its file "FILE [CONTEXTtest NAME,
+// parameters at their min|max]".
+void check_runs_at_bounds(const CalibrationDefinition& d, const std::string& context);
 // The top-level keys of a calibration file.
 [[nodiscard]] const std::vector<std::string>& calibration_keys();
 [[nodiscard]] CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::string& file,

@@ -532,8 +532,10 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
     }
     if (const auto m = ini_positive(path, phys, "Sample Weight", t.notes)) t.specimen_mass_kg = *m * 1e-3;
     const std::optional<double> area_mm2 = ini_positive(path, app, "Box Area", t.notes);
-    if (area_mm2) in_unit(app, "Box Area", *area_mm2, 100.0, 1e6, "mm^2");
-    if (area_mm2) t.specimen_width_m = std::sqrt(*area_mm2) * 1e-3;
+    if (area_mm2) {
+        in_unit(app, "Box Area", *area_mm2, 100.0, 1e6, "mm^2");
+        t.specimen_width_m = std::sqrt(*area_mm2) * 1e-3;
+    }
     t.box_shape = BoxShape::square;
     std::optional<double> weight = ini_positive(path, stage, "Weight Applied", t.notes);
     if (!weight) weight = ini_positive(path, cons, "Weight Applied", t.notes);
