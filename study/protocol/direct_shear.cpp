@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "core/exec/parallel.hpp"
+#include "core/health.hpp"
 #include "study/io/bond_output.hpp"
 #include "study/io/bond_parameters.hpp"
 #include "study/io/json_reader.hpp"
@@ -36,6 +37,18 @@ void write_curve_csv(const std::string& path, const std::vector<CurvePoint>& cur
 }
 
 namespace {
+
+// Warnings of a finished run (summary.json "warnings" and stderr): where the
+// curve is not the test the case asked for.
+//   the lid force's interval means off the normal load by more than 5 % (the
+//     servo holds the default case within 0.5 %, and the servo test asks 2 %);
+//   a time step above half the Rayleigh step (DEM practice is 0.1-0.3; the
+//     run refuses a step above the Rayleigh step itself);
+//   an overlap above half the smaller radius (Hertz theory is a small-strain
+//     contact; the health check stops the run at one radius).
+constexpr double k_warn_load_deviation = 0.05;
+constexpr double k_warn_rayleigh_fraction = 0.5;
+constexpr double k_warn_overlap = 0.5;
 
 // The wall forces of the last force evaluation (N; horizontal ones along the
 // shear direction x): the upper ring's and the lid's resistance to the shear
@@ -514,14 +527,20 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
     s.particles_lost = run.lost;
     s.particles_in_packing = run.packing_count;
     s.particles_active_at_end = run.active();
+    s.warnings = c.warnings;
+    const auto warn = [&](std::string w) {
+        if (!o.quiet) std::fprintf(stderr, "warning: %s\n", w.c_str());
+        s.warnings.push_back(std::move(w));
+    };
     if (run.bonds) {
         s.bonds = run.bonds->counts();
-        if (s.bonds.total == 0) {
-            s.warnings.push_back("the case is bonded but no bond was installed: no pair of particles was within the "
-                                 "install gap (/bond) after re-equilibration; the curve is that of a cohesionless "
-                                 "sample");
-            if (!o.quiet) std::fprintf(stderr, "warning: %s\n", s.warnings.back().c_str());
-        }
+        if (s.bonds.total == 0)
+            warn("the case is bonded but no bond was installed: no pair of particles was within the install gap "
+                 "(/bond) after re-equilibration; the curve is that of a cohesionless sample");
+        else if (curve.front().bonds_intact == 0)
+            warn("every one of the " + std::to_string(s.bonds.total) +
+                 " bonds broke before the shearing (under the normal load): the curve is that of a cohesionless "
+                 "sample; raise /bond/normal_strength and /bond/shear_strength, or lower /protocol/normal_load");
     }
     s.checks = sim.health_report();
     s.steps = sim.steps();
@@ -533,17 +552,31 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
     // A sample squashed below the shear plane (very soft particles under a
     // high load) leaves the upper ring empty: the curve then measures only
     // lid friction, not the shear strength of the sample.
-    s.warnings = c.warnings;
     double lid_min = rec.lid_ref;
     for (const CurvePoint& p : curve) lid_min = std::min(lid_min, rec.lid_ref + p.lid_displacement);
     s.lowest_lid_height_m = lid_min;
-    if (lid_min <= run.box.shear_plane()) {
-        s.warnings.push_back("the lid came down to " + format_number(lid_min * 1e3, 4) +
-                             " mm, at or below the shear plane (" + format_number(run.box.shear_plane() * 1e3, 4) +
-                             " mm): the sample does not reach into the upper ring, so the shear force is not the "
-                             "sample's shear resistance");
-        if (!o.quiet) std::fprintf(stderr, "warning: %s\n", s.warnings.back().c_str());
-    }
+    if (lid_min <= run.box.shear_plane())
+        warn("the lid came down to " + format_number(lid_min * 1e3, 4) + " mm, at or below the shear plane (" +
+             format_number(run.box.shear_plane() * 1e3, 4) +
+             " mm): the sample does not reach into the upper ring, so the shear force is not the sample's shear "
+             "resistance");
+    // The servo did not hold the normal load: the test ran at another stress.
+    if (rec.max_deviation > k_warn_load_deviation)
+        warn("the lid force departed from the normal load of " + format_number(c.protocol.normal_load, 6) +
+             " N by up to " + format_number(100.0 * rec.max_deviation, 3) + " % (interval means; at most " +
+             format_number(100.0 * k_warn_load_deviation, 2) +
+             " % expected): the curve is not one at a constant normal load; lower /protocol/shear_speed");
+    if (run.time_step.fraction > k_warn_rayleigh_fraction)
+        warn("the time step " + format_number(run.time_step.dt, 4) + " s is " +
+             format_number(run.time_step.fraction, 3) + " of the Rayleigh step of the smallest sphere (" +
+             format_number(run.time_step.rayleigh, 4) + " s); above " + format_number(k_warn_rayleigh_fraction, 2) +
+             " the contact forces are resolved in too few steps: lower /protocol/time_step");
+    const double overlap = s.checks.largest_overlap_ratio * sim.health.max_overlap_fraction;
+    if (overlap > k_warn_overlap)
+        warn("two spheres overlapped by " + format_number(overlap, 3) + " of the smaller radius (above " +
+             format_number(k_warn_overlap, 2) +
+             "): Hertz contact holds for small overlaps, so the particles are too soft for this load; raise "
+             "/material/shear_modulus or lower /protocol/normal_load");
     // the boundaries late in the test: the last fifth of the travel
     s.boundary_late = late_boundary(rec.boundary, curve, 0.8 * c.protocol.max_displacement);
     s.input = c.resolved;
@@ -684,6 +717,22 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
                        run->box.shear_plane(), c.box.width);
         rec = shear_sample(*run, hold, o, *frames, progress);
     } catch (const std::exception& e) {
+        // An overlap past the limit with a step already well inside the
+        // Rayleigh step: the particles are too soft for the load, and a
+        // smaller step does not help.
+        const auto* div = dynamic_cast<const DivergenceError*>(&e);
+        std::string why = e.what();
+        if (div && div->check() == "overlap" && run && run->time_step.fraction <= 0.2) {
+            const std::string advice = "(reduce the time step, or check the input)";
+            const std::size_t at = why.find(advice);
+            const std::string soft = "(the time step is " + format_number(run->time_step.fraction, 3) +
+                                     " of the Rayleigh step, so a smaller one does not help: the particles are too "
+                                     "soft for the load; raise /material/shear_modulus or lower /protocol/normal_load)";
+            if (at != std::string::npos)
+                why.replace(at, advice.size(), soft);
+            else
+                why += " " + soft;
+        }
         // a stopped run leaves no summary.json (the mark of a finished run)
         // but a FAILED marker with the reason
         if (!o.out_dir.empty()) {
@@ -692,10 +741,11 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
             std::filesystem::create_directories(dir, ec);
             std::filesystem::remove(dir / "summary.json", ec);
             try {
-                write_text_atomic((dir / "FAILED").string(), std::string(e.what()) + "\n");
+                write_text_atomic((dir / "FAILED").string(), why + "\n");
             } catch (const std::exception&) {  // the original error matters more
             }
         }
+        if (div && why != e.what()) throw DivergenceError(div->check(), div->step(), div->particle(), why);
         throw;
     }
     res.summary = summarise(*run, rec, o);

@@ -392,3 +392,46 @@ TEST(ShearSmall, TwoThreadsGiveTheBitsOfOne) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+bool has_warning(const ShearResult& r, const std::string& part) {
+    for (const std::string& w : r.summary.warnings)
+        if (w.find(part) != std::string::npos) return true;
+    return false;
+}
+
+// A finished run whose curve is not the test the case asked for says so in
+// its warnings (summary.json): every bond broken before the shearing, a time
+// step above half the Rayleigh step, the servo off the normal load by more
+// than 5 %. The small case as it is carries none of them.
+TEST(ShearSmall, WarnsWhereTheCurveIsNotTheTestAskedFor) {
+    auto weak = small_case();
+    weak["bond"]["normal_strength"] = 1e2;  // Pa: every bond breaks under the 400 N load
+    weak["bond"]["shear_strength"] = 1e2;
+    weak["protocol"]["max_displacement"] = 0.0005;
+    const ShearResult w = run(weak);
+    EXPECT_EQ(w.curve.front().bonds_intact, 0.0);
+    EXPECT_TRUE(has_warning(w, "bonds broke before the shearing")) << w.summary.warnings.size();
+
+    auto stiff = small_case();
+    stiff["material"]["shear_modulus"] = 3e8;  // the 2e-5 s step is then ~0.59 of the Rayleigh step
+    stiff["bond"]["enabled"] = false;
+    stiff["protocol"]["max_displacement"] = 0.0005;
+    const ShearResult s = run(stiff);
+    EXPECT_GT(s.summary.time_step.fraction, 0.5);
+    EXPECT_TRUE(has_warning(s, "of the Rayleigh step of the smallest sphere"));
+    EXPECT_FALSE(has_warning(s, "bonds broke"));
+
+    auto fast = small_case();
+    fast["bond"]["enabled"] = false;
+    fast["protocol"]["shear_speed"] = 1.0;  // m/s: the servo cannot follow the dilating bed
+    fast["protocol"]["max_displacement"] = 0.002;
+    const ShearResult f = run(fast);
+    EXPECT_GT(f.summary.normal_force_max_deviation, 0.05);
+    EXPECT_TRUE(has_warning(f, "departed from the normal load"));
+}
+
+}  // namespace
+}  // namespace shearlab
