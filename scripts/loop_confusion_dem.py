@@ -55,7 +55,7 @@ from calibration_identifiability import base_case as enschede_size_case
 from tiny_enschede import tiny_enschede_case
 
 APPARATUS = ["load_train_compliance", "load_cell_offset", "load_cell_gain", "seating_slack",
-             "displacement_offset", "area_correction", "logger_lag", "load_cell_drift"]
+             "displacement_offset", "area_correction", "logger_lag", "load_cell_drift", "apparatus_friction"]
 # name: (parameter, neutral, low bound, high bound); bounds as in the catalogue
 PARAMS = {
     "load_train_compliance": ("compliance", 0.0, 0.0, 1e-6),
@@ -66,13 +66,16 @@ PARAMS = {
     "area_correction": ("lambda", 0.0, -1.0, 1.0),
     "logger_lag": ("lag_length", 0.0, 0.0, 0.2e-3),
     "load_cell_drift": ("rate", 0.0, -5e3, 5e3),
+    # and its mobilisation length, drawn uniform in 0-0.05 mm (MOBILISATION)
+    "apparatus_friction": ("coefficient", 0.0, 0.0, 0.1),
 }
+MOBILISATION = (0.0, 0.05e-3)  # m, the catalogue's bounds
 # outside the catalogue: a ripple of 5 % of the peak at 0.5 mm, a step of 10 % of
 # the peak at 2.5 mm, and a displacement transducer whose calibration factor is
 # 15 % high (x' = 1.15 x)
 OUTSIDE = ["ripple", "step", "transducer_gain"]
 # the kinds in the order of the first sweeps, so that their cases keep their seeds
-KINDS = ["none"] + APPARATUS[:7] + OUTSIDE[:2] + ["load_cell_drift", "transducer_gain"]
+KINDS = ["none"] + APPARATUS[:7] + OUTSIDE[:2] + ["load_cell_drift", "transducer_gain", "apparatus_friction"]
 # re-simulated effects: the "measured" curve is shearlab's run with the case key
 # set (name: (case key, parameter, neutral, low bound, high bound))
 DEM = {
@@ -141,9 +144,13 @@ def stretched(x, y, k=1.15):
     return [interp(xr, y, xi) for xi in x]
 
 
-def apply_hidden(kind, value, x, f):
+def apply_hidden(kind, value, x, f, load=None, mobilisation=None):
     """The record an instrument with this effect writes of the true curve (x m, f N),
-    read back on the true curve's own displacement points."""
+    read back on the true curve's own displacement points (load: the normal load, N;
+    mobilisation: the apparatus friction's length, m)."""
+    if kind == "apparatus_friction":
+        return [fi + (value * load * (1.0 - math.exp(-(xi - x[0]) / mobilisation)) if mobilisation > 0.0
+                      else (value * load if i > 0 else 0.0)) for i, (xi, fi) in enumerate(zip(x, f))]
     if kind == "load_cell_offset":
         return [fi + value for fi in f]
     if kind == "load_cell_gain":
@@ -263,6 +270,7 @@ def main():
             d = os.path.join(a.out, f"{kind}_{j}")
             os.makedirs(d, exist_ok=True)
             value = draw(rng, kind) if kind in PARAMS or kind in DEM else None
+            mobilisation = rng.uniform(*MOBILISATION) if kind == "apparatus_friction" else None
             report = os.path.join(d, "out", "report.json")
             if not os.path.exists(report):
                 tests = []
@@ -283,7 +291,7 @@ def main():
                     fo = [float(r["shear_force_N"]) for r in cur]
                     peak = max(fo)
                     if kind in PARAMS:
-                        fr = apply_hidden(kind, value, x, fo)
+                        fr = apply_hidden(kind, value, x, fo, load, mobilisation)
                     elif kind in OUTSIDE:
                         fr = apply_outside(kind, x, fo, peak)
                     else:

@@ -78,6 +78,18 @@ SignalCurve force_drift(const SignalCurve& c, const std::vector<double>& p, cons
     return o;
 }
 
+// F' = F + mu N s(x), s = 1 - exp(-(x - x0) / x_m) from the record's first
+// point x0 (s = 1 past it for x_m = 0): the friction of the apparatus itself
+// (the upper frame on its rollers or guides, the halves on each other),
+// mobilised over x_m and then sliding at mu times the normal load.
+SignalCurve apparatus_friction(const SignalCurve& c, const std::vector<double>& p, const ApparatusContext& ctx) {
+    SignalCurve o = c;
+    const double f = p[0] * ctx.normal_load_N, xm = p[1], x0 = c.x_m.front();
+    for (std::size_t i = 1; i < o.x_m.size(); ++i)
+        o.force_N[i] = c.force_N[i] + f * (xm > 0.0 ? -std::expm1(-(c.x_m[i] - x0) / xm) : 1.0);
+    return o;
+}
+
 SignalCurve lag(const SignalCurve& c, const std::vector<double>& p, const ApparatusContext&) {
     const double l = p[0];
     if (!(l > 0.0)) return c;
@@ -154,6 +166,16 @@ std::vector<EffectDefinition> make_registry() {
         "a residual growing linearly from zero along the record, the same in newtons at every normal load "
         "(where an area correction grows with the force)",
         {{"rate", "N/m", -5e3, 5e3, 0.0}}, app, &force_drift, {}, false);
+    row("apparatus_friction", "friction of the apparatus itself",
+        "the upper frame slides on rollers or guides and the halves touch across the gap; the load cell reads "
+        "that friction with the sample's resistance, mobilised over the first x_m of travel and then a "
+        "fraction mu of the normal load (BS 1377-7 asks for it to be measured on the empty box), "
+        "F' = F + mu N (1 - exp(-x / x_m))",
+        "a residual that rises over the first x_m from zero at the start and stays constant after, in "
+        "proportion to the normal load (where a load-cell offset is there from the first point and the same "
+        "in newtons at every load)",
+        {{"coefficient", "-", 0.0, 0.1, 0.0}, {"mobilisation", "m", 0.0, 0.05e-3, 0.0}}, app, &apparatus_friction,
+        {}, false);
     row("wall_friction", "friction between the sample and the box walls separate from the grains'",
         "grains slide along the ring and lid: wall friction carries part of the shear and the normal load "
         "(arching), so the force on the shear plane depends on it independently of the inter-particle "

@@ -45,6 +45,15 @@
 //       steady rate during the shearing (per metre of travel at the constant
 //       shear rate); nothing at x = 0, where the zero was taken. Residual
 //       ~ r x, the same newtons at every normal load.
+//   apparatus_friction     mu (-), x_m (m): the friction of the apparatus
+//       itself (the upper frame on its rollers or guides), mobilised over the
+//       first x_m of travel, then mu times the normal load N of the test:
+//       F' = F + mu N (1 - exp(-(x - x_0) / x_m)), nothing at the first
+//       point x_0. x_m is at most 0.05 mm: a bearing's friction is mobilised
+//       within micrometres, and a slow rise over tenths of a millimetre with
+//       a force scale beside it is the shape another packing gives a DEM
+//       curve (docs/loop.md). Residual ~ mu N: constant along the record,
+//       in proportion to the normal load.
 // DEM effects (case keys; their parameters are the key's values):
 //   wall_friction        wall_contact.friction separate from the
 //                        inter-particle friction

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <numbers>
 #include <random>
@@ -67,8 +68,13 @@ double at(const SignalCurve& c, double x) {
 }
 
 // outside the catalogue: a ripple, a mid-record step, and a displacement
-// transducer 15 % high (the record at x reads the truth at x / 1.15)
-enum class Extra { none, ripple, step, stretch };
+// transducer 15 % high (the record at x reads the truth at x / 1.15); and,
+// for the sweep of what the catalogue does not hold: noise correlated along
+// the record (AR(1), 0.9 per 0.02 mm, the same 3 N sd), five spikes of
+// +-40 N, a load cell that saturates at 92 % of the peak, a force read to
+// 5 N steps, and friction in the apparatus (4 % of the normal load,
+// mobilised over 0.1 mm)
+enum class Extra { none, ripple, step, stretch, red_noise, spikes, saturation, quantised, machine_friction };
 
 // A test whose measured curve is the model with `effect` at `params` (none
 // when empty), an optional out-of-catalogue extra, and noise of `seed`.
@@ -82,13 +88,26 @@ LoopTest make_test(const std::string& effect, const std::vector<double>& params,
     SignalCurve truth = t.model;
     if (!effect.empty()) truth = apply_effect(*select_effects({effect}).front(), t.model, params, t.context);
     Gauss g(seed);
+    const double top = *std::max_element(truth.force_N.begin(), truth.force_N.end());
+    double red = 0.0;
     for (const double x : t.model.x_m) {
-        double f = at(truth, extra == Extra::stretch ? x / 1.15 : x) + k_noise * g();
+        const double white = g();
+        red = x == 0.0 ? k_noise * white : 0.9 * red + std::sqrt(1.0 - 0.81) * k_noise * white;
+        double f = at(truth, extra == Extra::stretch ? x / 1.15 : x);
+        if (extra == Extra::saturation) f = std::min(f, 0.92 * top);
+        if (extra == Extra::machine_friction) f += 0.04 * t.context.normal_load_N * (1.0 - std::exp(-x / 0.1e-3));
+        f += extra == Extra::red_noise ? red : k_noise * white;
         if (extra == Extra::ripple) f += 10.0 * std::sin(2.0 * std::numbers::pi * x / 0.5e-3);
         if (extra == Extra::step && x > 2.5e-3) f += 25.0;
+        if (extra == Extra::quantised) f = 5.0 * std::round(f / 5.0);
         t.measured.x_m.push_back(x);
         t.measured.force_N.push_back(f);
     }
+    if (extra == Extra::spikes)
+        for (int k = 0; k < 5; ++k) {
+            const auto i = static_cast<std::size_t>(g.uniform() * static_cast<double>(t.measured.x_m.size() - 1));
+            t.measured.force_N[i] += (k % 2 ? -40.0 : 40.0);
+        }
     return t;
 }
 
@@ -105,6 +124,17 @@ std::vector<double> draw(const EffectDefinition& e, Gauss& g) {
 }
 
 using test::apparatus;
+
+// The sweeps' candidates: the apparatus rows, less the one named by the
+// environment variable SWEEP_WITHOUT (to sweep the same cases as the
+// catalogue was before a row joined it).
+std::vector<const EffectDefinition*> sweep_candidates() {
+    const char* without = std::getenv("SWEEP_WITHOUT");
+    std::vector<const EffectDefinition*> c;
+    for (const EffectDefinition* e : apparatus())
+        if (!without || e->name != without) c.push_back(e);
+    return c;
+}
 
 const FittedParameter* find(const std::vector<FittedParameter>& ps, const std::string& name) {
     for (const FittedParameter& p : ps)
@@ -131,6 +161,30 @@ TEST(EffectSelection, NamesAHiddenOffsetAndRecoversIt) {
     EXPECT_LT(p->stderr_value, 2.0);  // 3 N noise over 201 points: well below a newton
     expect_error_drop(r);
     EXPECT_LE(r.error_after.nrmse, 0.5 * r.error_before.nrmse);
+}
+
+TEST(EffectSelection, NamesApparatusFrictionAndTellsItFromAnOffset) {
+    // mu = 0.04, mobilised over 0.03 mm, at peaks of 150, 300 and 500 N
+    // (normal loads 225, 450 and 750 N): 9, 18 and 30 N. One coefficient for
+    // the three; a load-cell offset would be the same newtons at each.
+    std::vector<LoopTest> tests;
+    for (const double peak : {150.0, 300.0, 500.0})
+        tests.push_back(make_test("apparatus_friction", {0.04, 0.03e-3}, 40 + static_cast<std::uint64_t>(peak),
+                                  Extra::none, peak));
+    const SelectionReport r = select_effect(tests, apparatus());
+    ASSERT_EQ(r.decision, "effect") << r.reason;
+    EXPECT_EQ(*r.effect, "apparatus_friction") << r.reason;
+    const FittedParameter* p = find(r.effect_parameters, "apparatus_friction.coefficient");
+    ASSERT_NE(p, nullptr);
+    EXPECT_LE(std::abs(p->value - 0.04), 2.0 * p->stderr_value) << p->value << " +- " << p->stderr_value;
+    expect_error_drop(r);
+    // A 20 N offset of the load cell on the same three: the offset, not the friction.
+    std::vector<LoopTest> off;
+    for (const double peak : {150.0, 300.0, 500.0})
+        off.push_back(make_test("load_cell_offset", {20.0}, 50 + static_cast<std::uint64_t>(peak), Extra::none, peak));
+    const SelectionReport o = select_effect(off, apparatus());
+    ASSERT_EQ(o.decision, "effect") << o.reason;
+    EXPECT_EQ(*o.effect, "load_cell_offset") << o.reason;
 }
 
 TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
@@ -686,10 +740,13 @@ TEST(EffectSelection, NamesEffectsThroughCorrelatedSeedNoise) {
     std::string log;
     for (const EffectDefinition* e : cands)
         for (std::uint64_t k = 0; k < 2; ++k) {
-            const EffectParameter& q = e->parameters[0];
-            const double bound = (q.upper - q.neutral) >= (q.neutral - q.lower) ? q.upper : q.lower;
-            const double p = q.neutral + 0.8 * (bound - q.neutral);
-            const SelectionReport r = select_effect({make_correlated_test(e->name, {p}, 500 + total)}, cands);
+            std::vector<double> ps;
+            for (const EffectParameter& q : e->parameters) {
+                const double bound = (q.upper - q.neutral) >= (q.neutral - q.lower) ? q.upper : q.lower;
+                ps.push_back(q.neutral + 0.8 * (bound - q.neutral));
+            }
+            const double p = ps[0];
+            const SelectionReport r = select_effect({make_correlated_test(e->name, ps, 500 + total)}, cands);
             ++total;
             const bool ok = r.decision == "effect" && *r.effect == e->name;
             right += ok ? 1 : 0;
@@ -779,7 +836,8 @@ struct SweepTally {
 // hidden effect, 20 cases per kind, as the selection is, without the
 // cross-validation, and without the adequacy condition (require_noise_after).
 TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
-    const auto cands = apparatus();
+    const auto all = apparatus();
+    const auto cands = sweep_candidates();
     std::vector<const EffectDefinition*> no_drift;
     for (const EffectDefinition* e : cands)
         if (e->name != "load_cell_drift") no_drift.push_back(e);
@@ -798,7 +856,7 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
             for (const double peak : {300.0, 150.0, 500.0}) tests.push_back(make_test(effect, p, ++seed, x, peak));
             return select_effect(tests, c, opt);
         };
-        for (const EffectDefinition* e : cands) {
+        for (const EffectDefinition* e : all) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
                 const std::vector<double> p = draw(*e, g);
@@ -835,7 +893,8 @@ TEST(EffectSelection, DISABLED_ThreeLoadSweep) {
 // kinds outside the catalogue are the ripple, the step, and a drift of the
 // load cell tried against the catalogue without its row.
 TEST(EffectSelection, DISABLED_OneTestSweep) {
-    const auto cands = apparatus();
+    const auto all = apparatus();
+    const auto cands = sweep_candidates();
     std::vector<const EffectDefinition*> no_drift;
     for (const EffectDefinition* e : cands)
         if (e->name != "load_cell_drift") no_drift.push_back(e);
@@ -846,7 +905,7 @@ TEST(EffectSelection, DISABLED_OneTestSweep) {
         std::uint64_t seed = 9000;
         SweepTally tally;
         std::printf("require_noise_after %s\n", adequacy ? "on" : "off");
-        for (const EffectDefinition* e : cands) {
+        for (const EffectDefinition* e : all) {
             std::size_t right = 0;
             for (int k = 0; k < 20; ++k) {
                 const std::vector<double> p = draw(*e, g);
@@ -878,6 +937,36 @@ TEST(EffectSelection, DISABLED_OneTestSweep) {
             std::printf("  %s: %zu/20\n", label, right);
         }
         std::printf("  wrong names %zu; parameter within 2 se %zu/%zu\n", tally.wrong, tally.recovered, tally.named);
+    }
+}
+
+// A sweep for docs/loop.md, not part of the suite: what the catalogue does
+// not hold (see Extra), on one test and on three loads, 20 cases each. Right
+// is anything but `effect`; every name is printed.
+TEST(EffectSelection, DISABLED_OutsideTheCatalogueSweep) {
+    const auto cands = sweep_candidates();
+    const std::vector<std::pair<const char*, Extra>> kinds{
+        {"red_noise", Extra::red_noise}, {"spikes", Extra::spikes}, {"saturation", Extra::saturation},
+        {"quantised", Extra::quantised}, {"machine_friction", Extra::machine_friction}};
+    for (const bool three : {false, true}) {
+        std::uint64_t seed = three ? 21000 : 20000;
+        std::printf("%s\n", three ? "three loads (300, 150, 500 N)" : "one test");
+        for (const auto& [label, x] : kinds) {
+            std::size_t right = 0;
+            std::string names;
+            for (int k = 0; k < 20; ++k) {
+                std::vector<LoopTest> tests;
+                if (three)
+                    for (const double peak : {300.0, 150.0, 500.0}) tests.push_back(make_test("", {}, ++seed, x, peak));
+                else
+                    tests.push_back(make_test("", {}, ++seed, x));
+                const SelectionReport r = select_effect(tests, cands);
+                right += r.decision != "effect" ? 1 : 0;
+                names += " " + (r.decision == "effect" ? *r.effect : r.decision);
+                if (k == 0 && std::getenv("SWEEP_REASONS")) std::printf("    [%s] %s\n", label, r.reason.c_str());
+            }
+            std::printf("  %s: %zu/20 not named;%s\n", label, right, names.c_str());
+        }
     }
 }
 

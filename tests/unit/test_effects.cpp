@@ -115,6 +115,23 @@ TEST(Effects, LoadCellDriftGrowsLinearlyFromTheZero) {
     EXPECT_NEAR(b.force_N[2] - 2000.0, o.force_N[2] - 200.0 - 0.8, 1e-9);
 }
 
+TEST(Effects, ApparatusFrictionIsMobilisedThenAFractionOfTheNormalLoad) {
+    // mu = 0.05 under 400 N: 20 N once mobilised. x_m = 0.05 mm: at 0.1 mm
+    // 20 (1 - 1/e^2) = 17.293294 N, at 0.2 mm 20 (1 - 1/e^4) = 19.633687 N,
+    // nothing at the first point.
+    const SignalCurve o = apply_effect(row("apparatus_friction"), ramp(), {0.05, 0.05e-3}, {0.06, 400.0});
+    EXPECT_EQ(o.x_m, ramp().x_m);
+    EXPECT_DOUBLE_EQ(o.force_N[0], 0.0);
+    EXPECT_NEAR(o.force_N[1], 117.293294, 1e-6);
+    EXPECT_NEAR(o.force_N[2], 219.633687, 1e-6);
+    EXPECT_EQ(o.vertical_m, ramp().vertical_m);
+    // x_m = 0: the whole 20 N from the second point on; under 800 N twice it.
+    const SignalCurve a = apply_effect(row("apparatus_friction"), ramp(), {0.05, 0.0}, {0.06, 800.0});
+    EXPECT_DOUBLE_EQ(a.force_N[0], 0.0);
+    EXPECT_DOUBLE_EQ(a.force_N[1], 140.0);
+    EXPECT_DOUBLE_EQ(a.force_N[2], 240.0);
+}
+
 TEST(Effects, AreaCorrectionOfASquareBox) {
     // W = 60 mm, lambda = 1, x = 3 mm, F = 100 N: 100 * 60 / 57 = 105.2631579 N.
     const SignalCurve c{{0.0, 3e-3}, {50.0, 100.0}, {}};
