@@ -255,6 +255,19 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
             c.warnings.push_back(msg);
         }
         const double top_limit = c.box.ring_height + c.box.gap + c.box.upper_ring_height;
+        // the bed reaches a diameter above the shear plane, and its rough top
+        // up to one more: with less room than two diameters no height fits
+        const double plane = c.box.ring_height + c.box.gap, d_max = 2.0 * c.sample.radius.max;
+        if (c.sample.height && top_limit - plane < 2.0 * d_max)
+            root.at("box").fail("upper_ring_height",
+                                "expected an upper ring at least two particle diameters high (" +
+                                    format_number(2e3 * d_max, 6) + " mm for spheres of up to " +
+                                    format_number(1e3 * d_max, 6) +
+                                    " mm: the sample must reach one diameter above the shear plane, and its settled "
+                                    "top lies up to one more above that), got " +
+                                    format_number((top_limit - plane) * 1e3, 6) +
+                                    " mm above the shear plane; raise /box/upper_ring_height or use smaller "
+                                    "/sample/radius");
         if (c.sample.height && *c.sample.height <= c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max)
             s.fail("height", "expected a sample higher than the shear plane by at least one particle diameter (> " +
                                  format_number((c.box.ring_height + c.box.gap + 2.0 * c.sample.radius.max) * 1e3, 6) +

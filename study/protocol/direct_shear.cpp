@@ -267,7 +267,9 @@ void check_sample_height(const ShearCase& c, double top, double rmax) {
     if (top > box_top)
         throw std::runtime_error(c.file + ": /sample: the settled sample (top " + format_number(top * 1e3, 6) +
                                  " mm) does not fit in the box (top of the upper ring " + format_number(box_top * 1e3, 6) +
-                                 " mm); lower /sample/height or /sample/count");
+                                 " mm); lower /sample/height or /sample/count by " +
+                                 format_number((top - box_top) * 1e3, 3) +
+                                 " mm of bed or more, or raise /box/upper_ring_height");
     if (top < c.box.ring_height + c.box.gap + 2.0 * rmax)
         throw std::runtime_error(c.file + ": /sample: the settled sample (top " + format_number(top * 1e3, 6) +
                                  " mm) does not reach one particle diameter above the shear plane; raise /sample/height or /sample/count");

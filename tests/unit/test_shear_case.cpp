@@ -115,6 +115,19 @@ TEST(ShearCase, SampleThatDoesNotFitIsRefused) {
     EXPECT_NE(error_of(doc).find("/sample/height"), std::string::npos);
     doc["sample"]["height"] = 0.013;  // not one diameter above the shear plane
     EXPECT_NE(error_of(doc).find("/sample/height"), std::string::npos);
+    // spheres of up to 9.6 mm: the 12.7 mm upper ring holds no settled bed
+    // that reaches a diameter above the shear plane, whatever the height; the
+    // ring is named first (no height to chase between two messages)
+    doc["sample"]["radius"]["min"] = 2.128e-3;
+    doc["sample"]["radius"]["max"] = 4.8e-3;
+    for (const double h : {0.020, 0.0224}) {
+        doc["sample"]["height"] = h;
+        const std::string e = error_of(doc);
+        EXPECT_NE(e.find("/box/upper_ring_height"), std::string::npos) << e;
+        EXPECT_NE(e.find("19.2 mm"), std::string::npos) << e;
+    }
+    doc["box"]["upper_ring_height"] = 0.020;
+    EXPECT_EQ(error_of(doc), "");
 }
 
 // /protocol/time_step as {"rayleigh_fraction": f}: the step follows the
