@@ -380,6 +380,24 @@ private:
             double* fd = f->data();
             double* td = tq->data();
             constexpr int L = k_simd_lanes;
+            // The sums of the row's own particle i are kept in registers while
+            // its pairs come (they come row by row): the same additions in the
+            // same order as adding into memory, without a store and a load a
+            // lane. No lane of the run writes to that i as a partner (j != i),
+            // and the partners' sums go to memory at once.
+            int cur = -1;
+            double s0 = 0.0, s1 = 0.0, s2 = 0.0, u0 = 0.0, u1 = 0.0, u2 = 0.0;
+            const auto flush = [&] {
+                if (cur < 0) return;
+                double* fi = fd + 3 * static_cast<std::size_t>(cur);
+                double* ti = td + 3 * static_cast<std::size_t>(cur);
+                fi[0] = s0;
+                fi[1] = s1;
+                fi[2] = s2;
+                ti[0] = u0;
+                ti[1] = u1;
+                ti[2] = u2;
+            };
             for (int l = 0; l < n_lanes; ++l) {
                 const int i = batch.owner(l), j = batch.partner(l);
                 const int k = batch.pair(l);
@@ -389,14 +407,24 @@ private:
                 const double f0 = b[BF_F * L], f1 = b[(BF_F + 1) * L], f2 = b[(BF_F + 2) * L];
                 const double a0 = b[BF_TI * L], a1 = b[(BF_TI + 1) * L], a2 = b[(BF_TI + 2) * L];
                 const double c0 = b[BF_TJ * L], c1 = b[(BF_TJ + 1) * L], c2 = b[(BF_TJ + 2) * L];
-                double* fi = fd + 3 * static_cast<std::size_t>(i);
-                double* ti = td + 3 * static_cast<std::size_t>(i);
-                fi[0] += f0;
-                fi[1] += f1;
-                fi[2] += f2;
-                ti[0] += a0;
-                ti[1] += a1;
-                ti[2] += a2;
+                if (i != cur) {
+                    flush();
+                    cur = i;
+                    const double* fi = fd + 3 * static_cast<std::size_t>(i);
+                    const double* ti = td + 3 * static_cast<std::size_t>(i);
+                    s0 = fi[0];
+                    s1 = fi[1];
+                    s2 = fi[2];
+                    u0 = ti[0];
+                    u1 = ti[1];
+                    u2 = ti[2];
+                }
+                s0 += f0;
+                s1 += f1;
+                s2 += f2;
+                u0 += a0;
+                u1 += a1;
+                u2 += a2;
                 if (j < blk.end) {  // else j's thread adds it (a cross pair)
                     double* fj = fd + 3 * static_cast<std::size_t>(j);
                     double* tj = td + 3 * static_cast<std::size_t>(j);
@@ -411,6 +439,7 @@ private:
                 auto* hk = reinterpret_cast<double*>(hist + k);
                 for (int q = 0; q < PairBatch<Law>::NH; ++q) hk[q] = b[(BF_HIST + q) * L];
             }
+            flush();
             for (int wl = 0; wl < n_wall_lanes; ++wl) add_wall(p, walls, wbatch, wl);
             r0 = r1;
         }
