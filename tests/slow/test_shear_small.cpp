@@ -405,7 +405,8 @@ bool has_warning(const ShearResult& r, const std::string& part) {
 // A finished run whose curve is not the test the case asked for says so in
 // its warnings (summary.json): every bond broken before the shearing, a time
 // step above half the Rayleigh step, the servo off the normal load by more
-// than 5 %. The small case as it is carries none of them.
+// than 5 %, an overlap above 0.65 of the smaller radius. The small case as it
+// is carries none of them.
 TEST(ShearSmall, WarnsWhereTheCurveIsNotTheTestAskedFor) {
     auto weak = small_case();
     weak["bond"]["normal_strength"] = 1e2;  // Pa: every bond breaks under the 400 N load
@@ -431,6 +432,14 @@ TEST(ShearSmall, WarnsWhereTheCurveIsNotTheTestAskedFor) {
     const ShearResult f = run(fast);
     EXPECT_GT(f.summary.normal_force_max_deviation, 0.05);
     EXPECT_TRUE(has_warning(f, "departed from the normal load"));
+
+    auto soft = small_case();
+    soft["material"]["shear_modulus"] = 1e6;  // Pa: two spheres overlap by ~0.8 of a radius under 400 N
+    soft["bond"]["enabled"] = false;
+    soft["protocol"]["max_displacement"] = 0.0005;
+    const ShearResult o = run(soft);
+    EXPECT_GT(o.summary.checks.largest_overlap_ratio, 0.65);
+    EXPECT_TRUE(has_warning(o, "too soft for this load"));
 }
 
 }  // namespace
