@@ -16,6 +16,16 @@
 #include "study/io/output.hpp"
 
 namespace shearlab {
+
+double FittedParameter::range_low() const {
+    if (!std::isfinite(lower)) return std::numeric_limits<double>::quiet_NaN();
+    return std::isfinite(stderr_value) ? std::clamp(value - 2.0 * stderr_value, lower, upper) : lower;
+}
+double FittedParameter::range_high() const {
+    if (!std::isfinite(upper)) return std::numeric_limits<double>::quiet_NaN();
+    return std::isfinite(stderr_value) ? std::clamp(value + 2.0 * stderr_value, lower, upper) : upper;
+}
+
 namespace {
 
 constexpr double k_inf = std::numeric_limits<double>::infinity();
@@ -437,6 +447,8 @@ Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, cons
             fp.value = f.p[at];
             fp.stderr_value = se[at];
             fp.at_bound = at_bound_of(f.p[at], q.lower, q.upper);
+            fp.lower = q.lower;
+            fp.upper = q.upper;
             c.parameters.push_back(fp);
             ++at;
         }
@@ -481,6 +493,8 @@ Scored score_dem(const EffectDefinition& e, const std::vector<GridTest>& g, cons
         fp.unit = e.parameters[i].unit;
         fp.value = r.values[i];
         fp.stderr_value = i < r.stderrs.size() ? r.stderrs[i] : k_inf;
+        fp.lower = e.parameters[i].lower;
+        fp.upper = e.parameters[i].upper;
         c.parameters.push_back(fp);
     }
     c.error_after = errors_of(s.curves, g, opt);
@@ -1193,8 +1207,10 @@ nlohmann::json errors_json(const ErrorSummary& e) {
 
 nlohmann::json params_json(const std::vector<FittedParameter>& ps) {
     nlohmann::json j = nlohmann::json::object();
-    for (const FittedParameter& p : ps)
+    for (const FittedParameter& p : ps) {
         j[p.name] = {{"value", num(p.value)}, {"stderr", num(p.stderr_value)}, {"unit", p.unit}, {"at_bound", p.at_bound}};
+        if (std::isfinite(p.lower)) j[p.name]["range_2se"] = {num(p.range_low()), num(p.range_high())};
+    }
     return j;
 }
 

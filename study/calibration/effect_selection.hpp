@@ -195,6 +195,14 @@ struct FittedParameter {
     double value = 0.0;
     double stderr_value = 0.0;  // inf when the data do not determine it
     bool at_bound = false;
+    // the catalogue's bounds of an effect's parameter (NaN for the force scale)
+    double lower = std::numeric_limits<double>::quiet_NaN();
+    double upper = std::numeric_limits<double>::quiet_NaN();
+    // value -+ 2 standard errors inside [lower, upper]: the sizes of the
+    // effect the data cannot tell from its fit (the whole bounds when the
+    // error is not finite); NaN without bounds
+    [[nodiscard]] double range_low() const;
+    [[nodiscard]] double range_high() const;
 };
 
 struct CandidateResult {

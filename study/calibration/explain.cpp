@@ -549,6 +549,29 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
              (cv ? (std::isfinite(c.cv_misfit) ? pct(std::sqrt(c.cv_misfit)) : std::string("—")) + " | "
                  : std::string()) +
              (c.supported ? "yes" : "no") + " | " + c.note + " |\n";
+    if (r.decision != "effect") {
+        std::string rows;
+        for (const CandidateResult& c : r.candidates) {
+            if (c.effects.size() != 1 || c.site != "apparatus" || !c.fitted) continue;
+            const EffectDefinition& e = *select_effects({c.effects.front()}).front();
+            for (std::size_t i = 0; i < c.parameters.size() && i < e.parameters.size(); ++i) {
+                const FittedParameter& p = c.parameters[i];
+                if (!std::isfinite(p.lower)) continue;
+                const double n = e.parameters[i].neutral;
+                rows += "| " + c.name + " | " + e.parameters[i].name + " | " + num(p.value) + " | " +
+                        num(p.range_low()) + " to " + num(p.range_high()) + " | " + p.unit + " | " +
+                        (p.range_low() <= n && n <= p.range_high() ? "yes" : "no") + " |\n";
+            }
+        }
+        if (!rows.empty())
+            s += "\n## What the data cannot exclude\n\nNo effect is named. Each apparatus candidate alone, refitted "
+                 "with the force scale beside it, is consistent with the sizes below (its value within two standard "
+                 "errors, inside the catalogue's bounds): an effect in that range could be in the data and not be "
+                 "told from the noise. A force factor (the gain) sets the level, as the calibrated parameters do: "
+                 "its range is what is left after the calibration took its share.\n\n| candidate | parameter | "
+                 "fitted | range (2 se) | unit | includes the neutral value |\n|---|---|---|---|---|---|\n" +
+                 rows;
+    }
     s += "\n## What the residual shows\n\n";
     for (const std::string& line : r.structure) s += "- " + line + "\n";
     s += "\nFigures: `scripts/plot_loop.py DIR` (measured, model before and after; residual before and after; its "

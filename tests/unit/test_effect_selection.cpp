@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "study/calibration/effect_selection.hpp"
+#include "study/calibration/explain.hpp"
 #include "tests/unit/apparatus_effects.hpp"
 #include "study/io/measured_curve.hpp"
 #include "tests/temp_dir.hpp"
@@ -185,6 +186,58 @@ TEST(EffectSelection, NamesApparatusFrictionAndTellsItFromAnOffset) {
     const SelectionReport o = select_effect(off, apparatus());
     ASSERT_EQ(o.decision, "effect") << o.reason;
     EXPECT_EQ(*o.effect, "load_cell_offset") << o.reason;
+}
+
+// With no effect named, report.md says what sizes of each apparatus effect
+// the data cannot exclude (its fit within 2 standard errors, inside the
+// bounds), and report.json has the range per parameter. A weak offset of 2 N
+// under 3 N of noise is not named, and its range holds it (a 2-sigma range
+// holds the truth 95 % of the time: at least 5 of 6 asked); the noise-only
+// records' ranges hold the neutral value. A named effect has no such section.
+TEST(EffectSelection, SaysWhatTheDataCannotExclude) {
+    const nlohmann::json cal{{"parameters", nlohmann::json::array()}};
+    std::size_t unnamed = 0, held = 0, neutral_held = 0, noise_cases = 0;
+    for (std::uint64_t k = 0; k < 6; ++k) {
+        const SelectionReport r = select_effect({make_test("load_cell_offset", {0.5}, 700 + k)}, apparatus());
+        if (r.decision == "effect") continue;
+        ++unnamed;
+        for (const CandidateResult& c : r.candidates)
+            if (c.name == "load_cell_offset") {
+                ASSERT_FALSE(c.parameters.empty());
+                const FittedParameter& p = c.parameters.front();
+                EXPECT_EQ(p.lower, -30.0);
+                EXPECT_EQ(p.upper, 30.0);
+                EXPECT_LT(p.range_high() - p.range_low(), 20.0) << "a range as wide as the bounds says nothing";
+                held += (p.range_low() <= 0.5 && 0.5 <= p.range_high()) ? 1 : 0;
+            }
+        const std::string md = loop_report_markdown(r, cal);
+        EXPECT_NE(md.find("## What the data cannot exclude"), std::string::npos) << md;
+        EXPECT_NE(md.find("| load_cell_offset | offset |"), std::string::npos) << md;
+        const nlohmann::json j = to_json(r);
+        for (const auto& c : j["candidates"])
+            if (c["name"] == "load_cell_offset") {
+                EXPECT_TRUE(c["parameters"]["load_cell_offset.offset"].contains("range_2se")) << c.dump();
+                EXPECT_FALSE(c["parameters"]["force_scale"].contains("range_2se")) << c.dump();
+            }
+    }
+    EXPECT_GE(unnamed, 5u);
+    EXPECT_GE(held, unnamed - 1) << held << " of " << unnamed;
+    for (std::uint64_t k = 0; k < 4; ++k) {
+        const SelectionReport r = select_effect({make_test("", {}, 720 + k)}, apparatus());
+        ASSERT_EQ(r.decision, "none") << r.reason;
+        for (const CandidateResult& c : r.candidates) {
+            if (c.effects.size() != 1 || c.parameters.empty()) continue;
+            ++noise_cases;
+            const FittedParameter& p = c.parameters.front();
+            const double n = select_effects({c.effects.front()}).front()->parameters.front().neutral;
+            neutral_held += (p.range_low() <= n && n <= p.range_high()) ? 1 : 0;
+        }
+    }
+    EXPECT_GE(static_cast<double>(neutral_held), 0.9 * static_cast<double>(noise_cases))
+        << neutral_held << " of " << noise_cases;
+    const SelectionReport named = select_effect({make_test("load_cell_offset", {-12.0}, 3)}, apparatus());
+    ASSERT_EQ(named.decision, "effect");
+    EXPECT_EQ(loop_report_markdown(named, cal).find("cannot exclude"), std::string::npos);
 }
 
 TEST(EffectSelection, NamesHiddenComplianceOverSeveralLoads) {
