@@ -31,6 +31,25 @@ public:
     Loop(const std::vector<CalibrationParameter>& p, const BatchEvaluator& e, const CalibrationOptions& o)
         : params_(p), evaluate_(e), opt_(o) {}
 
+    // The packing seed of evaluation `index` at unit point u (see
+    // CalibrationOptions::seed_pool); points within 1e-6 of the cube on every
+    // axis are one point.
+    [[nodiscard]] std::uint64_t seed_for(const std::vector<double>& u, std::size_t index) const {
+        const std::uint64_t first = opt_.first_seed, n = opt_.seed_pool;
+        if (n == 0) return first + index;
+        std::vector<std::uint64_t> used;
+        for (const Evaluation& e : res_.history) {
+            bool same = e.unit.size() == u.size();
+            for (std::size_t a = 0; same && a < u.size(); ++a) same = std::abs(e.unit[a] - u[a]) <= 1e-6;
+            if (same && e.attempts <= 1) used.push_back(e.seed);
+        }
+        for (std::uint64_t j = 0; j < n; ++j) {
+            const std::uint64_t s = first + (index + j) % n;
+            if (std::find(used.begin(), used.end(), s) == used.end()) return s;
+        }
+        return first + n + index;
+    }
+
     // Runs one batch (with the retries of its failures); returns the residuals of the successes.
     std::vector<std::vector<double>> run(const std::vector<std::vector<double>>& units, const std::string& kind,
                                          std::size_t round) {
@@ -43,7 +62,7 @@ public:
             ev.round = round;
             ev.unit = u;
             ev.values = from_unit(params_, u);
-            ev.seed = opt_.first_seed + ev.index;
+            ev.seed = seed_for(u, ev.index);
             res_.history.push_back(ev);
             req.push_back({ev.index, ev.values, ev.seed, 1});
         }

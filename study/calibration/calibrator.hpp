@@ -154,6 +154,13 @@ struct CalibrationOptions {
     std::size_t stop_patience = 2;
     std::uint64_t design_seed = 1;
     std::uint64_t first_seed = 1;  // seed of evaluation k: first_seed + k
+    // With a pool of n packings (n > 0): evaluation k takes first_seed + (k
+    // mod n), or, when that packing was already run at the same point (a
+    // search that returns to a point, replicates at the last refinement
+    // point), the next pool packing not run there; with every pool packing
+    // run there, first_seed + n + k, a packing of its own. A point is never
+    // run twice on one packing: that would be the same run again.
+    std::uint64_t seed_pool = 0;
     std::uint64_t retry_seed_offset = 1000003;
     double penalty_factor = 2.0;
     // Sample the surrogate's posterior as a check on the local model's

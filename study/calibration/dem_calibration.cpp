@@ -26,12 +26,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The packing seed of a request: from the pool when there is one (a retry
-// keeps its own fresh seed).
-std::uint64_t packing_seed(const CalibrationDefinition& d, const EvaluationRequest& r) {
-    if (d.seed_pool == 0 || r.attempt > 1 || r.seed < d.first_seed) return r.seed;
-    return d.first_seed + (r.seed - d.first_seed) % d.seed_pool;
-}
+// The packing seed of a request: the calibrator chose it, from the pool when
+// there is one (CalibrationOptions::seed_pool); a retry keeps its own fresh
+// seed.
+std::uint64_t packing_seed(const CalibrationDefinition&, const EvaluationRequest& r) { return r.seed; }
 
 // The simulated curve of a run (curves/<id>.csv), read by the measured-curve
 // CSV reader: the same checks (every value finite, the displacement
@@ -194,6 +192,7 @@ CalibrationOptions calibrator_options(const CalibrationDefinition& d, const DemC
     co.stop_ei = d.stop_expected_improvement;
     co.stop_patience = d.stop_patience;
     co.first_seed = d.first_seed;
+    co.seed_pool = d.seed_pool;
     co.refine_steps = k_calibration_refine_steps;
     return co;
 }

@@ -167,6 +167,34 @@ TEST(CalibrationLoop, FailedRunIsRetriedOnceThenPenalised) {
     EXPECT_EQ(r.parameters.size(), 3u);  // it went on to the end
 }
 
+// With a pool of packings a point is never run twice on one packing: the
+// replicates at the estimate (which is the last refinement point) and a
+// search that returns to a point take the pool's other packings, then
+// packings of their own. Before, evaluation k took packing k mod n whatever
+// the point, and a pool of 2 repeated 2 of 10 runs to the last digit.
+TEST(CalibrationLoop, APointIsNeverRunTwiceOnOnePacking) {
+    const MeasuredTest meas = measured_from(synthetic(k_a, k_b, 3.0, 987654321));
+    const BatchEvaluator good = evaluator(meas, 3.0);
+    for (const std::uint64_t pool : {2u, 3u}) {
+        CalibrationOptions o = options();
+        o.seed_pool = pool;
+        o.replicates = 3;
+        const CalibrationResult r = calibrate(parameters(), good, o);
+        std::size_t at_estimate = 0;
+        for (std::size_t i = 0; i < r.history.size(); ++i) {
+            const Evaluation& a = r.history[i];
+            EXPECT_TRUE(a.seed < o.first_seed + pool || a.seed >= o.first_seed + pool + i) << i;
+            if (a.unit == r.best_unit) ++at_estimate;
+            for (std::size_t j = 0; j < i; ++j)
+                EXPECT_FALSE(r.history[j].unit == a.unit && r.history[j].seed == a.seed)
+                    << "evaluations " << j << " and " << i << " are one run (seed " << a.seed << ")";
+        }
+        EXPECT_GE(at_estimate, o.replicates);
+        // and the first evaluations follow the pool as before
+        for (std::size_t i = 0; i < pool; ++i) EXPECT_EQ(r.history[i].seed, o.first_seed + i);
+    }
+}
+
 TEST(CalibrationLoop, EveryRunFailingIsAnError) {
     const BatchEvaluator broken = [](const std::vector<EvaluationRequest>& reqs) {
         return std::vector<EvaluationResult>(reqs.size(), EvaluationResult{false, 0.0, {}, 0.0, "no particles"});
