@@ -35,8 +35,12 @@ int cmd_calibrate(const std::vector<std::string>& args) {
     return run_batch_command("shearlab calibrate", k_usage, "calibration", args, c, nullptr, [&] {
         const CalibrationDefinition d = load_calibration(c.file);
         // what the readers noticed in a measured file (a header value not entered, ...)
-        for (const CalibrationTestSpec& t : d.tests)
+        for (const CalibrationTestSpec& t : d.tests) {
             for (const std::string& n : t.measured.notes) std::cerr << "shearlab calibrate: test " << t.name << ": " << n << "\n";
+            if (!c.run.quiet)
+                for (const PreparationStep& st : t.measured.preparation)
+                    std::cerr << "shearlab calibrate: test " << t.name << ": " << st.name << ": " << st.detail << "\n";
+        }
         const auto lock = lock_batch_output(c);  // one writer per output directory (a batch's shares together)
         DemCalibrationOptions o;
         o.out_dir = c.out_dir;

@@ -287,6 +287,9 @@ BestPointReport best_point_report(const CalibrationDefinition& d, const BatchOut
         nlohmann::json j = {{"name", ts.name}, {"file", ts.file}, {"held_out", ts.held_out},
                             {"normal_load_N", ts.normal_load}, {"replicates", ok_reps.size()},
                             {"file_notes", ts.measured.notes}};
+        nlohmann::json prep = nlohmann::json::array();
+        for (const PreparationStep& st : ts.measured.preparation) prep.push_back({{"step", st.name}, {"detail", st.detail}});
+        j["preparation"] = prep;
         if (ts.specimen_height_m) {
             j["specimen_height_m"] = *ts.specimen_height_m;
             j["specimen_height_from"] = ts.specimen_height_from_file ? "file" : "calibration";

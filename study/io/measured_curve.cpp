@@ -583,12 +583,26 @@ MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions
         const std::size_t k = *opt.zero_force_points;
         if (k == 0 || k > t.size())
             fail("the force zero offset needs 1 to " + std::to_string(t.size()) + " points, got " + std::to_string(k));
+        // the first k points, those within k_zero_offset_span of the first
+        // displacement: a coarse record's third point is on the rising limb
+        std::size_t used = 1;
+        while (used < k && t.displacement_m[used] - t.displacement_m.front() <= k_zero_offset_span_m) ++used;
         double offset = 0.0;
-        for (std::size_t i = 0; i < k; ++i) offset += t.shear_force_N[i] / static_cast<double>(k);
+        for (std::size_t i = 0; i < used; ++i) offset += t.shear_force_N[i] / static_cast<double>(used);
+        const double peak = *std::max_element(t.shear_force_N.begin(), t.shear_force_N.end());
         for (double& f : t.shear_force_N) f -= offset;
-        t.preparation.push_back({"force_zero_offset", "subtracted " + format_number(offset, 6) +
-                                                          " N, the mean force of the first " + std::to_string(k) +
-                                                          " points"});
+        t.preparation.push_back(
+            {"force_zero_offset",
+             "subtracted " + format_number(offset, 6) + " N, the mean force of the first " + std::to_string(used) +
+                 " point" + (used == 1 ? "" : "s") +
+                 (used < k ? " (of " + std::to_string(k) + " asked: the others lie more than " +
+                                 mm(k_zero_offset_span_m) + " from the first displacement)"
+                           : std::string())});
+        if (peak > 0.0 && std::abs(offset) > k_zero_offset_note * peak)
+            t.notes.push_back("the force zero offset subtracted " + format_number(offset, 4) + " N, " +
+                              format_number(100.0 * std::abs(offset) / peak, 3) +
+                              " % of the peak: the first points may already carry shear resistance; check the "
+                              "record's start, or set /preparation/zero_force_points to 0 (off)");
     }
     if (opt.displacement_origin) {
         const double x0 = t.displacement_m.front();

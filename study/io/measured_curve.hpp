@@ -45,7 +45,8 @@
 // Preparation (prepare_measured), each step switchable and appended to
 // MeasuredTest::preparation with the numbers it used, in this order:
 //   1. force zero offset: subtract the mean force of the first k points (the
-//      load cell reads a few tenths of a newton before the box moves);
+//      load cell reads a few tenths of a newton before the box moves), of
+//      those within k_zero_offset_span_m of the first displacement (below);
 //   2. displacement origin: subtract the first horizontal displacement, and
 //      the first vertical displacement (the files do not zero it);
 //   3. resampling onto a uniform displacement grid x_i = x_0 + i h,
@@ -171,6 +172,13 @@ struct Dst1ReadOptions {
 
 [[nodiscard]] MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt = {});
 [[nodiscard]] MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt = {});
+
+// The force zero offset averages the first points that lie within 0.03 mm
+// of the first displacement (at least the first point): before the shear
+// resistance builds up. A record read every 0.1 mm has its second point on
+// the rising limb already. An offset above 2 % of the peak adds a note.
+inline constexpr double k_zero_offset_span_m = 0.03e-3;
+inline constexpr double k_zero_offset_note = 0.02;
 
 struct PreparationOptions {
     std::optional<std::size_t> zero_force_points;  // k >= 1: step 1 on; nullopt: off

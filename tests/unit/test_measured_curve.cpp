@@ -419,7 +419,7 @@ MeasuredTest hand_test() {
 
 TEST(MeasuredPreparation, EachStepAgainstHandNumbers) {
     PreparationOptions o;
-    o.zero_force_points = 2;  // offset (-1 - 2) / 2 = -1.5 N
+    o.zero_force_points = 2;  // the second point is 0.499 mm on: offset -1 N, the first point's
     o.displacement_origin = true;
     o.resample_step_m = 0.75e-3;  // record 3.0 mm long after the origin: 0, 0.75, 1.5, 2.25, 3.0 mm
     o.stresses = true;
@@ -427,10 +427,10 @@ TEST(MeasuredPreparation, EachStepAgainstHandNumbers) {
     ASSERT_EQ(t.size(), 5u);
     EXPECT_NEAR(t.displacement_m[1], 0.75e-3, 1e-15);
     // x = 0.75 mm sits at 0.751 mm of the original record: between 0.5 (-2 N) and
-    // 1.0 (100 N): -2 + 102 (0.251 / 0.5) = 49.204 N, + 1.5 offset = 50.704 N.
-    EXPECT_NEAR(t.shear_force_N[1], 50.704, 1e-9);
-    // 2.25 mm is 2.251 mm originally: 300 - 50 (0.251 / 1.001) + 1.5.
-    EXPECT_NEAR(t.shear_force_N[3], 300.0 - 50.0 * 0.251 / 1.001 + 1.5, 1e-9);
+    // 1.0 (100 N): -2 + 102 (0.251 / 0.5) = 49.204 N, + 1 offset = 50.204 N.
+    EXPECT_NEAR(t.shear_force_N[1], 50.204, 1e-9);
+    // 2.25 mm is 2.251 mm originally: 300 - 50 (0.251 / 1.001) + 1.
+    EXPECT_NEAR(t.shear_force_N[3], 300.0 - 50.0 * 0.251 / 1.001 + 1.0, 1e-9);
     // Vertical from its first value -0.01 mm: at 0.751 mm, -0.02 - 0.03 (0.502) + 0.01 = -0.02506 mm.
     EXPECT_NEAR(t.vertical_displacement_m[1], -0.02506e-3, 1e-15);
     // A(2.25 mm) = 60 (60 - 2.25) mm^2 = 3465 mm^2.
@@ -440,11 +440,48 @@ TEST(MeasuredPreparation, EachStepAgainstHandNumbers) {
     EXPECT_NEAR(t.normal_stress_series_Pa[4], 441.0 / (60.0 * 57.0 * 1e-6), 1e-6);
     ASSERT_EQ(t.preparation.size(), 4u);
     EXPECT_EQ(t.preparation[0].name, "force_zero_offset");
-    EXPECT_TRUE(contains(t.preparation[0].detail, "subtracted -1.5 N")) << t.preparation[0].detail;
+    EXPECT_TRUE(contains(t.preparation[0].detail, "subtracted -1 N, the mean force of the first 1 point (of 2 asked"))
+        << t.preparation[0].detail;
     EXPECT_EQ(t.preparation[1].name, "displacement_origin");
     EXPECT_EQ(t.preparation[2].name, "resample");
     EXPECT_TRUE(contains(t.preparation[2].detail, "from 5 points onto 5 with step 0.75 mm")) << t.preparation[2].detail;
     EXPECT_EQ(t.preparation[3].name, "stresses");
+}
+
+// The force zero offset takes the first points within 0.03 mm of the first
+// displacement: before the shear resistance builds up. A record read every
+// 0.01 mm gives it its first 3 points; one read every 0.11 mm (its second
+// point on the rising limb, at 61 N) only its first, where the mean of 3 took
+// 54 N off the whole record. An offset above 2 % of the peak is noted.
+TEST(MeasuredPreparation, ForceZeroOffsetBeforeTheShearResistanceBuildsUp) {
+    MeasuredTest fine;
+    fine.source = "fine";
+    fine.displacement_m = {0.0, 0.01e-3, 0.02e-3, 0.1e-3, 1.0e-3};
+    fine.shear_force_N = {-0.4, -0.2, -0.6, 40.0, 300.0};
+    PreparationOptions o;
+    o.zero_force_points = 3;
+    const MeasuredTest f = prepare_measured(fine, o);
+    EXPECT_NEAR(f.shear_force_N[4], 300.4, 1e-12);  // -0.4 N, the mean of the first 3
+    EXPECT_TRUE(contains(f.preparation[0].detail, "the first 3 points")) << f.preparation[0].detail;
+    EXPECT_TRUE(f.notes.empty());
+
+    MeasuredTest coarse;
+    coarse.source = "coarse";
+    coarse.displacement_m = {0.0, 0.114e-3, 0.228e-3, 1.0e-3};
+    coarse.shear_force_N = {-0.4, 61.0, 102.0, 350.0};
+    const MeasuredTest c = prepare_measured(coarse, o);
+    EXPECT_NEAR(c.shear_force_N[1], 61.4, 1e-12);
+    EXPECT_TRUE(contains(c.preparation[0].detail, "first 1 point (of 3 asked")) << c.preparation[0].detail;
+    EXPECT_TRUE(c.notes.empty());
+
+    MeasuredTest high = fine;
+    high.source = "high";
+    for (double& v : high.shear_force_N) v += 20.0;  // a 20 N zero, 6.2 % of the 320 N peak
+    const MeasuredTest h = prepare_measured(high, o);
+    EXPECT_NEAR(h.shear_force_N[4], 300.4, 1e-12);
+    ASSERT_EQ(h.notes.size(), 1u);
+    EXPECT_TRUE(contains(h.notes[0], "% of the peak")) << h.notes[0];
+    EXPECT_TRUE(contains(h.notes[0], "/preparation/zero_force_points")) << h.notes[0];
 }
 
 TEST(MeasuredPreparation, StepsOffLeaveTheRecord) {
