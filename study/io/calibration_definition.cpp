@@ -28,7 +28,7 @@ CsvColumns read_columns(const JsonReader& r) {
     c.shear_force = r.string_or("shear_force", c.shear_force);
     if (r.has("shear_stress")) {
         c.shear_stress = r.string("shear_stress");
-        c.stress_unit = r.choice_or("stress_unit", c.stress_unit, {"Pa", "kPa", "MPa"});
+        c.stress_unit = r.choice_or("stress_unit", c.stress_unit, {"Pa", "kPa", "MPa", "psi"});
         c.stress_area = r.choice("stress_area", {"corrected", "initial"});
     } else {
         for (const char* k : {"stress_unit", "stress_area"})
@@ -38,11 +38,11 @@ CsvColumns read_columns(const JsonReader& r) {
     if (c.delimiter == "tab") c.delimiter = "\t";
     c.decimal = r.choice_or("decimal", c.decimal, {".", ","});
     c.vertical_displacement = r.string_or("vertical_displacement", "");
-    c.displacement_unit = r.choice_or("displacement_unit", c.displacement_unit, {"mm", "m", "um"});
-    c.force_unit = r.choice_or("force_unit", c.force_unit, {"N", "kN"});
+    c.displacement_unit = r.choice_or("displacement_unit", c.displacement_unit, {"mm", "m", "um", "in"});
+    c.force_unit = r.choice_or("force_unit", c.force_unit, {"N", "kN", "lbf", "kgf"});
     if (r.has("vertical_unit") && c.vertical_displacement.empty())
         r.fail("vertical_unit", "expected only with a vertical_displacement column");
-    c.vertical_unit = r.choice_or("vertical_unit", c.vertical_unit, {"mm", "m", "um"});
+    c.vertical_unit = r.choice_or("vertical_unit", c.vertical_unit, {"mm", "m", "um", "in"});
     // one column, one role
     const std::string force_key = c.shear_stress.empty() ? "shear_force" : "shear_stress";
     const std::string force_col = c.shear_stress.empty() ? c.shear_force : c.shear_stress;

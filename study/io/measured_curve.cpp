@@ -258,20 +258,24 @@ double length_unit_factor(const std::string& unit) {
     if (unit == "mm") return 1e-3;
     if (unit == "m") return 1.0;
     if (unit == "um") return 1e-6;
-    throw std::invalid_argument("unknown length unit '" + unit + "' (expected mm, m or um)");
+    if (unit == "in") return 0.0254;  // exact (international inch)
+    throw std::invalid_argument("unknown length unit '" + unit + "' (expected mm, m, um or in)");
 }
 
 double force_unit_factor(const std::string& unit) {
     if (unit == "N") return 1.0;
     if (unit == "kN") return 1e3;
-    throw std::invalid_argument("unknown force unit '" + unit + "' (expected N or kN)");
+    if (unit == "lbf") return 4.4482216152605;  // exact: 0.45359237 kg x 9.80665 m/s^2
+    if (unit == "kgf") return 9.80665;          // exact
+    throw std::invalid_argument("unknown force unit '" + unit + "' (expected N, kN, lbf or kgf)");
 }
 
 double stress_unit_factor(const std::string& unit) {
     if (unit == "Pa") return 1.0;
     if (unit == "kPa") return 1e3;
     if (unit == "MPa") return 1e6;
-    throw std::invalid_argument("unknown stress unit '" + unit + "' (expected Pa, kPa or MPa)");
+    if (unit == "psi") return 4.4482216152605 / (0.0254 * 0.0254);  // lbf per square inch
+    throw std::invalid_argument("unknown stress unit '" + unit + "' (expected Pa, kPa, MPa or psi)");
 }
 
 // Values no laboratory shear test records: a unit given wrong (mm read as m,

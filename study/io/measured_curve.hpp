@@ -164,11 +164,13 @@ struct Dst1ReadOptions {
     std::size_t min_points = k_min_measured_points;
 };
 
-// Factor to SI of a length unit ("mm" -> 1e-3, "m" -> 1, "um" -> 1e-6) or a
-// force unit ("N" -> 1, "kN" -> 1e3); std::invalid_argument for another name.
+// Factor to SI of a length unit ("mm" -> 1e-3, "m" -> 1, "um" -> 1e-6,
+// "in" -> 0.0254), a force unit ("N" -> 1, "kN" -> 1e3, "lbf" ->
+// 4.4482216152605, "kgf" -> 9.80665) or a stress unit ("Pa", "kPa", "MPa",
+// "psi" = lbf/in^2); std::invalid_argument for another name.
 [[nodiscard]] double length_unit_factor(const std::string& unit);
 [[nodiscard]] double force_unit_factor(const std::string& unit);
-[[nodiscard]] double stress_unit_factor(const std::string& unit);  // "kPa" -> 1e3, "Pa" -> 1, "MPa" -> 1e6
+[[nodiscard]] double stress_unit_factor(const std::string& unit);
 
 [[nodiscard]] MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& opt = {});
 [[nodiscard]] MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt = {});

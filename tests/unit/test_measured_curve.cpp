@@ -95,6 +95,23 @@ TEST(MeasuredCsv, ReadsColumnsInSiUnits) {
     EXPECT_TRUE(t.preparation.empty());
 }
 
+// A US or older lab's units: inches, pounds-force, kilograms-force, psi,
+// each against its definition (1 in = 25.4 mm; 1 lbf = 0.45359237 kg x
+// 9.80665 m/s^2; 1 psi = 1 lbf / in^2 = 6894.757 Pa).
+TEST(MeasuredCsv, InchesPoundsForceAndPsi) {
+    EXPECT_DOUBLE_EQ(length_unit_factor("in"), 25.4e-3);
+    EXPECT_DOUBLE_EQ(force_unit_factor("lbf"), 0.45359237 * 9.80665);
+    EXPECT_DOUBLE_EQ(force_unit_factor("kgf"), 9.80665);
+    EXPECT_NEAR(stress_unit_factor("psi"), 6894.757293168, 1e-6);
+    const std::string p = write_file("us.csv", csv_text());
+    CsvReadOptions o = csv_options();
+    o.columns.displacement_unit = "in";
+    o.columns.force_unit = "lbf";
+    const MeasuredTest t = read_measured_csv(p, o);
+    EXPECT_DOUBLE_EQ(t.displacement_m[3], 0.3 * 25.4e-3);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[3], 30.0 * 4.4482216152605);
+}
+
 TEST(MeasuredCsv, MetresAndMicrometres) {
     EXPECT_DOUBLE_EQ(length_unit_factor("m"), 1.0);
     EXPECT_DOUBLE_EQ(length_unit_factor("um"), 1e-6);
@@ -191,8 +208,8 @@ TEST(MeasuredCsv, AShearStressColumnBecomesTheForceOnTheBoxArea) {
     EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "stress.csv:22"));
     o.columns.stress_area = "initial";
     o.specimen_width_m = 0.06;
-    o.columns.stress_unit = "psi";
-    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "unknown stress unit 'psi'"));
+    o.columns.stress_unit = "ksi";
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(p, o); }), "unknown stress unit 'ksi'"));
 }
 
 TEST(MeasuredCsv, MissingHeaderColumnNamesTheLine) {
