@@ -1,6 +1,7 @@
 #include "study/io/measured_curve.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -72,7 +73,15 @@ NumberStatus parse_number(std::string_view text, double& out) {
 std::string number_problem(NumberStatus st, std::string_view text) {
     if (trim(text).empty()) return "an empty field where a number was expected";
     if (st == NumberStatus::not_finite) return shown(trim(text)) + " is not a finite number (NaN and inf are refused)";
-    return shown(trim(text)) + " is not a number";
+    const std::string_view t = trim(text);
+    // digits around one comma and no point: a decimal comma, most likely
+    const std::size_t comma = t.find(',');
+    const bool decimal_comma = comma != std::string_view::npos && t.find(',', comma + 1) == std::string_view::npos &&
+                               t.find('.') == std::string_view::npos && comma > 0 && comma + 1 < t.size() &&
+                               std::isdigit(static_cast<unsigned char>(t[comma - 1])) &&
+                               std::isdigit(static_cast<unsigned char>(t[comma + 1]));
+    return shown(t) + " is not a number" +
+           (decimal_comma ? std::string(" (a decimal comma? set \"decimal\": \",\" in the test's \"columns\")") : "");
 }
 
 std::string read_whole_file(const std::string& path) {

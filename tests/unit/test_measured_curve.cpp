@@ -237,6 +237,14 @@ TEST(MeasuredCsv, TextNanAndInfAreRefused) {
     };
     std::string e = csv_error("text.csv", with_row("0.3,3O,-0.03,a"));  // letter O
     EXPECT_TRUE(contains(e, "text.csv:5: column 'F_N': '3O' is not a number")) << e;
+    EXPECT_FALSE(contains(e, "decimal comma")) << e;
+    // a semicolon file written with decimal commas, read with the default "." : the hint names the key
+    std::string semi = with_row("0.3,30.5,-0.03,a");
+    for (char& ch : semi)
+        if (ch == ',') ch = ';';
+    for (std::size_t at = semi.find('.'); at != std::string::npos; at = semi.find('.', at + 1)) semi[at] = ',';
+    e = csv_error("comma.csv", semi);
+    EXPECT_TRUE(contains(e, "is not a number (a decimal comma? set \"decimal\": \",\"")) << e;
     e = csv_error("nan.csv", with_row("0.3,nan,-0.03,a"));
     EXPECT_TRUE(contains(e, "nan.csv:5: column 'F_N': 'nan' is not a finite number")) << e;
     e = csv_error("inf.csv", with_row("0.3,30,-inf,a"));
