@@ -1,5 +1,7 @@
 #include "core/eigen_dense.hpp"
 
+#include <unsupported/Eigen/SpecialFunctions>
+
 #include "study/calibration/effect_selection.hpp"
 
 #include <algorithm>
@@ -452,7 +454,9 @@ Scored score_apparatus(const std::vector<const EffectDefinition*>& effects, cons
             c.parameters.push_back(fp);
             ++at;
         }
-    if (l.scale) c.parameters.push_back({"force_scale", "-", f.p.back(), se.back(), false});
+    if (l.scale)
+        c.parameters.push_back(
+            {"force_scale", "-", f.p.back(), se.back(), at_bound_of(f.p.back(), opt.scale_lower, opt.scale_upper)});
     if (opt.cross_validation) c.cv_misfit = cv_misfit_of(l, g, opt);
     c.error_after = errors_of(s.curves, g, opt);
     c.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -655,7 +659,9 @@ Support support(double s_before, std::size_t k_before, double s_after, std::size
     const double floor_s = 1e-300;
     r.delta_bic = bic_of(s_before, k_before, n_e) - bic_of(s_after, k_after, n_e);
     r.reduction = 1.0 - std::sqrt(std::max(s_after, 0.0) / std::max(s_before, floor_s));
-    r.removed = s_before > s_noise ? (s_before - s_after) / (s_before - s_noise) : 0.0;
+    // the share of the misfit above the noise's that the effect takes out; a
+    // fit that goes below the noise's level has taken it all (100 %, not more)
+    r.removed = s_before > s_noise ? std::min(1.0, (s_before - s_after) / (s_before - s_noise)) : 0.0;
     r.ok = r.delta_bic >= opt.bic_threshold && (r.reduction >= opt.min_error_reduction || after_is_noise) &&
            r.removed >= opt.min_structure_removed;
     return r;
@@ -746,19 +752,27 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
 
 }  // namespace
 
-// The upper z-quantile of F(n1, n2) by Paulson's normal approximation (the
-// Wilson-Hilferty cube root applied to both chi-squares; within 15 % of the
-// quantile at n2 = 8 and 5 % at n2 >= 20, EffectSelection.FQuantile*); +inf
-// when n2 is too small for it (the variance estimate is too uncertain to
-// bound the ratio).
+// The upper z-quantile of F(n1, n2): the f with P(F > f) = Phi(-z), from the
+// F distribution function I_x(n1/2, n2/2), x = n1 f / (n1 f + n2) (the
+// regularized incomplete beta function of Eigen's SpecialFunctions module),
+// inverted in x by bisection to double precision. +inf for n2 <= 0. It
+// replaced Paulson's normal approximation, which is 40 % high at n2 = 5 and
+// has no finite value below n2 = 2.5 (EffectSelection.FQuantile*).
 double f_quantile_upper(double n1, double n2, double z) {
-    const double c = 2.0 / (9.0 * n2), d = 2.0 / (9.0 * n1);
-    const double a = 1.0 - c, b = 1.0 - d;
-    const double lead = a * a - z * z * c;
-    if (!(lead > 0.0)) return std::numeric_limits<double>::infinity();
-    const double disc = a * a * b * b - lead * (b * b - z * z * d);
-    const double u = (a * b + std::sqrt(std::max(disc, 0.0))) / lead;
-    return u * u * u;
+    if (!(n1 > 0.0) || !(n2 > 0.0) || !std::isfinite(n1) || !std::isfinite(n2))
+        return std::numeric_limits<double>::infinity();
+    const double p = 0.5 * std::erfc(-z / std::sqrt(2.0));  // Phi(z), the lower probability
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 200 && hi - lo > 1e-17; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (Eigen::numext::betainc(0.5 * n1, 0.5 * n2, mid) < p)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const double x = 0.5 * (lo + hi);
+    if (!(x < 1.0)) return std::numeric_limits<double>::infinity();
+    return n2 * x / (n1 * (1.0 - x));
 }
 
 SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vector<const EffectDefinition*>& candidates,
@@ -964,7 +978,11 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             c.whitened_delta_ss = whitened_before - whitener.ss(g, s.curves);
             const double kk = static_cast<double>(c.k);
             c.whitened_threshold = kk * f_quantile_upper(kk, whitener.band_dof, opt.noise_runs_z);
-            if (!(c.whitened_delta_ss >= c.whitened_threshold)) {
+            if (!std::isfinite(c.whitened_threshold)) {
+                add_note(c, "not judged against the correlated seed noise: the seed band's degrees of freedom (" +
+                                fmt(whitener.band_dof) + ") are too few for any bound (add replicates)");
+                ok = false;
+            } else if (!(c.whitened_delta_ss >= c.whitened_threshold)) {
                 add_note(c, "within the correlated seed noise (whitened Delta SS " + fmt(c.whitened_delta_ss) + " < " +
                                 fmt(c.whitened_threshold) + ")");
                 ok = false;
@@ -1129,6 +1147,13 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         } else {
             rep.decision = "unexplained";
             rep.reason = "structure remains that no candidate removes";
+            // with too few replicates no candidate could pass the correlated-noise check
+            if (whitener.active() && !std::isfinite(f_quantile_upper(1.0, whitener.band_dof, opt.noise_runs_z))) {
+                rep.reason += "; the seed band's degrees of freedom (" + fmt(whitener.band_dof) +
+                              ") are too few to tell any effect from the correlated seed noise, so no candidate "
+                              "could be named: calibrate with more replicates (\"budget\": {\"replicates\": n}; "
+                              "docs/loop.md, \"Correlated seed noise\")";
+            }
             if (best_any) {
                 rep.reason += "; the best, ";
                 rep.reason += best_any->result.name;

@@ -303,8 +303,8 @@ struct SelectionReport {
     SelectionOptions options;
 };
 
-// The upper z-quantile of F(n1, n2) (z = 3: 0.99865) by Paulson's normal
-// approximation; +inf when n2 is too small for it.
+// The upper z-quantile of F(n1, n2) (z = 3: 0.99865), from the F
+// distribution function (the regularized incomplete beta); +inf for n2 <= 0.
 [[nodiscard]] double f_quantile_upper(double n1, double n2, double z);
 
 // std::invalid_argument for no test or no candidate, a curve that is not

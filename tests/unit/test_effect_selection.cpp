@@ -675,23 +675,33 @@ TEST(EffectSelection, ReportFileReadsBack) {
     EXPECT_EQ(j["error_before"]["nrmse"], j["error_after"]["nrmse"]);
 }
 
-// Paulson's approximation of the F quantile against a Monte Carlo one of
-// 400,000 ratios of chi-squares (quantile standard error about 1 % there):
-// within 5 % for n2 >= 20 and 15 % at n2 = 8 (the approximation's own error
-// grows as n2 falls), and no bound at all for n2 = 1.
-TEST(EffectSelection, FQuantileMatchesMonteCarlo) {
+// The F quantile against closed forms and a Monte Carlo one. F(2, n2) has
+// P(F > f) = (1 + 2 f / n2)^(-n2 / 2), so its upper quantile at tail p is
+// (n2 / 2) (p^(-2 / n2) - 1): to 1e-9 relative, also at the few degrees of
+// freedom where Paulson's approximation (used before) had no finite value.
+// F(1, n2) = t(n2)^2, and t(1) is Cauchy: P(|t| > q) = 1 - (2/pi) atan q.
+// Against 400,000 ratios of chi-squares (quantile standard error about 1 %
+// at n2 >= 7.5, a few % in the heavier tail of n2 = 3): within 4 % and 10 %.
+TEST(EffectSelection, FQuantileMatchesClosedFormsAndMonteCarlo) {
+    const double tail = 0.5 * std::erfc(3.0 / std::sqrt(2.0));  // z = 3
+    for (const double n2 : {2.0, 2.43, 5.0, 20.0}) {
+        const double exact = 0.5 * n2 * (std::pow(tail, -2.0 / n2) - 1.0);
+        EXPECT_NEAR(f_quantile_upper(2.0, n2, 3.0) / exact, 1.0, 1e-9) << n2;
+    }
+    const double cauchy = std::tan(0.5 * std::numbers::pi * (1.0 - tail));  // P(|t| > q) = tail
+    EXPECT_NEAR(f_quantile_upper(1.0, 1.0, 3.0) / (cauchy * cauchy), 1.0, 1e-9);
     std::mt19937_64 g(77);
     for (const auto& [n1, n2, tol] : std::vector<std::tuple<double, double, double>>{
-             {1.0, 8.0, 0.15}, {2.0, 20.0, 0.05}, {51.0, 7.5, 0.15}, {200.0, 60.0, 0.05}}) {
+             {1.0, 8.0, 0.04}, {2.0, 20.0, 0.04}, {51.0, 7.5, 0.04}, {200.0, 60.0, 0.04}, {3.0, 3.0, 0.10}}) {
         std::gamma_distribution<double> a(0.5 * n1, 2.0), b(0.5 * n2, 2.0);
         std::vector<double> v(400000);
         for (double& x : v) x = (a(g) / n1) / (b(g) / n2);
         const std::size_t k = static_cast<std::size_t>(0.99865 * static_cast<double>(v.size()));
         std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-        const double mc = v[k], approx = f_quantile_upper(n1, n2, 3.0);
-        EXPECT_NEAR(approx / mc, 1.0, tol) << "F(" << n1 << ", " << n2 << "): " << approx << " vs " << mc;
+        const double mc = v[k], q = f_quantile_upper(n1, n2, 3.0);
+        EXPECT_NEAR(q / mc, 1.0, tol) << "F(" << n1 << ", " << n2 << "): " << q << " vs " << mc;
     }
-    EXPECT_TRUE(std::isinf(f_quantile_upper(5.0, 1.0, 3.0)));
+    EXPECT_TRUE(std::isinf(f_quantile_upper(5.0, 0.0, 3.0)));
 }
 
 // Correlated seed noise, the way DEM packings scatter: each replicate (and
@@ -787,6 +797,32 @@ TEST(EffectSelection, CorrelatedSeedNoiseIsNone) {
 // (12 N, correlated over 0.66 mm), and `none` is the honest answer there; a
 // 0.4 mm slack and a 0.24 mm displacement offset move the rising limb by
 // 100-200 N and must be named every time.
+// Two replicates of one test give the correlated seed band about 2.4
+// degrees of freedom (phi = 0.97 over 201 points). Paulson's approximation of
+// the F quantile had no useful value there (2e8 for one parameter), so no
+// candidate could ever pass the correlated-noise check, and the notes read
+// "< inf". The F quantile is finite (about 300 for one parameter), and every
+// fitted candidate's threshold and the whitened bound are finite numbers.
+TEST(EffectSelection, FewReplicatesStillGiveFiniteBounds) {
+    CorrelatedNoise two;
+    two.replicates = 2;
+    const SelectionReport r = select_effect({make_correlated_test("seating_slack", {0.4e-3}, 811, two)}, apparatus());
+    EXPECT_GT(r.noise_check.band_dof, 2.0);
+    EXPECT_LT(r.noise_check.band_dof, 3.0);
+    EXPECT_TRUE(std::isfinite(r.noise_check.q_bound));
+    EXPECT_LT(r.noise_check.q_bound, 1e3);
+    std::size_t judged = 0;
+    for (const CandidateResult& c : r.candidates)
+        if (c.fitted && c.k > 0) {
+            ++judged;
+            EXPECT_TRUE(std::isfinite(c.whitened_threshold)) << c.name;
+            EXPECT_LT(c.whitened_threshold, 5e3) << c.name;
+            EXPECT_EQ(c.note.find("inf"), std::string::npos) << c.name << ": " << c.note;
+        }
+    EXPECT_GT(judged, 0u);
+    EXPECT_EQ(r.reason.find("inf"), std::string::npos) << r.reason;
+}
+
 TEST(EffectSelection, NamesEffectsThroughCorrelatedSeedNoise) {
     const auto cands = apparatus();
     std::size_t right = 0, total = 0, wrong = 0, strong = 0;
