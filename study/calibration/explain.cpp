@@ -516,7 +516,7 @@ std::string loop_report_markdown(const SelectionReport& r, const nlohmann::json&
              pct(t < r.error_after.test_nrmse.size() ? r.error_after.test_nrmse[t] : NAN) + " | " +
              pct(r.error_before.test_peak_error_rel[t]) + " | " +
              pct(t < r.error_after.test_peak_error_rel.size() ? r.error_after.test_peak_error_rel[t] : NAN) + " |\n";
-    s += "| pooled | " + pct(r.error_before.nrmse) + " | " + pct(r.error_after.nrmse) + " | " +
+    s += "| pooled (root mean square over the tests) | " + pct(r.error_before.nrmse) + " | " + pct(r.error_after.nrmse) + " | " +
          pct(r.error_before.peak_error_rel) + " | " + pct(r.error_after.peak_error_rel) + " |\n";
     s += "\n## Candidates\n\nBIC on the effective sample size n_e = " + num(r.n_eff_criterion, 3) +
          "; supported: Delta BIC >= " + num(r.options.bic_threshold, 3) + ", error reduced by >= " +
