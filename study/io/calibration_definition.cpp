@@ -55,25 +55,34 @@ CsvColumns read_columns(const JsonReader& r) {
     return c;
 }
 
-PreparationOptions read_preparation(const JsonReader& r) {
-    PreparationOptions p;
-    p.zero_force_points = 3;
-    p.displacement_origin = true;
+// The "preparation" object of r over `base`: the keys it gives replace
+// base's (the definition's own over the defaults, a test's over the
+// definition's).
+PreparationOptions read_preparation(const JsonReader& r, const PreparationOptions& base) {
+    PreparationOptions p = base;
     if (!r.has("preparation")) return p;
     const JsonReader q = r.at("preparation");
     q.require_object();
     q.only_keys({"zero_force_points", "displacement_origin", "resample_step"});
-    const auto k = q.integer_or("zero_force_points", 3, 0, 1000);
+    const auto k = q.integer_or("zero_force_points", static_cast<long long>(base.zero_force_points.value_or(0)), 0, 1000);
     p.zero_force_points = k > 0 ? std::optional<std::size_t>(static_cast<std::size_t>(k)) : std::nullopt;
-    p.displacement_origin = q.boolean_or("displacement_origin", true);
+    p.displacement_origin = q.boolean_or("displacement_origin", base.displacement_origin);
     if (q.has("resample_step")) p.resample_step_m = q.number("resample_step", Range::positive(), "m");
+    return p;
+}
+
+PreparationOptions default_preparation() {
+    PreparationOptions p;
+    p.zero_force_points = 3;
+    p.displacement_origin = true;
     return p;
 }
 
 CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep,
                               const ShearCase& base) {
     r.require_object();
-    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction", "specimen_height"});
+    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction", "specimen_height",
+                 "preparation"});
     CalibrationTestSpec t;
     t.name = r.string("name");
     if (!is_column_name(t.name))
@@ -99,7 +108,7 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
         } else {
             t.measured = read_measured_dst1(t.file);
         }
-        t.measured = prepare_measured(t.measured, prep);
+        t.measured = prepare_measured(t.measured, read_preparation(r, prep));
     } catch (const SpecError&) {
         throw;
     } catch (const std::exception& e) {
@@ -342,7 +351,7 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         root.fail(root.has("set") ? "set" : "base_case", std::string("the base case is not valid: ") + e.what());
     }
 
-    const PreparationOptions prep = read_preparation(root);
+    const PreparationOptions prep = read_preparation(root, default_preparation());
     std::set<std::string> names;
     for (const JsonReader& e : root.array("tests", 1)) {
         CalibrationTestSpec t = read_test(e, base_dir, prep, base);

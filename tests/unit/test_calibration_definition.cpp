@@ -101,6 +101,31 @@ TEST(CalibrationDefinition, ReadsTestsAndParameters) {
     EXPECT_EQ(d.fitted_tests(), 1u);
 }
 
+// A test's own "preparation" replaces the keys it gives of the definition's:
+// one lab file whose first points are on the rising limb can have its zero
+// offset off while the others keep theirs. A bad key names the test's path.
+TEST(CalibrationDefinition, ATestCanHaveItsOwnPreparation) {
+    nlohmann::json j = good();
+    j["tests"].push_back(j["tests"][0]);
+    j["tests"][1]["name"] = "lab_own";
+    j["tests"][1]["preparation"] = {{"zero_force_points", 0}};
+    j["preparation"] = {{"zero_force_points", 2}, {"displacement_origin", false}};
+    const CalibrationDefinition d = read(j);
+    ASSERT_EQ(d.tests.size(), 2u);
+    const auto steps = [](const CalibrationTestSpec& t) {
+        std::string s;
+        for (const PreparationStep& p : t.measured.preparation) s += p.name + ";";
+        return s;
+    };
+    EXPECT_EQ(steps(d.tests[0]), "force_zero_offset;");
+    EXPECT_EQ(steps(d.tests[1]), "");  // its own zero offset off, the definition's origin off too
+    j["tests"][1]["preparation"] = {{"zero_force_points", "three"}};
+    const std::string e = error_of(j);
+    EXPECT_NE(e.find("/tests/1/preparation/zero_force_points"), std::string::npos) << e;
+    j["tests"][1]["preparation"] = {{"smooth", true}};
+    EXPECT_NE(error_of(j).find("/tests/1/preparation"), std::string::npos) << error_of(j);
+}
+
 TEST(CalibrationDefinition, AStressColumnIsTurnedIntoForceOnTheCasesBox) {
     // lab.csv's F_N read as a stress in kPa, corrected for the shrinking plane
     // of the Enschede case's 60 mm square box: F = tau W (W - x)
