@@ -755,9 +755,9 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
 // The upper z-quantile of F(n1, n2): the f with P(F > f) = Phi(-z), from the
 // F distribution function I_x(n1/2, n2/2), x = n1 f / (n1 f + n2) (the
 // regularized incomplete beta function of Eigen's SpecialFunctions module),
-// inverted in x by bisection to double precision. +inf for n2 <= 0. It
-// replaced Paulson's normal approximation, which is 40 % high at n2 = 5 and
-// has no finite value below n2 = 2.5 (EffectSelection.FQuantile*).
+// inverted in x by bisection to double precision. +inf for n2 <= 0.
+// (Paulson's normal approximation is 40 % high at n2 = 5 and has no finite
+// value below n2 = 2.5: EffectSelection.FQuantile*, FewReplicates*.)
 double f_quantile_upper(double n1, double n2, double z) {
     if (!(n1 > 0.0) || !(n2 > 0.0) || !std::isfinite(n1) || !std::isfinite(n2))
         return std::numeric_limits<double>::infinity();

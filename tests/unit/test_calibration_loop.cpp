@@ -170,8 +170,8 @@ TEST(CalibrationLoop, FailedRunIsRetriedOnceThenPenalised) {
 // With a pool of packings a point is never run twice on one packing: the
 // replicates at the estimate (which is the last refinement point) and a
 // search that returns to a point take the pool's other packings, then
-// packings of their own. Before, evaluation k took packing k mod n whatever
-// the point, and a pool of 2 repeated 2 of 10 runs to the last digit.
+// packings of their own. Taking packing k mod n whatever the point repeats
+// runs to the last digit (2 of 10 with a pool of 2).
 TEST(CalibrationLoop, APointIsNeverRunTwiceOnOnePacking) {
     const MeasuredTest meas = measured_from(synthetic(k_a, k_b, 3.0, 987654321));
     const BatchEvaluator good = evaluator(meas, 3.0);

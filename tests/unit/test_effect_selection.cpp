@@ -128,7 +128,7 @@ using test::apparatus;
 
 // The sweeps' candidates: the apparatus rows, less the one named by the
 // environment variable SWEEP_WITHOUT (to sweep the same cases as the
-// catalogue was before a row joined it).
+// catalogue holds without that row).
 std::vector<const EffectDefinition*> sweep_candidates() {
     const char* without = std::getenv("SWEEP_WITHOUT");
     std::vector<const EffectDefinition*> c;
@@ -678,7 +678,7 @@ TEST(EffectSelection, ReportFileReadsBack) {
 // The F quantile against closed forms and a Monte Carlo one. F(2, n2) has
 // P(F > f) = (1 + 2 f / n2)^(-n2 / 2), so its upper quantile at tail p is
 // (n2 / 2) (p^(-2 / n2) - 1): to 1e-9 relative, also at the few degrees of
-// freedom where Paulson's approximation (used before) had no finite value.
+// freedom where Paulson's normal approximation has no finite value.
 // F(1, n2) = t(n2)^2, and t(1) is Cauchy: P(|t| > q) = 1 - (2/pi) atan q.
 // Against 400,000 ratios of chi-squares (quantile standard error about 1 %
 // at n2 >= 7.5, a few % in the heavier tail of n2 = 3): within 4 % and 10 %.
@@ -799,9 +799,8 @@ TEST(EffectSelection, CorrelatedSeedNoiseIsNone) {
 // 100-200 N and must be named every time.
 // Two replicates of one test give the correlated seed band about 2.4
 // degrees of freedom (phi = 0.97 over 201 points). Paulson's approximation of
-// the F quantile had no useful value there (2e8 for one parameter), so no
-// candidate could ever pass the correlated-noise check, and the notes read
-// "< inf". The F quantile is finite (about 300 for one parameter), and every
+// the F quantile gives 2e8 there for one parameter, which no candidate can
+// pass ("< inf" in the notes). The F quantile is finite (about 300), and every
 // fitted candidate's threshold and the whitened bound are finite numbers.
 TEST(EffectSelection, FewReplicatesStillGiveFiniteBounds) {
     CorrelatedNoise two;
