@@ -82,6 +82,11 @@ def main():
         coef = ", ".join(f"{fmt(c, 4)} ± {fmt(s, 2)}" for c, s in zip(f["coefficients"], f["standard_errors"]))
         print(f"| {e['metric']} vs {e['parameter']} ({e['parameter_unit']}) | {e['degree']} | {f['n']} | {coef} "
               f"| {fmt(f['r2'], 3)} |")
+    warnings = [e["warning"] for e in fits.get("fits", []) if e.get("warning")]
+    if warnings:
+        print()
+        for w in warnings:
+            print(f"Warning: {w}.")
     mc = fits.get("mohr_coulomb")
     if mc and mc.get("fit"):
         f = mc["fit"]

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -15,6 +16,28 @@ namespace shearlab {
 namespace fs = std::filesystem;
 
 namespace {
+
+// |r| above which two design columns are reported as confounded in a fit.
+constexpr double k_confounding_r = 0.5;
+
+// Pearson's correlation of a and b (NaN when either is constant).
+double pearson(const std::vector<double>& a, const std::vector<double>& b) {
+    const auto n = static_cast<double>(a.size());
+    double ma = 0.0, mb = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        ma += a[i] / n;
+        mb += b[i] / n;
+    }
+    double sab = 0.0, saa = 0.0, sbb = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+        sbb += (b[i] - mb) * (b[i] - mb);
+    }
+    if (!(saa > 0.0) || !(sbb > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+    return sab / std::sqrt(saa * sbb);
+}
+
 
 SensitivityOptions sensitivity_options(const Study& s) {
     SensitivityOptions opt;
@@ -229,11 +252,45 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
                             {"x", x},
                             {"y", y},
                             {"seed", seeds}};
-        try {
-            e["fit"] = to_json(fit_polynomial(x, y, fit.degree));
-        } catch (const std::invalid_argument& err) {
+        // As many points as coefficients: the polynomial passes through
+        // every point, and R^2 = 1 says nothing about the trend.
+        const auto coefficients = static_cast<std::size_t>(fit.degree) + 1;
+        if (x.size() <= coefficients) {
             e["fit"] = nullptr;
-            e["skipped"] = err.what();
+            e["skipped"] = std::to_string(x.size()) + " points for " + std::to_string(coefficients) +
+                           " coefficients: the fit would pass through every point (no residual degree of freedom); "
+                           "add seeds or levels";
+        } else {
+            try {
+                e["fit"] = to_json(fit_polynomial(x, y, fit.degree));
+            } catch (const std::invalid_argument& err) {
+                e["fit"] = nullptr;
+                e["skipped"] = err.what();
+            }
+        }
+        // Another parameter that moves with this one over the same cases (a
+        // small random design) makes the one-parameter trend partly its.
+        const std::vector<std::size_t> used = cases_for(s, results, p);
+        double worst = 0.0;
+        std::string with;
+        for (std::size_t q = 0; q < s.parameters.size(); ++q) {
+            if (q == p || used.size() < 3) continue;
+            std::vector<double> a, b;
+            for (std::size_t i : used) {
+                a.push_back(s.cases[i].values[p]);
+                b.push_back(s.cases[i].values[q]);
+            }
+            const double r = pearson(a, b);
+            if (std::isfinite(r) && std::abs(r) > std::abs(worst)) {
+                worst = r;
+                with = s.parameters[q].name;
+            }
+        }
+        if (std::abs(worst) > k_confounding_r) {
+            e["confounded_with"] = {{"parameter", with}, {"r", worst}};
+            e["warning"] = fit.parameter + " and " + with + " are correlated (r = " + format_number(worst, 3) +
+                           ") over these cases: the trend fitted to " + fit.parameter +
+                           " is partly that of " + with + "; use more samples or a one-at-a-time or grid design";
         }
         out["fits"].push_back(e);
     }

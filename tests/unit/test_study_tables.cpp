@@ -206,6 +206,63 @@ TEST(StudyTables, LatinHypercubeTrendRowByHand) {
     EXPECT_LT(num(row_of(rows, "shear_modulus", "final_dilation_mm"), "signed_change_pct"), 0.0);
 }
 
+// A fit with as many points as coefficients is not made (a quadratic through
+// 3 points has R^2 = 1 whatever the data), and a fit over a design where
+// another parameter moves with the fitted one carries a warning naming it.
+// The Latin hypercube of 3 samples above: its two columns correlate (the
+// design is random), and with one seed the quadratic has 3 points.
+TEST(StudyTables, FitsWithoutDegreesOfFreedomOrWithAConfoundedParameterSaySo) {
+    for (const int seeds : {1, 2}) {
+        json d = {{"base_case", "cases/calibrated.json"},
+                  {"design", "latin_hypercube"},
+                  {"samples", 3},
+                  {"sample_seed", 5},
+                  {"seeds", seeds == 1 ? json{1} : json{1, 2}},
+                  {"fits", {{{"parameter", "shear_modulus"}, {"metric", "peak_shear_force_N"}, {"degree", 2}}}},
+                  {"parameters",
+                   {{{"name", "shear_modulus"}, {"path", "material.shear_modulus"}, {"range", {{"min", 1e7}, {"max", 3e7}}}},
+                    {{"name", "bond_radius"}, {"path", "bond.radius"}, {"range", {{"min", 0.5e-3}, {"max", 1.5e-3}}}}}}};
+        const Study s = read(d);
+        std::vector<json> results;
+        std::vector<double> g, r;
+        for (const StudyCase& c : s.cases) {
+            results.push_back(ok_result(50.0 + 2e-6 * c.values[0] + (c.seed == 1 ? 1.0 : -1.0), 2.8e-3, 400.0));
+            g.push_back(c.values[0]);
+            r.push_back(c.values[1]);
+        }
+        const test::TempDir tmp("tables_fit_guard");
+        write_study_tables(s, results, tmp.path().string());
+        std::ifstream in(tmp / "fits.json");
+        const json fits = json::parse(in);
+        ASSERT_EQ(fits.at("fits").size(), 1u);
+        const json& e = fits.at("fits")[0];
+        if (seeds == 1) {
+            EXPECT_TRUE(e.at("fit").is_null()) << e.dump();
+            EXPECT_NE(e.at("skipped").get<std::string>().find("3 points for 3 coefficients"), std::string::npos);
+        } else {
+            EXPECT_FALSE(e.at("fit").is_null()) << e.dump();  // 6 points, 3 residual degrees of freedom
+        }
+        // the design's own correlation, by hand
+        double mg = 0, mr = 0;
+        for (std::size_t i = 0; i < g.size(); ++i) {
+            mg += g[i] / static_cast<double>(g.size());
+            mr += r[i] / static_cast<double>(r.size());
+        }
+        double sgr = 0, sgg = 0, srr = 0;
+        for (std::size_t i = 0; i < g.size(); ++i) {
+            sgr += (g[i] - mg) * (r[i] - mr);
+            sgg += (g[i] - mg) * (g[i] - mg);
+            srr += (r[i] - mr) * (r[i] - mr);
+        }
+        const double rho = sgr / std::sqrt(sgg * srr);
+        ASSERT_GT(std::abs(rho), 0.5);  // -0.999 with this sample seed
+        ASSERT_TRUE(e.contains("confounded_with")) << rho;
+        EXPECT_EQ(e.at("confounded_with").at("parameter"), "bond_radius");
+        EXPECT_NEAR(e.at("confounded_with").at("r").get<double>(), rho, 1e-12);
+        EXPECT_NE(e.at("warning").get<std::string>().find("correlated"), std::string::npos);
+    }
+}
+
 TEST(StudyTables, MohrCoulombLoadToStressByHand) {
     const json d = {{"base_case", "cases/calibrated.json"},
                     {"design", "grid"},
