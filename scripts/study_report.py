@@ -54,6 +54,14 @@ def main():
     except (OSError, ValueError) as e:
         sys.exit(f"study_report.py: {a.study_dir}: not a finished study output directory ({e})")
 
+    # failed cases: their levels are missing from the table, so say which
+    failed = []
+    try:
+        with open(os.path.join(a.study_dir, "results.csv"), newline="") as f:
+            failed = [r.get("case_id", "?") for r in csv.DictReader(f) if r.get("status") == "failed"]
+    except (OSError, ValueError):
+        pass
+
     params = []
     for r in rows:
         if r["parameter"] not in params:
@@ -82,6 +90,10 @@ def main():
         coef = ", ".join(f"{fmt(c, 4)} ± {fmt(s, 2)}" for c, s in zip(f["coefficients"], f["standard_errors"]))
         print(f"| {e['metric']} vs {e['parameter']} ({e['parameter_unit']}) | {e['degree']} | {f['n']} | {coef} "
               f"| {fmt(f['r2'], 3)} |")
+    if failed:
+        print()
+        print(f"Failed cases ({len(failed)}, not in the table above; `results.csv` has each error): "
+              + ", ".join(failed) + ".")
     warnings = [e["warning"] for e in fits.get("fits", []) if e.get("warning")]
     if warnings:
         print()

@@ -34,6 +34,7 @@ PLOT_CALIBRATION = os.path.join(ROOT, "scripts", "plot_calibration.py")
 PLOT_LOOP = os.path.join(ROOT, "scripts", "plot_loop.py")
 PLOT_BOND_REGIME = os.path.join(ROOT, "scripts", "plot_bond_regime.py")
 RENDER_BONDS = os.path.join(ROOT, "scripts", "render_bonds.py")
+STUDY_REPORT = os.path.join(ROOT, "scripts", "study_report.py")
 # the shearlab executable for the tiny runs (ctest sets it; see ShearRunFigures)
 SHEARLAB = os.environ.get("SHEARLAB_BINARY", "")
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -596,6 +597,34 @@ def bond_field(n=400, seed=3):
     cells = {"bond_id": ("Int64", list(range(n))), "intact": ("UInt8", intact), "normal_force_N": ("Float64", fn),
              "shear_force_N": ("Float64", ft)}
     return pts, lines, cells
+
+
+class StudyReport(Base):
+    """study_report.py names the failed cases (their levels are missing from the
+    table) and prints the fits' warnings (a parameter confounded with another)."""
+
+    def test_failed_cases_and_fit_warnings(self):
+        d = os.path.join(self.tmp, "study")
+        os.makedirs(d)
+        cols = ("parameter,parameter_unit,metric,levels,seeds,observations,parameter_min,parameter_max,mean_at_min,"
+                "mean_at_max,grand_mean,relative_change_pct,signed_change_pct,seed_scatter_pct,"
+                "min_detectable_effect_metric_unit,min_detectable_effect_pct,effect_to_scatter_ratio,f_statistic,"
+                "p_value,verdict")
+        write(os.path.join(d, "sensitivity.csv"),
+              cols + "\nshear_modulus,Pa,peak_shear_force_N,2,2,4,1.488e7,3e7,150,190,170,23.5,23.5,3,9,5.3,7.8,40,"
+                     "0.02,significant\n")
+        write(os.path.join(d, "fits.json"), json.dumps({"fits": [
+            {"parameter": "shear_modulus", "parameter_unit": "Pa", "metric": "peak_shear_force_N", "degree": 1,
+             "x": [1, 2, 3], "y": [1, 2, 3], "fit": None, "skipped": "3 points",
+             "warning": "shear_modulus and bond_radius are correlated (r = 0.98)"}]}))
+        write(os.path.join(d, "results.csv"),
+              "case_id,status,seed\nshear_modulus=1e5_s1,failed,1\nshear_modulus=3e7_s1,ok,1\n")
+        r = subprocess.run([sys.executable, STUDY_REPORT, d], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn("Failed cases (1, not in the table above", r.stdout)
+        self.assertIn("shear_modulus=1e5_s1", r.stdout)
+        self.assertNotIn("shear_modulus=3e7_s1.", r.stdout)
+        self.assertIn("Warning: shear_modulus and bond_radius are correlated (r = 0.98).", r.stdout)
 
 
 class RenderBonds(Base):
