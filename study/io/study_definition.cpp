@@ -501,9 +501,13 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
                                      "', and the design gives " + std::to_string(distinct.size()));
         }
     }
-    if (root.has("metrics") && root.at("metrics").has("force_at")) {
-        double shortest = std::numeric_limits<double>::infinity();
-        for (const StudyCase& c : s.cases) shortest = std::min(shortest, c.parsed.protocol.max_displacement);
+    double shortest = std::numeric_limits<double>::infinity();
+    for (const StudyCase& c : s.cases) shortest = std::min(shortest, c.parsed.protocol.max_displacement);
+    if (!(root.has("metrics") && root.at("metrics").has("force_at"))) {
+        // the default distances (5 and 10 mm) a case does not reach would be
+        // columns left empty in every row: they are left out
+        std::erase_if(s.metrics.force_at_m, [&](double d) { return d > shortest; });
+    } else {
         std::size_t k = 0;
         for (const JsonReader& e : root.at("metrics").array("force_at", 1)) {
             const double d = s.metrics.force_at_m[k++];

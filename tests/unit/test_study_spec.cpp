@@ -132,6 +132,14 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
         d["metrics"]["force_at"] = {0.005, 0.015};
         EXPECT_NO_THROW((void)read(d));
     }
+    {  // the default distances (5, 10 mm) beyond a shorter travel are left out, not empty columns
+        nlohmann::json d = oat();
+        EXPECT_EQ(read(d).metrics.force_at_m, (std::vector<double>{0.005, 0.010}));
+        d["set"] = {{"protocol.max_displacement", 0.006}};
+        EXPECT_EQ(read(d).metrics.force_at_m, (std::vector<double>{0.005}));
+        d["set"] = {{"protocol.max_displacement", 0.002}};
+        EXPECT_TRUE(read(d).metrics.force_at_m.empty());
+    }
     {  // a base case that is a study file
         nlohmann::json d = oat();
         d["base_case"] = "studies/table2.json";
