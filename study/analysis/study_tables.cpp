@@ -2,11 +2,11 @@
 
 #include <cmath>
 #include <filesystem>
-#include <limits>
 #include <map>
 #include <set>
 
 #include "study/analysis/fits.hpp"
+#include "study/analysis/residual_analysis.hpp"
 #include "study/io/output.hpp"
 #include "study/analysis/sensitivity.hpp"
 #include "study/io/json_reader.hpp"
@@ -20,23 +20,6 @@ namespace {
 // |r| above which two design columns are reported as confounded in a fit.
 constexpr double k_confounding_r = 0.5;
 
-// Pearson's correlation of a and b (NaN when either is constant).
-double pearson(const std::vector<double>& a, const std::vector<double>& b) {
-    const auto n = static_cast<double>(a.size());
-    double ma = 0.0, mb = 0.0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        ma += a[i] / n;
-        mb += b[i] / n;
-    }
-    double sab = 0.0, saa = 0.0, sbb = 0.0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        sab += (a[i] - ma) * (b[i] - mb);
-        saa += (a[i] - ma) * (a[i] - ma);
-        sbb += (b[i] - mb) * (b[i] - mb);
-    }
-    if (!(saa > 0.0) || !(sbb > 0.0)) return std::numeric_limits<double>::quiet_NaN();
-    return sab / std::sqrt(saa * sbb);
-}
 
 
 SensitivityOptions sensitivity_options(const Study& s) {
@@ -280,8 +263,8 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
                 a.push_back(s.cases[i].values[p]);
                 b.push_back(s.cases[i].values[q]);
             }
-            const double r = pearson(a, b);
-            if (std::isfinite(r) && std::abs(r) > std::abs(worst)) {
+            const double r = pearson(a, b);  // 0 when either column is constant
+            if (std::abs(r) > std::abs(worst)) {
                 worst = r;
                 with = s.parameters[q].name;
             }

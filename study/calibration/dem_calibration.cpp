@@ -26,10 +26,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The packing seed of a request: the calibrator chose it, from the pool when
-// there is one (CalibrationOptions::seed_pool); a retry keeps its own fresh
-// seed.
-std::uint64_t packing_seed(const CalibrationDefinition&, const EvaluationRequest& r) { return r.seed; }
 
 // The simulated curve of a run (curves/<id>.csv), read by the measured-curve
 // CSV reader: the same checks (every value finite, the displacement
@@ -75,7 +71,8 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
         doc["parameters"].push_back({{"name", p.name}, {"paths", p.paths}, {"unit", p.unit}});
     std::vector<RunRef> refs;
     for (std::size_t r = 0; r < reqs.size(); ++r) {
-        const std::uint64_t seed = packing_seed(d, reqs[r]);
+        // the packing seed: the calibrator chose it (CalibrationOptions::seed_pool)
+        const std::uint64_t seed = reqs[r].seed;
         for (std::size_t t : tests) {
             char id[96];
             std::snprintf(id, sizeof id, "e%04zu_a%d_%s", reqs[r].index, reqs[r].attempt, d.tests[t].name.c_str());
@@ -408,7 +405,7 @@ nlohmann::json envelope_json(const BestPointReport& b) {
 }
 
 // history.csv: every evaluation with its packing seed, values and misfit.
-std::string history_csv(const CalibrationDefinition& d, const std::vector<CalibrationParameter>& params,
+std::string history_csv(const std::vector<CalibrationParameter>& params,
                         const CalibrationResult& cr) {
     std::string hist = "index,kind,round,packing_seed,attempts,status";
     for (const auto& p : params) {
@@ -421,11 +418,7 @@ std::string history_csv(const CalibrationDefinition& d, const std::vector<Calibr
     }
     hist += ",misfit\n";
     for (const Evaluation& e : cr.history) {
-        EvaluationRequest rq;
-        rq.seed = e.seed;
-        rq.attempt = e.attempts;
-        hist += std::to_string(e.index) + "," + e.kind + "," + std::to_string(e.round) + "," +
-                std::to_string(packing_seed(d, rq)) +
+        hist += std::to_string(e.index) + "," + e.kind + "," + std::to_string(e.round) + "," + std::to_string(e.seed) +
                 "," + std::to_string(e.attempts) + "," + (e.ok ? "ok" : "failed");
         for (double v : e.values) {
             hist += ',';
@@ -539,7 +532,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     if (!o.write_results) return report;
     write_text_atomic((dir / "calibration.json").string(), out.dump(2) + "\n");
     write_text_atomic((dir / "fit.csv").string(), best.fit_csv);
-    write_text_atomic((dir / "history.csv").string(), history_csv(d, params, cr));
+    write_text_atomic((dir / "history.csv").string(), history_csv(params, cr));
     return report;
 }
 

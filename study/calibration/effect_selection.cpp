@@ -978,11 +978,7 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
             c.whitened_delta_ss = whitened_before - whitener.ss(g, s.curves);
             const double kk = static_cast<double>(c.k);
             c.whitened_threshold = kk * f_quantile_upper(kk, whitener.band_dof, opt.noise_runs_z);
-            if (!std::isfinite(c.whitened_threshold)) {
-                add_note(c, "not judged against the correlated seed noise: the seed band's degrees of freedom (" +
-                                fmt(whitener.band_dof) + ") are too few for any bound (add replicates)");
-                ok = false;
-            } else if (!(c.whitened_delta_ss >= c.whitened_threshold)) {
+            if (!(c.whitened_delta_ss >= c.whitened_threshold)) {
                 add_note(c, "within the correlated seed noise (whitened Delta SS " + fmt(c.whitened_delta_ss) + " < " +
                                 fmt(c.whitened_threshold) + ")");
                 ok = false;
@@ -1147,13 +1143,6 @@ SelectionReport select_effect(const std::vector<LoopTest>& tests, const std::vec
         } else {
             rep.decision = "unexplained";
             rep.reason = "structure remains that no candidate removes";
-            // with too few replicates no candidate could pass the correlated-noise check
-            if (whitener.active() && !std::isfinite(f_quantile_upper(1.0, whitener.band_dof, opt.noise_runs_z))) {
-                rep.reason += "; the seed band's degrees of freedom (" + fmt(whitener.band_dof) +
-                              ") are too few to tell any effect from the correlated seed noise, so no candidate "
-                              "could be named: calibrate with more replicates (\"budget\": {\"replicates\": n}; "
-                              "docs/loop.md, \"Correlated seed noise\")";
-            }
             if (best_any) {
                 rep.reason += "; the best, ";
                 rep.reason += best_any->result.name;

@@ -271,10 +271,13 @@ double length_unit_factor(const std::string& unit) {
     throw std::invalid_argument("unknown length unit '" + unit + "' (expected mm, m, um or in)");
 }
 
+// one pound-force, N: 0.45359237 kg x 9.80665 m/s^2 (exact)
+constexpr double k_lbf_N = 0.45359237 * 9.80665;
+
 double force_unit_factor(const std::string& unit) {
     if (unit == "N") return 1.0;
     if (unit == "kN") return 1e3;
-    if (unit == "lbf") return 4.4482216152605;  // exact: 0.45359237 kg x 9.80665 m/s^2
+    if (unit == "lbf") return k_lbf_N;
     if (unit == "kgf") return 9.80665;          // exact
     throw std::invalid_argument("unknown force unit '" + unit + "' (expected N, kN, lbf or kgf)");
 }
@@ -283,7 +286,7 @@ double stress_unit_factor(const std::string& unit) {
     if (unit == "Pa") return 1.0;
     if (unit == "kPa") return 1e3;
     if (unit == "MPa") return 1e6;
-    if (unit == "psi") return 4.4482216152605 / (0.0254 * 0.0254);  // lbf per square inch
+    if (unit == "psi") return k_lbf_N / (0.0254 * 0.0254);  // lbf per square inch
     throw std::invalid_argument("unknown stress unit '" + unit + "' (expected Pa, kPa, MPa or psi)");
 }
 
