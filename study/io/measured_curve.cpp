@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <sstream>
@@ -601,19 +602,31 @@ MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions
             fail("the force zero offset needs 1 to " + std::to_string(t.size()) + " points, got " + std::to_string(k));
         // the first k points, those within k_zero_offset_span of the first
         // displacement: a coarse record's third point is on the rising limb
+        // and up to the first that departs from the first reading by more
+        // than k_zero_offset_departure of the peak: the resistance has begun
+        const double peak = *std::max_element(t.shear_force_N.begin(), t.shear_force_N.end());
+        const double departure = peak > 0.0 ? k_zero_offset_departure * peak : std::numeric_limits<double>::infinity();
         std::size_t used = 1;
-        while (used < k && t.displacement_m[used] - t.displacement_m.front() <= k_zero_offset_span_m) ++used;
+        bool rose = false;
+        while (used < k && t.displacement_m[used] - t.displacement_m.front() <= k_zero_offset_span_m) {
+            if (std::abs(t.shear_force_N[used] - t.shear_force_N.front()) > departure) {
+                rose = true;
+                break;
+            }
+            ++used;
+        }
         double offset = 0.0;
         for (std::size_t i = 0; i < used; ++i) offset += t.shear_force_N[i] / static_cast<double>(used);
-        const double peak = *std::max_element(t.shear_force_N.begin(), t.shear_force_N.end());
         for (double& f : t.shear_force_N) f -= offset;
         t.preparation.push_back(
             {"force_zero_offset",
              "subtracted " + format_number(offset, 6) + " N, the mean force of the first " + std::to_string(used) +
                  " point" + (used == 1 ? "" : "s") +
-                 (used < k ? " (of " + std::to_string(k) + " asked: the others lie more than " +
-                                 mm(k_zero_offset_span_m) + " from the first displacement)"
-                           : std::string())});
+                 (used < k && rose ? " (of " + std::to_string(k) + " asked: the next departs from the first by more than " +
+                                         format_number(100.0 * k_zero_offset_departure, 3) + " % of the peak)"
+                  : used < k ? " (of " + std::to_string(k) + " asked: the others lie more than " +
+                                   mm(k_zero_offset_span_m) + " from the first displacement)"
+                             : std::string())});
         if (peak > 0.0 && std::abs(offset) > k_zero_offset_note * peak)
             t.notes.push_back("the force zero offset subtracted " + format_number(offset, 4) + " N, " +
                               format_number(100.0 * std::abs(offset) / peak, 3) +

@@ -46,7 +46,8 @@
 // MeasuredTest::preparation with the numbers it used, in this order:
 //   1. force zero offset: subtract the mean force of the first k points (the
 //      load cell reads a few tenths of a newton before the box moves), of
-//      those within k_zero_offset_span_m of the first displacement (below);
+//      those within k_zero_offset_span_m of the first displacement and before
+//      the first that departs from the first reading (below);
 //   2. displacement origin: subtract the first horizontal displacement, and
 //      the first vertical displacement (the files do not zero it);
 //   3. resampling onto a uniform displacement grid x_i = x_0 + i h,
@@ -176,10 +177,16 @@ struct Dst1ReadOptions {
 [[nodiscard]] MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt = {});
 
 // The force zero offset averages the first points that lie within 0.03 mm
-// of the first displacement (at least the first point): before the shear
-// resistance builds up. A record read every 0.1 mm has its second point on
-// the rising limb already. An offset above 2 % of the peak adds a note.
+// of the first displacement (at least the first point), and stops before the
+// first whose force departs from the first reading by more than 1 % of the
+// peak: before the shear resistance builds up. A record read every 0.1 mm has
+// its second point on the rising limb already; a dense specimen under a high
+// load resists at the second reading (the Enschede 7_630N file: 0, 58 and
+// 90 N at 0, 0.011 and 0.023 mm, where the mean of 3 took 49 N off the whole
+// record). The departure bounds what a rising start adds to the offset by 1 %
+// of the peak. An offset above 2 % of the peak adds a note.
 inline constexpr double k_zero_offset_span_m = 0.03e-3;
+inline constexpr double k_zero_offset_departure = 0.01;
 inline constexpr double k_zero_offset_note = 0.02;
 
 struct PreparationOptions {

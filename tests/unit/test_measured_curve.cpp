@@ -507,6 +507,29 @@ TEST(MeasuredPreparation, ForceZeroOffsetBeforeTheShearResistanceBuildsUp) {
     ASSERT_EQ(h.notes.size(), 1u);
     EXPECT_TRUE(contains(h.notes[0], "% of the peak")) << h.notes[0];
     EXPECT_TRUE(contains(h.notes[0], "/preparation/zero_force_points")) << h.notes[0];
+
+    // Starts of the Enschede files, read every 0.0114 mm. A dense specimen
+    // under a high load resists at the second reading (7_630N: 0, 58, 90 N;
+    // peak 720 N): the mean of 3 took 49.4 N off the whole record, 6.9 % of
+    // its peak; the reading that departs by more than 1 % of the peak (7.2 N)
+    // ends the points, so the first alone is used. 1_180N rises at the third
+    // (-1.81, -1.81, 6.53 N; peak 183 N): the first two.
+    MeasuredTest dense;
+    dense.source = "dense";
+    dense.displacement_m = {0.0, 0.011415e-3, 0.02283e-3, 0.5e-3, 1.39e-3};
+    dense.shear_force_N = {0.0, 58.013056, 90.282818, 500.0, 720.1};
+    const MeasuredTest d = prepare_measured(dense, o);
+    EXPECT_NEAR(d.shear_force_N[4], 720.1, 1e-12);
+    EXPECT_TRUE(contains(d.preparation[0].detail, "first 1 point (of 3 asked: the next departs from the first by more than 1 % of the peak)"))
+        << d.preparation[0].detail;
+    EXPECT_TRUE(d.notes.empty());
+    MeasuredTest loose;
+    loose.source = "loose";
+    loose.displacement_m = {0.0, 0.011415e-3, 0.02283e-3, 0.5e-3, 0.98e-3};
+    loose.shear_force_N = {-1.812908, -1.812908, 6.526469, 120.0, 183.1};
+    const MeasuredTest l = prepare_measured(loose, o);
+    EXPECT_NEAR(l.shear_force_N[4], 183.1 + 1.812908, 1e-12);
+    EXPECT_TRUE(contains(l.preparation[0].detail, "first 2 points (of 3 asked: the next departs")) << l.preparation[0].detail;
 }
 
 TEST(MeasuredPreparation, StepsOffLeaveTheRecord) {
