@@ -1,3 +1,7 @@
+#include "core/eigen_dense.hpp"
+
+#include <unsupported/Eigen/SpecialFunctions>
+
 #include "study/analysis/sensitivity.hpp"
 
 #include <algorithm>
@@ -16,41 +20,6 @@ namespace {
 
 constexpr double k_nan = std::numeric_limits<double>::quiet_NaN();
 constexpr double k_inf = std::numeric_limits<double>::infinity();
-
-// The continued fraction of I_x(a, b) (without its prefactor), in the form
-// 1 / (1 + d1 / (1 + d2 / (1 + ...))) with
-//   d_{2m+1} = -(a + m)(a + b + m) x / ((a + 2m)(a + 2m + 1)),
-//   d_{2m}   =  m (b - m) x / ((a + 2m - 1)(a + 2m)),
-// evaluated by the modified Lentz method. It converges quickly for
-// x < (a + 1) / (a + b + 2).
-double beta_continued_fraction(double a, double b, double x) {
-    constexpr double tiny = 1e-300;
-    constexpr double eps = 1e-15;
-    constexpr int max_terms = 10000;
-    double c = 1.0;  // Lentz's C_j and D_j for the fraction 1 + d1 / (1 + ...)
-    double d = 0.0;
-    double g = 1.0;
-    auto step = [&](double dj) {
-        d = 1.0 + dj * d;
-        if (std::abs(d) < tiny) d = tiny;
-        c = 1.0 + dj / c;
-        if (std::abs(c) < tiny) c = tiny;
-        d = 1.0 / d;
-        const double delta = c * d;
-        g *= delta;
-        return std::abs(delta - 1.0) < eps;
-    };
-    for (int m = 0; m < max_terms; ++m) {
-        const double md = static_cast<double>(m);
-        const double odd = -(a + md) * (a + b + md) * x / ((a + 2.0 * md) * (a + 2.0 * md + 1.0));
-        const bool odd_done = step(odd);
-        const double m1 = md + 1.0;
-        const double even = m1 * (b - m1) * x / ((a + 2.0 * m1 - 1.0) * (a + 2.0 * m1));
-        if (step(even) && odd_done) return 1.0 / g;
-    }
-    throw std::runtime_error("regularized_incomplete_beta: the continued fraction did not converge for a = " +
-                             format_number(a) + ", b = " + format_number(b) + ", x = " + format_number(x));
-}
 
 // x / |g| as a fraction; 0 / 0 is 0, anything else over 0 is NaN.
 double relative(double x, double g) {
@@ -87,13 +56,7 @@ double regularized_incomplete_beta(double a, double b, double x) {
         throw std::invalid_argument("regularized_incomplete_beta: x must be in [0, 1], got " + format_number(x));
     if (x == 0.0) return 0.0;
     if (x == 1.0) return 1.0;
-    // std::lgamma of a positive argument; note it may set the global signgam
-    // (harmless: the sign of Gamma(a > 0) is always +).
-    const double log_beta = std::lgamma(a) + std::lgamma(b) - std::lgamma(a + b);
-    const double log_front = a * std::log(x) + b * std::log1p(-x) - log_beta;
-    if (x < (a + 1.0) / (a + b + 2.0)) return std::exp(log_front) / a * beta_continued_fraction(a, b, x);
-    // The same prefactor serves I_{1-x}(b, a).
-    return 1.0 - std::exp(log_front) / b * beta_continued_fraction(b, a, 1.0 - x);
+    return Eigen::numext::betainc(a, b, x);
 }
 
 double normal_quantile(double p) {

@@ -60,9 +60,9 @@
 namespace shearlab {
 
 // The regularized incomplete beta function I_x(a, b) for a, b > 0 and x in
-// [0, 1], by its continued fraction (modified Lentz), with the symmetry
-// I_x(a, b) = 1 - I_{1-x}(b, a) where that converges faster. Relative accuracy
-// ~1e-14. Throws std::invalid_argument outside the domain.
+// [0, 1]: Eigen's (unsupported SpecialFunctions module, the Cephes incbet
+// continued fractions), with the domain checked. Throws std::invalid_argument
+// outside the domain.
 [[nodiscard]] double regularized_incomplete_beta(double a, double b, double x);
 
 // The standard normal quantile z_p (P(Z <= z_p) = p) for p in (0, 1): Acklam's

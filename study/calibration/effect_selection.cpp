@@ -1,7 +1,5 @@
 #include "core/eigen_dense.hpp"
 
-#include <unsupported/Eigen/SpecialFunctions>
-
 #include "study/calibration/effect_selection.hpp"
 
 #include <algorithm>
@@ -13,6 +11,7 @@
 #include <utility>
 
 #include "study/analysis/curve_metrics.hpp"
+#include "study/analysis/sensitivity.hpp"
 #include "study/calibration/nlopt_minimize.hpp"
 #include "study/io/measured_curve.hpp"
 #include "study/io/output.hpp"
@@ -754,7 +753,7 @@ std::vector<std::string> describe(const PooledResidualStats& p, const SelectionO
 
 // The upper z-quantile of F(n1, n2): the f with P(F > f) = Phi(-z), from the
 // F distribution function I_x(n1/2, n2/2), x = n1 f / (n1 f + n2) (the
-// regularized incomplete beta function of Eigen's SpecialFunctions module),
+// regularized incomplete beta function, study/analysis/sensitivity.hpp),
 // inverted in x by bisection to double precision. +inf for n2 <= 0.
 // (Paulson's normal approximation is 40 % high at n2 = 5 and has no finite
 // value below n2 = 2.5: EffectSelection.FQuantile*, FewReplicates*.)
@@ -765,7 +764,7 @@ double f_quantile_upper(double n1, double n2, double z) {
     double lo = 0.0, hi = 1.0;
     for (int it = 0; it < 200 && hi - lo > 1e-17; ++it) {
         const double mid = 0.5 * (lo + hi);
-        if (Eigen::numext::betainc(0.5 * n1, 0.5 * n2, mid) < p)
+        if (regularized_incomplete_beta(0.5 * n1, 0.5 * n2, mid) < p)
             lo = mid;
         else
             hi = mid;
