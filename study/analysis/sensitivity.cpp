@@ -62,39 +62,7 @@ double regularized_incomplete_beta(double a, double b, double x) {
 double normal_quantile(double p) {
     if (!(p > 0.0 && p < 1.0))
         throw std::invalid_argument("normal_quantile: p must be in (0, 1), got " + format_number(p));
-    // Acklam's coefficients.
-    static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
-                                   1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
-    static constexpr double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                                   6.680131188771972e+01,  -1.328068155288572e+01};
-    static constexpr double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                                   -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
-    static constexpr double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
-                                   3.754408661907416e+00};
-    constexpr double p_low = 0.02425;
-    auto tail = [&](double q) {  // q = sqrt(-2 ln(tail probability)); returns the lower-tail z
-        return (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
-               ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0);
-    };
-    double x;
-    if (p < p_low) {
-        x = tail(std::sqrt(-2.0 * std::log(p)));
-    } else if (p > 1.0 - p_low) {
-        x = -tail(std::sqrt(-2.0 * std::log1p(-p)));
-    } else {
-        const double q = p - 0.5;
-        const double r = q * q;
-        x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
-            (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
-    }
-    // One Halley step on e = Phi(x) - p, Phi(x) = erfc(-x / sqrt 2) / 2: with
-    // u = e / phi(x), x - u / (1 + x u / 2). For p > 0.5, e is computed as
-    // (1 - p) - (1 - Phi(x)), 1 - Phi(x) = erfc(x / sqrt 2) / 2, so that the
-    // upper tail keeps its digits.
-    const double sqrt2 = std::sqrt(2.0);
-    const double e = p > 0.5 ? (1.0 - p) - 0.5 * std::erfc(x / sqrt2) : 0.5 * std::erfc(-x / sqrt2) - p;
-    const double u = e * std::sqrt(2.0 * k_pi) * std::exp(0.5 * x * x);
-    return x - u / (1.0 + 0.5 * x * u);
+    return Eigen::numext::ndtri(p);
 }
 
 double minimum_detectable_difference(double sd, double n, double alpha, double power) {

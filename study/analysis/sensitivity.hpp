@@ -65,13 +65,9 @@ namespace shearlab {
 // outside the domain.
 [[nodiscard]] double regularized_incomplete_beta(double a, double b, double x);
 
-// The standard normal quantile z_p (P(Z <= z_p) = p) for p in (0, 1): Acklam's
-// rational approximation (relative error < 1.15e-9; central region
-// |p - 0.5| <= 0.47575, tails by q = sqrt(-2 ln p)), refined by one Halley step
-// on std::erfc, which brings it to ~1e-15 (P. J. Acklam, "An algorithm for
-// computing the inverse normal cumulative distribution function", 2003). The
-// libraries the project uses (Eigen, FFTW) have no normal quantile and
-// Boost.Math is not a dependency. Throws std::invalid_argument outside (0, 1).
+// The standard normal quantile z_p (P(Z <= z_p) = p) for p in (0, 1): Eigen's
+// ndtri (the same SpecialFunctions module, Cephes' rational approximations).
+// Throws std::invalid_argument outside (0, 1).
 [[nodiscard]] double normal_quantile(double p);
 
 // The minimum detectable difference of two group means of n runs each with a

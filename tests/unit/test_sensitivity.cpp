@@ -254,7 +254,7 @@ TEST(Sensitivity, NormalQuantileTabulated) {
     EXPECT_NEAR(normal_quantile(0.975), 1.959964, 1e-6);
     EXPECT_NEAR(normal_quantile(0.8), 0.841621, 1e-6);
     // More digits (the inverse of erfc to double precision, e.g. R's qnorm):
-    // the Halley-refined approximation holds them to 1e-12.
+    // held to 1e-12.
     EXPECT_NEAR(normal_quantile(0.975), 1.959963984540054, 1e-12);
     EXPECT_NEAR(normal_quantile(0.8), 0.8416212335729143, 1e-12);
     EXPECT_NEAR(normal_quantile(0.995), 2.5758293035489, 1e-12);   // upper tail region (p > 0.97575)
