@@ -420,6 +420,14 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
             q.servo.max_velocity = s.number_or("max_velocity", q.servo.max_velocity, Range::positive(), "m/s");
             q.servo.approach_velocity = s.number_or("approach_velocity", q.servo.approach_velocity, Range::positive(), "m/s");
         }
+        // A dilating sample lifts the lid at tan(psi) times the shear speed;
+        // a cap below that holds the sample down and raises the normal load
+        // (a dense Enschede specimen at 0.05 m/s: 40 % above the load and a
+        // peak of 797 N under the 0.02 m/s cap, 9 % and 656 N under 0.05 m/s).
+        // Unless the case sets it, the cap is at least the shear speed
+        // (tan(psi) up to 1).
+        if (!(p.has("servo") && p.at("servo").has("max_velocity")))
+            q.servo.max_velocity = std::max(q.servo.max_velocity, q.shear_speed);
     }
     if (c.bonded) {
         try {

@@ -51,6 +51,9 @@ namespace {
 constexpr double k_warn_load_deviation = 0.05;
 constexpr double k_warn_rayleigh_fraction = 0.5;
 constexpr double k_warn_overlap = 0.65;
+//   the lid at its velocity cap (within 1 %) in more than 1 % of the shear
+//     steps.
+constexpr double k_warn_capped_share = 0.01;
 
 // The wall forces of the last force evaluation (N; horizontal ones along the
 // shear direction x): the upper ring's and the lid's resistance to the shear
@@ -102,6 +105,8 @@ struct LoadState {
     // while loading: the cap is fast_velocity until the lid force reaches
     // fast_fraction of the target, then the loading's own (slow_velocity)
     bool loading = false, fast_done = false;
+    // shear stage: steps, and steps with the lid at its velocity cap
+    std::uint64_t shear_steps = 0, capped_steps = 0;
     double fast_velocity = 0.0, fast_fraction = 0.0, slow_velocity = 0.0, approach_velocity = 0.0;
     // interval sums of the wall forces (read at the start of each step: the
     // forces of the step before)
@@ -369,6 +374,10 @@ IntervalSums load_sample(ShearRun& run, Progress& progress) {
                     st->fast_done ? st->approach_velocity : std::max(st->approach_velocity, st->fast_velocity);
             }
             const double v = st->servo.step(F, st->target, box.lid_stiffness(s), dt);
+            if (!st->loading) {
+                ++st->shear_steps;
+                if (std::abs(v) >= 0.99 * st->servo.max_velocity) ++st->capped_steps;  // the filter nears the cap, never reaches it
+            }
             box.set_lid_velocity(s, -v);
             if (st->tilt.freedom > 0.0)
                 box.set_lid_tilt_rate(s, st->tilt.step(box.lid_tilt_moment(s), box.lid_tilt(s),
@@ -570,6 +579,15 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
              " N by up to " + format_number(100.0 * rec.max_deviation, 3) + " % (interval means; at most " +
              format_number(100.0 * k_warn_load_deviation, 2) +
              " % expected): the curve is not one at a constant normal load; lower /protocol/shear_speed");
+    // The lid could not follow the sample: held at its cap, it held the
+    // sample down (or let it go) whatever the load.
+    if (run.load->shear_steps > 0 &&
+        static_cast<double>(run.load->capped_steps) > k_warn_capped_share * static_cast<double>(run.load->shear_steps))
+        warn("the lid moved at its velocity cap of " + format_number(c.protocol.servo.max_velocity, 4) + " m/s in " +
+             format_number(100.0 * static_cast<double>(run.load->capped_steps) /
+                               static_cast<double>(run.load->shear_steps), 3) +
+             " % of the shear steps: it could not follow the sample's dilation or compaction, so the normal load was "
+             "not held; raise /protocol/servo/max_velocity or lower /protocol/shear_speed");
     if (run.time_step.fraction > k_warn_rayleigh_fraction)
         warn("the time step " + format_number(run.time_step.dt, 4) + " s is " +
              format_number(run.time_step.fraction, 3) + " of the Rayleigh step of the smallest sphere (" +

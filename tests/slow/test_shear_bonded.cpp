@@ -261,9 +261,10 @@ TEST(ShearBonded, BondsBreakWhileShearingAndTheServoHoldsTheLoad) {
     // step: the lid travels at most max_velocity dt (1 + 1/alpha) further,
     // which raises the force by at most the lid's contact stiffness times
     // that (3 N, 0.75 % of 400 N, here; the load tolerance is 1 %).
+    // The cap near the target is the loading's (load_max_velocity), not the
+    // shear stage's, which follows the shear speed.
     const ServoController& sv = c.protocol.servo;
-    const double overshoot_bound =
-        t.max_lid_stiffness * std::max(sv.max_velocity, c.protocol.load_max_velocity) * dt * (1.0 + 1.0 / sv.alpha);
+    const double overshoot_bound = t.max_lid_stiffness * c.protocol.load_max_velocity * dt * (1.0 + 1.0 / sv.alpha);
     EXPECT_LT(overshoot_bound, c.protocol.load_tolerance * F0) << "the bound is tighter than the load tolerance";
     EXPECT_LE(t.max_force_loading, F0 + overshoot_bound)
         << "largest lid force while loading " << t.max_force_loading << " N, target " << F0 << " N, bound +"

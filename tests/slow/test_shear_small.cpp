@@ -432,6 +432,14 @@ TEST(ShearSmall, WarnsWhereTheCurveIsNotTheTestAskedFor) {
     const ShearResult f = run(fast);
     EXPECT_GT(f.summary.normal_force_max_deviation, 0.05);
     EXPECT_TRUE(has_warning(f, "departed from the normal load"));
+    EXPECT_FALSE(has_warning(f, "velocity cap"));  // the cap follows the shear speed: the lid is too slow, not capped
+
+    auto capped = small_case();
+    capped["bond"]["enabled"] = false;
+    capped["protocol"]["max_displacement"] = 0.002;
+    capped["protocol"]["servo"] = {{"max_velocity", 2e-4}};  // m/s: the lid cannot follow the dilating bed
+    const ShearResult cp = run(capped);
+    EXPECT_TRUE(has_warning(cp, "the lid moved at its velocity cap of 0.0002 m/s")) << cp.summary.warnings.size();
 
     auto soft = small_case();
     soft["material"]["shear_modulus"] = 1e6;  // Pa: two spheres overlap by ~0.8 of a radius under 400 N

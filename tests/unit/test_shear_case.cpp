@@ -399,3 +399,24 @@ TEST(ShearCase, PlatesCanHaveTheirOwnFriction) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// A dilating sample lifts the lid at tan(psi) times the shear speed: unless
+// the case sets it, the lid's velocity cap is at least the shear speed.
+TEST(ShearCase, TheLidsCapFollowsTheShearSpeedUnlessSet) {
+    auto doc = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/calibrated.json");
+    doc["protocol"]["shear_speed"] = 0.05;
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.05);
+    doc["protocol"]["shear_speed"] = 0.005;
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.02);  // the servo's own
+    doc["protocol"]["shear_speed"] = 0.05;
+    doc["protocol"]["servo"] = {{"max_velocity", 0.01}};
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.01);  // the user's stays
+    doc["protocol"]["servo"] = {{"gain", 0.2}};
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.05);
+}
+
+}  // namespace
+}  // namespace shearlab
