@@ -321,7 +321,10 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
     (void)loop.run(latin_hypercube(n0, d, opt.design_seed), "design", 0);
 
     std::size_t quiet_rounds = 0;
-    res.stop_reason = "budget spent";
+    res.stop_reason = "budget spent: another round of " + std::to_string(opt.batch_size) +
+                      " acquisition(s) would leave no room in the " + std::to_string(opt.budget) + " points for " +
+                      std::to_string(opt.refine_steps) + " refinement step(s) and " + std::to_string(opt.replicates) +
+                      " replicate(s)";
     while (res.points_used + opt.batch_size + opt.replicates + opt.refine_steps <= opt.budget) {
         ++res.rounds;
         const GaussianProcess gp = loop.surrogate(res.rounds);
@@ -347,7 +350,12 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
     // a point it has seen.
     for (std::size_t s = 0; s < opt.refine_steps && res.points_used + 1 + opt.replicates <= opt.budget; ++s) {
         const LocalModel lm = fit_local_model(res.history, loop.residuals(), ustar, gp.hyperparameters().length_scales);
-        if (!lm.ok) break;
+        if (!lm.ok) {
+            res.stop_reason += "; the refinement stopped after " + std::to_string(s) + " of " +
+                               std::to_string(opt.refine_steps) +
+                               " step(s): too few points near the estimate for a local model of the residuals";
+            break;
+        }
         Eigen::VectorXd step = lm.J.completeOrthogonalDecomposition().solve(-lm.c);
         for (Eigen::Index k = 0; k < step.size(); ++k) step(k) = std::clamp(step(k), -lm.spread(k), lm.spread(k));
         ustar = (ustar + step).cwiseMax(0.0).cwiseMin(1.0);
@@ -366,6 +374,9 @@ CalibrationResult calibrate(const std::vector<CalibrationParameter>& params, con
             if (res.history[i].ok) res.replicate_misfits.push_back(res.history[i].misfit);
         gp = loop.surrogate(res.rounds + 2);
     }
+    if (res.points_used < opt.budget)
+        res.stop_reason += "; " + std::to_string(opt.budget - res.points_used) + " of the " +
+                           std::to_string(opt.budget) + " points unused";
     res.predicted_misfit = std::max(0.0, std::exp(gp.predict_mean(ustar)) - k_misfit_floor);
     res.gp_noise_sd_log = std::sqrt(gp.noise_variance());
     if (res.replicate_misfits.size() >= 2) {

@@ -92,7 +92,16 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
     const Study s = read_study(doc, (dir / "study.json").string(), ".");
     BatchExecution how = o.run;
     how.wait_for_all = true;  // a share needs every run of the batch to compute the next points
-    const BatchReport rep = run_batch(s, dir.string(), how);
+    how.read_only = !o.write_results;  // a replay reads the finished runs and writes nothing there
+    BatchReport rep;
+    try {
+        rep = run_batch(s, dir.string(), how);
+    } catch (const StudyDirectoryMismatch& e) {
+        throw StudyDirectoryMismatch(
+            d.file + ": " + o.out_dir + " holds a calibration made from another definition (" + e.what() +
+            "); its tests, parameters, bounds, seeds, objective or budget differ: resume only with the definition "
+            "that made it, or choose another --out");
+    }
     BatchOutcome out;
     out.interrupted = rep.interrupted;
     out.curves.assign(reqs.size(), std::vector<SimulatedCurve>(d.tests.size()));

@@ -13,6 +13,7 @@
 #include "study/io/json_reader.hpp"
 #include "study/io/output.hpp"
 #include "study/io/shear_case.hpp"
+#include "study/protocol/study_runner.hpp"
 
 namespace shearlab {
 
@@ -370,6 +371,13 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
         DemCalibrationReport er;
         try {
             er = run_dem_calibration(rd.d, eo);
+        } catch (const StudyDirectoryMismatch& ex) {
+            // DIR/dem/<name> holds another refit: stop before the report is
+            // rewritten, rather than call the candidate "not fitted"
+            throw StudyDirectoryMismatch("the DEM refit of '" + e.name + "' in " + eo.out_dir +
+                                         " was made from another loop definition (its dem_refit, effects or "
+                                         "calibration differ); use another --out, or remove " + eo.out_dir +
+                                         " to refit it: " + ex.what());
         } catch (const std::exception& ex) {
             r.error = ex.what();
             return r;
@@ -414,7 +422,7 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
 
     // 4. the report
     nlohmann::json j = to_json(rep.selection);
-    j["loop"] = d.file;
+    j["loop"] = l.calibration.file;  // the loop's own file, also when --from reads another calibration
     j["calibration"] = calibration_json(d, cal);
     j["calibration_dir"] = co.out_dir;
     j["dem_runs"] = rep.dem_runs;

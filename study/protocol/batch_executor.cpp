@@ -276,8 +276,21 @@ std::vector<std::string> cases_without_record(const Study& s, const std::string&
 }
 
 BatchReport run_batch(const Study& s, const std::string& dir, const BatchExecution& e) {
-    if (e.mode == BatchMode::slurm) return run_slurm(s, dir, e);
     BatchReport rep;
+    if (e.read_only) {
+        if (!fs::exists(fs::path(dir) / "study.json"))
+            throw std::runtime_error(dir + ": no study.json: not a batch of a finished calibration");
+        prepare_study_dir(s, dir);  // only checks: the study.json is there
+        const std::vector<std::string> missing = cases_without_record(s, dir);
+        if (!missing.empty())
+            throw std::runtime_error(dir + ": " + std::to_string(missing.size()) + " run(s) without a result (the first " +
+                                     missing.front() +
+                                     "): the calibration there is not finished; resume it with shearlab calibrate");
+        rep.run.total = rep.run.selected = rep.run.already_done = s.cases.size();
+        rep.run.aggregated = rep.complete = true;
+        return rep;
+    }
+    if (e.mode == BatchMode::slurm) return run_slurm(s, dir, e);
     rep.run = run_study(s, study_options(dir, e));
     rep.interrupted = rep.run.interrupted;
     rep.complete = rep.run.aggregated;

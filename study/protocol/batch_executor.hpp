@@ -62,6 +62,10 @@ struct BatchExecution {
     bool quiet = false;
     double progress_interval_s = 10.0;
     SlurmSubmit slurm;
+    // read a finished batch, run and write nothing: DIR must hold this study
+    // (StudyDirectoryMismatch otherwise) with a record for every case
+    // (std::runtime_error naming the first missing one otherwise)
+    bool read_only = false;
 };
 
 struct BatchReport {

@@ -182,7 +182,7 @@ void prepare_dir(const Study& s, const fs::path& dir) {
     const nlohmann::json old = read_json_or_null(dir / "study.json");
     if (!old.is_null()) {
         if (!old.contains("study") || !same_study(old["study"], rec["study"]))
-            throw std::runtime_error(
+            throw StudyDirectoryMismatch(
                 (dir / "study.json").string() +
                 ": this output directory holds a different study; resume only with the same study file "
                 "(or choose another --out)");

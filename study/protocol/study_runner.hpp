@@ -69,8 +69,14 @@ struct CollectReport {
 CollectReport collect_study(const std::string& out_dir, const std::vector<std::string>& shard_dirs = {},
                             bool quiet = false);
 
+// An output directory that holds another study than the one asked for.
+class StudyDirectoryMismatch : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 // Creates DIR with its study.json, or checks that DIR holds this study
-// (throws naming DIR/study.json when it holds another).
+// (throws StudyDirectoryMismatch naming DIR/study.json when it holds another).
 void prepare_study_dir(const Study& s, const std::string& dir);
 
 // The study whose output directory DIR is (from DIR/study.json): what

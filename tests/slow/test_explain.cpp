@@ -21,11 +21,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include "study/calibration/dem_calibration.hpp"
 #include "study/calibration/effects.hpp"
 #include "study/calibration/explain.hpp"
 #include "study/io/json_reader.hpp"
 #include "study/io/shear_case.hpp"
 #include "study/protocol/direct_shear.hpp"
+#include "study/protocol/study_runner.hpp"
 #include "tests/temp_dir.hpp"
 
 #include "tests/slow/tiny_enschede.hpp"
@@ -164,6 +166,65 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
         EXPECT_EQ(fs::last_write_time(cal_dir / name), times[k]) << name;
         ++k;
     }
+    // nor its runs' tables, and the report names the loop's own file
+    EXPECT_EQ(fs::last_write_time(cal_dir / "runs" / "batch_000" / "study.json"), stamp);
+    const auto table = cal_dir / "runs" / "best" / "results.csv";
+    const auto table_time = fs::last_write_time(table);
+    (void)run_explain(l, from);
+    EXPECT_EQ(fs::last_write_time(table), table_time);
+    EXPECT_EQ(load_json_file((dir / "out_from" / "report.json").string()).at("loop"), (dir / "loop.json").string());
+
+    // A DEM refit whose directory holds another refit stops the loop (it was
+    // reported as "not fitted", and the report rewritten, exit 0), before the
+    // report is written.
+    nlohmann::json with_dem = loop;
+    with_dem["effects"] = {"seating_slack", "rolling_resistance"};
+    const LoopDefinition ld = read_loop(with_dem, (dir / "loop.json").string(), dir.path().string());
+    ExplainOptions dem_from = from;
+    dem_from.out_dir = (dir / "out_dem").string();
+    const fs::path foreign = dir / "out_dem" / "dem" / "rolling_resistance" / "runs" / "batch_000";
+    fs::create_directories(foreign);
+    {
+        std::ofstream f(foreign / "study.json");
+        f << R"({"study": {"description": "another refit"}})" << "\n";
+    }
+    try {
+        (void)run_explain(ld, dem_from);
+        ADD_FAILURE() << "a refit directory holding another study was accepted";
+    } catch (const StudyDirectoryMismatch& e) {
+        EXPECT_NE(std::string(e.what()).find("the DEM refit of 'rolling_resistance'"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(dir / "out_dem" / "report.json"));
+    // calibrate into such a directory: the error names the definition
+    DemCalibrationOptions co;
+    co.out_dir = (dir / "out_dem" / "dem" / "rolling_resistance").string();
+    co.run = o.run;
+    try {
+        (void)run_dem_calibration(l.calibration, co);
+        ADD_FAILURE() << "a calibration directory holding another study was accepted";
+    } catch (const StudyDirectoryMismatch& e) {
+        const std::string w = e.what();
+        EXPECT_NE(w.find((dir / "loop.json").string() + ": " + co.out_dir + " holds a calibration made from another definition"),
+                  std::string::npos) << w;
+    }
+
+    // --from an unfinished calibration is refused, and nothing is run there
+    const fs::path best_cases = cal_dir / "runs" / "best" / "cases";
+    fs::path removed;
+    for (const auto& e : fs::directory_iterator(best_cases)) {
+        removed = e.path();
+        break;
+    }
+    ASSERT_FALSE(removed.empty());
+    fs::remove(removed);
+    from.out_dir = (dir / "out_unfinished").string();
+    try {
+        (void)run_explain(l, from);
+        ADD_FAILURE() << "--from a calibration with a run missing was accepted";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("the calibration there is not finished"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(removed)) << "the missing run was run into the --from directory";
 }
 
 }  // namespace

@@ -226,6 +226,32 @@ TEST(CalibrationLoop, StopsWhenNothingIsLeftToGain) {
     EXPECT_NEAR(r.best_values[0], 0.37, 0.01);
 }
 
+// The stop reason says what ended the search and what was left: a budget of
+// 11 with 4 design points, a batch of 2, 3 refinement steps and 3 replicates
+// has no room for an acquisition round; the bowl's evaluations carry no
+// residual vectors, so there is no local model to refine on.
+TEST(CalibrationLoop, TheStopReasonSaysWhatWasLeft) {
+    const std::vector<CalibrationParameter> ps = {{"x", 0.0, 1.0, ParameterScale::linear, "-"}};
+    const BatchEvaluator bowl = [](const std::vector<EvaluationRequest>& reqs) {
+        std::vector<EvaluationResult> out;
+        for (const EvaluationRequest& r : reqs) out.push_back({true, 0.01 + std::pow(r.values[0] - 0.37, 2), {}, 10.0, ""});
+        return out;
+    };
+    CalibrationOptions o;
+    o.budget = 11;
+    o.batch_size = 2;
+    o.replicates = 3;
+    ASSERT_EQ(o.refine_steps, 3u);
+    const CalibrationResult r = calibrate(ps, bowl, o);
+    EXPECT_EQ(r.rounds, 0u);
+    EXPECT_EQ(r.points_used, 7u);
+    EXPECT_NE(r.stop_reason.find("budget spent: another round of 2 acquisition(s) would leave no room in the 11 "
+                                 "points for 3 refinement step(s) and 3 replicate(s)"),
+              std::string::npos) << r.stop_reason;
+    EXPECT_NE(r.stop_reason.find("the refinement stopped after 0 of 3 step(s)"), std::string::npos) << r.stop_reason;
+    EXPECT_NE(r.stop_reason.find("; 4 of the 11 points unused"), std::string::npos) << r.stop_reason;
+}
+
 TEST(CalibrationLoop, BudgetTooSmallIsRefused) {
     CalibrationOptions o;
     o.budget = 10;  // 4 d = 12 initial points for 3 parameters
