@@ -208,15 +208,21 @@ TEST(CalibrationLoop, EveryRunFailingIsAnError) {
     }
 }
 
-TEST(CalibrationLoop, StopsWhenNothingIsLeftToGain) {
-    // A deterministic bowl in one parameter: the surrogate pins it down long
-    // before 60 points and the expected improvement falls below the threshold.
-    const std::vector<CalibrationParameter> ps = {{"x", 0.0, 1.0, ParameterScale::linear, "-"}};
-    const BatchEvaluator bowl = [](const std::vector<EvaluationRequest>& reqs) {
+// A deterministic bowl in one parameter, its bottom at x = 0.37 (misfit
+// 0.01 there), with no residual vectors.
+BatchEvaluator bowl_at_037() {
+    return [](const std::vector<EvaluationRequest>& reqs) {
         std::vector<EvaluationResult> out;
         for (const EvaluationRequest& r : reqs) out.push_back({true, 0.01 + std::pow(r.values[0] - 0.37, 2), {}, 10.0, ""});
         return out;
     };
+}
+
+TEST(CalibrationLoop, StopsWhenNothingIsLeftToGain) {
+    // A deterministic bowl in one parameter: the surrogate pins it down long
+    // before 60 points and the expected improvement falls below the threshold.
+    const std::vector<CalibrationParameter> ps = {{"x", 0.0, 1.0, ParameterScale::linear, "-"}};
+    const BatchEvaluator bowl = bowl_at_037();
     CalibrationOptions o;
     o.budget = 60;
     o.replicates = 0;
@@ -232,11 +238,7 @@ TEST(CalibrationLoop, StopsWhenNothingIsLeftToGain) {
 // residual vectors, so there is no local model to refine on.
 TEST(CalibrationLoop, TheStopReasonSaysWhatWasLeft) {
     const std::vector<CalibrationParameter> ps = {{"x", 0.0, 1.0, ParameterScale::linear, "-"}};
-    const BatchEvaluator bowl = [](const std::vector<EvaluationRequest>& reqs) {
-        std::vector<EvaluationResult> out;
-        for (const EvaluationRequest& r : reqs) out.push_back({true, 0.01 + std::pow(r.values[0] - 0.37, 2), {}, 10.0, ""});
-        return out;
-    };
+    const BatchEvaluator bowl = bowl_at_037();
     CalibrationOptions o;
     o.budget = 11;
     o.batch_size = 2;
