@@ -4,7 +4,7 @@
 //   {
 //     "description": "...",
 //     "base_case": "../cases/enschede_sand.json",   // relative to this file
-//     "set": {"protocol.max_displacement": 0.004},   // optional, applied to every run
+//     "set": {"protocol.max_displacement": 0.004},   // optional, applied to every run (null removes a key)
 //     "tests": [
 //       {"name": "2_450N", "file": "/path/2_450N.ini", "format": "dst1_ini"},
 //       {"name": "lab", "file": "lab.csv", "format": "csv",

@@ -124,7 +124,10 @@ void set_case_value(nlohmann::json& doc, const std::string& key, const nlohmann:
         path += pointer_escape(parts[i]);
         if (!node->is_object()) throw SpecError(file, path, "the parent of case key '" + key + "' is not an object");
         if (i + 1 == parts.size()) {
-            (*node)[parts[i]] = value;
+            if (value.is_null())
+                node->erase(parts[i]);  // null removes the key: the reader's default applies
+            else
+                (*node)[parts[i]] = value;
         } else {
             if (!node->contains(parts[i])) throw SpecError(file, path, "no such key in the case (from '" + key + "')");
             node = &(*node)[parts[i]];

@@ -147,7 +147,10 @@ struct ShearCase {
 };
 
 // Sets the dotted key "a.b.c" of a case document (the parents must exist; the
-// key itself may be new: the reader rejects unknown keys). Throws SpecError.
+// key itself may be new: the reader rejects unknown keys); a null value
+// removes the key, so that the reader's default applies (a base case's
+// sample.solid_fraction_guess under a radius expansion, which does not use
+// it). Throws SpecError.
 void set_case_value(nlohmann::json& doc, const std::string& dotted_key, const nlohmann::json& value,
                     const std::string& file);
 // The value at a dotted key, or nullptr.

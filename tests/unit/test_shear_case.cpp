@@ -420,3 +420,30 @@ TEST(ShearCase, TheLidsCapFollowsTheShearSpeedUnlessSet) {
 
 }  // namespace
 }  // namespace shearlab
+
+namespace shearlab {
+namespace {
+
+// A null value removes a case key: a calibration that grows the Enschede
+// specimens by radius expansion drops the base case's solid_fraction_guess
+// (which only a gravity deposition uses) instead of carrying its warning.
+TEST(ShearCase, ANullValueRemovesTheKey) {
+    auto doc = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/enschede_sand.json");
+    set_case_value(doc, "sample.preparation", {{"method", "radius_expansion"}, {"target_solid_fraction", 0.62}}, "c.json");
+    const auto warned = [](const ShearCase& c) {
+        for (const std::string& w : c.warnings)
+            if (w.find("solid_fraction_guess is not used") != std::string::npos) return true;
+        return false;
+    };
+    EXPECT_TRUE(warned(read_shear_case(doc, "c.json")));
+    set_case_value(doc, "sample.solid_fraction_guess", nullptr, "c.json");
+    EXPECT_FALSE(doc["sample"].contains("solid_fraction_guess"));
+    EXPECT_FALSE(warned(read_shear_case(doc, "c.json")));
+    // the reader's default then applies
+    set_case_value(doc, "sample.preparation", nullptr, "c.json");
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").sample.solid_fraction_guess, 0.58);
+    EXPECT_THROW(set_case_value(doc, "nosuch.key", nullptr, "c.json"), SpecError);  // the parents must exist
+}
+
+}  // namespace
+}  // namespace shearlab
