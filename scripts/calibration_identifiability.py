@@ -63,6 +63,7 @@ def base_case(truth=None, fixed=()):
     with open(os.path.join(ROOT, "data", "cases", "enschede_sand.json")) as f:
         d = json.load(f)
     d["sample"]["preparation"] = {"method": "radius_expansion", "target_solid_fraction": 0.62}
+    d["sample"].pop("solid_fraction_guess", None)  # a gravity deposition's; unused when grown
     d["protocol"].update({"settle_friction": 0.5, "settle_rolling_friction": 0.1,
                           "time_step": {"rayleigh_fraction": 0.3}})
     for name in fixed:

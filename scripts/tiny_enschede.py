@@ -16,5 +16,5 @@ def tiny_enschede_case(travel, time_step, normal_load=300.0, **protocol):
     d["box"]["upper_ring_height"] = 0.025
     d["protocol"].update({"time_step": time_step, "settle_speed": 1e-3, "reequilibrate_time": 0.01,
                           "load_hold_time": 0.005, "max_displacement": travel, "record_every": 1e-4,
-                          "normal_load": normal_load, **protocol})
+                          "normal_load": normal_load, "shear_speed": 0.05, **protocol})
     return d
