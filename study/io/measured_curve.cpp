@@ -591,6 +591,25 @@ double interpolate_linear(const std::vector<double>& x, const std::vector<double
     return y[j - 1] + w * (y[j] - y[j - 1]);
 }
 
+namespace {
+
+// The scatter of one reading about a smooth curve: the median absolute second
+// difference over the record, / 0.6745 for a normal sd, / sqrt(6) for the
+// three readings a second difference combines (F_{i-1} - 2 F_i + F_{i+1}
+// has variance 6 sd^2 when the curve is straight over three readings). A
+// quantised record whose readings mostly repeat gives 0.
+double reading_noise_sd(const std::vector<double>& f) {
+    if (f.size() < 3) return 0.0;
+    std::vector<double> d2;
+    d2.reserve(f.size() - 2);
+    for (std::size_t i = 1; i + 1 < f.size(); ++i) d2.push_back(std::abs(f[i - 1] - 2.0 * f[i] + f[i + 1]));
+    const auto mid = d2.begin() + static_cast<std::ptrdiff_t>(d2.size() / 2);
+    std::nth_element(d2.begin(), mid, d2.end());
+    return *mid / 0.6745 / std::sqrt(6.0);
+}
+
+}  // namespace
+
 MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions& opt) {
     MeasuredTest t = test;
     const auto fail = [&](const std::string& what) {
@@ -605,7 +624,11 @@ MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions
         // and up to the first that departs from the first reading by more
         // than k_zero_offset_departure of the peak: the resistance has begun
         const double peak = *std::max_element(t.shear_force_N.begin(), t.shear_force_N.end());
-        const double departure = peak > 0.0 ? k_zero_offset_departure * peak : std::numeric_limits<double>::infinity();
+        // and above the record's own scatter: a reading departs when it is
+        // more than 3 sd of a difference of two readings off the first
+        const double departure =
+            peak > 0.0 ? std::max(k_zero_offset_departure * peak, 3.0 * std::sqrt(2.0) * reading_noise_sd(t.shear_force_N))
+                       : std::numeric_limits<double>::infinity();
         std::size_t used = 1;
         bool rose = false;
         while (used < k && t.displacement_m[used] - t.displacement_m.front() <= k_zero_offset_span_m) {
@@ -623,7 +646,9 @@ MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions
              "subtracted " + format_number(offset, 6) + " N, the mean force of the first " + std::to_string(used) +
                  " point" + (used == 1 ? "" : "s") +
                  (used < k && rose ? " (of " + std::to_string(k) + " asked: the next departs from the first by more than " +
-                                         format_number(100.0 * k_zero_offset_departure, 3) + " % of the peak)"
+                                         format_number(departure, 4) + " N, the larger of " +
+                                         format_number(100.0 * k_zero_offset_departure, 3) +
+                                         " % of the peak and 3 sd of a difference of two readings)"
                   : used < k ? " (of " + std::to_string(k) + " asked: the others lie more than " +
                                    mm(k_zero_offset_span_m) + " from the first displacement)"
                              : std::string())});

@@ -184,7 +184,10 @@ struct Dst1ReadOptions {
 // load resists at the second reading (the Enschede 7_630N file: 0, 58 and
 // 90 N at 0, 0.011 and 0.023 mm, where the mean of 3 took 49 N off the whole
 // record). The departure bounds what a rising start adds to the offset by 1 %
-// of the peak. An offset above 2 % of the peak adds a note.
+// of the peak; on a noisy record it is at least 3 sd of the difference of two
+// readings (the sd from the median absolute second difference of the whole
+// record), so that noise alone does not cut the points to one. An offset
+// above 2 % of the peak adds a note.
 inline constexpr double k_zero_offset_span_m = 0.03e-3;
 inline constexpr double k_zero_offset_departure = 0.01;
 inline constexpr double k_zero_offset_note = 0.02;

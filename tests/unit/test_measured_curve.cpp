@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <random>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -508,28 +509,44 @@ TEST(MeasuredPreparation, ForceZeroOffsetBeforeTheShearResistanceBuildsUp) {
     EXPECT_TRUE(contains(h.notes[0], "% of the peak")) << h.notes[0];
     EXPECT_TRUE(contains(h.notes[0], "/preparation/zero_force_points")) << h.notes[0];
 
-    // Starts of the Enschede files, read every 0.0114 mm. A dense specimen
-    // under a high load resists at the second reading (7_630N: 0, 58, 90 N;
-    // peak 720 N): the mean of 3 took 49.4 N off the whole record, 6.9 % of
-    // its peak; the reading that departs by more than 1 % of the peak (7.2 N)
-    // ends the points, so the first alone is used. 1_180N rises at the third
-    // (-1.81, -1.81, 6.53 N; peak 183 N): the first two.
-    MeasuredTest dense;
-    dense.source = "dense";
-    dense.displacement_m = {0.0, 0.011415e-3, 0.02283e-3, 0.5e-3, 1.39e-3};
-    dense.shear_force_N = {0.0, 58.013056, 90.282818, 500.0, 720.1};
+    // Starts of the Enschede files, read every 0.0114 mm up to about 1.4 mm
+    // (a smooth rise to the peak, readings quantised to 0.36 N as the
+    // files'). A dense specimen under a high load resists at the second
+    // reading (7_630N: 0, 58, 90 N; peak 720 N): the mean of 3 took 49.4 N
+    // off the whole record, 6.9 % of its peak; the reading that departs by
+    // more than 1 % of the peak (7.2 N) ends the points, so the first alone
+    // is used. 1_180N rises at the third (-1.81, -1.81, 6.53 N; peak 183 N):
+    // the first two.
+    const auto record = [](std::vector<double> start, double peak, double x_peak, double sd, unsigned seed) {
+        MeasuredTest t;
+        t.source = "record";
+        std::mt19937_64 g(seed);
+        std::normal_distribution<double> noise(0.0, sd);
+        for (int i = 0; i < 130; ++i) {
+            const double x = 0.011415e-3 * i;
+            const double fx = peak * std::sin(0.5 * std::numbers::pi * std::min(1.0, x / x_peak));
+            t.displacement_m.push_back(x);
+            t.shear_force_N.push_back(std::round((fx + noise(g)) / 0.362582) * 0.362582);
+        }
+        for (std::size_t i = 0; i < start.size(); ++i) t.shear_force_N[i] = start[i];
+        return t;
+    };
+    const MeasuredTest dense = record({0.0, 58.013056, 90.282818}, 720.1, 1.39e-3, 0.0, 1);
     const MeasuredTest d = prepare_measured(dense, o);
-    EXPECT_NEAR(d.shear_force_N[4], 720.1, 1e-12);
-    EXPECT_TRUE(contains(d.preparation[0].detail, "first 1 point (of 3 asked: the next departs from the first by more than 1 % of the peak)"))
+    EXPECT_NEAR(d.shear_force_N[1], 58.013056, 1e-12);
+    EXPECT_TRUE(contains(d.preparation[0].detail, "first 1 point (of 3 asked: the next departs from the first by more than 7.201 N, the larger of 1 % of the peak"))
         << d.preparation[0].detail;
     EXPECT_TRUE(d.notes.empty());
-    MeasuredTest loose;
-    loose.source = "loose";
-    loose.displacement_m = {0.0, 0.011415e-3, 0.02283e-3, 0.5e-3, 0.98e-3};
-    loose.shear_force_N = {-1.812908, -1.812908, 6.526469, 120.0, 183.1};
+    const MeasuredTest loose = record({-1.812908, -1.812908, 6.526469}, 183.1, 0.98e-3, 0.0, 2);
     const MeasuredTest l = prepare_measured(loose, o);
-    EXPECT_NEAR(l.shear_force_N[4], 183.1 + 1.812908, 1e-12);
+    EXPECT_NEAR(l.shear_force_N[2], 6.526469 + 1.812908, 1e-12);
     EXPECT_TRUE(contains(l.preparation[0].detail, "first 2 points (of 3 asked: the next departs")) << l.preparation[0].detail;
+    // A noisy record (sd 2 % of a 300 N peak): the noise alone does not end
+    // the points (3 sd of a difference of two readings, 25 N, not 1 % of the
+    // peak), so the mean of 3 keeps its lower scatter.
+    const MeasuredTest noisy = record({}, 300.0, 1.0e-3, 6.0, 3);
+    const MeasuredTest n = prepare_measured(noisy, o);
+    EXPECT_TRUE(contains(n.preparation[0].detail, "the mean force of the first 3 points")) << n.preparation[0].detail;
 }
 
 TEST(MeasuredPreparation, StepsOffLeaveTheRecord) {
