@@ -99,8 +99,10 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
     } catch (const StudyDirectoryMismatch& e) {
         throw StudyDirectoryMismatch(
             d.file + ": " + o.out_dir + " holds a calibration made from another definition (" + e.what() +
-            "); its tests, parameters, bounds, seeds, objective or budget differ: resume only with the definition "
-            "that made it, or choose another --out");
+            "): its tests, parameters, bounds, seeds, objective, budget or base case differ, or another version of "
+            "shearlab made it; " +
+            (o.write_results ? "resume only with the definition that made it, or choose another --out"
+                             : "run the calibration again with shearlab calibrate, or name another --from"));
     }
     BatchOutcome out;
     out.interrupted = rep.interrupted;

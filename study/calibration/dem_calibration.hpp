@@ -49,8 +49,10 @@ struct DemCalibrationOptions {
     // (wait_for_all is implied); or slurm, each batch one job array that
     // this driver waits for.
     BatchExecution run;
-    // false: a replay of a finished calibration (explain --from): its
-    // calibration.json, fit.csv and history.csv in DIR are left as they are
+    // false: a replay of a finished calibration (explain --from): every run
+    // is read from DIR (BatchExecution::read_only: none is run, and a missing
+    // one is an error), and its calibration.json, fit.csv, history.csv and
+    // tables are left as they are
     bool write_results = true;
     // evaluations made before, in this calibration's unit coordinates
     // (CalibrationOptions::prior)

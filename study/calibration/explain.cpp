@@ -375,8 +375,9 @@ ExplainReport run_explain(const LoopDefinition& l, const ExplainOptions& o) {
             // DIR/dem/<name> holds another refit: stop before the report is
             // rewritten, rather than call the candidate "not fitted"
             throw StudyDirectoryMismatch("the DEM refit of '" + e.name + "' in " + eo.out_dir +
-                                         " was made from another loop definition (its dem_refit, effects or "
-                                         "calibration differ); use another --out, or remove " + eo.out_dir +
+                                         " was made from another loop definition or calibration (its dem_refit, "
+                                         "effects, the calibration it starts from, or the shearlab version "
+                                         "differ); use another --out, or remove " + eo.out_dir +
                                          " to refit it: " + ex.what());
         } catch (const std::exception& ex) {
             r.error = ex.what();

@@ -124,9 +124,12 @@ void set_case_value(nlohmann::json& doc, const std::string& key, const nlohmann:
         path += pointer_escape(parts[i]);
         if (!node->is_object()) throw SpecError(file, path, "the parent of case key '" + key + "' is not an object");
         if (i + 1 == parts.size()) {
-            if (value.is_null())
-                node->erase(parts[i]);  // null removes the key: the reader's default applies
-            else
+            if (value.is_null()) {
+                // null removes the key: the reader's default applies
+                if (!node->contains(parts[i]))
+                    throw SpecError(file, path, "no such key in the case to remove (from '" + key + "': null)");
+                node->erase(parts[i]);
+            } else
                 (*node)[parts[i]] = value;
         } else {
             if (!node->contains(parts[i])) throw SpecError(file, path, "no such key in the case (from '" + key + "')");
@@ -427,10 +430,12 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
         // a cap below that holds the sample down and raises the normal load
         // (a dense Enschede specimen at 0.05 m/s: 40 % above the load and a
         // peak of 797 N under the 0.02 m/s cap, 9 % and 656 N under 0.05 m/s).
-        // Unless the case sets it, the cap is at least the shear speed
-        // (tan(psi) up to 1).
-        if (!(p.has("servo") && p.at("servo").has("max_velocity")))
-            q.servo.max_velocity = std::max(q.servo.max_velocity, q.shear_speed);
+        // Unless the case sets it, the shear stage's cap is at least the
+        // shear speed (tan(psi) up to 1). The loading and the lid's tilt keep
+        // the servo's own cap.
+        q.shear_lid_max_velocity = (p.has("servo") && p.at("servo").has("max_velocity"))
+                                       ? q.servo.max_velocity
+                                       : std::max(q.servo.max_velocity, q.shear_speed);
     }
     if (c.bonded) {
         try {

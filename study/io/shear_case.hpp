@@ -85,6 +85,9 @@ struct ShearProtocol {
     std::optional<double> settle_rolling_friction;  // the same for the rolling friction
     // The lid's servo while shearing (and its gains while loading).
     ServoController servo;
+    // the lid's velocity cap while shearing, m/s: servo.max_velocity when the
+    // case sets it, else the larger of it and shear_speed (the reader)
+    double shear_lid_max_velocity = 0.02;
     // The servo's speed cap while the lid comes down (m/s): the default shear
     // speed, so the lid crosses the loose top of the bed no faster than the
     // ring later moves (an inertial number below 1e-3 in the default case);

@@ -480,7 +480,7 @@ ShearRecords shear_sample(ShearRun& run, const IntervalSums& hold, const ShearRu
     ShearRecords rec;
     run.load->loading = false;
     run.load->servo.approach_velocity = run.load->approach_velocity;
-    run.load->servo.max_velocity = c.protocol.servo.max_velocity;  // the loading's cap ends here
+    run.load->servo.max_velocity = c.protocol.shear_lid_max_velocity;  // the loading's cap ends here
     rec.lid_ref = box.lid_height(sim);
     box.set_shear_velocity(sim, c.protocol.shear_speed);
     if (o.shear_parallel_threshold) sim.parallel_threshold = *o.shear_parallel_threshold;
@@ -583,7 +583,7 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
     // sample down (or let it go) whatever the load.
     if (run.load->shear_steps > 0 &&
         static_cast<double>(run.load->capped_steps) > k_warn_capped_share * static_cast<double>(run.load->shear_steps))
-        warn("the lid moved at its velocity cap of " + format_number(c.protocol.servo.max_velocity, 4) + " m/s in " +
+        warn("the lid moved at its velocity cap of " + format_number(c.protocol.shear_lid_max_velocity, 4) + " m/s in " +
              format_number(100.0 * static_cast<double>(run.load->capped_steps) /
                                static_cast<double>(run.load->shear_steps), 3) +
              " % of the shear steps: it could not follow the sample's dilation or compaction, so the normal load was "

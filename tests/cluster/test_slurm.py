@@ -184,7 +184,8 @@ def tiny_enschede_case(travel):
     d["box"]["upper_ring_height"] = 0.025
     p = d["protocol"]
     p.update({"time_step": 1.5e-5, "settle_speed": 1e-3, "settle_rayleigh_fraction": 0.0, "reequilibrate_time": 0.01,
-              "load_hold_time": 0.005, "max_displacement": travel, "record_every": 1e-4, "normal_load": 300.0})
+              "load_hold_time": 0.005, "max_displacement": travel, "record_every": 1e-4, "normal_load": 300.0,
+              "shear_speed": 0.05})
     return d
 
 

@@ -154,7 +154,7 @@ ServoTrace servo_rig(const ShearCase& c, const std::string& cache_dir) {
         static_cast<std::uint64_t>(std::max(1.0, std::round(c.protocol.record_every / (c.protocol.shear_speed * dt))));
     const auto records = static_cast<std::uint64_t>(std::llround(c.protocol.max_displacement / c.protocol.record_every));
     shearing = true;
-    servo.max_velocity = c.protocol.servo.max_velocity;
+    servo.max_velocity = c.protocol.shear_lid_max_velocity;  // the shear stage's cap, as the protocol
     servo.approach_velocity = approach;
     for (std::uint64_t r = 0; r < records; ++r) {
         sum = 0.0;

@@ -25,7 +25,7 @@ inline nlohmann::json tiny_enschede_case(double travel) {
     d["protocol"]["max_displacement"] = travel;
     d["protocol"]["record_every"] = 1e-4;
     d["protocol"]["normal_load"] = 300.0;
-    d["protocol"]["shear_speed"] = 0.05;  // m/s: the speed the tests' margins were measured at
+    d["protocol"]["shear_speed"] = 0.05;  // m/s: the case's speed when the tests' margins were measured
     return d;
 }
 

@@ -54,8 +54,8 @@ TEST(IncompleteBeta, SymmetryIdentities) {
 }
 
 TEST(IncompleteBeta, IntegerParametersMatchTheBinomialTail) {
-    // Both branches of the continued fraction (x below and above (a+1)/(a+b+2)),
-    // small and large parameters; 1e-12 absolute: the binomial sum itself
+    // x below and above (a+1)/(a+b+2), where continued fractions switch to the
+    // symmetry, small and large parameters; 1e-12 absolute: the binomial sum itself
     // rounds at ~1e-14 per term.
     const int ab[][2] = {{3, 5}, {10, 7}, {1, 30}, {100, 200}, {250, 40}};
     for (const auto& p : ab)

@@ -408,14 +408,15 @@ namespace {
 TEST(ShearCase, TheLidsCapFollowsTheShearSpeedUnlessSet) {
     auto doc = load_json_file(std::string(SHEARLAB_DATA_DIR) + "/cases/calibrated.json");
     doc["protocol"]["shear_speed"] = 0.05;
-    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.05);
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.shear_lid_max_velocity, 0.05);
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.02);  // loading and tilt keep it
     doc["protocol"]["shear_speed"] = 0.005;
-    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.02);  // the servo's own
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.shear_lid_max_velocity, 0.02);  // the servo's own
     doc["protocol"]["shear_speed"] = 0.05;
     doc["protocol"]["servo"] = {{"max_velocity", 0.01}};
-    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.01);  // the user's stays
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.shear_lid_max_velocity, 0.01);  // the user's stays
     doc["protocol"]["servo"] = {{"gain", 0.2}};
-    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.servo.max_velocity, 0.05);
+    EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").protocol.shear_lid_max_velocity, 0.05);
 }
 
 }  // namespace
@@ -443,6 +444,8 @@ TEST(ShearCase, ANullValueRemovesTheKey) {
     set_case_value(doc, "sample.preparation", nullptr, "c.json");
     EXPECT_DOUBLE_EQ(read_shear_case(doc, "c.json").sample.solid_fraction_guess, 0.58);
     EXPECT_THROW(set_case_value(doc, "nosuch.key", nullptr, "c.json"), SpecError);  // the parents must exist
+    // a misspelt key is refused, not silently left alone
+    EXPECT_THROW(set_case_value(doc, "sample.solid_fraction_gues", nullptr, "c.json"), SpecError);
 }
 
 }  // namespace
