@@ -20,8 +20,6 @@ namespace {
 // |r| above which two design columns are reported as confounded in a fit.
 constexpr double k_confounding_r = 0.5;
 
-
-
 SensitivityOptions sensitivity_options(const Study& s) {
     SensitivityOptions opt;
     opt.alpha = s.alpha;
@@ -256,8 +254,8 @@ void write_fits_json(const Study& s, const std::vector<nlohmann::json>& results,
         const std::vector<std::size_t> used = cases_for(s, results, p);
         double worst = 0.0;
         std::string with;
-        for (std::size_t q = 0; q < s.parameters.size(); ++q) {
-            if (q == p || used.size() < 3) continue;
+        for (std::size_t q = 0; q < s.parameters.size() && used.size() >= 3; ++q) {
+            if (q == p) continue;
             std::vector<double> a, b;
             for (std::size_t i : used) {
                 a.push_back(s.cases[i].values[p]);

@@ -26,7 +26,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-
 // The simulated curve of a run (curves/<id>.csv), read by the measured-curve
 // CSV reader: the same checks (every value finite, the displacement
 // increasing) make a diverged or truncated run an error, not data.

@@ -619,13 +619,13 @@ MeasuredTest prepare_measured(const MeasuredTest& test, const PreparationOptions
         const std::size_t k = *opt.zero_force_points;
         if (k == 0 || k > t.size())
             fail("the force zero offset needs 1 to " + std::to_string(t.size()) + " points, got " + std::to_string(k));
-        // the first k points, those within k_zero_offset_span of the first
-        // displacement: a coarse record's third point is on the rising limb
-        // and up to the first that departs from the first reading by more
-        // than k_zero_offset_departure of the peak: the resistance has begun
+        // The first k points, of those within k_zero_offset_span of the first
+        // displacement (a coarse record's third point is on the rising limb),
+        // up to the first that departs from the first reading by more than
+        // k_zero_offset_departure of the peak, or 3 sd of a difference of two
+        // readings where the record's scatter is larger: the resistance has
+        // begun.
         const double peak = *std::max_element(t.shear_force_N.begin(), t.shear_force_N.end());
-        // and above the record's own scatter: a reading departs when it is
-        // more than 3 sd of a difference of two readings off the first
         const double departure =
             peak > 0.0 ? std::max(k_zero_offset_departure * peak, 3.0 * std::sqrt(2.0) * reading_noise_sd(t.shear_force_N))
                        : std::numeric_limits<double>::infinity();

@@ -47,12 +47,12 @@ namespace {
 //   an overlap above 0.65 of the smaller radius (Hertz theory is a
 //     small-strain contact, and the health check stops the run at one radius;
 //     the largest overlap of a run is one pair at one instant, and the default
-//     case reaches 0.42-0.52 of the radius over seeds 1-4).
+//     case reaches 0.42-0.52 of the radius over seeds 1-4);
+//   the lid at its velocity cap (within 1 %) in more than 1 % of the shear
+//     steps (it could not follow the sample).
 constexpr double k_warn_load_deviation = 0.05;
 constexpr double k_warn_rayleigh_fraction = 0.5;
 constexpr double k_warn_overlap = 0.65;
-//   the lid at its velocity cap (within 1 %) in more than 1 % of the shear
-//     steps.
 constexpr double k_warn_capped_share = 0.01;
 
 // The wall forces of the last force evaluation (N; horizontal ones along the
