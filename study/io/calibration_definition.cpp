@@ -6,6 +6,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "geometry/shear_box.hpp"
 #include "study/io/json_reader.hpp"
 #include "study/io/shear_case.hpp"
 #include "study/io/study_definition.hpp"
@@ -19,7 +20,8 @@ constexpr double k_g = 9.81;  // m/s^2, as the DST-1 software turns the weight a
 CsvColumns read_columns(const JsonReader& r) {
     r.require_object();
     r.only_keys({"displacement", "shear_force", "shear_stress", "vertical_displacement", "displacement_unit",
-                 "force_unit", "stress_unit", "stress_area", "vertical_unit", "delimiter", "decimal"});
+                 "force_unit", "stress_unit", "stress_area", "vertical_unit", "delimiter", "decimal", "header_line",
+                 "repeated_displacement"});
     CsvColumns c;
     c.displacement = r.string_or("displacement", c.displacement);
     if (r.has("shear_stress") && (r.has("shear_force") || r.has("force_unit")))
@@ -37,6 +39,8 @@ CsvColumns read_columns(const JsonReader& r) {
     c.delimiter = r.choice_or("delimiter", c.delimiter, {"auto", ",", ";", "tab", "\t"});
     if (c.delimiter == "tab") c.delimiter = "\t";
     c.decimal = r.choice_or("decimal", c.decimal, {".", ","});
+    c.header_line = static_cast<std::size_t>(r.integer_or("header_line", 0, 1, 100000));
+    c.repeated_displacement = r.choice_or("repeated_displacement", c.repeated_displacement, {"refuse", "mean"});
     c.vertical_displacement = r.string_or("vertical_displacement", "");
     c.displacement_unit = r.choice_or("displacement_unit", c.displacement_unit, {"mm", "m", "um", "in"});
     c.force_unit = r.choice_or("force_unit", c.force_unit, {"N", "kN", "lbf", "kgf"});
@@ -81,8 +85,8 @@ PreparationOptions default_preparation() {
 CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, const PreparationOptions& prep,
                               const ShearCase& base) {
     r.require_object();
-    r.only_keys({"name", "file", "format", "columns", "normal_load", "held_out", "solid_fraction", "specimen_height",
-                 "preparation"});
+    r.only_keys({"name", "file", "format", "columns", "stage", "normal_load", "held_out", "solid_fraction",
+                 "specimen_height", "preparation"});
     CalibrationTestSpec t;
     t.name = r.string("name");
     if (!is_column_name(t.name))
@@ -94,6 +98,16 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
     t.held_out = r.boolean_or("held_out", false);
     t.normal_load_N = r.optional_number("normal_load", Range::positive(), "N");
     if (t.format == "dst1_ini" && r.has("columns")) r.fail("columns", "only a csv test takes \"columns\"");
+    if (t.format == "csv" && r.has("stage"))
+        r.fail("stage", "only a dst1_ini test takes \"stage\" (the shearing stage to read)");
+    Dst1ReadOptions dst1;
+    if (r.has("stage")) dst1.stage = r.string("stage");
+    const PreparationOptions preparation = read_preparation(r, prep);
+    // where a preparation key was given: the test's own, else the definition's
+    const auto fail_preparation = [&](const char* key, const std::string& what) {
+        if (r.has("preparation") && r.at("preparation").has(key)) r.at("preparation").fail(key, what);
+        throw SpecError(r.file(), "/preparation/" + std::string(key), what + " (for test \"" + t.name + "\")");
+    };
     try {
         if (t.format == "csv") {
             CsvReadOptions o;
@@ -106,13 +120,33 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
             }
             t.measured = read_measured_csv(t.file, o);
         } else {
-            t.measured = read_measured_dst1(t.file);
+            t.measured = read_measured_dst1(t.file, dst1);
         }
-        t.measured = prepare_measured(t.measured, read_preparation(r, prep));
     } catch (const SpecError&) {
         throw;
     } catch (const std::exception& e) {
         r.fail("file", std::string("expected a readable measured curve, got: ") + e.what());
+    }
+    // the preparation, checked against the record it prepares
+    if (preparation.zero_force_points && *preparation.zero_force_points > t.measured.size())
+        fail_preparation("zero_force_points", "expected at most the record's " + std::to_string(t.measured.size()) +
+                                                  " points, got " + std::to_string(*preparation.zero_force_points));
+    if (preparation.resample_step_m) {
+        const double h = *preparation.resample_step_m;
+        const double span = t.measured.displacement_m.back() - t.measured.displacement_m.front();
+        const double n = std::floor(span / h + 1e-9) + 1.0;
+        if (n < static_cast<double>(k_min_measured_points) || n > static_cast<double>(k_max_resampled_points))
+            fail_preparation("resample_step",
+                             "expected a step (m) that puts " + std::to_string(k_min_measured_points) + " to " +
+                                 std::to_string(k_max_resampled_points) + " points on the record's " +
+                                 format_number(span * 1e3, 6) + " mm (" + format_number(span / (k_max_resampled_points - 1), 3) +
+                                 " to " + format_number(span / (k_min_measured_points - 1), 3) + " m), got " +
+                                 format_number(h, 6) + " m, " + format_number(n, 6) + " points");
+    }
+    try {
+        t.measured = prepare_measured(t.measured, preparation);
+    } catch (const std::exception& e) {
+        r.fail("file", std::string("expected a curve the preparation can take, got: ") + e.what());
     }
     {
         const auto [lo, hi] = std::minmax_element(t.measured.shear_force_N.begin(), t.measured.shear_force_N.end());
@@ -138,6 +172,18 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
                                " mm: every force scales with the box's area, so set \"box.width\" (and "
                                "\"box.shape\") in \"set\" to the file's box, or use a case of that box");
     }
+    if (!t.measured.load_conflict.empty()) {
+        if (!t.normal_load_N)
+            r.fail("normal_load", "expected the normal load in N: the file '" + t.file +
+                                      "' states it differently (" + t.measured.load_conflict +
+                                      ", more than 1 % apart), so give the load the test ran under");
+        t.measured.notes.push_back("the file states its load differently (" + t.measured.load_conflict +
+                                   "); /normal_load " + format_number(*t.normal_load_N, 6) + " N is used");
+    } else if (t.normal_load_N && t.measured.normal_load_N &&
+               std::abs(*t.normal_load_N - *t.measured.normal_load_N) > 0.01 * *t.measured.normal_load_N) {
+        t.measured.notes.push_back("/normal_load " + format_number(*t.normal_load_N, 6) + " N replaces the file's " +
+                                   format_number(*t.measured.normal_load_N, 6) + " N");
+    }
     if (t.normal_load_N) t.normal_load = *t.normal_load_N;
     else if (t.measured.normal_load_N) t.normal_load = *t.measured.normal_load_N;
     else if (t.measured.normal_stress_Pa && t.measured.specimen_width_m)
@@ -145,6 +191,16 @@ CalibrationTestSpec read_test(const JsonReader& r, const std::string& base_dir, 
                         shear_plane_area(t.measured.box_shape, *t.measured.specimen_width_m, 0.0);
     else
         r.fail("normal_load", "expected the normal load in N: the file '" + t.file + "' does not give it");
+    // a normal stress no soil shear test runs under: a unit is wrong
+    {
+        const double a0 = sample_area(base.box);
+        const double sigma = t.normal_load / a0;
+        if (sigma < k_min_normal_stress_Pa || sigma > k_max_normal_stress_Pa)
+            r.fail(t.normal_load_N ? "normal_load" : "file",
+                   "a normal load of " + format_number(t.normal_load, 6) + " N on the base case's box (" +
+                       format_number(a0 * 1e6, 6) + " mm^2) is a normal stress of " + format_number(sigma * 1e-3, 6) +
+                       " kPa: expected 0.01 to 10,000 kPa for a soil shear test (is the load in N?)");
+    }
     // a record that cannot be a shear test as read: a unit or a sign is wrong
     {
         const auto [lowest, highest] =
@@ -360,6 +416,12 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         read_specimen_height(e.has("specimen_height") ? &e : root.has("specimen_height") ? &root : nullptr,
                              d.base_doc, t);
         if (!names.insert(t.name).second) e.fail("name", "expected a unique test name, got \"" + t.name + "\" twice");
+        for (const CalibrationTestSpec& u : d.tests) {
+            std::error_code ec;
+            if (std::filesystem::equivalent(u.file, t.file, ec) && u.measured.stage == t.measured.stage)
+                e.fail("file", "expected each measured test once: '" + t.file + "' is test \"" + u.name +
+                                   "\" already (it would count twice in the fit)");
+        }
         d.tests.push_back(std::move(t));
     }
     if (d.fitted_tests() == 0) root.fail("tests", "expected at least one test that is not held out, got none");
@@ -421,6 +483,10 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         const std::size_t n0 = d.initial_points ? d.initial_points
                                                 : std::max<std::size_t>(4 * d.parameters.size(), d.parameters.size() + 3);
         const std::size_t least = n0 + k_calibration_refine_steps + d.replicates;
+        if (d.budget >= least && d.batch > d.budget - n0)
+            b.fail("batch", "expected at most the points left for the search after the initial design (" +
+                                std::to_string(d.budget) + " - " + std::to_string(n0) + " = " +
+                                std::to_string(d.budget - n0) + "), got " + std::to_string(d.batch));
         if (d.budget < least)
             b.fail("points", "expected a budget of at least the initial design (" + std::to_string(n0) + "), " +
                                  std::to_string(k_calibration_refine_steps) + " refinement steps and the replicates (" +

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -61,11 +63,24 @@ enum class NumberStatus { ok, not_a_number, not_finite };
 // over ("12a", "1,5") is not a number; "nan" and "inf" parse but are not finite.
 NumberStatus parse_number(std::string_view text, double& out) {
     std::string_view s = trim(text);
-    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    if (!s.empty() && s.front() == '+') {
+        s.remove_prefix(1);
+        if (!s.empty() && (s.front() == '+' || s.front() == '-')) return NumberStatus::not_a_number;  // "++1", "+-1"
+    }
     if (s.empty()) return NumberStatus::not_a_number;
     const char* end = s.data() + s.size();
     const auto [ptr, ec] = std::from_chars(s.data(), end, out);
-    if (ec == std::errc::result_out_of_range) return NumberStatus::not_finite;
+    if (ec == std::errc::result_out_of_range && ptr == end) {
+        // below the smallest double ("1e-400") reads as zero; above the largest is not finite
+        const std::string copy(s);
+        const double v = std::strtod(copy.c_str(), nullptr);
+        if (std::abs(v) <= std::numeric_limits<double>::min()) {
+            out = v;
+            return NumberStatus::ok;
+        }
+        return NumberStatus::not_finite;
+    }
+    if (ec == std::errc::result_out_of_range) return NumberStatus::not_a_number;
     if (ec != std::errc() || ptr != end) return NumberStatus::not_a_number;
     if (!std::isfinite(out)) return NumberStatus::not_finite;
     return NumberStatus::ok;
@@ -100,16 +115,15 @@ struct Line {
     std::string_view text;
 };
 
+// Lines ended by "\n", "\r\n" or (old Mac exports) "\r" alone.
 std::vector<Line> split_lines(const std::string& text) {
     std::vector<Line> lines;
     std::size_t start = 0, n = 1;
     while (start < text.size()) {
-        std::size_t end = text.find('\n', start);
+        std::size_t end = text.find_first_of("\r\n", start);
         if (end == std::string::npos) end = text.size();
-        std::string_view l(text.data() + start, end - start);
-        if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
-        lines.push_back({n++, l});
-        start = end + 1;
+        lines.push_back({n++, std::string_view(text.data() + start, end - start)});
+        start = end + (end + 1 < text.size() && text[end] == '\r' && text[end + 1] == '\n' ? 2 : 1);
     }
     if (!lines.empty() && lines.front().text.substr(0, 3) == "\xEF\xBB\xBF") lines.front().text.remove_prefix(3);
     return lines;
@@ -131,6 +145,90 @@ std::string unquote(std::string_view s) {
     s = trim(s);
     if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
     return std::string(s);
+}
+
+// The fields of a CSV line split at `sep` outside double quotes, each trimmed
+// and unquoted ("Force, N" in quotes stays one field; "" inside quotes is one
+// quote). false when a quote is left open.
+bool csv_fields(std::string_view line, char sep, std::vector<std::string>& out) {
+    out.clear();
+    std::string cur;
+    bool quoted = false;
+    for (std::size_t i = 0; i < line.size(); ++i) {
+        const char ch = line[i];
+        if (quoted) {
+            if (ch != '"') {
+                cur += ch;
+            } else if (i + 1 < line.size() && line[i + 1] == '"') {
+                cur += '"';
+                ++i;
+            } else {
+                quoted = false;
+            }
+        } else if (ch == '"') {
+            quoted = true;
+        } else if (ch == sep) {
+            out.emplace_back(trim(cur));
+            cur.clear();
+        } else {
+            cur += ch;
+        }
+    }
+    out.emplace_back(trim(cur));
+    return !quoted;
+}
+
+// How often `sep` occurs in `line` outside double quotes.
+std::size_t count_outside_quotes(std::string_view line, char sep) {
+    std::size_t n = 0;
+    bool quoted = false;
+    for (const char ch : line) {
+        if (ch == '"') quoted = !quoted;
+        else if (ch == sep && !quoted) ++n;
+    }
+    return n;
+}
+
+enum class UnitKind { length, force, stress };
+
+const char* kind_name(UnitKind k) {
+    return k == UnitKind::length ? "a length" : k == UnitKind::force ? "a force" : "a stress";
+}
+
+// A unit a column's name or a units row states: the text in its last
+// brackets ("Displacement (mm)", "Force [kN]"), after its last comma
+// ("Force, N"), or after its last '_' or space ("shear_force_N"); the unit
+// and its kind when the text is one this reader knows, nullopt otherwise.
+std::optional<std::pair<std::string, UnitKind>> unit_in_name(std::string_view name) {
+    std::string_view t = trim(name);
+    std::string_view tok;
+    if (!t.empty() && (t.back() == ')' || t.back() == ']')) {
+        const char open = t.back() == ')' ? '(' : '[';
+        const std::size_t o = t.rfind(open);
+        if (o == std::string_view::npos) return std::nullopt;
+        tok = trim(t.substr(o + 1, t.size() - o - 2));
+    } else if (const std::size_t c = t.rfind(','); c != std::string_view::npos) {
+        tok = trim(t.substr(c + 1));
+    } else if (const std::size_t u = t.find_last_of("_ "); u != std::string_view::npos) {
+        tok = t.substr(u + 1);
+    } else {
+        tok = t;
+    }
+    std::string low;
+    for (const char ch : tok) low += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    static const std::map<std::string, std::pair<std::string, UnitKind>, std::less<>> known = {
+        {"mm", {"mm", UnitKind::length}},    {"m", {"m", UnitKind::length}},
+        {"um", {"um", UnitKind::length}},    {"\xc2\xb5m", {"um", UnitKind::length}},
+        {"\xce\xbcm", {"um", UnitKind::length}}, {"micron", {"um", UnitKind::length}},
+        {"in", {"in", UnitKind::length}},    {"inch", {"in", UnitKind::length}},
+        {"n", {"N", UnitKind::force}},       {"kn", {"kN", UnitKind::force}},
+        {"lbf", {"lbf", UnitKind::force}},   {"lb", {"lbf", UnitKind::force}},
+        {"kgf", {"kgf", UnitKind::force}},   {"pa", {"Pa", UnitKind::stress}},
+        {"kpa", {"kPa", UnitKind::stress}},  {"mpa", {"MPa", UnitKind::stress}},
+        {"psi", {"psi", UnitKind::stress}}};
+    const auto it = known.find(low);
+    if (it == known.end()) return std::nullopt;
+    return it->second;
 }
 
 std::string mm(double x_m) { return format_number(x_m * 1e3, 6) + " mm"; }
@@ -155,7 +253,7 @@ struct IniSection {
 
 std::vector<IniSection> parse_ini(const std::string& path, const std::string& text) {
     std::vector<IniSection> sections;
-    const bool ends_with_newline = !text.empty() && text.back() == '\n';
+    const bool ends_with_newline = !text.empty() && (text.back() == '\n' || text.back() == '\r');
     const std::vector<Line> lines = split_lines(text);
     for (const Line& ln : lines) {
         const std::string where = std::to_string(ln.number);
@@ -338,36 +436,76 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         throw MeasuredDataError(path, "", "unknown delimiter '" + c.delimiter + "' (expected \",\", \";\", \"\\t\" or \"auto\")");
     if (c.decimal != "." && c.decimal != ",")
         throw MeasuredDataError(path, "", "unknown decimal mark '" + c.decimal + "' (expected \".\" or \",\")");
+    if (c.repeated_displacement != "refuse" && c.repeated_displacement != "mean")
+        throw MeasuredDataError(path, "", "unknown repeated_displacement '" + c.repeated_displacement +
+                                              "' (expected \"refuse\" or \"mean\")");
     const bool comma = c.decimal == ",";
     const std::string text = read_whole_file(path);
-    const bool ends_with_newline = !text.empty() && text.back() == '\n';
+    {
+        // UTF-16 (a spreadsheet's "Unicode text") has a NUL in every other byte
+        const bool bom16 = text.size() >= 2 && ((text[0] == '\xff' && text[1] == '\xfe') ||
+                                                (text[0] == '\xfe' && text[1] == '\xff'));
+        const std::size_t nul = text.find('\0');
+        if (bom16 || (nul != std::string::npos && nul < 4096))
+            throw MeasuredDataError(path, "",
+                                    std::string(bom16 ? "the file is UTF-16 text" : "the file holds NUL bytes") +
+                                        ": expected a text file in UTF-8 or ASCII (save the table as \"CSV UTF-8\" "
+                                        "or plain CSV, not as Unicode/UTF-16 text)");
+    }
+    const bool ends_with_newline = !text.empty() && (text.back() == '\n' || text.back() == '\r');
     const std::vector<Line> lines = split_lines(text);
 
     std::size_t li = 0;
     const auto skip = [](std::string_view t) { return trim(t).empty() || trim(t).front() == '#'; };
-    while (li < lines.size() && skip(lines[li].text)) ++li;
+    char sep = c.delimiter == ";" ? ';' : c.delimiter == "\t" ? '\t' : ',';
+    bool sep_given = c.delimiter != "auto";
+    if (c.header_line > 0) {
+        if (c.header_line > lines.size())
+            throw MeasuredDataError(path, "", "the header line " + std::to_string(c.header_line) + " is past the end (" +
+                                                  std::to_string(lines.size()) + " lines)");
+        li = c.header_line - 1;
+        if (trim(lines[li].text).empty())
+            throw MeasuredDataError(path, std::to_string(lines[li].number), "the header line is blank");
+    } else {
+        while (li < lines.size() && skip(lines[li].text)) ++li;
+        // a spreadsheet's "sep=;" line names the separator
+        if (li < lines.size() && trim(lines[li].text).size() == 5 && trim(lines[li].text).substr(0, 4) == "sep=") {
+            const char named = trim(lines[li].text)[4];
+            if (named != ',' && named != ';' && named != '\t')
+                throw MeasuredDataError(path, std::to_string(lines[li].number),
+                                        "the line 'sep=" + std::string(1, named) +
+                                            "' names a separator this reader does not take (\",\", \";\" or tab)");
+            if (sep_given && named != sep)
+                throw MeasuredDataError(path, std::to_string(lines[li].number),
+                                        "the file's 'sep=" + std::string(1, named) + "' line contradicts columns/delimiter \"" +
+                                            c.delimiter + "\"");
+            sep = named;
+            sep_given = true;
+            ++li;
+            while (li < lines.size() && skip(lines[li].text)) ++li;
+        }
+    }
     if (li == lines.size()) throw MeasuredDataError(path, "", "the file is empty (expected a header line)");
     const Line header = lines[li++];
-    char sep = c.delimiter == ";" ? ';' : c.delimiter == "\t" ? '\t' : ',';
-    if (c.delimiter == "auto") {
-        // the candidate the header holds most often outside double quotes; with a
-        // decimal comma, ',' cannot separate the fields
-        const auto outside_quotes = [&](char cand) {
-            std::size_t n = 0;
-            bool quoted = false;
-            for (const char ch : header.text) {
-                if (ch == '"') quoted = !quoted;
-                else if (ch == cand && !quoted) ++n;
-            }
-            return n;
-        };
+    if (!sep_given) {
+        // the candidate the header holds outside double quotes as often as
+        // the first data row does (the most such, ties to ';' and tab before
+        // ','); failing that, the one the header holds most often. With a
+        // decimal comma, ',' cannot separate the fields.
+        std::size_t first_row = li;
+        while (first_row < lines.size() && skip(lines[first_row].text)) ++first_row;
         std::size_t best = 0;
+        bool best_consistent = false;
         if (comma) sep = ';';
-        for (const char cand : {',', ';', '\t'}) {
+        for (const char cand : {';', '\t', ','}) {
             if (cand == ',' && comma) continue;
-            const std::size_t n = outside_quotes(cand);
-            if (n > best) {
+            const std::size_t n = count_outside_quotes(header.text, cand);
+            if (n == 0) continue;
+            const bool consistent =
+                first_row < lines.size() && count_outside_quotes(lines[first_row].text, cand) == n;
+            if ((consistent && !best_consistent) || (consistent == best_consistent && n > best)) {
                 best = n;
+                best_consistent = consistent;
                 sep = cand;
             }
         }
@@ -376,7 +514,8 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         throw MeasuredDataError(path, std::to_string(header.number),
                                 "the decimal mark ',' needs another field separator than ',' (the header is split at ',')");
     std::vector<std::string> names;
-    for (std::string_view f : split_fields(header.text, sep)) names.push_back(unquote(f));
+    if (!csv_fields(header.text, sep, names))
+        throw MeasuredDataError(path, std::to_string(header.number), "a double quote opened and not closed in the header");
     for (std::size_t i = 0; i < names.size(); ++i)
         for (std::size_t j = 0; j < i; ++j)
             if (names[i] == names[j] && !names[i].empty())
@@ -385,17 +524,79 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         const auto it = std::find(names.begin(), names.end(), name);
         if (it == names.end()) {
             std::string list;
-            for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+            for (const std::string& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
             throw MeasuredDataError(path, std::to_string(header.number),
                                     std::string("the header has no ") + role + " column '" + name + "' (columns: " +
-                                        list + ")");
+                                        list + ", split at " + (sep == '\t' ? std::string("tab") : "'" + std::string(1, sep) + "'") +
+                                        "); name the column in the test's \"columns\"" +
+                                        (c.header_line == 0 ? ", and if the header is not the file's first line, "
+                                                              "give its line number as columns/header_line"
+                                                            : ""));
         }
         return static_cast<std::size_t>(it - names.begin());
     };
     const std::size_t ix = column(c.displacement, "displacement");
     const std::size_t iff = stress ? column(c.shear_stress, "shear stress") : column(c.shear_force, "shear force");
-    const bool vertical = !c.vertical_displacement.empty();
-    const std::size_t iv = vertical ? column(c.vertical_displacement, "vertical displacement") : 0;
+    // the vertical column: named, or the shearlab layout's when the file has it
+    std::string vertical_name = c.vertical_displacement;
+    if (vertical_name.empty() && std::find(names.begin(), names.end(), k_default_vertical_column) != names.end())
+        vertical_name = k_default_vertical_column;
+    const bool vertical = !vertical_name.empty();
+    const std::size_t iv = vertical ? column(vertical_name, "vertical displacement") : 0;
+
+    // a units row right under the header: no field a number
+    std::vector<std::string> f;
+    std::vector<std::string> unit_row;
+    {
+        std::size_t k = li;
+        while (k < lines.size() && skip(lines[k].text)) ++k;
+        if (k < lines.size() && csv_fields(lines[k].text, sep, f) && f.size() == names.size()) {
+            bool any_number = false, any_text = false;
+            for (const std::string& field : f) {
+                if (!trim(field).empty()) any_text = true;
+                double v = 0.0;
+                std::string q = field;
+                if (comma) std::replace(q.begin(), q.end(), ',', '.');
+                if (!trim(q).empty() && parse_number(q, v) != NumberStatus::not_a_number) any_number = true;
+            }
+            if (any_text && !any_number) {
+                unit_row = f;
+                li = k + 1;
+            }
+        }
+    }
+    // the unit a column's name (or the units row) states must be the one it is read in
+    const auto check_unit = [&](std::size_t i, const char* key, const std::string& unit, UnitKind kind) {
+        std::optional<std::pair<std::string, UnitKind>> said = unit_in_name(names[i]);
+        std::string where = "name";
+        if (!unit_row.empty() && !trim(unit_row[i]).empty()) {
+            std::string u(trim(unit_row[i]));
+            if (u.size() >= 2 && (u.front() == '(' || u.front() == '[')) u = u.substr(1, u.size() - 2);
+            said = unit_in_name(u);
+            where = "units row (line " + std::to_string(lines[li - 1].number) + ")";
+            if (!said)
+                throw MeasuredDataError(path, std::to_string(lines[li - 1].number),
+                                        "column '" + names[i] + "': the units row says '" + std::string(trim(unit_row[i])) +
+                                            "', a unit this reader does not know (lengths mm, m, um, in; forces N, kN, "
+                                            "lbf, kgf; stresses Pa, kPa, MPa, psi)");
+        }
+        if (!said) return;
+        if (said->second != kind)
+            throw MeasuredDataError(path, std::to_string(header.number),
+                                    "column '" + names[i] + "' is read as columns/" + key + ", " + kind_name(kind) +
+                                        ", but its " + where + " says " + said->first + ", " + kind_name(said->second) +
+                                        ": is the right column named?");
+        if (said->first != unit)
+            throw MeasuredDataError(path, std::to_string(header.number),
+                                    "column '" + names[i] + "': its " + where + " says " + said->first +
+                                        ", but it would be read in " + unit + " (columns/" + key +
+                                        "_unit): set \"" + key + "_unit\": \"" + said->first +
+                                        "\" in the test's \"columns\", or correct the file");
+    };
+    check_unit(ix, "displacement", c.displacement_unit, UnitKind::length);
+    if (stress) check_unit(iff, "stress", c.stress_unit, UnitKind::stress);
+    else check_unit(iff, "force", c.force_unit, UnitKind::force);
+    if (vertical) check_unit(iv, "vertical", c.vertical_unit, UnitKind::length);
 
     MeasuredTest t;
     t.source = path;
@@ -405,7 +606,8 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         const Line& ln = lines[li];
         if (skip(ln.text)) continue;
         const std::string where = std::to_string(ln.number);
-        const std::vector<std::string_view> f = split_fields(ln.text, sep);
+        if (!csv_fields(ln.text, sep, f))
+            throw MeasuredDataError(path, where, "a double quote opened and not closed");
         if (f.size() != names.size()) {
             const bool truncated = li + 1 == lines.size() && !ends_with_newline;
             throw MeasuredDataError(path, where,
@@ -454,17 +656,57 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
                                             mm(*opt.specimen_width_m));
             t.shear_force_N[i] *= a;
         }
+    if (c.repeated_displacement == "mean") {
+        // a logger that samples in time repeats the displacement while the box
+        // stands: each run of equal displacements becomes one point, the mean
+        // of its forces (and vertical displacements)
+        std::size_t merged = 0, out = 0;
+        for (std::size_t i = 0; i < t.size();) {
+            std::size_t j = i + 1;
+            while (j < t.size() && t.displacement_m[j] == t.displacement_m[i]) ++j;
+            double fs = 0.0, vs = 0.0;
+            for (std::size_t k = i; k < j; ++k) {
+                fs += t.shear_force_N[k];
+                if (vertical) vs += t.vertical_displacement_m[k];
+            }
+            const auto n = static_cast<double>(j - i);
+            t.displacement_m[out] = t.displacement_m[i];
+            t.shear_force_N[out] = fs / n;
+            if (vertical) t.vertical_displacement_m[out] = vs / n;
+            line_of[out] = line_of[i];
+            merged += j - i - 1;
+            ++out;
+            i = j;
+        }
+        t.displacement_m.resize(out);
+        t.shear_force_N.resize(out);
+        if (vertical) t.vertical_displacement_m.resize(out);
+        line_of.resize(out);
+        if (merged > 0)
+            t.notes.push_back(std::to_string(merged) +
+                              " row(s) repeated the displacement before them: each run of equal displacements is "
+                              "read as one point, the mean of its forces (columns/repeated_displacement \"mean\")");
+    }
     for (std::size_t i = 1; i < t.size(); ++i)
         if (!(t.displacement_m[i] > t.displacement_m[i - 1]))
-            throw MeasuredDataError(path, std::to_string(line_of[i]),
-                                    "displacement " + mm(t.displacement_m[i]) + " is not greater than " +
-                                        mm(t.displacement_m[i - 1]) + " on line " + std::to_string(line_of[i - 1]) +
-                                        " (the displacement must increase strictly)");
+            throw MeasuredDataError(
+                path, std::to_string(line_of[i]),
+                "displacement " + mm(t.displacement_m[i]) + " is not greater than " + mm(t.displacement_m[i - 1]) +
+                    " on line " + std::to_string(line_of[i - 1]) + " (the displacement must increase strictly" +
+                    (t.displacement_m[i] == t.displacement_m[i - 1] && c.repeated_displacement == "refuse"
+                         ? "; a logger that samples in time repeats it while the box stands: set "
+                           "\"repeated_displacement\": \"mean\" in the test's \"columns\" to read each run of equal "
+                           "displacements as one point"
+                         : "") +
+                    ")");
     if (t.size() < opt.min_points)
         throw MeasuredDataError(path, "",
                                 too_few_points_message(t.size(), opt.min_points,
                                                        t.displacement_m.empty() ? 0.0 : t.displacement_m.back()));
     check_plausible(path, t, [&line_of](std::size_t i) { return std::to_string(line_of[i]); });
+    if (!vertical)
+        t.notes.push_back("no vertical displacement column (columns/vertical_displacement, or a column '" +
+                          std::string(k_default_vertical_column) + "'): the dilation is not read");
     t.normal_load_N = opt.normal_load_N;
     t.normal_stress_Pa = opt.normal_stress_Pa;
     t.specimen_width_m = opt.specimen_width_m;
@@ -476,12 +718,26 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
 MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& opt) {
     const std::string text = read_whole_file(path);
     const std::vector<IniSection> secs = parse_ini(path, text);
-    const IniSection* stage = find_section(secs, opt.stage);
+    const std::string wanted = opt.stage.empty() ? std::string(k_dst1_default_stage) : opt.stage;
+    const IniSection* stage = find_section(secs, wanted);
     std::string all;
     for (const IniSection& s : secs) all += (all.empty() ? "[" : ", [") + s.name + "]";
     if (stage == nullptr)
-        throw MeasuredDataError(path, "", "no section [" + opt.stage + "] (sections: " + all + ")");
+        throw MeasuredDataError(path, "", "no section [" + wanted + "] (sections: " + all + ")");
     const std::string sec = "[" + stage->name + "]";
+    // the other shearing stages of a restarted test, with their lengths
+    std::string others;
+    for (const IniSection& s : secs)
+        if (&s != stage && s.name.rfind("Shearing Stage", 0) == 0) {
+            const std::size_t n = ini_array_size(s, "Horizontal Displacement");
+            std::string to;
+            try {
+                const std::vector<double> xs = ini_array(path, s, "Horizontal Displacement", false);
+                if (!xs.empty()) to = " to " + format_number(xs.back(), 6) + " mm";
+            } catch (const MeasuredDataError&) {
+            }
+            others += (others.empty() ? "" : ", ") + ("[" + s.name + "] with " + std::to_string(n) + " points" + to);
+        }
 
     MeasuredTest t;
     t.source = path;
@@ -509,19 +765,19 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
                                         format_number(x[i], 6) + " mm) is not greater than value " +
                                         std::to_string(i) + " (" + format_number(x[i - 1], 6) +
                                         " mm) (the displacement must increase strictly)");
-    if (x.size() < opt.min_points) {
-        std::string others;
-        for (const IniSection& s : secs)
-            if (&s != stage && s.name.rfind("Shearing Stage", 0) == 0)
-                others += (others.empty() ? "" : ", ") + ("[" + s.name + "] with " +
-                                                          std::to_string(ini_array_size(s, "Horizontal Displacement")) +
-                                                          " points");
+    if (x.size() < opt.min_points)
         throw MeasuredDataError(path, sec,
                                 too_few_points_message(x.size(), opt.min_points, x.empty() ? 0.0 : x.back() * 1e-3) +
                                     (others.empty() ? std::string()
                                                     : "; the file also holds " + others +
-                                                          " (a restarted test: select that stage to read it)"));
-    }
+                                                          " (a restarted test: to read another stage, name it in the "
+                                                          "test, e.g. \"stage\": \"Shearing Stage1\")"));
+    if (opt.stage.empty() && !others.empty())
+        throw MeasuredDataError(path, sec,
+                                "the file holds more than one shearing stage: " + sec + " with " +
+                                    std::to_string(x.size()) + " points to " + format_number(x.back(), 6) + " mm, " +
+                                    others + " (a restarted test): name the stage to read in the test, e.g. "
+                                             "\"stage\": \"" + stage->name + "\"");
     t.displacement_m.resize(x.size());
     t.shear_force_N = f;
     for (std::size_t i = 0; i < x.size(); ++i) t.displacement_m[i] = x[i] * 1e-3;
@@ -554,19 +810,47 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
         t.specimen_width_m = std::sqrt(*area_mm2) * 1e-3;
     }
     t.box_shape = BoxShape::square;
-    std::optional<double> weight = ini_positive(path, stage, "Weight Applied", t.notes);
-    if (!weight) weight = ini_positive(path, cons, "Weight Applied", t.notes);
-    if (weight) t.normal_load_N = *weight * k_dst1_gravity;
-    if (const auto s = ini_positive(path, cons, "Stress Applied", t.notes)) t.normal_stress_Pa = *s * 1e3;
+    const std::optional<double> stage_weight = ini_positive(path, stage, "Weight Applied", t.notes);
+    const std::optional<double> cons_weight = ini_positive(path, cons, "Weight Applied", t.notes);
+    const std::optional<double> stage_stress = ini_positive(path, stage, "Stress Applied", t.notes);
+    const std::optional<double> cons_stress = ini_positive(path, cons, "Stress Applied", t.notes);
+    if (const auto w = stage_weight ? stage_weight : cons_weight) t.normal_load_N = *w * k_dst1_gravity;
+    if (const auto st = stage_stress ? stage_stress : cons_stress) t.normal_stress_Pa = *st * 1e3;
     if (const auto r = ini_positive(path, stage, "Rate of Shear Displacement", t.notes))
         t.shear_rate_m_per_s = *r * 1e-3 / 60.0;
-    if (t.normal_load_N && t.normal_stress_Pa && area_mm2) {
-        const double from_load = *t.normal_load_N / (*area_mm2 * 1e-6);
-        if (std::abs(from_load - *t.normal_stress_Pa) > 0.01 * *t.normal_stress_Pa)
-            t.notes.push_back("Weight Applied gives " + format_number(from_load * 1e-3, 6) +
-                              " kPa on the box area, Stress Applied says " +
-                              format_number(*t.normal_stress_Pa * 1e-3, 6) + " kPa");
+    // every statement of the load, as a force: they must agree within 1 %
+    struct LoadStatement {
+        std::string what;
+        double load_N;
+    };
+    std::vector<LoadStatement> said;
+    const auto line_in = [](const IniSection* where, std::string_view key) {
+        return std::to_string(where->entries.find(key)->second.line);
+    };
+    const auto weight_of = [&](const IniSection* where, const std::optional<double>& w) {
+        if (w)
+            said.push_back({"[" + where->name + "] Weight Applied " + format_number(*w, 6) + " kg (line " +
+                                line_in(where, "Weight Applied") + ", " + format_number(*w * k_dst1_gravity, 6) + " N)",
+                            *w * k_dst1_gravity});
+    };
+    const auto stress_of = [&](const IniSection* where, const std::optional<double>& st) {
+        if (st && area_mm2)
+            said.push_back({"[" + where->name + "] Stress Applied " + format_number(*st, 6) + " kPa (line " +
+                                line_in(where, "Stress Applied") + ", " +
+                                format_number(*st * *area_mm2 * 1e-3, 6) + " N on the box area)",
+                            *st * *area_mm2 * 1e-3});
+    };
+    weight_of(stage, stage_weight);
+    stress_of(stage, stage_stress);
+    if (cons != nullptr) {
+        weight_of(cons, cons_weight);
+        stress_of(cons, cons_stress);
     }
+    for (std::size_t i = 1; i < said.size(); ++i)
+        if (std::abs(said[i].load_N - said[0].load_N) > 0.01 * std::max(said[i].load_N, said[0].load_N)) {
+            t.load_conflict = said[0].what + " against " + said[i].what;
+            break;
+        }
     return t;
 }
 

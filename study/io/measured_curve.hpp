@@ -12,11 +12,21 @@
 // section, and what was expected):
 //   read_measured_csv   a CSV file with one header line; the caller names the
 //       displacement, force (or shear stress) and optional vertical columns
-//       and their units (mm, m, um; N, kN; Pa, kPa, MPa), and the separator
-//       (",", ";", tab, or found from the header). Other columns are ignored; every row must have as
-//       many fields as the header, and the last row its line end (without it
-//       the file may be cut inside a number). Blank lines and lines starting
-//       with '#' are skipped.
+//       and their units (mm, m, um, in; N, kN, lbf, kgf; Pa, kPa, MPa, psi),
+//       and the separator (",", ";", tab, or found as the one the header and
+//       the first row hold equally often outside double quotes; a
+//       spreadsheet's "sep=;" first line names it). Fields may be quoted
+//       ("Force, N"; "" is a quote). A unit a used column's name states
+//       ("Force (kN)", "Force, kN", "force_kN") or a units row under the
+//       header states must be the unit the column is read in, else the file
+//       is refused, naming the key to set. Lines above the header (a
+//       logger's description) are skipped with columns/header_line. Rows
+//       that repeat the displacement are refused, or merged (the mean of
+//       their forces) with columns/repeated_displacement "mean". Other
+//       columns are ignored; every row must have as many fields as the
+//       header, and the last row its line end (without it the file may be
+//       cut inside a number). Blank lines and lines starting with '#' are
+//       skipped; line ends may be LF, CRLF or CR; UTF-16 text is refused.
 //   read_measured_dst1  the .ini file of a DST-1 shear apparatus (BS 1377-7
 //       small shear box, software DS7): sections `[Name]` of `key=value`
 //       lines, values in double quotes for the arrays. Read: [Physical
@@ -32,8 +42,12 @@
 //       (mm), Force (N) and Vertical Displacement (mm; without it a note
 //       says the dilation was not read). A restarted test
 //       writes its later stages as [Shearing Stage1], [Shearing Stage2], ...;
-//       `stage` selects one, and a refusal for too few points names the other
-//       stages the file holds.
+//       `stage` selects one; without it a file of more than one shearing
+//       stage is refused, naming them, and a refusal for too few points names
+//       the other stages too. Every statement of the load (the weights of the
+//       shearing and consolidation stages, x 9.81 m/s^2; the stresses on the
+//       box area) is compared: two more than 1 % apart fill
+//       MeasuredTest::load_conflict.
 //
 // Checks common to both: every value finite (no NaN, no inf), the
 // displacement strictly increasing, and at least `min_points` points. A test
@@ -118,17 +132,33 @@ struct MeasuredTest {
 
     std::vector<PreparationStep> preparation;  // steps applied, in order
     std::vector<std::string> notes;             // what the reader noticed (inconsistent header values)
+    // The file states its normal load more than once (weights, stresses) and
+    // two statements differ by more than 1 %: both, in words ("" = none). The
+    // load read is the shearing stage's weight; a caller refuses the file
+    // unless the user gives the load.
+    std::string load_conflict;
 
     [[nodiscard]] std::size_t size() const { return displacement_m.size(); }
     [[nodiscard]] bool has_vertical() const { return !vertical_displacement_m.empty(); }
 };
 
 inline constexpr std::size_t k_min_measured_points = 20;
+// The most points a resampling may put on a record (a step finer than any
+// lab's reading interval only interpolates, and every fit reads every point).
+inline constexpr std::size_t k_max_resampled_points = 100000;
+// The normal stresses a soil shear test runs under, Pa: outside them a load
+// or its unit is wrong.
+inline constexpr double k_min_normal_stress_Pa = 10.0;
+inline constexpr double k_max_normal_stress_Pa = 1e7;
+
+// The vertical column read when none is named and the file has it (the
+// layout shearlab writes its own curves in).
+inline constexpr const char* k_default_vertical_column = "vertical_displacement_mm";
 
 struct CsvColumns {
     std::string displacement = "horizontal_displacement_mm";
     std::string shear_force = "shear_force_N";
-    std::string vertical_displacement;  // "" = not read
+    std::string vertical_displacement;  // "" = the column k_default_vertical_column if present, else not read
     std::string displacement_unit = "mm";  // mm | m | um
     std::string force_unit = "N";          // N | kN
     std::string vertical_unit = "mm";      // mm | m | um
@@ -147,6 +177,14 @@ struct CsvColumns {
     std::string shear_stress;              // "" = the force column is read
     std::string stress_unit = "kPa";       // Pa | kPa | MPa
     std::string stress_area;               // corrected | initial (needed with shear_stress)
+    // The header's line (1-based; 0: the first line that is not blank or a
+    // '#' comment, after a spreadsheet's "sep=;" line): the lines above it
+    // (a logger's test description) are skipped.
+    std::size_t header_line = 0;
+    // Rows that repeat the displacement before them (a logger sampling in
+    // time while the box stands): "refuse", or "mean" (each run of equal
+    // displacements read as one point, the mean of its forces).
+    std::string repeated_displacement = "refuse";
 };
 
 struct CsvReadOptions {
@@ -160,8 +198,12 @@ struct CsvReadOptions {
     BoxShape box_shape = BoxShape::square;
 };
 
+inline constexpr const char* k_dst1_default_stage = "Shearing Stage";
+
 struct Dst1ReadOptions {
-    std::string stage = "Shearing Stage";
+    // The shearing stage to read; "" = [Shearing Stage], and then a file that
+    // holds more than one (a restarted test) is refused, naming them.
+    std::string stage;
     std::size_t min_points = k_min_measured_points;
 };
 

@@ -684,6 +684,8 @@ nlohmann::json to_json(const ShearSummary& s) {
     j["lowest_lid_height_mm"] = s.lowest_lid_height_m * 1e3;
     j["threads"] = s.threads;
     j["version"] = SHEARLAB_VERSION;
+    j["engine_build"] = engine_build_id();
+    j["shear_revision"] = k_shear_revision;
     j["packing"] = s.packing;
     j["warnings"] = s.warnings;
     j["boundary_late"] = to_json(s.boundary_late);

@@ -32,6 +32,15 @@
 
 namespace shearlab {
 
+// k_shear_revision: the revision of what a shear run computes from a case.
+// Bump it in the same commit as any change that gives another curve from the
+// same case and packing (a protocol stage or its defaults, the lid servo, a
+// contact or bond law, the integrator, the curve's columns or metrics): a
+// study or calibration resumed by the new build then runs its cases again
+// instead of mixing curves of the two (study_runner.cpp). Changes of speed
+// alone, with the same bits, do not bump it.
+inline constexpr int k_shear_revision = 1;
+
 struct ShearRunOptions {
     std::string out_dir;    // empty: write nothing
     std::string cache_dir;  // empty: no packing cache

@@ -31,25 +31,6 @@ std::uint64_t fnv1a(const char* data, std::size_t n, std::uint64_t h = k_fnv_bas
 }
 std::uint64_t fnv1a(const std::string& s) { return fnv1a(s.data(), s.size()); }
 
-// The build that settles: a hash of the running executable (Linux
-// /proc/self/exe), so a packing settled by another build of the engine, whose
-// arithmetic may differ in the last bits (and a settled packing is chaotic in
-// them), is never taken for this build's. Where the executable cannot be
-// read, the version string stands in.
-const std::string& engine_build_id() {
-    static const std::string id = [] {
-        std::ifstream in("/proc/self/exe", std::ios::binary);
-        if (!in) return std::string(SHEARLAB_VERSION);
-        std::uint64_t h = k_fnv_basis;
-        std::vector<char> buf(1 << 16);
-        while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0)
-            h = fnv1a(buf.data(), static_cast<std::size_t>(in.gcount()), h);
-        char hex[17];
-        std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
-        return std::string(hex);
-    }();
-    return id;
-}
 
 nlohmann::json radius_json(const RadiusSpec& r) {
     nlohmann::json j;
@@ -241,6 +222,21 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
 }
 
 }  // namespace
+
+const std::string& engine_build_id() {
+    static const std::string id = [] {
+        std::ifstream in("/proc/self/exe", std::ios::binary);
+        if (!in) return std::string(SHEARLAB_VERSION);
+        std::uint64_t h = k_fnv_basis;
+        std::vector<char> buf(1 << 16);
+        while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0)
+            h = fnv1a(buf.data(), static_cast<std::size_t>(in.gcount()), h);
+        char hex[17];
+        std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+        return std::string(hex);
+    }();
+    return id;
+}
 
 nlohmann::json packing_key(const ShearCase& run_case) {
     const ShearCase c = settling_case(run_case);

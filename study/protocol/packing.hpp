@@ -41,6 +41,14 @@ inline constexpr double k_gravity = 9.81;  // m/s^2
 // version; see docs/shear_protocol.md).
 inline constexpr int k_packing_revision = 3;
 
+// The build that runs: a hash of the running executable (Linux
+// /proc/self/exe), so a packing settled by another build of the engine, whose
+// arithmetic may differ in the last bits (and a settled packing is chaotic in
+// them), is never taken for this build's, and a study can tell which build
+// made each of its cases. Where the executable cannot be read, the version
+// string stands in.
+[[nodiscard]] const std::string& engine_build_id();
+
 // The key of a case's packing, and its hash (the cache name; cases with the
 // same hash share the packing).
 [[nodiscard]] nlohmann::json packing_key(const ShearCase& c);

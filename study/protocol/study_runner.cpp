@@ -82,8 +82,15 @@ void write_study_curve(const fs::path& path, const std::vector<CurvePoint>& curv
 }
 
 // What every result record of a case starts with.
+// The engine that made a record: its version, its build and the revision of
+// the shear run (k_shear_revision).
 nlohmann::json record_head(const Study& s, const StudyCase& c) {
-    return {{"id", c.id}, {"seed", c.seed}, {"parameters", parameters_json(s, c)}, {"sweeps", c.sweeps}, {"key", c.key}};
+    return {{"id", c.id},
+            {"seed", c.seed},
+            {"parameters", parameters_json(s, c)},
+            {"sweeps", c.sweeps},
+            {"key", c.key},
+            {"engine", {{"version", SHEARLAB_VERSION}, {"build", engine_build_id()}, {"shear_revision", k_shear_revision}}}};
 }
 
 ShearRunOptions case_options(const StudyRunOptions& o) {
@@ -130,14 +137,31 @@ nlohmann::json run_case(const Study& s, const StudyCase& c, const StudyRunOption
     return r;
 }
 
+// A record made by a shear run of this revision (a record of another
+// revision, or of a build before revisions were recorded, is run again).
+bool same_revision(const nlohmann::json& r) {
+    const auto e = r.find("engine");
+    if (e == r.end() || !e->is_object()) return false;
+    const auto v = e->find("shear_revision");
+    return v != e->end() && v->is_number_integer() && v->get<int>() == k_shear_revision;
+}
+
 bool result_is_current(const nlohmann::json& r, const StudyCase& c, const fs::path& dir) {
     return r.is_object() && r.value("status", "") == "ok" && r.contains("key") && r["key"] == c.key &&
-           fs::exists(dir / "curves" / (c.id + ".csv"));
+           same_revision(r) && fs::exists(dir / "curves" / (c.id + ".csv"));
 }
 
 // A failed result of this case input (a rerun retries it; the tables report it).
 bool result_is_failed(const nlohmann::json& r, const StudyCase& c) {
-    return r.is_object() && r.value("status", "") == "failed" && r.contains("key") && r["key"] == c.key;
+    return r.is_object() && r.value("status", "") == "failed" && r.contains("key") && r["key"] == c.key &&
+           same_revision(r);
+}
+
+// The build that made a record ("" when it does not say).
+std::string record_build(const nlohmann::json& r) {
+    const auto e = r.find("engine");
+    if (e == r.end() || !e->is_object()) return "";
+    return e->value("build", std::string());
 }
 
 // A study output directory has its study.json; anything else is an error naming it.
@@ -234,8 +258,13 @@ std::vector<std::size_t> cases_to_run(const Study& s, const StudyRunOptions& o, 
         if (static_cast<int>(i % static_cast<std::size_t>(o.shards)) != o.shard) continue;
         ++rep.selected;
         const StudyCase& c = s.cases[i];
-        if (result_is_current(read_json_or_null(dir / "cases" / (c.id + ".json")), c, dir)) ++rep.already_done;
-        else todo.push_back(i);
+        const nlohmann::json r = read_json_or_null(dir / "cases" / (c.id + ".json"));
+        if (result_is_current(r, c, dir)) {
+            ++rep.already_done;
+            if (record_build(r) != engine_build_id()) ++rep.other_build;
+        } else {
+            todo.push_back(i);
+        }
     }
     return todo;
 }
@@ -380,6 +409,12 @@ StudyRunReport run_study(const Study& s, const StudyRunOptions& o) {
                "; " + std::to_string(rep.already_done) + " already finished in " + dir.string() + ", " +
                std::to_string(todo.size()) + " to run with " + std::to_string(o.jobs) + " job(s) x " +
                std::to_string(o.threads) + " thread(s)");
+    if (rep.other_build > 0)
+        say(o, "warning: " + std::to_string(rep.other_build) + " of the " + std::to_string(rep.already_done) +
+                   " finished cases were made by another build of shearlab (the same shear revision " +
+                   std::to_string(k_shear_revision) +
+                   "); they are kept, and each case's record names its build; for one build throughout, choose "
+                   "another --out");
     const auto t0 = Clock::now();
     settle_packings(s, o, dir, todo, rep, t0);  // 1. every distinct packing once
     run_cases(s, o, dir, todo, rep);            // 2. the cases

@@ -50,6 +50,7 @@ struct StudyRunReport {
     std::size_t total = 0;        // cases in the study
     std::size_t selected = 0;     // in this shard
     std::size_t already_done = 0; // found finished in the output directory
+    std::size_t other_build = 0;  // of those, made by another build (same shear revision)
     std::size_t ran = 0;          // finished by this run (ok or failed)
     std::size_t failed = 0;       // of the selected, failed
     bool interrupted = false;

@@ -30,11 +30,17 @@ struct Scratch {
     Scratch() {
         fs::create_directories(dir);
         // a measured curve that peaks at 1 mm: 60 points over 0..3 mm
-        std::ofstream f(dir / "lab.csv");
+        // (lab.csv; the same rows in lab_copy.csv, and under names that state
+        // no unit, and a stress's name, in lab_plain.csv and lab_tau.csv)
+        std::ofstream f(dir / "lab.csv"), copy(dir / "lab_copy.csv"), plain(dir / "lab_plain.csv"),
+            tau(dir / "lab_tau.csv");
         f << "d_mm,F_N\n";
+        copy << "d_mm,F_N\n";
+        plain << "d,F\n";
+        tau << "d_mm,tau_kPa\n";
         for (int i = 0; i < 60; ++i) {
             const double x = 0.05 * i;
-            f << x << "," << 300.0 * x / (1.0 + x * x) << "\n";
+            for (std::ofstream* o : {&f, &copy, &plain, &tau}) *o << x << "," << 300.0 * x / (1.0 + x * x) << "\n";
         }
         // a DST-1 file with the header of 2_450N (147.09 g, 25 mm, 60 x 60 mm)
         std::ostringstream xs, fs_;
@@ -108,6 +114,7 @@ TEST(CalibrationDefinition, ATestCanHaveItsOwnPreparation) {
     nlohmann::json j = good();
     j["tests"].push_back(j["tests"][0]);
     j["tests"][1]["name"] = "lab_own";
+    j["tests"][1]["file"] = "lab_copy.csv";
     j["tests"][1]["preparation"] = {{"zero_force_points", 0}};
     j["preparation"] = {{"zero_force_points", 2}, {"displacement_origin", false}};
     const CalibrationDefinition d = read(j);
@@ -133,7 +140,8 @@ TEST(CalibrationDefinition, AStressColumnIsTurnedIntoForceOnTheCasesBox) {
     nlohmann::json f = good();
     f["preparation"] = {{"zero_force_points", 0}};
     nlohmann::json j = f;
-    j["tests"][0]["columns"] = {{"displacement", "d_mm"}, {"shear_stress", "F_N"}, {"stress_area", "corrected"},
+    j["tests"][0]["file"] = "lab_tau.csv";
+    j["tests"][0]["columns"] = {{"displacement", "d_mm"}, {"shear_stress", "tau_kPa"}, {"stress_area", "corrected"},
                                 {"delimiter", ","}};
     const CalibrationDefinition force = read(f), stress = read(j);
     ASSERT_EQ(stress.tests[0].measured.size(), force.tests[0].measured.size());
@@ -277,10 +285,16 @@ TEST(CalibrationDefinition, ImplausibleRecordsAndContradictionsAreRefused) {
     expect_refused(j, "/tests/0/file", "sign reversed");
     // a force in kN declared as N: 0.15 N of shear under 441 N
     j = good();
-    j["tests"][0]["columns"]["force_unit"] = "kN";  // and the reverse: 150 kN under 441 N
+    j["tests"][0]["columns"]["force_unit"] = "kN";  // against the column's name F_N
+    expect_refused(j, "/tests/0/file", "its name says N, but it would be read in kN");
+    j["tests"][0]["file"] = "lab_plain.csv";  // no unit in the names: 150 kN under 441 N
+    j["tests"][0]["columns"]["displacement"] = "d";
+    j["tests"][0]["columns"]["shear_force"] = "F";
     expect_refused(j, "/tests/0/file", "force unit");
     j = good();
-    j["tests"][0]["normal_load"] = 4.41e6;
+    j["tests"][0]["normal_load"] = 4.41e6;  // 1.2 GPa on the 60 mm box
+    expect_refused(j, "/tests/0/normal_load", "normal stress of 1.225e+06 kPa");
+    j["tests"][0]["normal_load"] = 3.5e4;  // 9.7 MPa: a stress a test can have, but 150 N of shear under it
     expect_refused(j, "/tests/0/file", "normal load right");
     // one column in two roles
     j = good();
@@ -478,6 +492,88 @@ TEST(CalibrationDefinition, EveryShippedCalibrationReads) {
         ++n;
     }
     EXPECT_GE(n, 4u);
+}
+
+// lab.ini with `from` replaced by `to`, written as `name` in the scratch dir.
+std::string ini_variant(const std::string& name, const std::string& from, const std::string& to,
+                        const std::string& appended = "") {
+    std::ifstream in(scratch() / "lab.ini");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    std::string text = ss.str();
+    if (!from.empty()) text.replace(text.rfind(from), from.size(), to);
+    std::ofstream(scratch() / name) << text << appended;
+    return name;
+}
+
+TEST(CalibrationDefinition, AStageIsNamedAndContradictoryLoadsNeedTheUsersLoad) {
+    nlohmann::json j = good();
+    // a restarted test: refused without "stage", read with it; a csv takes none
+    std::ostringstream xs, fs_;
+    for (int i = 0; i < 30; ++i) {
+        xs << (i ? "," : "") << 0.05 * i;
+        fs_ << (i ? "," : "") << 250.0 * 0.05 * i / (1.0 + 0.0025 * i * i);
+    }
+    const std::string restarted = ini_variant("restarted.ini", "", "",
+                                              "\n[Shearing Stage1]\nWeight Applied=45.000000\nHorizontal Displacement=\"" +
+                                                  xs.str() + "\"\nForce=\"" + fs_.str() + "\"\n");
+    j["tests"] = {{{"name", "ini"}, {"file", restarted}, {"format", "dst1_ini"}}};
+    std::string e = error_of(j);
+    EXPECT_NE(e.find("/tests/0/file"), std::string::npos) << e;
+    EXPECT_NE(e.find("more than one shearing stage"), std::string::npos) << e;
+    j["tests"][0]["stage"] = "Shearing Stage1";
+    const CalibrationDefinition d = read(j);
+    EXPECT_EQ(d.tests[0].measured.stage, "Shearing Stage1");
+    EXPECT_EQ(d.tests[0].measured.size(), 30u);
+    nlohmann::json c = good();
+    c["tests"][0]["stage"] = "Shearing Stage1";
+    expect_refused(c, "/tests/0/stage", "only a dst1_ini test");
+    // the shearing stage's 90 kg against the consolidation's 45 kg and 122.6 kPa
+    j = good();
+    j["tests"] = {{{"name", "ini"}, {"file", ini_variant("heavy.ini", "Weight Applied=45.000000", "Weight Applied=90.000000")},
+                   {"format", "dst1_ini"}}};
+    expect_refused(j, "/tests/0/normal_load", "states it differently");
+    j["tests"][0]["normal_load"] = 441.45;
+    const CalibrationDefinition h = read(j);
+    EXPECT_DOUBLE_EQ(h.tests[0].normal_load, 441.45);
+    ASSERT_FALSE(h.tests[0].measured.notes.empty());
+    EXPECT_NE(h.tests[0].measured.notes.back().find("/normal_load 441.45 N is used"), std::string::npos)
+        << h.tests[0].measured.notes.back();
+    // a load given that replaces an agreeing file's: noted
+    j = good();
+    j["tests"] = {{{"name", "ini"}, {"file", "lab.ini"}, {"format", "dst1_ini"}, {"normal_load", 883.0}}};
+    const CalibrationDefinition o = read(j);
+    ASSERT_FALSE(o.tests[0].measured.notes.empty());
+    EXPECT_NE(o.tests[0].measured.notes.back().find("replaces the file's 441.45 N"), std::string::npos)
+        << o.tests[0].measured.notes.back();
+}
+
+TEST(CalibrationDefinition, ThePreparationIsCheckedAgainstTheRecordWhereItWasGiven) {
+    // lab.csv: 60 points over 2.95 mm
+    nlohmann::json j = good();
+    j["preparation"] = {{"resample_step", 1.5e-3}};  // 2 points
+    expect_refused(j, "/preparation/resample_step", "20 to 100000 points");
+    j["preparation"] = {{"resample_step", 1e-12}};  // 3e9 points
+    expect_refused(j, "/preparation/resample_step", "2.95e+09 points");
+    j.erase("preparation");
+    j["tests"][0]["preparation"] = {{"resample_step", 1e-3}};  // the test's own: named there
+    expect_refused(j, "/tests/0/preparation/resample_step", "3 points");
+    j["tests"][0]["preparation"] = {{"resample_step", 0.1e-3}};  // 30 points: read
+    EXPECT_EQ(read(j).tests[0].measured.size(), 30u);
+    j["tests"][0]["preparation"] = {{"zero_force_points", 61}};
+    expect_refused(j, "/tests/0/preparation/zero_force_points", "at most the record's 60 points");
+}
+
+TEST(CalibrationDefinition, OneFileTwiceAndABatchPastTheBudgetAreRefused) {
+    nlohmann::json j = good();
+    j["tests"].push_back(j["tests"][0]);
+    j["tests"][1]["name"] = "lab_again";
+    expect_refused(j, "/tests/1/file", "is test \"lab\" already");
+    j = good();
+    j["budget"] = {{"points", 20}, {"batch", 13}, {"replicates", 3}};  // 8 design points: 12 left
+    expect_refused(j, "/budget/batch", "at most the points left for the search");
+    j["budget"]["batch"] = 12;
+    EXPECT_EQ(error_of(j), "");
 }
 
 }  // namespace

@@ -63,6 +63,23 @@ CsvReadOptions csv_options() {
     return o;
 }
 
+// The same rows under names that state no unit, for reading in other units
+// (a name that states one must agree with the unit it is read in).
+std::string plain_csv_text(std::size_t rows = 25) {
+    const std::string t = csv_text(rows);
+    return "x,F,v,note" + t.substr(t.find('\n'));
+}
+
+CsvReadOptions plain_csv_options() {
+    CsvReadOptions o;
+    // (single-character names built as strings: GCC 12 warns falsely on
+    // assigning one-character literals, -Wrestrict)
+    o.columns.displacement = std::string(1, 'x');
+    o.columns.shear_force = std::string(1, 'F');
+    o.columns.vertical_displacement = std::string(1, 'v');
+    return o;
+}
+
 // The message of the MeasuredDataError the reader throws ("" when it reads).
 template <class F>
 std::string error_of(F&& read) {
@@ -82,8 +99,8 @@ std::string csv_error(const std::string& name, const std::string& text, const Cs
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 TEST(MeasuredCsv, ReadsColumnsInSiUnits) {
-    const std::string p = write_file("good.csv", csv_text());
-    CsvReadOptions o = csv_options();
+    const std::string p = write_file("good.csv", plain_csv_text());
+    CsvReadOptions o = plain_csv_options();
     o.columns.force_unit = "kN";
     o.normal_load_N = 441.45;
     const MeasuredTest t = read_measured_csv(p, o);
@@ -104,8 +121,8 @@ TEST(MeasuredCsv, InchesPoundsForceAndPsi) {
     EXPECT_DOUBLE_EQ(force_unit_factor("lbf"), 0.45359237 * 9.80665);
     EXPECT_DOUBLE_EQ(force_unit_factor("kgf"), 9.80665);
     EXPECT_NEAR(stress_unit_factor("psi"), 6894.757293168, 1e-6);
-    const std::string p = write_file("us.csv", csv_text());
-    CsvReadOptions o = csv_options();
+    const std::string p = write_file("us.csv", plain_csv_text());
+    CsvReadOptions o = plain_csv_options();
     o.columns.displacement_unit = "in";
     o.columns.force_unit = "lbf";
     const MeasuredTest t = read_measured_csv(p, o);
@@ -116,8 +133,8 @@ TEST(MeasuredCsv, InchesPoundsForceAndPsi) {
 TEST(MeasuredCsv, MetresAndMicrometres) {
     EXPECT_DOUBLE_EQ(length_unit_factor("m"), 1.0);
     EXPECT_DOUBLE_EQ(length_unit_factor("um"), 1e-6);
-    const std::string p = write_file("um.csv", csv_text());
-    CsvReadOptions o = csv_options();
+    const std::string p = write_file("um.csv", plain_csv_text());
+    CsvReadOptions o = plain_csv_options();
     o.columns.displacement_unit = "um";
     EXPECT_DOUBLE_EQ(read_measured_csv(p, o).displacement_m[2], 0.2e-6);
     o.columns.displacement_unit = "inch";
@@ -180,10 +197,10 @@ TEST(MeasuredCsv, AShearStressColumnBecomesTheForceOnTheBoxArea) {
     // tau = 10 i kPa at x = 0.1 i mm in a 60 mm square box: F = tau W (W - x)
     // (corrected) or tau W^2 (initial); a round box of diameter D takes the
     // two-circle overlap
-    const std::string p = write_file("stress.csv", csv_text());
-    CsvReadOptions o = csv_options();
+    const std::string p = write_file("stress.csv", plain_csv_text());
+    CsvReadOptions o = plain_csv_options();
     o.columns.shear_force.clear();
-    o.columns.shear_stress = "F_N";  // the column's name; its values are read as kPa
+    o.columns.shear_stress = std::string(1, 'F');  // the column's name; its values are read as kPa
     o.columns.stress_area = "corrected";
     o.specimen_width_m = 0.06;
     MeasuredTest t = read_measured_csv(p, o);
@@ -218,7 +235,7 @@ TEST(MeasuredCsv, MissingHeaderColumnNamesTheLine) {
     o.columns.shear_force = "force_N";
     const std::string e = csv_error("nocol.csv", csv_text(), o);
     EXPECT_TRUE(contains(e, "nocol.csv:1: the header has no shear force column 'force_N'")) << e;
-    EXPECT_TRUE(contains(e, "x_mm, F_N, v_mm, note")) << e;
+    EXPECT_TRUE(contains(e, "'x_mm', 'F_N', 'v_mm', 'note'")) << e;
 }
 
 TEST(MeasuredCsv, MissingAndExtraFieldsNameTheLine) {
@@ -356,9 +373,9 @@ TEST(MeasuredCsv, ValuesNoShearTestRecordsAreRefused) {
     EXPECT_TRUE(contains(e, "huge_force.csv:7")) << e;
     EXPECT_TRUE(contains(e, "at most 1e7 N")) << e;
     // millimetres read as metres: 2.4 m of travel
-    CsvReadOptions metres = csv_options();
+    CsvReadOptions metres = plain_csv_options();
     metres.columns.displacement_unit = "m";
-    e = csv_error("metres.csv", csv_text(), metres);
+    e = csv_error("metres.csv", plain_csv_text(), metres);
     EXPECT_TRUE(contains(e, "check the displacement unit")) << e;
     EXPECT_TRUE(contains(e, "metres.csv:26")) << e;
     // in mm it reads
@@ -660,6 +677,212 @@ TEST(MeasuredRealFiles, EveryOtherTestReads) {
         EXPECT_NEAR(*t.normal_load_N / 3600e-6, sigma, 1e-6) << name;
         EXPECT_TRUE(t.has_vertical()) << name;
     }
+}
+
+// Lab exports as users bring them: each read to the same numbers as the
+// plain file, or refused saying what to set.
+TEST(MeasuredCsv, AUnitInAColumnsNameMustBeTheOneItIsReadIn) {
+    // header "(lbf)" read in the default N: refused, naming the key to set
+    std::string text = "Displacement (mm),Shear Force (lbf)\n";
+    for (int i = 0; i < 25; ++i) text += std::to_string(0.1 * i) + "," + std::to_string(5.0 * i) + "\n";
+    CsvReadOptions o;
+    o.columns.displacement = "Displacement (mm)";
+    o.columns.shear_force = "Shear Force (lbf)";
+    std::string e = csv_error("lbf.csv", text, o);
+    EXPECT_TRUE(contains(e, "lbf.csv:1")) << e;
+    EXPECT_TRUE(contains(e, "its name says lbf, but it would be read in N")) << e;
+    EXPECT_TRUE(contains(e, "\"force_unit\": \"lbf\"")) << e;
+    // declared, it reads in lbf
+    o.columns.force_unit = "lbf";
+    EXPECT_DOUBLE_EQ(read_measured_csv(write_file("lbf2.csv", text), o).shear_force_N[4], 20.0 * 4.4482216152605);
+    // "Force, N" / "[kN]" / "_mm" forms, and a unit of the wrong kind
+    std::string comma = "\"Displacement, mm\",\"Force, kN\"\n";
+    for (int i = 0; i < 25; ++i) comma += std::to_string(0.1 * i) + "," + std::to_string(0.01 * i) + "\n";
+    CsvReadOptions oc;
+    oc.columns.displacement = "Displacement, mm";
+    oc.columns.shear_force = "Force, kN";
+    e = csv_error("kn.csv", comma, oc);
+    EXPECT_TRUE(contains(e, "its name says kN")) << e;
+    oc.columns.force_unit = "kN";
+    EXPECT_NEAR(read_measured_csv(write_file("kn2.csv", comma), oc).shear_force_N[4], 40.0, 1e-9);
+    CsvReadOptions swapped = csv_options();
+    swapped.columns.displacement = "F_N";
+    swapped.columns.shear_force = "x_mm";
+    e = csv_error("swapped.csv", csv_text(), swapped);
+    EXPECT_TRUE(contains(e, "column 'F_N' is read as columns/displacement, a length, but its name says N, a force"))
+        << e;
+    // a name that states no unit this reader knows is read as declared
+    EXPECT_EQ(csv_error("plain.csv", plain_csv_text(), plain_csv_options()), "");
+}
+
+TEST(MeasuredCsv, QuotedFieldsKeepTheirSeparatorsAndQuotedNumbersRead) {
+    std::ostringstream os;
+    os << "\"Displacement, mm\",\"Force, N\",\"note\"\n";
+    for (int i = 0; i < 25; ++i) os << '"' << 0.1 * i << "\",\"" << 10.0 * i << "\",\"a, b\"\n";
+    const std::string text = os.str();
+    CsvReadOptions o;
+    o.columns.displacement = "Displacement, mm";
+    o.columns.shear_force = "Force, N";
+    const MeasuredTest t = read_measured_csv(write_file("quoted.csv", text), o);
+    ASSERT_EQ(t.size(), 25u);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[7], 70.0);
+    // a quote left open
+    const std::string open = "x_mm,F_N,v_mm\n0,0,0\n\"0.1,1,0\n";
+    const std::string e = csv_error("open.csv", open);
+    EXPECT_TRUE(contains(e, "open.csv:3: a double quote opened and not closed")) << e;
+}
+
+TEST(MeasuredCsv, TheSeparatorIsTheOneTheHeaderAndTheRowsShare) {
+    // commas inside the names, ';' between the fields: ';'
+    std::string text = "Displacement, mm;Force, N;Vertical, mm\n";
+    for (int i = 0; i < 25; ++i)
+        text += std::to_string(0.1 * i) + ";" + std::to_string(10.0 * i) + ";" + std::to_string(-0.01 * i) + "\n";
+    CsvReadOptions o;
+    o.columns.displacement = "Displacement, mm";
+    o.columns.shear_force = "Force, N";
+    o.columns.vertical_displacement = "Vertical, mm";
+    const MeasuredTest t = read_measured_csv(write_file("semi_commas.csv", text), o);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[3], 30.0);
+    // a spreadsheet's "sep=;" line names it
+    std::string semi = csv_text();
+    std::replace(semi.begin(), semi.end(), ',', ';');
+    EXPECT_DOUBLE_EQ(read_measured_csv(write_file("sepline.csv", "sep=;\n" + semi), csv_options()).shear_force_N[3],
+                     30.0);
+    CsvReadOptions comma = csv_options();
+    comma.columns.delimiter = ",";
+    EXPECT_TRUE(contains(csv_error("sepline2.csv", "sep=;\n" + semi, comma), "contradicts columns/delimiter"));
+}
+
+TEST(MeasuredCsv, ALoggersHeaderLinesUnitsRowAndRepeatedReadings) {
+    // a description above the header: refused with the hint, read with header_line
+    const std::string described = "Test: 2_450N\nOperator: lab\n" + csv_text();
+    std::string e = csv_error("described.csv", described);
+    EXPECT_TRUE(contains(e, "columns/header_line")) << e;
+    CsvReadOptions o = csv_options();
+    o.columns.header_line = 3;
+    EXPECT_DOUBLE_EQ(read_measured_csv(write_file("described2.csv", described), o).shear_force_N[5], 50.0);
+    // a units row under the header: skipped, and checked against the declared units
+    std::string units = plain_csv_text();
+    units.insert(units.find('\n') + 1, "mm,N,mm,-\n");
+    const MeasuredTest u = read_measured_csv(write_file("units.csv", units), plain_csv_options());
+    ASSERT_EQ(u.size(), 25u);
+    EXPECT_DOUBLE_EQ(u.shear_force_N[5], 50.0);
+    std::string kn = plain_csv_text();
+    kn.insert(kn.find('\n') + 1, "mm,kN,mm,-\n");
+    e = csv_error("units_kn.csv", kn, plain_csv_options());
+    EXPECT_TRUE(contains(e, "units row (line 2) says kN")) << e;
+    // repeated displacements: refused with the option named; merged by "mean"
+    std::string rep = "x_mm,F_N,v_mm,note\n0,0,0,a\n";
+    for (int i = 1; i < 25; ++i) {
+        rep += std::to_string(0.1 * i) + "," + std::to_string(10.0 * i) + ",0,a\n";
+        if (i == 5) rep += std::to_string(0.1 * i) + "," + std::to_string(10.0 * i + 4.0) + ",0.002,a\n";
+    }
+    e = csv_error("repeated.csv", rep);
+    EXPECT_TRUE(contains(e, "\"repeated_displacement\": \"mean\"")) << e;
+    o = csv_options();
+    o.columns.repeated_displacement = "mean";
+    const MeasuredTest m = read_measured_csv(write_file("repeated2.csv", rep), o);
+    ASSERT_EQ(m.size(), 25u);
+    EXPECT_DOUBLE_EQ(m.shear_force_N[5], 52.0);                  // (50 + 54) / 2
+    EXPECT_DOUBLE_EQ(m.vertical_displacement_m[5], 0.001e-3);    // (0 + 0.002) / 2 mm
+    ASSERT_EQ(m.notes.size(), 1u);
+    EXPECT_TRUE(contains(m.notes[0], "1 row(s) repeated")) << m.notes[0];
+    // a decrease is still refused
+    std::string back = csv_text();
+    back.replace(back.find("\n0.5,"), 5, "\n0.35,");
+    EXPECT_TRUE(contains(error_of([&] { return read_measured_csv(write_file("back.csv", back), o); }),
+                         "must increase strictly"));
+}
+
+TEST(MeasuredCsv, EncodingsAndLineEndsOfOtherSystems) {
+    // old Mac line ends (CR alone) read as lines
+    std::string cr = csv_text();
+    std::replace(cr.begin(), cr.end(), '\n', '\r');
+    const MeasuredTest t = read_measured_csv(write_file("cr.csv", cr), csv_options());
+    ASSERT_EQ(t.size(), 25u);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[24], 240.0);
+    // UTF-16 refused, saying what to save instead
+    std::string u16 = "\xff\xfe";
+    for (const char ch : csv_text()) {
+        u16 += ch;
+        u16 += '\0';
+    }
+    const std::string e = csv_error("utf16.csv", u16);
+    EXPECT_TRUE(contains(e, "UTF-16")) << e;
+    EXPECT_TRUE(contains(e, "UTF-8")) << e;
+}
+
+TEST(MeasuredCsv, TheShearlabLayoutsVerticalColumnIsReadUnnamed) {
+    // horizontal_displacement_mm, shear_force_N, vertical_displacement_mm:
+    // the defaults read all three; without the vertical column, a note says so
+    std::string text = "horizontal_displacement_mm,shear_force_N,vertical_displacement_mm\n";
+    std::string two = "horizontal_displacement_mm,shear_force_N\n";
+    for (int i = 0; i < 25; ++i) {
+        text += std::to_string(0.1 * i) + "," + std::to_string(10.0 * i) + "," + std::to_string(0.01 * i) + "\n";
+        two += std::to_string(0.1 * i) + "," + std::to_string(10.0 * i) + "\n";
+    }
+    const MeasuredTest t = read_measured_csv(write_file("layout.csv", text));
+    ASSERT_TRUE(t.has_vertical());
+    EXPECT_DOUBLE_EQ(t.vertical_displacement_m[3], 0.03e-3);
+    EXPECT_TRUE(t.notes.empty());
+    const MeasuredTest w = read_measured_csv(write_file("layout2.csv", two));
+    EXPECT_FALSE(w.has_vertical());
+    ASSERT_EQ(w.notes.size(), 1u);
+    EXPECT_TRUE(contains(w.notes[0], "the dilation is not read")) << w.notes[0];
+}
+
+TEST(MeasuredCsv, NumbersOutsideTheDoublesAndDoubleSigns) {
+    std::string text = csv_text();
+    text.replace(text.find("\n0.5,50,"), 8, "\n0.5,+-50,");
+    EXPECT_TRUE(contains(csv_error("sign.csv", text), "'+-50' is not a number"));
+    text = csv_text();
+    text.replace(text.find("\n0.5,50,-0.05"), 13, "\n0.5,50,-1e-400");  // below the smallest double: zero
+    const MeasuredTest t = read_measured_csv(write_file("tiny.csv", text), csv_options());
+    EXPECT_EQ(t.vertical_displacement_m[5], 0.0);
+    text = csv_text();
+    text.replace(text.find("\n0.5,50,"), 8, "\n0.5,1e400,");
+    EXPECT_TRUE(contains(csv_error("big.csv", text), "'1e400' is not a finite number"));
+}
+
+TEST(MeasuredDst1, ARestartedTestNamesItsStagesAndReadsTheOneNamed) {
+    // a first stage long enough, a second one after it: refused unless named
+    std::string text = ini_text(30);
+    std::ostringstream x, f;
+    for (int i = 0; i < 40; ++i) {
+        x << (i ? "," : "") << 0.05 * i;
+        f << (i ? "," : "") << 3.0 * i;
+    }
+    text += "\n\n[Shearing Stage1]\nWeight Applied=45.000000\nHorizontal Displacement=\"" + x.str() + "\"\nForce=\"" +
+            f.str() + "\"\n";
+    std::string e = ini_error("restarted.ini", text);
+    EXPECT_TRUE(contains(e, "more than one shearing stage")) << e;
+    EXPECT_TRUE(contains(e, "[Shearing Stage1] with 40 points to 1.95 mm")) << e;
+    EXPECT_TRUE(contains(e, "\"stage\"")) << e;
+    Dst1ReadOptions o;
+    o.stage = "Shearing Stage1";
+    const MeasuredTest t = read_measured_dst1(write_file("restarted2.ini", text), o);
+    EXPECT_EQ(t.stage, "Shearing Stage1");
+    ASSERT_EQ(t.size(), 40u);
+    EXPECT_DOUBLE_EQ(t.shear_force_N[2], 6.0);
+    o.stage = "Shearing Stage";
+    EXPECT_EQ(read_measured_dst1(write_file("restarted3.ini", text), o).size(), 30u);
+}
+
+TEST(MeasuredDst1, LoadsStatedDifferentlyAreReported) {
+    // the shearing stage's weight (90 kg, 882.9 N) against the consolidation's
+    // stress (122.625 kPa on 3600 mm^2, 441.45 N)
+    std::string text = ini_text(30);
+    text.replace(text.rfind("Weight Applied=45.000000"), 24, "Weight Applied=90.000000");
+    MeasuredTest t = read_measured_dst1(write_file("weights.ini", text));
+    EXPECT_TRUE(contains(t.load_conflict, "[Shearing Stage] Weight Applied 90 kg")) << t.load_conflict;
+    EXPECT_TRUE(contains(t.load_conflict, "[Consolidation Stage]")) << t.load_conflict;
+    // the consolidation's weight alone differs: reported as well
+    text = ini_text(30);
+    text.replace(text.find("Weight Applied=45.000000"), 24, "Weight Applied=50.000000");
+    t = read_measured_dst1(write_file("weights2.ini", text));
+    EXPECT_TRUE(contains(t.load_conflict, "[Consolidation Stage] Weight Applied 50 kg")) << t.load_conflict;
+    // all agreeing: nothing
+    EXPECT_EQ(read_measured_dst1(write_file("weights3.ini", ini_text(30))).load_conflict, "");
 }
 
 }  // namespace

@@ -10,7 +10,10 @@
 //     record without its curve) is not taken for one;
 //   * a shard of another study (another definition) is an error naming both
 //     study files, and nothing of it is merged; a record made from another
-//     case input (its key) is never merged.
+//     case input (its key) is never merged;
+//   * a record of another shear revision (or of a build that named none) is
+//     not finished: a resume runs it again; a record of another build of the
+//     same revision is kept, and the runner counts it.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -23,6 +26,8 @@
 #include <nlohmann/json.hpp>
 
 #include "study/io/study_definition.hpp"
+#include "study/protocol/direct_shear.hpp"
+#include "study/protocol/packing.hpp"
 #include "study/protocol/study_runner.hpp"
 #include "tests/temp_dir.hpp"
 
@@ -71,18 +76,25 @@ void make_study_dir(const fs::path& dir, const Study& s) {
 
 std::string curve_text(const StudyCase& c) { return "shear_displacement_mm,shear_force_N\n0,0\n0.1," + c.id + "\n"; }
 
+// The engine a record names: this build and revision unless told.
+json engine(const std::string& build = engine_build_id(), int revision = k_shear_revision) {
+    return {{"version", SHEARLAB_VERSION}, {"build", build}, {"shear_revision", revision}};
+}
+
 // A finished case: its curve, then its record (the runner's order).
-void finish_ok(const fs::path& dir, const StudyCase& c, double peak) {
+void finish_ok(const fs::path& dir, const StudyCase& c, double peak, const json& made_by = engine()) {
     write(dir / "curves" / (c.id + ".csv"), curve_text(c));
     const json r = {{"id", c.id},         {"seed", c.seed},
                     {"key", c.key},       {"status", "ok"},
                     {"metrics", {{"peak_shear_force_N", peak}}},
-                    {"box_area_m2", 2.8e-3}, {"summary", {{"normal_force_target_N", 400.0}}}};
+                    {"box_area_m2", 2.8e-3}, {"summary", {{"normal_force_target_N", 400.0}}},
+                    {"engine", made_by}};
     write(dir / "cases" / (c.id + ".json"), r.dump(1) + "\n");
 }
 
-void finish_failed(const fs::path& dir, const StudyCase& c, const std::string& error) {
-    const json r = {{"id", c.id}, {"seed", c.seed}, {"key", c.key}, {"status", "failed"}, {"error", error}};
+void finish_failed(const fs::path& dir, const StudyCase& c, const std::string& error, const json& made_by = engine()) {
+    const json r = {{"id", c.id}, {"seed", c.seed}, {"key", c.key}, {"status", "failed"}, {"error", error},
+                    {"engine", made_by}};
     write(dir / "cases" / (c.id + ".json"), r.dump(1) + "\n");
 }
 
@@ -249,6 +261,47 @@ TEST(StudyCollect, ForeignShardIsAnErrorAndNothingIsMerged) {
     EXPECT_EQ(r.ok, 0u);
     EXPECT_EQ(r.missing, 4u);
     EXPECT_FALSE(fs::exists(h / "cases" / (s.cases[0].id + ".json")));
+}
+
+TEST(StudyCollect, ARecordOfAnotherShearRevisionIsRunAgain) {
+    const Study s = read(study_doc());
+    const test::TempDir tmp("collect_revision");
+    const fs::path a = tmp / "a";
+    make_study_dir(a, s);
+    finish_ok(a, s.cases[0], 101.0);                                   // this build
+    finish_ok(a, s.cases[1], 102.0, engine("0123456789abcdef"));        // another build, same revision
+    finish_ok(a, s.cases[2], 103.0, engine(engine_build_id(), k_shear_revision - 1));  // an older revision
+    finish_failed(a, s.cases[3], "diverged", engine(engine_build_id(), k_shear_revision + 1));
+    const CollectReport r = collect_study(a.string(), {}, true);
+    EXPECT_EQ(r.ok, 2u);
+    EXPECT_EQ(r.failed, 0u);
+    EXPECT_EQ(r.missing, 2u);
+    const std::vector<std::size_t> todo = unfinished_cases(s, a.string());
+    EXPECT_EQ(todo, (std::vector<std::size_t>{2, 3}));
+    // a record that names no engine (made before revisions were recorded)
+    json old = json::parse(slurp(a / "cases" / (s.cases[0].id + ".json")));
+    old.erase("engine");
+    write(a / "cases" / (s.cases[0].id + ".json"), old.dump(1) + "\n");
+    EXPECT_EQ(unfinished_cases(s, a.string()), (std::vector<std::size_t>{0, 2, 3}));
+}
+
+TEST(StudyCollect, TheRunnerCountsTheFinishedCasesOfAnotherBuild) {
+    // every case finished, one by another build: nothing is simulated, the
+    // report counts it, and the tables take all four
+    const Study s = read(study_doc());
+    const test::TempDir tmp("collect_other_build");
+    const fs::path a = tmp / "a";
+    make_study_dir(a, s);
+    for (std::size_t i = 0; i < s.cases.size(); ++i)
+        finish_ok(a, s.cases[i], 100.0 + static_cast<double>(i), i == 2 ? engine("0123456789abcdef") : engine());
+    StudyRunOptions o;
+    o.out_dir = a.string();
+    o.quiet = true;
+    const StudyRunReport rep = run_study(s, o);
+    EXPECT_EQ(rep.already_done, 4u);
+    EXPECT_EQ(rep.other_build, 1u);
+    EXPECT_EQ(rep.ran, 0u);
+    EXPECT_TRUE(rep.aggregated);
 }
 
 }  // namespace
