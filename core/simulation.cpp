@@ -100,9 +100,7 @@ void Simulation::rebuild() {
         auto& c = fresh.wall_candidates[w];
         for (std::size_t i = 0; i < particles.size(); ++i) {
             if (!particles.active[i]) continue;
-            double dist = 0.0;
-            Vec3 n;
-            if (walls[w].closest(particles.x[i], particles.radius[i] + skin, dist, n)) c.push_back(static_cast<int>(i));
+            if (walls[w].reaches(particles.x[i], particles.radius[i] + skin)) c.push_back(static_cast<int>(i));
         }
     }
     wall_origin_at_build_.clear();

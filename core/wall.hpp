@@ -35,6 +35,11 @@ struct Wall {
     Vec3 u = Vec3::UnitX();      // plate in-plane axis (unit, normal to `normal`)
     double half_u = 0.0;         // plate half-lengths along u and along normal x u, m
     double half_w = 0.0;
+    // Plate: its edge at -half_w belongs to the face it meets there (a frame
+    // wall's end face meeting the wall's inner face at their common edge): a
+    // sphere whose centre lies beyond that edge does not touch the plate, so
+    // the edge is not counted twice.
+    bool open_low_w = false;
     double radius = 0.0;         // cylinder radius, m
     bool inside = true;          // cylinder: particles inside
     double axial_min = -std::numeric_limits<double>::infinity();  // cylinder extent along the axis,
@@ -57,7 +62,17 @@ struct Wall {
 
     // Distance from x to the wall surface and the unit normal pointing from the
     // wall towards x. Returns false when a sphere of radius r at x cannot touch.
-    [[nodiscard]] inline bool closest(const Vec3& x, double r, double& dist, Vec3& n) const;
+    [[nodiscard]] inline bool closest(const Vec3& x, double r, double& dist, Vec3& n) const {
+        return closest_point(x, r, dist, n, true);
+    }
+    // Whether a sphere of radius r at x may touch the wall, an open edge's
+    // side included (for the neighbour list, whose spheres move within the
+    // skin before it is built again).
+    [[nodiscard]] inline bool reaches(const Vec3& x, double r) const {
+        double dist = 0.0;
+        Vec3 n;
+        return closest_point(x, r, dist, n, false);
+    }
     [[nodiscard]] bool turning() const { return angular_velocity.x() != 0.0 || angular_velocity.y() != 0.0 ||
                                                 angular_velocity.z() != 0.0; }
     // The fastest its surface can move within its reach (m/s).
@@ -70,10 +85,13 @@ struct Wall {
     // plate axis by the exact rotation of angular_velocity dt about the origin.
     // (Simulation refuses a turning wall without a reach before it steps.)
     void advance(double dt);
+
+private:
+    [[nodiscard]] inline bool closest_point(const Vec3& x, double r, double& dist, Vec3& n, bool open_edges) const;
 };
 
 // Inline: evaluated for every particle and wall each step.
-inline bool Wall::closest(const Vec3& x, double r, double& dist, Vec3& n) const {
+inline bool Wall::closest_point(const Vec3& x, double r, double& dist, Vec3& n, bool open_edges) const {
     switch (kind) {
         case WallKind::plane: {
             dist = (x - origin).dot(normal);
@@ -86,8 +104,10 @@ inline bool Wall::closest(const Vec3& x, double r, double& dist, Vec3& n) const 
             const Vec3 w = normal.cross(u);
             const double h = d.dot(normal);
             if (std::abs(h) >= r) return false;
+            const double dw = d.dot(w);
+            if (open_edges && open_low_w && dw < -half_w) return false;
             const double cu = std::clamp(d.dot(u), -half_u, half_u);
-            const double cw = std::clamp(d.dot(w), -half_w, half_w);
+            const double cw = std::clamp(dw, -half_w, half_w);
             const Vec3 cp = origin + cu * u + cw * w;
             const Vec3 e = x - cp;
             const double e2 = e.squaredNorm();

@@ -24,6 +24,27 @@ std::vector<int> square_frame(Simulation& sim, const std::string& name, int mat,
     return ids;
 }
 
+// The end faces of a square frame's walls of thickness t at height z: four
+// horizontal strips around the opening of side L, the x walls' strips over the
+// corners (L + 2t long), the y walls' between them (L). Each strip's inner
+// edge is the inner face's edge (open_low_w: counted once, by the inner face);
+// w = normal x u points outward. They close the openings the offset of the two
+// frames makes, as the cylinder's rims do.
+void square_rims(Simulation& sim, const std::string& name, int mat, double L, double t, double z,
+                 std::vector<int>& ids) {
+    if (!(t > 0.0)) return;
+    const double a = 0.5 * L, c = a + 0.5 * t;
+    const auto rim = [&](const char* side, const Vec3& centre, const Vec3& u, double length) {
+        Wall w = make_plate(name + "_rim_" + side, mat, centre, Vec3::UnitZ(), u, length, t);
+        w.open_low_w = true;
+        ids.push_back(add_wall(sim, std::move(w)));
+    };
+    rim("xmin", Vec3(-c, 0, z), Vec3::UnitY(), L + 2.0 * t);   // w = z x y = -x
+    rim("xmax", Vec3(c, 0, z), -Vec3::UnitY(), L + 2.0 * t);   // w = +x
+    rim("ymin", Vec3(0, -c, z), -Vec3::UnitX(), L);            // w = -y
+    rim("ymax", Vec3(0, c, z), Vec3::UnitX(), L);              // w = +y
+}
+
 double sum_x(const Simulation& sim, const std::vector<int>& ids) {
     double f = 0.0;
     for (int i : ids) f += sim.walls[static_cast<std::size_t>(i)].force.x();
@@ -54,8 +75,10 @@ void ShearBox::install(Simulation& sim, const ShearBoxSpec& spec, double lid_hei
         upper_ = {add_wall(sim, up)};
     } else {
         lower_ = square_frame(sim, "lower_ring", spec_.ring_material, spec_.width, 0.0, H);
+        square_rims(sim, "lower_ring", spec_.ring_material, spec_.width, spec_.wall_thickness, H, lower_);
         upper_ = square_frame(sim, "upper_ring", spec_.ring_material, spec_.width, up0,
                               std::max(up1, lid_height + 0.5 * spec_.width));
+        square_rims(sim, "upper_ring", spec_.ring_material, spec_.width, spec_.wall_thickness, up0, upper_);
     }
     if (!(spec_.lid_tilt >= 0.0 && spec_.lid_tilt <= 1.0)) throw std::invalid_argument("lid tilt freedom must be in [0, 1]");
     if (!(spec_.lid_max_tilt > 0.0 && spec_.lid_max_tilt < 0.5))

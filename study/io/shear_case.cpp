@@ -260,6 +260,13 @@ ShearCase read_shear_case(const nlohmann::json& doc, const std::string& file) {
                 root.at("box").fail("gap", msg + "; use a smaller gap, or set /box/allow_leaky_gap to true to run anyway (lost particles are counted)");
             c.warnings.push_back(msg);
         }
+        // ASTM D3080: a box at least ten of the largest grains wide
+        if (const double across = c.box.width / (2.0 * c.sample.radius.largest()); across < 10.0 * (1.0 - 1e-9))
+            c.warnings.push_back("the box (/box/width " + format_number(c.box.width * 1e3, 6) + " mm) is " +
+                                 format_number(across, 3) +
+                                 " of the largest spheres wide (/sample/radius): below the 10 a shear box should be "
+                                 "(ASTM D3080), the walls take much of the shear and one packing differs much from "
+                                 "another; use smaller spheres or a wider box");
         const double top_limit = c.box.ring_height + c.box.gap + c.box.upper_ring_height;
         // the bed reaches a diameter above the shear plane, and its rough top
         // up to one more: with less room than two diameters no height fits

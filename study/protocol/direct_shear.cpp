@@ -49,8 +49,17 @@ namespace {
 //     the largest overlap of a run is one pair at one instant, and the default
 //     case reaches 0.42-0.52 of the radius over seeds 1-4);
 //   the lid at its velocity cap (within 1 %) in more than 1 % of the shear
-//     steps (it could not follow the sample).
+//     steps (it could not follow the sample);
+//   any particle that left the box (the sample the curve measures lost it);
+//   90 % of the bonds or more broken before the shearing (the curve is
+//     nearly that of a cohesionless sample);
+//   a bond wider than the smaller sphere it joins (a parallel bond's radius
+//     is at most that sphere's, Potyondy and Cundall 2004);
+//   bonds whose largest stress stayed below 1e-3 of the sample's normal
+//     stress (too soft to carry anything: the curve is a cohesionless one).
 constexpr double k_warn_load_deviation = 0.05;
+constexpr double k_warn_broken_before_shear = 0.9;
+constexpr double k_warn_idle_bond_stress = 1e-3;
 constexpr double k_warn_rayleigh_fraction = 0.5;
 constexpr double k_warn_overlap = 0.65;
 constexpr double k_warn_capped_share = 0.01;
@@ -554,7 +563,45 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
             warn("every one of the " + std::to_string(s.bonds.total) +
                  " bonds broke before the shearing (under the normal load): the curve is that of a cohesionless "
                  "sample; raise /bond/normal_strength and /bond/shear_strength, or lower /protocol/normal_load");
+        else if (static_cast<double>(curve.front().bonds_broken) >=
+                 k_warn_broken_before_shear * static_cast<double>(s.bonds.total))
+            warn(std::to_string(curve.front().bonds_broken) + " of the " + std::to_string(s.bonds.total) +
+                 " bonds broke before the shearing (under the normal load): the curve is nearly that of a "
+                 "cohesionless sample; raise /bond/normal_strength and /bond/shear_strength, or lower "
+                 "/protocol/normal_load");
+        if (s.bonds.total > 0) {
+            const BondList& bl = run.bonds->bonds();
+            std::size_t wide = 0;
+            double widest = 0.0;
+            for (std::size_t b = 0; b < bl.size(); ++b) {
+                const double r_small = std::min(sim.particles.radius[static_cast<std::size_t>(bl.i[b])],
+                                                sim.particles.radius[static_cast<std::size_t>(bl.j[b])]);
+                if (bl.section[b].radius > r_small * (1.0 + 1e-12)) {
+                    ++wide;
+                    widest = std::max(widest, bl.section[b].radius / r_small);
+                }
+            }
+            if (wide > 0)
+                warn(std::to_string(wide) + " of the " + std::to_string(s.bonds.total) +
+                     " bonds are wider than the smaller sphere they join (up to " + format_number(widest, 3) +
+                     " times its radius): a parallel bond's radius is at most that sphere's; lower /bond/radius "
+                     "(or /bond/radius_scale to at most 1)");
+            const double sigma_n = c.protocol.normal_load / run.box.area();
+            const double carried = std::max(run.bonds->peak_tensile_stress(), run.bonds->peak_shear_stress());
+            if (carried < k_warn_idle_bond_stress * sigma_n)
+                warn("the bonds carried at most " + format_number(carried, 3) + " Pa, below " +
+                     format_number(k_warn_idle_bond_stress, 2) + " of the sample's normal stress (" +
+                     format_number(sigma_n, 4) +
+                     " Pa): too soft to take part, the curve is that of a cohesionless sample; raise "
+                     "/bond/normal_stiffness and /bond/shear_stiffness");
+        }
     }
+    if (run.lost > 0)
+        warn(std::to_string(run.lost) + " of the " + std::to_string(run.packing_count) +
+             " particles left the box and were removed (" +
+             format_number(100.0 * static_cast<double>(run.lost) / static_cast<double>(std::max<std::size_t>(1, run.packing_count)), 3) +
+             " %): the curve is that of a sample that lost them; check /box/gap against the smallest particle and "
+             "/box/wall_thickness against /protocol/max_displacement");
     s.checks = sim.health_report();
     s.steps = sim.steps();
     s.shear_steps = sim.steps() - rec.first_step;

@@ -39,7 +39,7 @@ namespace shearlab {
 // study or calibration resumed by the new build then runs its cases again
 // instead of mixing curves of the two (study_runner.cpp). Changes of speed
 // alone, with the same bits, do not bump it.
-inline constexpr int k_shear_revision = 1;
+inline constexpr int k_shear_revision = 2;
 
 struct ShearRunOptions {
     std::string out_dir;    // empty: write nothing

@@ -38,13 +38,13 @@ nlohmann::json tiny_case() { return test::tiny_enschede_case(0.004); }
 
 // Friction fitted to DIR/measured.csv on the case DIR/tiny.json: 14 points,
 // batches of 2, 3 replicates, a pool of 3 packing seeds. With `failing`, a
-// held-out test under a load the sample cannot carry (1e6 N: every run of it
+// held-out test under a load the sample cannot carry (3.5e4 N, 9.7 MPa: every run of it
 // fails, whatever the seed), its record DIR/crushing.csv scaled to that load
-// (a record of 300 N under 1e6 N is refused as a unit mistake).
+// (a record of 300 N under 3.5e4 N is refused as a unit mistake).
 CalibrationDefinition friction_calibration(const fs::path& dir, bool failing = false) {
     nlohmann::json tests = {{{"name", "synthetic"}, {"file", "measured.csv"}, {"format", "csv"}, {"normal_load", 300.0}}};
     if (failing)
-        tests.push_back({{"name", "crushing"}, {"file", "crushing.csv"}, {"format", "csv"}, {"normal_load", 1e6},
+        tests.push_back({{"name", "crushing"}, {"file", "crushing.csv"}, {"format", "csv"}, {"normal_load", 3.5e4},
                          {"held_out", true}});
     const nlohmann::json cal = {
         {"base_case", "tiny.json"},
@@ -82,7 +82,7 @@ TEST(DemCalibration, RecoversAKnownFrictionWithinItsInterval) {
         for (const CurvePoint& p : meas.curve) f << p.displacement * 1e3 << "," << p.shear_force + noise(gen) << "\n";
         std::ofstream g(dir / "crushing.csv");
         g << "horizontal_displacement_mm,shear_force_N\n";
-        for (const CurvePoint& p : meas.curve) g << p.displacement * 1e3 << "," << p.shear_force * 1e6 / 300.0 << "\n";
+        for (const CurvePoint& p : meas.curve) g << p.displacement * 1e3 << "," << p.shear_force * 3.5e4 / 300.0 << "\n";
     }
     const CalibrationDefinition d = friction_calibration(dir, true);
     DemCalibrationOptions o;

@@ -257,9 +257,11 @@ TEST(ShearSmall, SampleSquashedBelowTheShearPlaneIsFlagged) {
         EXPECT_EQ(e.check(), "overlap") << e.what();
     }
     // the calibrated-stiffness sample stays above it and carries no warning
+    // but the one of its coarse spheres (6 of them across the 60 mm box)
     const ShearResult ok = run(small_case());
     EXPECT_GT(ok.summary.lowest_lid_height_m * 1e3, 12.7);
-    EXPECT_TRUE(ok.summary.warnings.empty());
+    ASSERT_EQ(ok.summary.warnings.size(), 1u) << ::testing::PrintToString(ok.summary.warnings);
+    EXPECT_NE(ok.summary.warnings[0].find("6 of the largest spheres wide"), std::string::npos) << ok.summary.warnings[0];
 }
 
 }  // namespace
@@ -448,6 +450,60 @@ TEST(ShearSmall, WarnsWhereTheCurveIsNotTheTestAskedFor) {
     const ShearResult o = run(soft);
     EXPECT_GT(o.summary.checks.largest_overlap_ratio, 0.65);
     EXPECT_TRUE(has_warning(o, "too soft for this load"));
+}
+
+// What the summary says when the curve is not the test the case means: one
+// run of the small sample for each warning (0.2-0.5 s each), each warning
+// found by its words, and absent from the default small case (the test above).
+bool warns(const ShearResult& r, const std::string& words) {
+    for (const std::string& w : r.summary.warnings)
+        if (w.find(words) != std::string::npos) return true;
+    return false;
+}
+
+TEST(ShearSmall, WarningsNameWhatTheCurveIsNot) {
+    const ShearResult plain = run(small_case());
+    for (const char* words : {"wider than the smaller sphere", "bonds carried at most", "broke before the shearing",
+                              "left the box"})
+        EXPECT_FALSE(warns(plain, words)) << words;
+    {  // bonds of 6 mm on spheres of 4-5 mm
+        auto d = small_case();
+        d["bond"]["radius"] = 6e-3;
+        const ShearResult r = run(d);
+        EXPECT_TRUE(warns(r, std::to_string(r.summary.bonds.total) + " of the " + std::to_string(r.summary.bonds.total) +
+                                 " bonds are wider than the smaller sphere"))
+            << ::testing::PrintToString(r.summary.warnings);
+    }
+    {  // bonds of 1 Pa/m: installed, intact, and carrying nothing
+        auto d = small_case();
+        d["bond"]["normal_stiffness"] = 1.0;
+        d["bond"]["shear_stiffness"] = 1.0;
+        const ShearResult r = run(d);
+        EXPECT_EQ(r.summary.bonds.broken, 0u);
+        EXPECT_TRUE(warns(r, "bonds carried at most")) << ::testing::PrintToString(r.summary.warnings);
+    }
+    {  // strengths of 3 kPa: all but one or two bonds break under the load alone
+        auto d = small_case();
+        d["bond"]["normal_strength"] = 3e3;
+        d["bond"]["shear_strength"] = 3e3;
+        const ShearResult r = run(d);
+        ASSERT_GT(r.curve.front().bonds_intact, 0);  // not every one: the partial warning
+        EXPECT_TRUE(warns(r, "bonds broke before the shearing (under the normal load): the curve is nearly"))
+            << ::testing::PrintToString(r.summary.warnings);
+    }
+    {  // a 9.5 mm gap between the rings lets 8-10 mm spheres out
+        auto d = small_case();
+        d["bond"]["enabled"] = false;
+        d["box"]["gap"] = 0.0095;
+        d["box"]["allow_leaky_gap"] = true;
+        d["sample"]["height"] = 0.045;
+        d["box"]["upper_ring_height"] = 0.045;
+        const ShearResult r = run(d);
+        ASSERT_GT(r.summary.particles_lost, 0u);
+        EXPECT_TRUE(warns(r, std::to_string(r.summary.particles_lost) + " of the " +
+                                 std::to_string(r.summary.particles_in_packing) + " particles left the box"))
+            << ::testing::PrintToString(r.summary.warnings);
+    }
 }
 
 }  // namespace
