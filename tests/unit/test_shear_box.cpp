@@ -13,8 +13,9 @@
 namespace shearlab {
 namespace {
 
-Simulation box_with_particles(ShearBoxSpec::Shape shape, ShearBox& box) {
-    Simulation sim;
+// A box of `shape` (steel rings and plates, the lid at `lid`) in `sim`, with a
+// soil material (index 0) and the default Hertz-Mindlin law.
+void install_box(Simulation& sim, ShearBox& box, ShearBoxSpec::Shape shape, double lid) {
     const int soil = sim.materials.add({"soil", 1.488e7, 0.25, 1800.0});
     const int steel = sim.materials.add({"steel", 7.9e10, 0.3, 7850.0});
     InteractionProps ip;
@@ -22,12 +23,18 @@ Simulation box_with_particles(ShearBoxSpec::Shape shape, ShearBox& box) {
     sim.materials.set_interaction(soil, steel, ip);
     sim.materials.set_interaction(steel, steel, ip);
     sim.set_contact_model(make_contact_model(LawSpec{}));
-    sim.gravity = Vec3(0, 0, -9.81);
     ShearBoxSpec spec;
     spec.shape = shape;
     spec.ring_material = steel;
     spec.plate_material = steel;
-    box.install(sim, spec, 0.02);
+    box.install(sim, spec, lid);
+}
+
+Simulation box_with_particles(ShearBoxSpec::Shape shape, ShearBox& box) {
+    Simulation sim;
+    install_box(sim, box, shape, 0.02);
+    const int soil = 0;
+    sim.gravity = Vec3(0, 0, -9.81);
     // spheres pressed against the walls of both rings and the lid (overlap 0.1 mm)
     const double r = 3e-3, a = 0.03 - r + 1e-4;
     int id = 0;
@@ -108,18 +115,8 @@ TEST(ShearBox, ATiltedLidStandsHigherOnItsRaisedSide) {
 // step: the sphere's wall contacts (wall index, force on the sphere).
 std::vector<std::pair<int, Vec3>> square_box_contacts(const Vec3& x, ShearBox& box, Simulation& sim,
                                                       double offset = 0.0) {
-    const int soil = sim.materials.add({"soil", 1.488e7, 0.25, 1800.0});
-    const int steel = sim.materials.add({"steel", 7.9e10, 0.3, 7850.0});
-    InteractionProps ip;
-    sim.materials.set_interaction(soil, soil, ip);
-    sim.materials.set_interaction(soil, steel, ip);
-    sim.materials.set_interaction(steel, steel, ip);
-    sim.set_contact_model(make_contact_model(LawSpec{}));
-    ShearBoxSpec spec;
-    spec.shape = ShearBoxSpec::Shape::square;
-    spec.ring_material = steel;
-    spec.plate_material = steel;
-    box.install(sim, spec, 0.03);
+    install_box(sim, box, ShearBoxSpec::Shape::square, 0.03);
+    const int soil = 0;
     // the upper frame moved along +x by `offset` (walls, rims and lid)
     for (int w : box.upper_walls()) sim.walls[static_cast<std::size_t>(w)].origin.x() += offset;
     (void)sim.particles.add(1, soil, 3e-3, 1800.0, x);
