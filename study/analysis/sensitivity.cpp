@@ -65,6 +65,26 @@ double normal_quantile(double p) {
     return Eigen::numext::ndtri(p);
 }
 
+double student_t_quantile(double p, double dof) {
+    if (!(p > 0.0 && p < 1.0))
+        throw std::invalid_argument("student_t_quantile: p must be in (0, 1), got " + format_number(p));
+    if (!(std::isfinite(dof) && dof > 0.0))
+        throw std::invalid_argument("student_t_quantile: dof must be finite and > 0, got " + format_number(dof));
+    if (p == 0.5) return 0.0;
+    // the two-sided tail 2 min(p, 1 - p) = I_x(dof/2, 1/2), increasing in x
+    const double target = 2.0 * std::min(p, 1.0 - p);
+    double lo = 0.0, hi = 1.0;
+    for (int it = 0; it < 1100 && lo < hi; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        if (mid <= lo || mid >= hi) break;  // the two ends are adjacent doubles
+        if (regularized_incomplete_beta(0.5 * dof, 0.5, mid) < target) lo = mid;
+        else hi = mid;
+    }
+    const double x = 0.5 * (lo + hi);
+    const double t = std::sqrt(dof * (1.0 - x) / x);
+    return p > 0.5 ? t : -t;
+}
+
 double minimum_detectable_difference(double sd, double n, double alpha, double power) {
     if (!(std::isfinite(sd) && sd >= 0.0))
         throw std::invalid_argument("minimum_detectable_difference: sd must be finite and >= 0, got " +

@@ -70,6 +70,12 @@ namespace shearlab {
 // Throws std::invalid_argument outside (0, 1).
 [[nodiscard]] double normal_quantile(double p);
 
+// The Student t quantile t_{p, dof} (P(T <= t) = p) for p in (0, 1) and
+// dof > 0: the regularized incomplete beta above inverted by bisection
+// (P(|T| > t) = I_x(dof/2, 1/2), x = dof / (dof + t^2)) to round-off.
+// Throws std::invalid_argument outside the domain.
+[[nodiscard]] double student_t_quantile(double p, double dof);
+
 // The minimum detectable difference of two group means of n runs each with a
 // common standard deviation sd, two-sided test at level alpha, with the given
 // power: (z_{1-alpha/2} + z_power) * sd * sqrt(2 / n). Throws

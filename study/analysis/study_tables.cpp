@@ -110,15 +110,32 @@ void write_results_csv(const Study& s, const std::vector<nlohmann::json>& result
 }
 
 // The finished cases that inform parameter `p` (index into s.parameters).
+// Whether case i belongs to parameter p's sweep (every case but in a one at
+// a time design).
+bool in_sweep(const Study& s, std::size_t i, std::size_t p) {
+    const auto& sw = s.cases[i].sweeps;
+    return s.design != "one_at_a_time" || std::find(sw.begin(), sw.end(), s.parameters[p].name) != sw.end();
+}
+
 std::vector<std::size_t> cases_for(const Study& s, const std::vector<nlohmann::json>& results, std::size_t p) {
     std::vector<std::size_t> out;
     for (std::size_t i = 0; i < s.cases.size(); ++i) {
         if (results[i].is_null() || results[i].value("status", "") != "ok") continue;
-        const auto& sw = s.cases[i].sweeps;
-        if (s.design == "one_at_a_time" && std::find(sw.begin(), sw.end(), s.parameters[p].name) == sw.end()) continue;
-        out.push_back(i);
+        if (in_sweep(s, i, p)) out.push_back(i);
     }
     return out;
+}
+
+// The cases of parameter p's sweep that failed, and those with no result yet.
+std::pair<std::size_t, std::size_t> cases_without_data(const Study& s, const std::vector<nlohmann::json>& results,
+                                                       std::size_t p) {
+    std::size_t failed = 0, missing = 0;
+    for (std::size_t i = 0; i < s.cases.size(); ++i) {
+        if (!in_sweep(s, i, p)) continue;
+        if (results[i].is_null()) ++missing;
+        else if (results[i].value("status", "") != "ok") ++failed;
+    }
+    return {failed, missing};
 }
 
 double metric_of(const nlohmann::json& r, const std::string& name) {
@@ -173,11 +190,15 @@ SensitivityRow trend_row(const Study& s, std::size_t p, const std::string& metri
 void write_sensitivity_csv(const Study& s, const std::vector<nlohmann::json>& results, const fs::path& path) {
     std::vector<std::string> head = sensitivity_csv_header();
     head.insert(head.begin() + 1, "parameter_unit");
+    // the sweep's cases that give no observation: failed, or not run yet
+    head.insert(head.begin() + 2, "cases_failed");
+    head.insert(head.begin() + 3, "cases_missing");
     AtomicFile f(path.string());
     f.stream() << join(head);
     const SensitivityOptions opt = sensitivity_options(s);
     for (std::size_t p = 0; p < s.parameters.size(); ++p) {
         const std::vector<std::size_t> idx = cases_for(s, results, p);
+        const auto [failed, missing] = cases_without_data(s, results, p);
         for (const std::string& metric : study_metric_names(s.metrics)) {
             std::vector<SensitivityObservation> obs;
             std::vector<double> x, y;
@@ -206,6 +227,8 @@ void write_sensitivity_csv(const Study& s, const std::vector<nlohmann::json>& re
             }
             std::vector<std::string> fields = sensitivity_csv_fields(row);
             fields.insert(fields.begin() + 1, csv_quote(s.parameters[p].unit));
+            fields.insert(fields.begin() + 2, std::to_string(failed));
+            fields.insert(fields.begin() + 3, std::to_string(missing));
             f.stream() << join(fields);
         }
     }

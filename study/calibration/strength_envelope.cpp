@@ -1,10 +1,11 @@
 #include "study/calibration/strength_envelope.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+
+#include "study/analysis/sensitivity.hpp"
 
 namespace shearlab {
 namespace {
@@ -22,14 +23,7 @@ double quantile(std::vector<double> v, double q) {
 
 double student_t_95(std::size_t dof) {
     if (dof == 0) throw std::invalid_argument("student_t_95: at least 1 degree of freedom");
-    // t_{0.95, nu}, nu = 1..10 (standard tables).
-    static constexpr std::array<double, 10> table = {6.3138, 2.9200, 2.3534, 2.1318, 2.0150,
-                                                     1.9432, 1.8946, 1.8595, 1.8331, 1.8125};
-    if (dof <= table.size()) return table[dof - 1];
-    const double z = 1.6448536269514722, n = static_cast<double>(dof);
-    const double z3 = z * z * z, z5 = z3 * z * z, z7 = z5 * z * z;
-    return z + (z3 + z) / (4.0 * n) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * n * n) +
-           (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * n * n * n);
+    return student_t_quantile(0.95, static_cast<double>(dof));
 }
 
 StrengthEnvelope strength_envelope(const std::vector<double>& sigma, const std::vector<double>& tau) {

@@ -13,6 +13,7 @@
 
 #include "study/calibration/calibrator.hpp"
 #include "study/calibration/objective.hpp"
+#include "study/analysis/sensitivity.hpp"
 #include "study/calibration/strength_envelope.hpp"
 #include "synthetic_curves.hpp"
 
@@ -335,13 +336,20 @@ TEST(StrengthEnvelope, HandNumbers) {
 }
 
 TEST(StrengthEnvelope, StudentQuantiles) {
-    EXPECT_DOUBLE_EQ(student_t_95(1), 6.3138);
-    EXPECT_DOUBLE_EQ(student_t_95(10), 1.8125);
-    // Tables: t_{0.95, 11} = 1.7959, 20: 1.7247, 30: 1.6973, 120: 1.6577.
-    EXPECT_NEAR(student_t_95(11), 1.7959, 2e-4);
-    EXPECT_NEAR(student_t_95(20), 1.7247, 1e-4);
-    EXPECT_NEAR(student_t_95(30), 1.6973, 1e-4);
-    EXPECT_NEAR(student_t_95(120), 1.6577, 1e-4);
+    // closed forms: t_{p,1} = tan(pi (p - 1/2)) (Cauchy), t_{p,2} = (2p - 1) sqrt(2 / (4 p (1 - p)))
+    EXPECT_NEAR(student_t_95(1), std::tan(std::numbers::pi * 0.45), 1e-9);
+    EXPECT_NEAR(student_t_95(2), 0.9 * std::sqrt(2.0 / (4.0 * 0.95 * 0.05)), 1e-10);
+    EXPECT_NEAR(student_t_quantile(0.999, 1.0), std::tan(std::numbers::pi * 0.499), 1e-7);
+    EXPECT_NEAR(student_t_quantile(0.05, 2.0), -student_t_95(2), 1e-12);
+    // tables (4 decimals): t_{0.95, 10} = 1.8125, 11: 1.7959, 20: 1.7247, 30: 1.6973, 120: 1.6577
+    EXPECT_NEAR(student_t_95(10), 1.8125, 5e-5);
+    EXPECT_NEAR(student_t_95(11), 1.7959, 5e-5);
+    EXPECT_NEAR(student_t_95(20), 1.7247, 5e-5);
+    EXPECT_NEAR(student_t_95(30), 1.6973, 5e-5);
+    EXPECT_NEAR(student_t_95(120), 1.6577, 5e-5);
+    // many degrees of freedom: the normal quantile
+    EXPECT_NEAR(student_t_quantile(0.95, 1e8), normal_quantile(0.95), 1e-6);
+    EXPECT_THROW((void)student_t_quantile(0.95, 0.0), std::invalid_argument);
     EXPECT_THROW((void)student_t_95(0), std::invalid_argument);
 }
 

@@ -381,6 +381,8 @@ TEST(StudyTables, OneAtATimeUsesOnlyItsSweepAndOnlyFinishedCases) {
         const auto& r = row_of(rows, "shear_modulus", "peak_shear_force_N");
         EXPECT_EQ(r.at("levels"), "3");
         EXPECT_EQ(r.at("observations"), "5");
+        EXPECT_EQ(r.at("cases_failed"), "1");   // 3e7 at seed 2
+        EXPECT_EQ(r.at("cases_missing"), "0");
         expect_rel(num(r, "grand_mean"), g, 1e-12, "grand mean");
         expect_rel(num(r, "mean_at_min"), mean.at(1e7), 1e-12, "mean at 1e7");
         expect_rel(num(r, "mean_at_max"), mean.at(3e7), 1e-12, "mean at 3e7");
@@ -406,6 +408,8 @@ TEST(StudyTables, OneAtATimeUsesOnlyItsSweepAndOnlyFinishedCases) {
         const auto& r = row_of(rows, "bond_stiffness", "peak_shear_force_N");
         EXPECT_EQ(r.at("levels"), "2");
         EXPECT_EQ(r.at("observations"), "3");
+        EXPECT_EQ(r.at("cases_failed"), "0");
+        EXPECT_EQ(r.at("cases_missing"), "1");  // 1e6 at seed 2
         expect_rel(num(r, "grand_mean"), g, 1e-12, "grand mean");
         expect_rel(num(r, "mean_at_min"), m0, 1e-12, "mean at 1e6");
         expect_rel(num(r, "mean_at_max"), m1, 1e-12, "mean at base");
