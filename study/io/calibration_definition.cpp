@@ -320,14 +320,18 @@ CalibrationParameterSpec read_parameter(const JsonReader& r, const nlohmann::jso
             r.array("paths", 1)[k].fail("case key '" + p.paths[k] + "' is in " + shown_unit(u) + ", the first path '" +
                                         p.paths.front() + "' in " + shown_unit(known) +
                                         ": one value can only set keys of one unit");
-    if (!r.has("unit") && known.empty()) {
-        // an unknown path is named as such, before its unit is asked for
+    if (known.empty()) {
+        // an unknown path is named as such (with a unit given or not), before
+        // its unit is asked for
         nlohmann::json doc = base_doc;
         try {
             set_case_value(doc, p.paths.front(), 0.5 * (p.lower + p.upper), file);
             (void)read_shear_case(doc, file);
         } catch (const SpecError& e) {
-            r.fail(which, "expected a number key of the base case, got '" + p.paths.front() + "': " + e.what());
+            if (which == "path")
+                r.fail("path", "expected a number key of the base case, got '" + p.paths.front() + "': " + e.what());
+            r.array("paths", 1)[0].fail("expected a number key of the base case, got '" + p.paths.front() + "': " +
+                                        e.what());
         }
     }
     if (r.has("unit")) {
@@ -404,6 +408,18 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
     try {
         base = read_shear_case(d.base_doc, bp.string());
     } catch (const SpecError& e) {
+        // a value "set" gave is named at its key in "set"
+        if (root.has("set") && root.at("set").json().is_object())
+            for (const auto& [k, v] : root.at("set").json().items()) {
+                std::string pointer = "/" + k;
+                std::replace(pointer.begin(), pointer.end(), '.', '/');
+                if (e.path() == pointer || e.path().rfind(pointer + "/", 0) == 0) {
+                    const std::string prefix = e.file() + ": " + e.path() + ": ";
+                    const std::string what = e.what();
+                    root.at("set").fail(k, "makes the base case invalid (" + e.path() + "): " +
+                                               (what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what));
+                }
+            }
         root.fail(root.has("set") ? "set" : "base_case", std::string("the base case is not valid: ") + e.what());
     }
 

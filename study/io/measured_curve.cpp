@@ -86,7 +86,9 @@ NumberStatus parse_number(std::string_view text, double& out) {
     return NumberStatus::ok;
 }
 
-std::string number_problem(NumberStatus st, std::string_view text) {
+// (`in_csv`: the hint for a decimal comma names the CSV test's "columns";
+// a DST-1 file has no such key.)
+std::string number_problem(NumberStatus st, std::string_view text, bool in_csv = true) {
     if (trim(text).empty()) return "an empty field where a number was expected";
     if (st == NumberStatus::not_finite) return shown(trim(text)) + " is not a finite number (NaN and inf are refused)";
     const std::string_view t = trim(text);
@@ -97,7 +99,10 @@ std::string number_problem(NumberStatus st, std::string_view text) {
                                std::isdigit(static_cast<unsigned char>(t[comma - 1])) &&
                                std::isdigit(static_cast<unsigned char>(t[comma + 1]));
     return shown(t) + " is not a number" +
-           (decimal_comma ? std::string(" (a decimal comma? set \"decimal\": \",\" in the test's \"columns\")") : "");
+           (!decimal_comma ? std::string()
+            : in_csv      ? std::string(" (a decimal comma? set \"decimal\": \",\" in the test's \"columns\")")
+                          : std::string(" (a decimal comma? the DST-1 software writes '.' decimals: export the "
+                                        "test again with '.' as the decimal mark)"));
 }
 
 std::string read_whole_file(const std::string& path) {
@@ -305,7 +310,7 @@ std::optional<double> ini_scalar(const std::string& path, const IniSection* sec,
     const NumberStatus st = parse_number(it->second.value, v);
     if (st != NumberStatus::ok)
         throw MeasuredDataError(path, std::to_string(it->second.line),
-                                "[" + sec->name + "] " + std::string(key) + ": " + number_problem(st, it->second.value));
+                                "[" + sec->name + "] " + std::string(key) + ": " + number_problem(st, it->second.value, false));
     return v;
 }
 
@@ -344,7 +349,7 @@ std::vector<double> ini_array(const std::string& path, const IniSection& sec, st
         if (st != NumberStatus::ok)
             throw MeasuredDataError(path, where,
                                     "[" + sec.name + "] " + std::string(key) + ": value " + std::to_string(i + 1) +
-                                        " of " + std::to_string(fields.size()) + ": " + number_problem(st, fields[i]));
+                                        " of " + std::to_string(fields.size()) + ": " + number_problem(st, fields[i], false));
     }
     return out;
 }

@@ -804,6 +804,13 @@ ShearResult run_direct_shear(const ShearCase& c, const ShearRunOptions& o) {
             else
                 why += " " + soft;
         }
+        // what the case was read with may be the cause (a travel past the
+        // rings' end faces lets particles out, which then fly)
+        if (div && !c.warnings.empty()) {
+            why += " [the case's warnings:";
+            for (const std::string& w : c.warnings) why += " " + w + ";";
+            why += "]";
+        }
         // a stopped run leaves no summary.json (the mark of a finished run)
         // but a FAILED marker with the reason
         if (!o.out_dir.empty()) {

@@ -250,11 +250,15 @@ TEST(ShearSmall, SampleSquashedBelowTheShearPlaneIsFlagged) {
     d["material"]["shear_modulus"] = 3e5;
     d["protocol"]["load_max_time"] = 3.0;
     d["protocol"]["max_displacement"] = 0.001;
+    d["box"]["wall_thickness"] = 0.0005;  // a case warning, which the error repeats
     try {
         (void)run(d);
         ADD_FAILURE() << "the squashed sample was not stopped";
     } catch (const DivergenceError& e) {
         EXPECT_EQ(e.check(), "overlap") << e.what();
+        const std::string w = e.what();
+        EXPECT_NE(w.find("[the case's warnings:"), std::string::npos) << w;
+        EXPECT_NE(w.find("/box/wall_thickness (0.5 mm) is less than /protocol/max_displacement"), std::string::npos) << w;
     }
     // the calibrated-stiffness sample stays above it and carries no warning
     // but the one of its coarse spheres (6 of them across the 60 mm box)

@@ -576,5 +576,21 @@ TEST(CalibrationDefinition, OneFileTwiceAndABatchPastTheBudgetAreRefused) {
     EXPECT_EQ(error_of(j), "");
 }
 
+TEST(CalibrationDefinition, AnErrorIsNamedWhereTheUserWroteIt) {
+    // a misspelt path with its unit given: at the path, not at /parameters
+    nlohmann::json j = good();
+    j["parameters"][0]["path"] = "contact.frictoin";
+    j["parameters"][0]["unit"] = "-";
+    expect_refused(j, "/parameters/0/path", "expected a number key of the base case, got 'contact.frictoin'");
+    // a value "set" gives that the case refuses: at its key in "set", not the base case's file
+    j = good();
+    j["set"] = {{"contact.restitution", "0.5"}};
+    const std::string e = error_of(j);
+    EXPECT_NE(e.find("cal.json: /set/contact.restitution: makes the base case invalid (/contact/restitution)"),
+              std::string::npos)
+        << e;
+    EXPECT_EQ(e.find("enschede_sand.json"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace shearlab

@@ -883,6 +883,12 @@ TEST(MeasuredDst1, LoadsStatedDifferentlyAreReported) {
     EXPECT_TRUE(contains(t.load_conflict, "[Consolidation Stage] Weight Applied 50 kg")) << t.load_conflict;
     // all agreeing: nothing
     EXPECT_EQ(read_measured_dst1(write_file("weights3.ini", ini_text(30))).load_conflict, "");
+    // a decimal comma: the hint is the DST-1's, not a CSV key
+    text = ini_text(30);
+    text.replace(text.rfind("Weight Applied=45.000000"), 24, "Weight Applied=45,000000");
+    const std::string e = ini_error("comma.ini", text);
+    EXPECT_TRUE(contains(e, "export the test again with '.' as the decimal mark")) << e;
+    EXPECT_FALSE(contains(e, "columns")) << e;
 }
 
 }  // namespace
