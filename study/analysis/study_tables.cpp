@@ -190,9 +190,9 @@ SensitivityRow trend_row(const Study& s, std::size_t p, const std::string& metri
 void write_sensitivity_csv(const Study& s, const std::vector<nlohmann::json>& results, const fs::path& path) {
     std::vector<std::string> head = sensitivity_csv_header();
     head.insert(head.begin() + 1, "parameter_unit");
-    // the sweep's cases that give no observation: failed, or not run yet
-    head.insert(head.begin() + 2, "cases_failed");
-    head.insert(head.begin() + 3, "cases_missing");
+    // last: the sweep's cases that give no observation, failed or not run yet
+    head.push_back("cases_failed");
+    head.push_back("cases_missing");
     AtomicFile f(path.string());
     f.stream() << join(head);
     const SensitivityOptions opt = sensitivity_options(s);
@@ -227,8 +227,8 @@ void write_sensitivity_csv(const Study& s, const std::vector<nlohmann::json>& re
             }
             std::vector<std::string> fields = sensitivity_csv_fields(row);
             fields.insert(fields.begin() + 1, csv_quote(s.parameters[p].unit));
-            fields.insert(fields.begin() + 2, std::to_string(failed));
-            fields.insert(fields.begin() + 3, std::to_string(missing));
+            fields.push_back(std::to_string(failed));
+            fields.push_back(std::to_string(missing));
             f.stream() << join(fields);
         }
     }
