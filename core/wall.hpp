@@ -40,6 +40,10 @@ struct Wall {
     // sphere whose centre lies beyond that edge does not touch the plate, so
     // the edge is not counted twice.
     bool open_low_w = false;
+    // Plate: a face of a solid wall, touched from its normal's side only (a
+    // sphere centre behind it is inside the wall, where the wall's end face
+    // takes it).
+    bool one_sided = false;
     double radius = 0.0;         // cylinder radius, m
     bool inside = true;          // cylinder: particles inside
     double axial_min = -std::numeric_limits<double>::infinity();  // cylinder extent along the axis,
@@ -104,6 +108,7 @@ inline bool Wall::closest_point(const Vec3& x, double r, double& dist, Vec3& n, 
             const Vec3 w = normal.cross(u);
             const double h = d.dot(normal);
             if (std::abs(h) >= r) return false;
+            if (open_edges && one_sided && h < 0.0) return false;
             const double dw = d.dot(w);
             if (open_edges && open_low_w && dw < -half_w) return false;
             const double cu = std::clamp(d.dot(u), -half_u, half_u);

@@ -33,6 +33,10 @@ std::vector<int> square_frame(Simulation& sim, const std::string& name, int mat,
 void square_rims(Simulation& sim, const std::string& name, int mat, double L, double t, double z,
                  std::vector<int>& ids) {
     if (!(t > 0.0)) return;
+    // the frame's inner faces become faces of solid walls: touched from the
+    // box only (behind a face, the end face holds the sphere; both would
+    // count the edge they share)
+    for (int id : ids) sim.walls[static_cast<std::size_t>(id)].one_sided = true;
     const double a = 0.5 * L, c = a + 0.5 * t;
     const auto rim = [&](const char* side, const Vec3& centre, const Vec3& u, double length) {
         Wall w = make_plate(name + "_rim_" + side, mat, centre, Vec3::UnitZ(), u, length, t);

@@ -110,6 +110,14 @@
 
 namespace shearlab {
 
+// k_calibrator_revision: the revision of the search. Bump it in the same
+// commit as any change that proposes other points from the same evaluations
+// (the design, the surrogate, the acquisition, the refinement, the stop
+// rule): a calibration folder made by another revision is refused at once,
+// by calibrate (resume) and by explain --from (a replay), instead of at the
+// first batch that differs (dem_calibration.cpp, definition.json).
+inline constexpr int k_calibrator_revision = 1;
+
 struct EvaluationRequest {
     std::size_t index = 0;       // position in the history (deterministic: resume replays it)
     std::vector<double> values;  // physical parameter values

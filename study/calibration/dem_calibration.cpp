@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <stdexcept>
 
 #include "study/analysis/curve_metrics.hpp"
@@ -16,6 +17,8 @@
 #include "study/calibration/strength_envelope.hpp"
 #include "study/io/json_reader.hpp"
 #include "study/io/output.hpp"
+#include "study/protocol/direct_shear.hpp"
+#include "study/protocol/packing.hpp"
 #include "study/protocol/study_runner.hpp"
 
 namespace shearlab {
@@ -482,10 +485,81 @@ std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefini
     return ps;
 }
 
+// What decides a calibration's runs: the definition (its description aside),
+// the base case as "set" leaves it, each test's record as prepared, and the
+// search's revision. Written to DIR/definition.json when a calibration starts.
+nlohmann::json calibration_identity(const CalibrationDefinition& d) {
+    nlohmann::json def = d.source;
+    def.erase("description");
+    nlohmann::json tests = nlohmann::json::array();
+    for (const CalibrationTestSpec& t : d.tests)
+        tests.push_back({{"name", t.name},
+                         {"normal_load_N", t.normal_load},
+                         {"record", json_hash({t.measured.displacement_m, t.measured.shear_force_N,
+                                               t.measured.vertical_displacement_m})}});
+    return {{"format", 1},
+            {"calibrator_revision", k_calibrator_revision},
+            {"definition", def},
+            {"base_case", d.base_doc},
+            {"tests", tests}};
+}
+
+namespace {
+
+// The parts of two identities that differ, in words ("" when none does).
+std::string identity_differences(const nlohmann::json& old, const nlohmann::json& now) {
+    std::string out;
+    const auto add = [&](const std::string& what) { out += (out.empty() ? "" : ", ") + what; };
+    if (old.value("calibrator_revision", 0) != now.value("calibrator_revision", 0))
+        add("the search's revision (" + old.value("calibrator_revision", nlohmann::json(0)).dump() + " there, " +
+            now["calibrator_revision"].dump() + " in this shearlab)");
+    const nlohmann::json od = old.value("definition", nlohmann::json::object());
+    const nlohmann::json& nd = now["definition"];
+    std::set<std::string> keys;
+    for (const auto& [k, v] : od.items()) keys.insert(k);
+    for (const auto& [k, v] : nd.items()) keys.insert(k);
+    for (const std::string& k : keys)
+        if (od.value(k, nlohmann::json()) != nd.value(k, nlohmann::json())) add("/" + k);
+    if (old.value("base_case", nlohmann::json()) != now["base_case"]) add("the base case");
+    const nlohmann::json ot = old.value("tests", nlohmann::json::array());
+    for (std::size_t i = 0; i < now["tests"].size(); ++i) {
+        const nlohmann::json& t = now["tests"][i];
+        if (i < ot.size() && ot[i].value("name", "") == t["name"] && ot[i].value("record", "") != t["record"])
+            add("the record of test " + t["name"].get<std::string>());
+    }
+    if (out.empty() && old != now) add("the folder's definition.json");
+    return out;
+}
+
+}  // namespace
+
 DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const DemCalibrationOptions& o) {
     if (o.out_dir.empty()) throw std::invalid_argument("a calibration needs an output directory");
     const auto t0 = Clock::now();
     const fs::path dir(o.out_dir);
+    {
+        // the same calibration, or none yet: checked before any run
+        const nlohmann::json id = calibration_identity(d);
+        nlohmann::json old;
+        if (std::ifstream in(dir / "definition.json"); in) {
+            try {
+                old = nlohmann::json::parse(in);
+            } catch (const std::exception& e) {
+                throw StudyDirectoryMismatch(d.file + ": " + (dir / "definition.json").string() +
+                                             " cannot be read (" + e.what() + "): not a calibration folder this "
+                                             "shearlab can continue; choose another --out");
+            }
+            if (old != id)
+                throw StudyDirectoryMismatch(
+                    d.file + ": " + o.out_dir + " holds a calibration made from another definition or version (" +
+                    identity_differences(old, id) + " differ); " +
+                    (o.write_results ? "resume only with the definition that made it, or choose another --out"
+                                     : "run the calibration again with shearlab calibrate, or name another --from"));
+        } else if (o.write_results) {
+            fs::create_directories(dir);
+            write_text_atomic((dir / "definition.json").string(), id.dump(1) + "\n");
+        }
+    }
     fs::create_directories(dir / "runs");
     const std::vector<CalibrationParameter> params = calibration_parameters(d);
     std::vector<std::size_t> fitted;

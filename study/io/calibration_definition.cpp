@@ -434,7 +434,9 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         if (!names.insert(t.name).second) e.fail("name", "expected a unique test name, got \"" + t.name + "\" twice");
         for (const CalibrationTestSpec& u : d.tests) {
             std::error_code ec;
-            if (std::filesystem::equivalent(u.file, t.file, ec) && u.measured.stage == t.measured.stage)
+            if (std::filesystem::equivalent(u.file, t.file, ec) && u.measured.stage == t.measured.stage &&
+                u.measured.displacement_m == t.measured.displacement_m &&
+                u.measured.shear_force_N == t.measured.shear_force_N)
                 e.fail("file", "expected each measured test once: '" + t.file + "' is test \"" + u.name +
                                    "\" already (it would count twice in the fit)");
         }

@@ -207,6 +207,7 @@ const char* kind_name(UnitKind k) {
 std::optional<std::pair<std::string, UnitKind>> unit_in_name(std::string_view name) {
     std::string_view t = trim(name);
     std::string_view tok;
+    bool suffix = false;  // the text after '_' or a space: the unit exactly as written, and not "in"
     if (!t.empty() && (t.back() == ')' || t.back() == ']')) {
         const char open = t.back() == ')' ? '(' : '[';
         const std::size_t o = t.rfind(open);
@@ -216,6 +217,7 @@ std::optional<std::pair<std::string, UnitKind>> unit_in_name(std::string_view na
         tok = trim(t.substr(c + 1));
     } else if (const std::size_t u = t.find_last_of("_ "); u != std::string_view::npos) {
         tok = t.substr(u + 1);
+        suffix = true;
     } else {
         tok = t;
     }
@@ -233,6 +235,8 @@ std::optional<std::pair<std::string, UnitKind>> unit_in_name(std::string_view na
         {"psi", {"psi", UnitKind::stress}}};
     const auto it = known.find(low);
     if (it == known.end()) return std::nullopt;
+    // "dz_n", "time_in", "x_MM" name no unit; "force_N", "x_mm" do
+    if (suffix && (tok != it->second.first || tok == "in")) return std::nullopt;
     return it->second;
 }
 
@@ -474,8 +478,11 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
     } else {
         while (li < lines.size() && skip(lines[li].text)) ++li;
         // a spreadsheet's "sep=;" line names the separator
-        if (li < lines.size() && trim(lines[li].text).size() == 5 && trim(lines[li].text).substr(0, 4) == "sep=") {
-            const char named = trim(lines[li].text)[4];
+        std::string_view raw = li < lines.size() ? lines[li].text : std::string_view();
+        while (!raw.empty() && raw.front() == ' ') raw.remove_prefix(1);
+        while (!raw.empty() && (raw.back() == ' ' || raw.back() == '\r')) raw.remove_suffix(1);
+        if (li < lines.size() && raw.size() == 5 && raw.substr(0, 4) == "sep=") {
+            const char named = raw[4];
             if (named != ',' && named != ';' && named != '\t')
                 throw MeasuredDataError(path, std::to_string(lines[li].number),
                                         "the line 'sep=" + std::string(1, named) +
@@ -564,7 +571,15 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
                 if (comma) std::replace(q.begin(), q.end(), ',', '.');
                 if (!trim(q).empty() && parse_number(q, v) != NumberStatus::not_a_number) any_number = true;
             }
-            if (any_text && !any_number) {
+            // and a unit this reader knows in a column it reads (else a row
+            // of decimal commas or text is an error of the data, below)
+            bool known_unit = false;
+            for (const std::size_t i : {ix, iff}) {
+                std::string u(trim(f[i]));
+                if (u.size() >= 2 && (u.front() == '(' || u.front() == '[')) u = u.substr(1, u.size() - 2);
+                if (unit_in_name(u)) known_unit = true;
+            }
+            if (any_text && !any_number && known_unit) {
                 unit_row = f;
                 li = k + 1;
             }
@@ -733,7 +748,7 @@ MeasuredTest read_measured_dst1(const std::string& path, const Dst1ReadOptions& 
     // the other shearing stages of a restarted test, with their lengths
     std::string others;
     for (const IniSection& s : secs)
-        if (&s != stage && s.name.rfind("Shearing Stage", 0) == 0) {
+        if (&s != stage && s.name.rfind("Shearing Stage", 0) == 0 && ini_array_size(s, "Horizontal Displacement") > 0) {
             const std::size_t n = ini_array_size(s, "Horizontal Displacement");
             std::string to;
             try {

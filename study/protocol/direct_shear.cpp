@@ -53,13 +53,15 @@ namespace {
 //   any particle that left the box (the sample the curve measures lost it);
 //   90 % of the bonds or more broken before the shearing (the curve is
 //     nearly that of a cohesionless sample);
-//   a bond wider than the smaller sphere it joins (a parallel bond's radius
-//     is at most that sphere's, Potyondy and Cundall 2004);
+//   more than half of the bonds wider than the smaller sphere they join (a
+//     parallel bond's radius is at most that sphere's, Potyondy and Cundall
+//     2004; a sweep of the radius past the smallest spheres makes a few);
 //   bonds whose largest stress stayed below 1e-3 of the sample's normal
 //     stress (too soft to carry anything: the curve is a cohesionless one).
 constexpr double k_warn_load_deviation = 0.05;
 constexpr double k_warn_broken_before_shear = 0.9;
 constexpr double k_warn_idle_bond_stress = 1e-3;
+constexpr double k_warn_wide_bond_share = 0.5;
 constexpr double k_warn_rayleigh_fraction = 0.5;
 constexpr double k_warn_overlap = 0.65;
 constexpr double k_warn_capped_share = 0.01;
@@ -581,7 +583,9 @@ ShearSummary summarise(const ShearRun& run, const ShearRecords& rec, const Shear
                     widest = std::max(widest, bl.section[b].radius / r_small);
                 }
             }
-            if (wide > 0)
+            // most of them: a sweep of the bond radius past the smallest
+            // spheres (METHOD.md's) makes a few, and is meant to
+            if (static_cast<double>(wide) > k_warn_wide_bond_share * static_cast<double>(bl.size()))
                 warn(std::to_string(wide) + " of the " + std::to_string(s.bonds.total) +
                      " bonds are wider than the smaller sphere they join (up to " + format_number(widest, 3) +
                      " times its radius): a parallel bond's radius is at most that sphere's; lower /bond/radius "

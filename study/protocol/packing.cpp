@@ -142,11 +142,6 @@ ShearCase settling_case(const ShearCase& run_case) {
     return c;
 }
 
-std::string hash_of(const nlohmann::json& key) {
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(key.dump())));
-    return hex;
-}
 
 // Generates `count` spheres in the box and settles them under gravity (the
 // settling case `c`); returns the active ones at rest and records the
@@ -223,6 +218,12 @@ std::vector<SphereRow> settle_sample(const ShearCase& c, std::int64_t count, boo
 
 }  // namespace
 
+std::string json_hash(const nlohmann::json& value) {
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fnv1a(value.dump())));
+    return hex;
+}
+
 const std::string& engine_build_id() {
     static const std::string id = [] {
         std::ifstream in("/proc/self/exe", std::ios::binary);
@@ -267,14 +268,14 @@ void set_case_time_step(Simulation& sim, const ShearCase& c, double dt, const st
     }
 }
 
-std::string packing_hash(const ShearCase& run_case) { return hash_of(packing_key(run_case)); }
+std::string packing_hash(const ShearCase& run_case) { return json_hash(packing_key(run_case)); }
 
 std::vector<SphereRow> settled_packing(const ShearCase& run_case, const std::string& cache_dir, bool quiet,
                                        nlohmann::json& info) {
     const ShearCase c = settling_case(run_case);
     const std::int64_t count = particle_count(c);
     const nlohmann::json key = settling_key(c, count);
-    const std::string hex = hash_of(key);
+    const std::string hex = json_hash(key);
     info["key"] = key;
     info["hash"] = hex;
     std::string cache_file;

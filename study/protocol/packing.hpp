@@ -49,6 +49,10 @@ inline constexpr int k_packing_revision = 3;
 // string stands in.
 [[nodiscard]] const std::string& engine_build_id();
 
+// 64-bit FNV-1a of a JSON value's compact text, as 16 hex digits (the cache
+// names, the identity of a calibration's measured records).
+[[nodiscard]] std::string json_hash(const nlohmann::json& value);
+
 // The key of a case's packing, and its hash (the cache name; cases with the
 // same hash share the packing).
 [[nodiscard]] nlohmann::json packing_key(const ShearCase& c);

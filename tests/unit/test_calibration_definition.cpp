@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "study/calibration/dem_calibration.hpp"
 #include "study/io/calibration_definition.hpp"
 #include "study/io/json_reader.hpp"
 #include "study/io/shear_case.hpp"
@@ -569,6 +570,20 @@ TEST(CalibrationDefinition, OneFileTwiceAndABatchPastTheBudgetAreRefused) {
     j["tests"].push_back(j["tests"][0]);
     j["tests"][1]["name"] = "lab_again";
     expect_refused(j, "/tests/1/file", "is test \"lab\" already");
+    // the same file with other columns (a lab's file of several tests side by side) is two tests
+    std::ofstream(scratch() / "two.csv") << [] {
+        std::ostringstream os;
+        os << "d_mm,F_N,G_N\n";
+        for (int i = 0; i < 60; ++i) os << 0.05 * i << "," << 300.0 * 0.05 * i / (1.0 + 0.0025 * i * i) << ","
+                                        << 250.0 * 0.05 * i / (1.0 + 0.0025 * i * i) << "\n";
+        return os.str();
+    }();
+    j = good();
+    j["tests"][0]["file"] = "two.csv";
+    j["tests"].push_back(j["tests"][0]);
+    j["tests"][1]["name"] = "lab_g";
+    j["tests"][1]["columns"]["shear_force"] = "G_N";
+    EXPECT_EQ(error_of(j), "");
     j = good();
     j["budget"] = {{"points", 20}, {"batch", 13}, {"replicates", 3}};  // 8 design points: 12 left
     expect_refused(j, "/budget/batch", "at most the points left for the search");
@@ -590,6 +605,53 @@ TEST(CalibrationDefinition, AnErrorIsNamedWhereTheUserWroteIt) {
               std::string::npos)
         << e;
     EXPECT_EQ(e.find("enschede_sand.json"), std::string::npos) << e;
+}
+
+// A folder made from another definition is refused before any run, naming
+// what differs; so is a definition.json that cannot be read.
+TEST(CalibrationDefinition, AFolderOfAnotherCalibrationIsRefusedBeforeAnyRun) {
+    const CalibrationDefinition d = read(good());
+    const fs::path dir = scratch() / "identity";
+    fs::create_directories(dir);
+    nlohmann::json id = calibration_identity(d);
+    EXPECT_EQ(id["calibrator_revision"].get<int>(), k_calibrator_revision);
+    EXPECT_FALSE(id["definition"].contains("description"));
+    id["definition"]["budget"]["points"] = 21;
+    id["calibrator_revision"] = k_calibrator_revision - 1;
+    std::ofstream(dir / "definition.json") << id.dump(1);
+    DemCalibrationOptions o;
+    o.out_dir = dir.string();
+    for (const bool write : {true, false}) {
+        o.write_results = write;
+        try {
+            (void)run_dem_calibration(d, o);
+            ADD_FAILURE() << "another calibration's folder was taken";
+        } catch (const StudyDirectoryMismatch& e) {
+            const std::string w = e.what();
+            EXPECT_NE(w.find("/budget"), std::string::npos) << w;
+            EXPECT_NE(w.find("the search's revision"), std::string::npos) << w;
+            EXPECT_NE(w.find(write ? "resume only with the definition" : "name another --from"), std::string::npos)
+                << w;
+        }
+    }
+    EXPECT_FALSE(fs::exists(dir / "runs"));  // nothing was run or made
+    // another test record (the same names, other forces): named
+    id = calibration_identity(d);
+    id["tests"][0]["record"] = "0000000000000000";
+    std::ofstream(dir / "definition.json") << id.dump(1);
+    o.write_results = true;
+    try {
+        (void)run_dem_calibration(d, o);
+        ADD_FAILURE() << "a folder of another record was taken";
+    } catch (const StudyDirectoryMismatch& e) {
+        EXPECT_NE(std::string(e.what()).find("the record of test lab"), std::string::npos) << e.what();
+    }
+    std::ofstream(dir / "definition.json") << "{ truncated";
+    EXPECT_THROW((void)run_dem_calibration(d, o), StudyDirectoryMismatch);
+    // a description is not part of it
+    nlohmann::json j = good();
+    j["description"] = "another note";
+    EXPECT_EQ(calibration_identity(read(j)), calibration_identity(d));
 }
 
 }  // namespace

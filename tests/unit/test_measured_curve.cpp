@@ -751,6 +751,10 @@ TEST(MeasuredCsv, TheSeparatorIsTheOneTheHeaderAndTheRowsShare) {
     CsvReadOptions comma = csv_options();
     comma.columns.delimiter = ",";
     EXPECT_TRUE(contains(csv_error("sepline2.csv", "sep=;\n" + semi, comma), "contradicts columns/delimiter"));
+    std::string tab = csv_text();
+    std::replace(tab.begin(), tab.end(), ',', '\t');
+    EXPECT_DOUBLE_EQ(read_measured_csv(write_file("septab.csv", "sep=\t\n" + tab), csv_options()).shear_force_N[3],
+                     30.0);
 }
 
 TEST(MeasuredCsv, ALoggersHeaderLinesUnitsRowAndRepeatedReadings) {
@@ -771,6 +775,18 @@ TEST(MeasuredCsv, ALoggersHeaderLinesUnitsRowAndRepeatedReadings) {
     kn.insert(kn.find('\n') + 1, "mm,kN,mm,-\n");
     e = csv_error("units_kn.csv", kn, plain_csv_options());
     EXPECT_TRUE(contains(e, "units row (line 2) says kN")) << e;
+    // a row of decimal commas is not a units row: the decimal hint
+    std::string euro = "x;F;v\n";
+    for (int i = 0; i < 25; ++i) euro += std::to_string(i) + ",1;" + std::to_string(i) + ",5;0,0\n";
+    CsvReadOptions eo = plain_csv_options();
+    e = csv_error("euro_units.csv", euro, eo);
+    EXPECT_TRUE(contains(e, "a decimal comma?")) << e;
+    // names whose last word is no unit ("dz_n", "time_in") are read as declared
+    std::string names = "x_mm,F_N,dz_n,time_in\n";
+    for (int i = 0; i < 25; ++i) names += std::to_string(0.1 * i) + "," + std::to_string(i) + ",0,1\n";
+    CsvReadOptions no = csv_options();
+    no.columns.vertical_displacement = "dz_n";
+    EXPECT_EQ(csv_error("names.csv", names, no), "");
     // repeated displacements: refused with the option named; merged by "mean"
     std::string rep = "x_mm,F_N,v_mm,note\n0,0,0,a\n";
     for (int i = 1; i < 25; ++i) {

@@ -180,6 +180,24 @@ TEST(ShearBox, ASquareFramesEndFacesHoldWhatTheOffsetUncovers) {
         ASSERT_EQ(c.size(), 1u);
         EXPECT_EQ(sim.walls[static_cast<std::size_t>(c[0].first)].name, "lower_ring_xmax");
     }
+    // over the end face 0.5 mm beside the inner face (behind it): the end
+    // face alone, not also the inner face's edge from behind
+    {
+        Simulation sim;
+        ShearBox box;
+        const double r = 3e-3;
+        const auto c = square_box_contacts(Vec3(0.0305, 0.0, 0.0127 + 2.9e-3), box, sim, 0.008);
+        ASSERT_EQ(c.size(), 1u);
+        EXPECT_EQ(sim.walls[static_cast<std::size_t>(c[0].first)].name, "lower_ring_rim_xmax");
+        EXPECT_NEAR(c[0].second.x(), 0.0, 1e-12);
+        // the same under the moved upper frame's trailing wall
+        Simulation up;
+        ShearBox ubox;
+        const auto u = square_box_contacts(Vec3(-0.0225, 0.0, 0.0127 - 2.9e-3), ubox, up, 0.008);
+        ASSERT_EQ(u.size(), 1u);
+        EXPECT_EQ(up.walls[static_cast<std::size_t>(u[0].first)].name, "upper_ring_rim_xmin");
+        (void)r;
+    }
     // a zero thickness: no end faces (the plates alone)
     {
         Simulation sim;
@@ -206,6 +224,28 @@ TEST(ShearBox, ASphereInsideTheBoxIsListedForTheEndFaceItMayReach) {
     EXPECT_TRUE(w.reaches(inside, 3e-3 + 1e-3));     // but within the skin of the face
     EXPECT_TRUE(w.closest(Vec3(0.0305, 0.0, 0.0127 + 2.9e-3), 3e-3, dist, n));  // over the face
     EXPECT_NEAR(dist, 2.9e-3, 1e-15);
+}
+
+// A sphere of the upper half sliding from over the lower frame's opening
+// onto its end face, within one neighbour list (0.5 mm, under the skin's half
+// of 0.75 mm): the end face takes it once it is over it.
+TEST(ShearBox, ASphereSlidingOntoTheEndFaceMeetsIt) {
+    Simulation sim;
+    ShearBox box;
+    install_box(sim, box, ShearBoxSpec::Shape::square, 0.03);
+    for (int w : box.upper_walls()) sim.walls[static_cast<std::size_t>(w)].origin.x() += 0.008;
+    const double r = 3e-3, d = 2e-4;
+    (void)sim.particles.add(1, 0, r, 1800.0, Vec3(0.0298, 0.0, 0.0127 + r - d), Vec3(10.0, 0.0, 0.0));
+    sim.set_time_step(1e-7);
+    sim.initialize();
+    sim.contact_model().record_contacts(true);
+    sim.run(500);  // 0.5 mm along +x: to x = 30.3 mm, over the end face (30-50 mm)
+    ASSERT_GT(sim.particles.x[0].x(), 0.0302);
+    bool on_rim = false;
+    sim.contact_model().for_each_contact(sim.pair_list(), [&](const ContactRecord& c) {
+        if (c.j < 0 && sim.walls[static_cast<std::size_t>(-1 - c.j)].name == "lower_ring_rim_xmax") on_rim = true;
+    });
+    EXPECT_TRUE(on_rim) << "the end face was not in the sphere's neighbour list";
 }
 
 }  // namespace
