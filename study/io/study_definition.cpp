@@ -124,8 +124,25 @@ StudyParameter read_parameter(const JsonReader& r, const std::string& design, co
             r.fail(which, "expected a dotted case key such as material.shear_modulus, got \"" + path + "\"");
     }
     p.spacing = r.choice_or("spacing", "linear", {"linear", "log"});
+    const std::string known = known_unit(p.paths.front());
+    if (known.empty() && find_case_value(base_doc, p.paths.front()) == nullptr) {
+        // a key the table of units does not know and the base case lacks: a
+        // misspelt path is named as such, before its unit is asked for
+        nlohmann::json doc = base_doc;
+        try {
+            set_case_value(doc, p.paths.front(), 1.0, base_file);
+            (void)read_shear_case(doc, base_file);
+        } catch (const SpecError& e) {
+            if (std::string(e.what()).find("unknown key") != std::string::npos)
+                r.fail(which == "path" ? "path" : "paths", "expected a number key of the shear case, got '" +
+                                                               p.paths.front() + "': " + e.what());
+        }
+    }
     if (r.has("unit")) {
         p.unit = r.string("unit");
+        if (!known.empty() && p.unit != known)
+            r.fail("unit", "case key '" + p.paths.front() + "' is in " + known + ", got \"" + p.unit +
+                               "\" (leave \"unit\" out, or give \"" + known + "\")");
     } else {
         p.unit = known_unit(p.paths.front());
         if (p.unit.empty())
@@ -153,6 +170,15 @@ StudyParameter read_parameter(const JsonReader& r, const std::string& design, co
         }
         p.min = *std::min_element(p.values.begin(), p.values.end());
         p.max = *std::max_element(p.values.begin(), p.values.end());
+        // each value names its cases (to 6 significant digits): two that name
+        // alike would share one record
+        std::map<std::string, std::size_t> tag_of;
+        for (std::size_t i = 0; i < p.values.size(); ++i)
+            if (const auto [it, fresh] = tag_of.emplace(value_tag(p.values[i]), i); !fresh)
+                r.at(src).fail(src == "values" ? std::to_string(i) : "count",
+                               "expected values that differ in their first 6 significant digits (each names its "
+                               "cases' files), got " + format_number(p.values[i], 17) + " and " +
+                               format_number(p.values[it->second], 17) + ", both \"" + it->first + "\"");
     }
     p.base = std::nan("");
     if (const nlohmann::json* b = find_case_value(base_doc, p.paths.front()); b && b->is_number()) {
@@ -338,7 +364,11 @@ MetricOptions read_metric_options(const JsonReader& r) {
     m.peaked_drop = r.number_or("peaked_drop", m.peaked_drop, Range::open(0.0, 1.0), "-");
     if (r.has("force_at")) {
         m.force_at_m.clear();
-        for (const JsonReader& e : r.array("force_at", 1)) m.force_at_m.push_back(e.as_number(Range::positive(), "m"));
+        for (const JsonReader& e : r.array("force_at", 1)) {
+            m.force_at_m.push_back(e.as_number(Range::positive(), "m"));
+            if (std::count(m.force_at_m.begin(), m.force_at_m.end(), m.force_at_m.back()) > 1)
+                e.fail_expected("a distance not given before (each names a column)");
+        }
     }
     return m;
 }
@@ -435,8 +465,17 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
             if (!paths.insert(q).second)
                 e.fail(p.paths.size() > 1 ? "paths" : "path", "case key '" + q + "' is set by two parameters");
         }
+        // a key the study's "set" gives too would be overwritten by the sweep
+        if (root.has("set") && root.at("set").json().is_object())
+            for (const std::string& q : p.paths)
+                if (root.at("set").json().contains(q))
+                    root.at("set").fail(q, "case key '" + q + "' is swept by /parameters (\"" + p.name +
+                                               "\"), which would overwrite it: remove it from one of them");
         s.parameters.push_back(std::move(p));
     }
+    if (root.has("set") && root.at("set").json().is_object() && root.at("set").json().contains("sample.seed"))
+        root.at("set").fail("sample.seed", "the packing seed of every case is set by \"seeds\" (or \"repetitions\"), "
+                                           "so a value here would be ignored: remove it");
     if (root.has("metrics")) s.metrics = read_metric_options(root.at("metrics"));
     const std::vector<std::string> metric_names = study_metric_names(s.metrics);
     if (root.has("fits")) {

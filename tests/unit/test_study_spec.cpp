@@ -114,8 +114,9 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
     }
     {  // a path the base case lacks in a one-at-a-time study
         nlohmann::json d = oat();
-        d["parameters"][0]["path"] = "material.stiffness";
-        d["parameters"][0]["unit"] = "Pa";
+        d["parameters"][0]["path"] = "protocol.settle_friction";  // a key of the case, not in this one
+        d["parameters"][0]["unit"] = "-";
+        d["parameters"][0]["values"] = {0.3, 0.5};
         expect_error(d, "/parameters/0/path", "base case");
     }
     {  // a fit of a higher degree than the design's distinct values allow (3 moduli)
@@ -191,6 +192,28 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
         d = oat();
         d["design"] = "random";
         expect_error(d, "/design", "one_at_a_time");
+    }
+    {  // two values that name their cases alike, a unit that is not the key's,
+       // a misspelt path without a unit, "set" of a swept key or of the seed,
+       // a force_at distance twice
+        nlohmann::json d = oat();
+        d["parameters"][0]["values"] = {1e7, 1.0000001e7};
+        expect_error(d, "/parameters/0/values/1", "both \"1e7\"");
+        d = oat();
+        d["parameters"][0]["unit"] = "MPa";
+        expect_error(d, "/parameters/0/unit", "is in Pa, got \"MPa\"");
+        d = oat();
+        d["parameters"][0]["path"] = "material.shear_modulis";
+        expect_error(d, "/parameters/0/path", "expected a number key of the shear case");
+        d = oat();
+        d["set"] = {{"material.shear_modulus", 2e7}};
+        expect_error(d, "/set/material.shear_modulus", "swept by /parameters");
+        d = oat();
+        d["set"] = {{"sample.seed", 7}};
+        expect_error(d, "/set/sample.seed", "set by \"seeds\"");
+        d = oat();
+        d["metrics"] = {{"force_at", {0.002, 0.002}}};
+        expect_error(d, "/metrics/force_at/1", "a distance not given before");
     }
     {  // Mohr-Coulomb must name the normal-load parameter
         nlohmann::json d = oat();
