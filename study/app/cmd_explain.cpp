@@ -3,7 +3,9 @@
 //                  [--cache DIR | --no-cache] [--quiet]
 // Exit codes: 0 decided (effect, none or unexplained); 1 bad input, or
 // interrupted (finished runs are kept: the same command resumes); 2 usage.
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 
@@ -33,6 +35,19 @@ int cmd_explain(const std::vector<std::string>& args) {
     };
     return run_batch_command("shearlab explain", k_usage, "loop", args, c, own, [&] {
         const LoopDefinition l = load_loop(c.file);
+        if (!from_dir.empty()) {
+            // --from only reads: checked before anything is made, --out outside it
+            namespace fs = std::filesystem;
+            if (!fs::is_regular_file(fs::path(from_dir) / "calibration.json"))
+                throw std::runtime_error(from_dir + ": not a finished calibration (no calibration.json); run "
+                                                    "shearlab calibrate, or name another --from");
+            const fs::path from = fs::weakly_canonical(from_dir), out = fs::weakly_canonical(c.out_dir);
+            const auto [f_end, o_at] = std::mismatch(from.begin(), from.end(), out.begin(), out.end());
+            if (f_end == from.end())
+                throw std::runtime_error("--out " + c.out_dir + " is " + (o_at == out.end() ? "" : "inside ") +
+                                         "the calibration named by --from " + from_dir +
+                                         ", which a replay only reads: choose an --out outside it");
+        }
         const auto lock = lock_batch_output(c);  // one writer per output directory (a batch's shares together)
         ExplainOptions o;
         o.out_dir = c.out_dir;

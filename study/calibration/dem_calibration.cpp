@@ -27,6 +27,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A run's record or curve in a replayed calibration that cannot be read.
+class DamagedRecord : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 using Clock = std::chrono::steady_clock;
 
 // The simulated curve of a run (curves/<id>.csv), read by the measured-curve
@@ -116,9 +122,22 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
         nlohmann::json j;
         try {
             if (!in) throw std::runtime_error("no result (the batch was interrupted)");
-            j = nlohmann::json::parse(in);
+            try {
+                j = nlohmann::json::parse(in);
+                if (j.value("status", "") == "ok")
+                    out.curves[ref.request][ref.test] = read_study_curve(dir / "curves" / (ref.id + ".csv"));
+            } catch (const std::exception& e) {
+                // a record or curve that cannot be read is damage, not a failed run:
+                // a replay must not take it for one (a run would be retried)
+                if (!o.write_results)
+                    throw DamagedRecord(d.file + ": " + rec.string() + " (or its curve) cannot be read (" +
+                                             e.what() + "): the calibration there is damaged; run it again with "
+                                             "shearlab calibrate, or name another --from");
+                throw;
+            }
             if (j.value("status", "") != "ok") throw std::runtime_error(j.value("error", std::string("failed")));
-            out.curves[ref.request][ref.test] = read_study_curve(dir / "curves" / (ref.id + ".csv"));
+        } catch (const DamagedRecord&) {
+            throw;
         } catch (const std::exception& e) {
             if (out.error[ref.request].empty())
                 out.error[ref.request] = "test " + d.tests[ref.test].name + ": " + e.what();
@@ -560,7 +579,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
             write_text_atomic((dir / "definition.json").string(), id.dump(1) + "\n");
         }
     }
-    fs::create_directories(dir / "runs");
+    if (o.write_results) fs::create_directories(dir / "runs");
     const std::vector<CalibrationParameter> params = calibration_parameters(d);
     std::vector<std::size_t> fitted;
     for (std::size_t t = 0; t < d.tests.size(); ++t)

@@ -157,6 +157,13 @@ bool result_is_failed(const nlohmann::json& r, const StudyCase& c) {
            same_revision(r);
 }
 
+// A finished record of this case input made by any shear revision: what the
+// tables of a collect take (a run decides by result_is_current).
+bool result_is_finished(const nlohmann::json& r, const StudyCase& c, const fs::path& dir) {
+    return r.is_object() && r.value("status", "") == "ok" && r.contains("key") && r["key"] == c.key &&
+           fs::exists(dir / "curves" / (c.id + ".csv"));
+}
+
 // The build that made a record ("" when it does not say).
 std::string record_build(const nlohmann::json& r) {
     const auto e = r.find("engine");
@@ -467,11 +474,18 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
     }
     CollectReport rep;
     std::vector<nlohmann::json> results(s.cases.size());
+    std::size_t other_revision = 0;
     for (std::size_t i = 0; i < s.cases.size(); ++i) {
         const StudyCase& c = s.cases[i];
         nlohmann::json r = read_json_or_null(dir / "cases" / (c.id + ".json"));
         if (result_is_current(r, c, dir)) {
             ++rep.ok;
+            results[i] = std::move(r);
+        } else if (result_is_finished(r, c, dir)) {
+            // made by another shear revision: tabulated, and said (a run of
+            // the study would run it again)
+            ++rep.ok;
+            ++other_revision;
             results[i] = std::move(r);
         } else if (result_is_failed(r, c)) {
             ++rep.failed;
@@ -482,6 +496,13 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
         }
     }
     write_study_tables(s, results, dir.string());
+    rep.other_revision = other_revision;
+    if (other_revision > 0 && !quiet)
+        std::fprintf(stderr,
+                     "[study] warning: %zu of the %zu finished cases were made by another shear revision than this "
+                     "shearlab's (%d): the tables hold them as they are; running the study again into this folder "
+                     "runs them again\n",
+                     other_revision, rep.ok, k_shear_revision);
     if (!quiet)
         std::fprintf(stderr, "[study] collected %zu finished, %zu failed, %zu missing case(s) into %s\n", rep.ok,
                      rep.failed, rep.missing, dir.string().c_str());

@@ -59,6 +59,7 @@ struct StudyRunReport {
 
 struct CollectReport {
     std::size_t ok = 0, failed = 0, missing = 0;
+    std::size_t other_revision = 0;  // of the ok, made by another shear revision (tabulated as they are)
     std::vector<std::string> missing_ids;
 };
 

@@ -208,6 +208,29 @@ TEST(Explain, NamesAHiddenSeatingSlackAndReportsTheErrorBeforeAndAfter) {
                   std::string::npos) << w;
     }
 
+    // --from a calibration with a damaged record is refused (it was read as a
+    // failed run, and the replay moved the intervals), and nothing is run there
+    {
+        fs::path rec;
+        for (const auto& e : fs::directory_iterator(cal_dir / "runs" / "batch_000" / "cases")) {
+            rec = e.path();
+            break;
+        }
+        ASSERT_FALSE(rec.empty());
+        const std::string whole = slurp(rec);
+        std::ofstream(rec, std::ios::trunc) << whole.substr(0, whole.size() / 2);
+        from.out_dir = (dir / "out_damaged").string();
+        try {
+            (void)run_explain(l, from);
+            ADD_FAILURE() << "--from a calibration with a damaged record was accepted";
+        } catch (const std::runtime_error& e) {
+            EXPECT_NE(std::string(e.what()).find(rec.string() + " (or its curve) cannot be read"), std::string::npos)
+                << e.what();
+        }
+        EXPECT_FALSE(fs::exists(dir / "out_damaged" / "report.json"));
+        std::ofstream(rec, std::ios::trunc) << whole;
+    }
+
     // --from an unfinished calibration is refused, and nothing is run there
     const fs::path best_cases = cal_dir / "runs" / "best" / "cases";
     fs::path removed;

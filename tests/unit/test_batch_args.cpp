@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -173,6 +174,36 @@ TEST(BatchArgs, EveryCommandReportsAnUnknownOption) {
         EXPECT_NE(out.find(option), std::string::npos) << cmd << ": " << out;
         EXPECT_EQ(out.find("more than one"), std::string::npos) << cmd << ": " << out;
     }
+}
+
+// explain --from only reads: an --out inside the calibration, or a --from that
+// is not a finished calibration, is refused before anything is made.
+TEST(BatchArgs, ExplainFromOnlyReadsAndMakesNothingWhenRefused) {
+    const std::string bin = SHEARLAB_BINARY;
+    const std::string data = SHEARLAB_DATA_DIR;
+    if (!std::filesystem::exists(data + "/../../shared/research/measured"))
+        GTEST_SKIP() << "the measured curves (../shared/research/measured) are absent: the loop file cannot be read";
+    namespace fs = std::filesystem;
+    const fs::path tmp = fs::temp_directory_path() / ("shearlab_from_" + std::to_string(::getpid()));
+    fs::create_directories(tmp / "cal");
+    fs::create_directories(tmp / "empty");
+    std::ofstream(tmp / "cal" / "calibration.json") << "{}\n";
+    const std::string loop = data + "/calibrations/enschede_loose_loop.json";
+    std::string out;
+    int rc = shell(bin + " explain " + loop + " --out " + (tmp / "cal" / "x").string() + " --from " +
+                       (tmp / "cal").string() + " --quiet 2>&1",
+                   out);
+    EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 1) << out;
+    EXPECT_NE(out.find("is inside the calibration named by --from"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(tmp / "cal" / "x"));
+    rc = shell(bin + " explain " + loop + " --out " + (tmp / "out2").string() + " --from " + (tmp / "empty").string() +
+                   " --quiet 2>&1",
+               out);
+    EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 1) << out;
+    EXPECT_NE(out.find("not a finished calibration (no calibration.json)"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(tmp / "out2"));
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
 }
 
 // --help (or -h) after any command: its usage on stdout, exit 0, nothing run.

@@ -12,8 +12,9 @@
 //     study files, and nothing of it is merged; a record made from another
 //     case input (its key) is never merged;
 //   * a record of another shear revision (or of a build that named none) is
-//     not finished: a resume runs it again; a record of another build of the
-//     same revision is kept, and the runner counts it.
+//     not finished for a run: a resume runs it again (a collect tabulates it
+//     and counts it); a record of another build of the same revision is kept,
+//     and the runner counts it.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -272,10 +273,14 @@ TEST(StudyCollect, ARecordOfAnotherShearRevisionIsRunAgain) {
     finish_ok(a, s.cases[1], 102.0, engine("0123456789abcdef"));        // another build, same revision
     finish_ok(a, s.cases[2], 103.0, engine(engine_build_id(), k_shear_revision - 1));  // an older revision
     finish_failed(a, s.cases[3], "diverged", engine(engine_build_id(), k_shear_revision + 1));
+    // the tables take every finished record, the older revision's too (a
+    // collect of a study made before must not empty them), and count it
     const CollectReport r = collect_study(a.string(), {}, true);
-    EXPECT_EQ(r.ok, 2u);
+    EXPECT_EQ(r.ok, 3u);
+    EXPECT_EQ(r.other_revision, 1u);
     EXPECT_EQ(r.failed, 0u);
-    EXPECT_EQ(r.missing, 2u);
+    EXPECT_EQ(r.missing, 1u);
+    // a run of the study runs the older revision's case again, and the other revision's failure
     const std::vector<std::size_t> todo = unfinished_cases(s, a.string());
     EXPECT_EQ(todo, (std::vector<std::size_t>{2, 3}));
     // a record that names no engine (made before revisions were recorded)
