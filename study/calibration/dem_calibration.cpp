@@ -504,12 +504,18 @@ std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefini
     return ps;
 }
 
-// What decides a calibration's runs: the definition (its description aside),
-// the base case as "set" leaves it, each test's record as prepared, and the
-// search's revision. Written to DIR/definition.json when a calibration starts.
+// What decides a calibration's runs: the definition (its description and its
+// files' paths aside), the base case as "set" leaves it, each test's record as
+// prepared, and the search's revision. Written to DIR/definition.json when a calibration starts.
 nlohmann::json calibration_identity(const CalibrationDefinition& d) {
     nlohmann::json def = d.source;
     def.erase("description");
+    // where the files lie is not what they hold: the base case is compared as
+    // read, each test's record by its hash
+    def.erase("base_case");
+    if (def.contains("tests") && def["tests"].is_array())
+        for (nlohmann::json& t : def["tests"])
+            if (t.is_object()) t.erase("file");
     nlohmann::json tests = nlohmann::json::array();
     for (const CalibrationTestSpec& t : d.tests)
         tests.push_back({{"name", t.name},

@@ -41,7 +41,8 @@ namespace shearlab {
 [[nodiscard]] std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d);
 
 // What decides a calibration's runs, as DIR/definition.json holds it: the
-// definition without its description, the base case after "set", each test's
+// definition without its description and its files' paths, the base case
+// after "set", each test's
 // name, load and a hash of its prepared record, and k_calibrator_revision.
 // run_dem_calibration writes it when a calibration starts, and refuses a DIR
 // whose definition.json differs (StudyDirectoryMismatch, naming what

@@ -648,10 +648,18 @@ TEST(CalibrationDefinition, AFolderOfAnotherCalibrationIsRefusedBeforeAnyRun) {
     }
     std::ofstream(dir / "definition.json") << "{ truncated";
     EXPECT_THROW((void)run_dem_calibration(d, o), StudyDirectoryMismatch);
-    // a description is not part of it
+    // a description is not part of it, nor where the files lie (the same
+    // record under another name)
     nlohmann::json j = good();
     j["description"] = "another note";
     EXPECT_EQ(calibration_identity(read(j)), calibration_identity(d));
+    j["tests"][0]["file"] = "lab_copy.csv";
+    j["base_case"] = std::string(SHEARLAB_DATA_DIR) + "/cases/../cases/enschede_sand.json";
+    EXPECT_EQ(calibration_identity(read(j)), calibration_identity(d));
+    // but a definition that reads its record otherwise is another (its columns)
+    j["tests"][0]["file"] = "lab_plain.csv";
+    j["tests"][0]["columns"] = {{"displacement", "d"}, {"shear_force", "F"}};
+    EXPECT_NE(calibration_identity(read(j)), calibration_identity(d));
 }
 
 }  // namespace
