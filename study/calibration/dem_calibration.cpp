@@ -577,7 +577,7 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
             if (old != id)
                 throw StudyDirectoryMismatch(
                     d.file + ": " + o.out_dir + " holds a calibration made from another definition or version (" +
-                    identity_differences(old, id) + " differ); " +
+                    "it differs in " + identity_differences(old, id) + "); " +
                     (o.write_results ? "resume only with the definition that made it, or choose another --out"
                                      : "run the calibration again with shearlab calibrate, or name another --from"));
         } else if (o.write_results) {

@@ -212,11 +212,23 @@ void prepare_dir(const Study& s, const fs::path& dir) {
     const nlohmann::json rec = study_record(s);
     const nlohmann::json old = read_json_or_null(dir / "study.json");
     if (!old.is_null()) {
-        if (!old.contains("study") || !same_study(old["study"], rec["study"]))
+        if (!old.contains("study") || !same_study(old["study"], rec["study"])) {
+            // what differs: the study's keys
+            std::string keys;
+            if (old.contains("study") && old["study"].is_object() && rec["study"].is_object()) {
+                std::set<std::string> all;
+                for (const auto& [k, v] : old["study"].items()) all.insert(k);
+                for (const auto& [k, v] : rec["study"].items()) all.insert(k);
+                for (const std::string& k : all)
+                    if (k != "description" &&
+                        old["study"].value(k, nlohmann::json()) != rec["study"].value(k, nlohmann::json()))
+                        keys += (keys.empty() ? "" : ", ") + ("/" + k);
+            }
             throw StudyDirectoryMismatch(
-                (dir / "study.json").string() +
-                ": this output directory holds a different study; resume only with the same study file "
-                "(or choose another --out)");
+                (dir / "study.json").string() + ": this output directory holds a different study" +
+                (keys.empty() ? std::string() : " (it differs in " + keys + ")") +
+                "; resume only with the same study file (or choose another --out)");
+        }
         return;
     }
     write_text_atomic((dir / "study.json").string(), rec.dump(2) + "\n");

@@ -309,5 +309,25 @@ TEST(StudyCollect, TheRunnerCountsTheFinishedCasesOfAnotherBuild) {
     EXPECT_TRUE(rep.aggregated);
 }
 
+// A run into the folder of another study is refused before any case, naming
+// the study's keys that differ.
+TEST(StudyCollect, ARunIntoAnotherStudysFolderNamesWhatDiffers) {
+    const Study s = read(study_doc());
+    const test::TempDir tmp("collect_names_difference");
+    const fs::path a = tmp / "a";
+    make_study_dir(a, s);
+    StudyRunOptions o;
+    o.out_dir = a.string();
+    o.quiet = true;
+    try {
+        (void)run_study(read(lighter_study_doc()), o);
+        ADD_FAILURE() << "a run into another study's folder was taken";
+    } catch (const StudyDirectoryMismatch& e) {
+        const std::string w = e.what();
+        EXPECT_NE(w.find("holds a different study (it differs in /base)"), std::string::npos) << w;
+    }
+    EXPECT_FALSE(fs::exists(a / "results.csv"));
+}
+
 }  // namespace
 }  // namespace shearlab
