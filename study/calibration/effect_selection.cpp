@@ -477,7 +477,10 @@ Scored score_dem(const EffectDefinition& e, const std::vector<GridTest>& g, cons
     const DemRefitResult r = dem(e);
     c.dem_runs = r.runs;
     if (!r.ok || r.model.size() != g.size() || r.values.size() != e.parameters.size()) {
-        c.note = r.ok ? "the DEM refit returned the wrong number of curves or values" : "DEM refit failed: " + r.error;
+        // a refit that made no run was not attempted (e.g. its key is calibrated already)
+        c.note = r.ok            ? "the DEM refit returned the wrong number of curves or values"
+                 : r.runs == 0 ? "not re-simulated: " + r.error
+                               : "DEM refit failed: " + r.error;
         return s;
     }
     for (std::size_t t = 0; t < g.size(); ++t) check_signal(r.model[t], "re-simulated curve of '" + g[t].name + "'");

@@ -614,6 +614,19 @@ TEST(EffectSelection, DemCandidateThroughTheCallback) {
     const SelectionReport n = select_effect({t}, select_effects({"wall_friction"}));
     EXPECT_FALSE(n.candidates[0].fitted);
     EXPECT_NE(n.decision, "effect");
+    // a refit that made no run was not attempted (its key calibrated already,
+    // say): "not re-simulated", and one that ran and failed "failed"
+    for (const std::size_t runs : {0u, 5u}) {
+        const DemRefit broken = [runs](const EffectDefinition&) {
+            DemRefitResult b;
+            b.error = "the reason";
+            b.runs = runs;
+            return b;
+        };
+        const SelectionReport f = select_effect({t}, select_effects({"wall_friction"}), {}, broken);
+        EXPECT_FALSE(f.candidates[0].fitted);
+        EXPECT_EQ(f.candidates[0].note, runs == 0 ? "not re-simulated: the reason" : "DEM refit failed: the reason");
+    }
 }
 
 TEST(EffectSelection, ReportJsonHasTheIssueKeys) {
