@@ -508,25 +508,41 @@ std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefini
 // files' paths aside), the base case as "set" leaves it, each test's record as
 // prepared, and the search's revision. Written to DIR/definition.json when a calibration starts.
 nlohmann::json calibration_identity(const CalibrationDefinition& d) {
-    nlohmann::json def = d.source;
-    def.erase("description");
-    // where the files lie is not what they hold: the base case is compared as
-    // read, each test's record by its hash
-    def.erase("base_case");
-    if (def.contains("tests") && def["tests"].is_array())
-        for (nlohmann::json& t : def["tests"])
-            if (t.is_object()) t.erase("file");
+    // as read, not as written: a default spelt out, "path" for "paths", a
+    // value moved from "set" into the base case are the same calibration
+    nlohmann::json params = nlohmann::json::array();
+    for (const CalibrationParameterSpec& p : d.parameters)
+        params.push_back({{"name", p.name},
+                          {"paths", p.paths},
+                          {"min", p.lower},
+                          {"max", p.upper},
+                          {"log", p.log_scale},
+                          {"unit", p.unit}});
     nlohmann::json tests = nlohmann::json::array();
+    const auto opt = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); };
     for (const CalibrationTestSpec& t : d.tests)
         tests.push_back({{"name", t.name},
+                         {"held_out", t.held_out},
                          {"normal_load_N", t.normal_load},
+                         {"solid_fraction", opt(t.solid_fraction)},
+                         {"specimen_height_m", opt(t.specimen_height_m)},
                          {"record", json_hash({t.measured.displacement_m, t.measured.shear_force_N,
                                                t.measured.vertical_displacement_m})}});
-    return {{"format", 1},
+    return {{"format", 2},
             {"calibrator_revision", k_calibrator_revision},
-            {"definition", def},
             {"base_case", d.base_doc},
-            {"tests", tests}};
+            {"parameters", params},
+            {"tests", tests},
+            {"objective",
+             {{"peak_force", d.weight_peak_force},
+              {"displacement_at_peak", d.weight_displacement_at_peak},
+              {"dilation", d.weight_dilation}}},
+            {"metrics", d.source.value("metrics", nlohmann::json())},
+            {"seeds", {{"first", d.first_seed}, {"pool", d.seed_pool}}},
+            {"budget",
+             {{"points", d.budget}, {"initial_points", d.initial_points}, {"batch", d.batch},
+              {"replicates", d.replicates}}},
+            {"stop", {{"expected_improvement", d.stop_expected_improvement}, {"patience", d.stop_patience}}}};
 }
 
 namespace {
@@ -535,23 +551,23 @@ namespace {
 std::string identity_differences(const nlohmann::json& old, const nlohmann::json& now) {
     std::string out;
     const auto add = [&](const std::string& what) { out += (out.empty() ? "" : ", ") + what; };
-    if (old.value("calibrator_revision", 0) != now.value("calibrator_revision", 0))
+    if (old.value("calibrator_revision", nlohmann::json(0)) != now["calibrator_revision"])
         add("the search's revision (" + old.value("calibrator_revision", nlohmann::json(0)).dump() + " there, " +
             now["calibrator_revision"].dump() + " in this shearlab)");
-    const nlohmann::json od = old.value("definition", nlohmann::json::object());
-    const nlohmann::json& nd = now["definition"];
-    std::set<std::string> keys;
-    for (const auto& [k, v] : od.items()) keys.insert(k);
-    for (const auto& [k, v] : nd.items()) keys.insert(k);
-    for (const std::string& k : keys)
-        if (od.value(k, nlohmann::json()) != nd.value(k, nlohmann::json())) add("/" + k);
-    if (old.value("base_case", nlohmann::json()) != now["base_case"]) add("the base case");
+    for (const char* k : {"base_case", "parameters", "objective", "metrics", "seeds", "budget", "stop"})
+        if (old.value(k, nlohmann::json()) != now[k]) add(std::string(k) == "base_case" ? "the base case" : "/" + std::string(k));
     const nlohmann::json ot = old.value("tests", nlohmann::json::array());
-    for (std::size_t i = 0; i < now["tests"].size(); ++i) {
-        const nlohmann::json& t = now["tests"][i];
-        if (i < ot.size() && ot[i].value("name", "") == t["name"] && ot[i].value("record", "") != t["record"])
-            add("the record of test " + t["name"].get<std::string>());
+    const nlohmann::json& nt = now["tests"];
+    bool tests_other = ot.size() != nt.size();
+    for (std::size_t i = 0; i < nt.size() && i < ot.size(); ++i) {
+        nlohmann::json a = ot[i], b = nt[i];
+        if (a.value("name", "") == b["name"] && a.value("record", "") != b["record"])
+            add("the record of test " + b["name"].get<std::string>());
+        a.erase("record");
+        b.erase("record");
+        if (a != b) tests_other = true;
     }
+    if (tests_other) add("/tests");
     if (out.empty() && old != now) add("the folder's definition.json");
     return out;
 }
@@ -580,7 +596,9 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
                     "it differs in " + identity_differences(old, id) + "); " +
                     (o.write_results ? "resume only with the definition that made it, or choose another --out"
                                      : "run the calibration again with shearlab calibrate, or name another --from"));
-        } else if (o.write_results) {
+        } else if (o.write_results && !fs::exists(dir / "runs")) {
+            // a new folder; one made before definition.json existed gets it
+            // when the calibration has matched its runs and finished (below)
             fs::create_directories(dir);
             write_text_atomic((dir / "definition.json").string(), id.dump(1) + "\n");
         }
@@ -640,6 +658,8 @@ DemCalibrationReport run_dem_calibration(const CalibrationDefinition& d, const D
     out["shearlab_version"] = SHEARLAB_VERSION;
     if (!o.write_results) return report;
     write_text_atomic((dir / "calibration.json").string(), out.dump(2) + "\n");
+    if (!fs::exists(dir / "definition.json"))
+        write_text_atomic((dir / "definition.json").string(), calibration_identity(d).dump(1) + "\n");
     write_text_atomic((dir / "fit.csv").string(), best.fit_csv);
     write_text_atomic((dir / "history.csv").string(), history_csv(params, cr));
     return report;

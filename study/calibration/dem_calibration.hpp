@@ -40,13 +40,14 @@ namespace shearlab {
 // The calibrator's parameters of a definition (names, bounds, scales, units).
 [[nodiscard]] std::vector<CalibrationParameter> calibration_parameters(const CalibrationDefinition& d);
 
-// What decides a calibration's runs, as DIR/definition.json holds it: the
-// definition without its description and its files' paths, the base case
-// after "set", each test's
-// name, load and a hash of its prepared record, and k_calibrator_revision.
-// run_dem_calibration writes it when a calibration starts, and refuses a DIR
-// whose definition.json differs (StudyDirectoryMismatch, naming what
-// differs) before any run, for a resume and for a replay alike.
+// What decides a calibration's runs, as DIR/definition.json holds it, as read
+// (not as spelt): the base case after "set", the parameters with their bounds,
+// each test's name, load, specimen and a hash of its prepared record, the
+// objective, metrics, seeds, budget and stop rule, and k_calibrator_revision.
+// run_dem_calibration writes it when a new calibration starts (a folder made
+// before it existed gets it when its calibration finishes), and refuses a DIR
+// whose definition.json differs (StudyDirectoryMismatch, naming what differs)
+// before any run, for a resume and for a replay alike.
 [[nodiscard]] nlohmann::json calibration_identity(const CalibrationDefinition& d);
 
 struct DemCalibrationOptions {

@@ -452,7 +452,8 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
     } else if (s.design != "list") {
         const std::int64_t n = root.integer_or("repetitions", 1, 1, 1000);
         const nlohmann::json* b = find_case_value(s.base_doc, "sample.seed");
-        const std::uint64_t first = b && b->is_number_unsigned() ? b->get<std::uint64_t>() : 1;
+        const std::uint64_t first =
+            b && b->is_number_integer() && b->get<std::int64_t>() >= 0 ? static_cast<std::uint64_t>(b->get<std::int64_t>()) : 1;
         for (std::int64_t i = 0; i < n; ++i) s.seeds.push_back(first + static_cast<std::uint64_t>(i));
     }
     const std::string base_name = s.base_case_file.empty() ? file + " /base" : s.base_case_file;
@@ -465,17 +466,22 @@ Study read_study(const nlohmann::json& doc, const std::string& file, const std::
             if (!paths.insert(q).second)
                 e.fail(p.paths.size() > 1 ? "paths" : "path", "case key '" + q + "' is set by two parameters");
         }
-        // a key the study's "set" gives too would be overwritten by the sweep
-        if (root.has("set") && root.at("set").json().is_object())
+        // a key the study's "set" gives too would be overwritten by the sweep in
+        // every case of a grid or a hypercube (one at a time holds it there)
+        if (s.design != "one_at_a_time" && root.has("set") && root.at("set").json().is_object())
             for (const std::string& q : p.paths)
                 if (root.at("set").json().contains(q))
                     root.at("set").fail(q, "case key '" + q + "' is swept by /parameters (\"" + p.name +
                                                "\"), which would overwrite it: remove it from one of them");
         s.parameters.push_back(std::move(p));
     }
-    if (root.has("set") && root.at("set").json().is_object() && root.at("set").json().contains("sample.seed"))
-        root.at("set").fail("sample.seed", "the packing seed of every case is set by \"seeds\" (or \"repetitions\"), "
-                                           "so a value here would be ignored: remove it");
+    // with "repetitions", "set" gives the first seed; with "seeds" or a list's
+    // cases it would be ignored
+    if ((root.has("seeds") || s.design == "list") && root.has("set") && root.at("set").json().is_object() &&
+        root.at("set").json().contains("sample.seed"))
+        root.at("set").fail("sample.seed", "the packing seed of every case is set by " +
+                                               std::string(s.design == "list" ? "its case" : "\"seeds\"") +
+                                               ", so a value here would be ignored: remove it");
     if (root.has("metrics")) s.metrics = read_metric_options(root.at("metrics"));
     const std::vector<std::string> metric_names = study_metric_names(s.metrics);
     if (root.has("fits")) {

@@ -299,7 +299,10 @@ BatchReport run_batch(const Study& s, const std::string& dir, const BatchExecuti
                 continue;  // the reader of the records says what is wrong with it
             }
             const auto en = r.find("engine");
-            if (en == r.end() || !en->is_object() || en->value("shear_revision", 0) != k_shear_revision) ++other;
+            const auto rev = en != r.end() && en->is_object() ? en->find("shear_revision") : r.end();
+            if (en == r.end() || !en->is_object() || rev == en->end() || !rev->is_number_integer() ||
+                rev->get<int>() != k_shear_revision)
+                ++other;
         }
         if (other > 0 && !e.quiet)
             std::fprintf(stderr,

@@ -615,8 +615,8 @@ TEST(CalibrationDefinition, AFolderOfAnotherCalibrationIsRefusedBeforeAnyRun) {
     fs::create_directories(dir);
     nlohmann::json id = calibration_identity(d);
     EXPECT_EQ(id["calibrator_revision"].get<int>(), k_calibrator_revision);
-    EXPECT_FALSE(id["definition"].contains("description"));
-    id["definition"]["budget"]["points"] = 21;
+    EXPECT_EQ(id["budget"]["points"].get<int>(), 20);
+    id["budget"]["points"] = 21;
     id["calibrator_revision"] = k_calibrator_revision - 1;
     std::ofstream(dir / "definition.json") << id.dump(1);
     DemCalibrationOptions o;
@@ -648,6 +648,15 @@ TEST(CalibrationDefinition, AFolderOfAnotherCalibrationIsRefusedBeforeAnyRun) {
     }
     std::ofstream(dir / "definition.json") << "{ truncated";
     EXPECT_THROW((void)run_dem_calibration(d, o), StudyDirectoryMismatch);
+    // a folder made before definition.json existed, resumed with another
+    // definition: refused by its first batch, and not given this one's
+    // definition.json (a resume with the right one would be refused after)
+    const fs::path legacy = scratch() / "legacy";
+    fs::create_directories(legacy / "runs" / "batch_000");
+    std::ofstream(legacy / "runs" / "batch_000" / "study.json") << R"({"study": {"description": "another"}})" << "\n";
+    o.out_dir = legacy.string();
+    EXPECT_THROW((void)run_dem_calibration(d, o), StudyDirectoryMismatch);
+    EXPECT_FALSE(fs::exists(legacy / "definition.json"));
     // a description is not part of it, nor where the files lie (the same
     // record under another name)
     nlohmann::json j = good();
@@ -656,10 +665,19 @@ TEST(CalibrationDefinition, AFolderOfAnotherCalibrationIsRefusedBeforeAnyRun) {
     j["tests"][0]["file"] = "lab_copy.csv";
     j["base_case"] = std::string(SHEARLAB_DATA_DIR) + "/cases/../cases/enschede_sand.json";
     EXPECT_EQ(calibration_identity(read(j)), calibration_identity(d));
-    // but a definition that reads its record otherwise is another (its columns)
-    j["tests"][0]["file"] = "lab_plain.csv";
-    j["tests"][0]["columns"] = {{"displacement", "d"}, {"shear_force", "F"}};
+    // nor how it is spelt: "paths" for "path", a default written out, a value
+    // moved from "set" into the base case's values
+    j = good();
+    j["parameters"][0].erase("path");
+    j["parameters"][0]["paths"] = {"contact.friction"};
+    j["budget"]["initial_points"] = 0;
+    EXPECT_EQ(calibration_identity(read(j)), calibration_identity(d));
+    // what changes the runs is: another bound, another record's preparation
+    j["parameters"][0]["max"] = 0.8;
     EXPECT_NE(calibration_identity(read(j)), calibration_identity(d));
+    j = good();
+    j["preparation"] = {{"resample_step", 1e-4}};
+    EXPECT_NE(calibration_identity(read(j))["tests"][0]["record"], calibration_identity(d)["tests"][0]["record"]);
 }
 
 }  // namespace

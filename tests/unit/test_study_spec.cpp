@@ -206,11 +206,17 @@ TEST(StudySpec, BadInputNamesTheFileAndJsonPathBeforeAnyCaseRuns) {
         d["parameters"][0]["path"] = "material.shear_modulis";
         expect_error(d, "/parameters/0/path", "expected a number key of the shear case");
         d = oat();
+        d["design"] = "grid";  // (one at a time holds a parameter at the value "set" gives)
         d["set"] = {{"material.shear_modulus", 2e7}};
         expect_error(d, "/set/material.shear_modulus", "swept by /parameters");
+        d["design"] = "one_at_a_time";
+        EXPECT_EQ(read(d).parameters[0].base, 2e7);
         d = oat();
         d["set"] = {{"sample.seed", 7}};
         expect_error(d, "/set/sample.seed", "set by \"seeds\"");
+        d.erase("seeds");  // with repetitions it is the first seed
+        d["repetitions"] = 2;
+        EXPECT_EQ(read(d).seeds, (std::vector<std::uint64_t>{7, 8}));
         d = oat();
         d["metrics"] = {{"force_at", {0.002, 0.002}}};
         expect_error(d, "/metrics/force_at/1", "a distance not given before");
