@@ -116,6 +116,7 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
     out.interrupted = rep.interrupted;
     out.curves.assign(reqs.size(), std::vector<SimulatedCurve>(d.tests.size()));
     out.error.assign(reqs.size(), "");
+    std::size_t other_revision = 0;  // a replay's runs made by another shear revision
     for (const RunRef& ref : refs) {
         const fs::path rec = dir / "cases" / (ref.id + ".json");
         std::ifstream in(rec);
@@ -124,6 +125,7 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
             if (!in) throw std::runtime_error("no result (the batch was interrupted)");
             try {
                 j = nlohmann::json::parse(in);
+                if (!record_of_this_revision(j)) ++other_revision;
                 if (j.value("status", "") == "ok")
                     out.curves[ref.request][ref.test] = read_study_curve(dir / "curves" / (ref.id + ".csv"));
             } catch (const std::exception& e) {
@@ -143,6 +145,12 @@ BatchOutcome run_evaluations(const CalibrationDefinition& d, const std::vector<E
                 out.error[ref.request] = "test " + d.tests[ref.test].name + ": " + e.what();
         }
     }
+    // read as they are; a refit the replay makes now is of this revision
+    if (!o.write_results && other_revision > 0 && !how.quiet)
+        std::fprintf(stderr,
+                     "warning: %s: %zu of its %zu runs were made by another shear revision than this shearlab's "
+                     "(%d): they are read as they are, and a DEM refit made now is of this revision\n",
+                     dir.string().c_str(), other_revision, refs.size(), k_shear_revision);
     return out;
 }
 
@@ -551,23 +559,28 @@ namespace {
 std::string identity_differences(const nlohmann::json& old, const nlohmann::json& now) {
     std::string out;
     const auto add = [&](const std::string& what) { out += (out.empty() ? "" : ", ") + what; };
-    if (old.value("calibrator_revision", nlohmann::json(0)) != now["calibrator_revision"])
-        add("the search's revision (" + old.value("calibrator_revision", nlohmann::json(0)).dump() + " there, " +
-            now["calibrator_revision"].dump() + " in this shearlab)");
-    for (const char* k : {"base_case", "parameters", "objective", "metrics", "seeds", "budget", "stop"})
-        if (old.value(k, nlohmann::json()) != now[k]) add(std::string(k) == "base_case" ? "the base case" : "/" + std::string(k));
-    const nlohmann::json ot = old.value("tests", nlohmann::json::array());
-    const nlohmann::json& nt = now["tests"];
-    bool tests_other = ot.size() != nt.size();
-    for (std::size_t i = 0; i < nt.size() && i < ot.size(); ++i) {
-        nlohmann::json a = ot[i], b = nt[i];
-        if (a.value("name", "") == b["name"] && a.value("record", "") != b["record"])
-            add("the record of test " + b["name"].get<std::string>());
-        a.erase("record");
-        b.erase("record");
-        if (a != b) tests_other = true;
+    for (const std::string& k : differing_keys(old, now)) {
+        if (k == "calibrator_revision") {
+            add("the search's revision (" + old.value(k, nlohmann::json(0)).dump() + " there, " + now[k].dump() +
+                " in this shearlab)");
+        } else if (k == "base_case") {
+            add("the base case");
+        } else if (k == "tests") {
+            // a test whose record alone differs is named; any other change is /tests
+            const nlohmann::json ot = old.value("tests", nlohmann::json::array());
+            const nlohmann::json& nt = now["tests"];
+            bool tests_other = !ot.is_array() || ot.size() != nt.size();
+            for (std::size_t i = 0; ot.is_array() && i < nt.size() && i < ot.size(); ++i)
+                for (const std::string& d : differing_keys(ot[i], nt[i]))
+                    if (d == "record" && ot[i].value("name", "") == nt[i]["name"])
+                        add("the record of test " + nt[i]["name"].get<std::string>());
+                    else
+                        tests_other = true;
+            if (tests_other) add("/tests");
+        } else if (k != "format") {
+            add("/" + k);
+        }
     }
-    if (tests_other) add("/tests");
     if (out.empty() && old != now) add("the folder's definition.json");
     return out;
 }

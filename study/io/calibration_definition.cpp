@@ -411,9 +411,7 @@ CalibrationDefinition read_calibration(const nlohmann::json& doc, const std::str
         // a value "set" gave is named at its key in "set"
         if (root.has("set") && root.at("set").json().is_object())
             for (const auto& [k, v] : root.at("set").json().items()) {
-                std::string pointer = "/" + k;
-                std::replace(pointer.begin(), pointer.end(), '.', '/');
-                if (e.path() == pointer || e.path().rfind(pointer + "/", 0) == 0) {
+                if (pointer_within(e.path(), case_key_pointer(k))) {
                     const std::string prefix = e.file() + ": " + e.path() + ": ";
                     const std::string what = e.what();
                     root.at("set").fail(k, "makes the base case invalid (" + e.path() + "): " +

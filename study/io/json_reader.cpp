@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -101,6 +102,21 @@ std::string pointer_escape(std::string_view key) {
         else if (c == '/') out += "~1";
         else out += c;
     }
+    return out;
+}
+
+bool pointer_within(const std::string& path, const std::string& pointer) {
+    return path == pointer || path.rfind(pointer + "/", 0) == 0;
+}
+
+std::vector<std::string> differing_keys(const nlohmann::json& a, const nlohmann::json& b) {
+    if (!a.is_object() || !b.is_object()) return {};
+    std::set<std::string> keys;
+    for (const auto& [k, v] : a.items()) keys.insert(k);
+    for (const auto& [k, v] : b.items()) keys.insert(k);
+    std::vector<std::string> out;
+    for (const std::string& k : keys)
+        if (a.value(k, nlohmann::json()) != b.value(k, nlohmann::json())) out.push_back(k);
     return out;
 }
 

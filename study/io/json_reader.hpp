@@ -77,6 +77,11 @@ struct Range {
 [[nodiscard]] std::string describe_json(const nlohmann::json& j);
 // Escapes a key for use in a JSON Pointer (~ -> ~0, / -> ~1).
 [[nodiscard]] std::string pointer_escape(std::string_view key);
+// Whether the JSON Pointer `path` is `pointer` or a path inside it.
+[[nodiscard]] bool pointer_within(const std::string& path, const std::string& pointer);
+// The keys of two objects whose values differ (a key one lacks counts as
+// null), in key order; none when either is not an object.
+[[nodiscard]] std::vector<std::string> differing_keys(const nlohmann::json& a, const nlohmann::json& b);
 
 // Reads and parses a JSON file; a missing file or a syntax error is a SpecError
 // naming the file (and the line and column of the syntax error).

@@ -86,6 +86,14 @@ NumberStatus parse_number(std::string_view text, double& out) {
     return NumberStatus::ok;
 }
 
+// A CSV field as a number, its decimal mark ',' when `comma`.
+NumberStatus parse_field(std::string_view text, bool comma, double& out) {
+    if (!comma) return parse_number(text, out);
+    std::string q(text);
+    std::replace(q.begin(), q.end(), ',', '.');
+    return parse_number(q, out);
+}
+
 // (`in_csv`: the hint for a decimal comma names the CSV test's "columns";
 // a DST-1 file has no such key.)
 std::string number_problem(NumberStatus st, std::string_view text, bool in_csv = true) {
@@ -567,18 +575,12 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
             for (const std::string& field : f) {
                 if (!trim(field).empty()) any_text = true;
                 double v = 0.0;
-                std::string q = field;
-                if (comma) std::replace(q.begin(), q.end(), ',', '.');
-                if (!trim(q).empty() && parse_number(q, v) != NumberStatus::not_a_number) any_number = true;
+                if (!trim(field).empty() && parse_field(field, comma, v) != NumberStatus::not_a_number) any_number = true;
             }
             // and a unit this reader knows in a column it reads (else a row
-            // of decimal commas or text is an error of the data, below)
-            bool known_unit = false;
-            for (const std::size_t i : {ix, iff}) {
-                std::string u(trim(f[i]));
-                if (u.size() >= 2 && (u.front() == '(' || u.front() == '[')) u = u.substr(1, u.size() - 2);
-                if (unit_in_name(u)) known_unit = true;
-            }
+            // of decimal commas or text is an error of the data, below);
+            // unit_in_name takes "(mm)" and "[N]" as it takes a name's brackets
+            const bool known_unit = unit_in_name(f[ix]) || unit_in_name(f[iff]);
             if (any_text && !any_number && known_unit) {
                 unit_row = f;
                 li = k + 1;
@@ -590,9 +592,7 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         std::optional<std::pair<std::string, UnitKind>> said = unit_in_name(names[i]);
         std::string where = "name";
         if (!unit_row.empty() && !trim(unit_row[i]).empty()) {
-            std::string u(trim(unit_row[i]));
-            if (u.size() >= 2 && (u.front() == '(' || u.front() == '[')) u = u.substr(1, u.size() - 2);
-            said = unit_in_name(u);
+            said = unit_in_name(unit_row[i]);
             where = "units row (line " + std::to_string(lines[li - 1].number) + ")";
             if (!said)
                 throw MeasuredDataError(path, std::to_string(lines[li - 1].number),
@@ -638,14 +638,7 @@ MeasuredTest read_measured_csv(const std::string& path, const CsvReadOptions& op
         }
         const auto value = [&](std::size_t i) {
             double v = 0.0;
-            NumberStatus st;
-            if (comma) {
-                std::string q(f[i]);
-                std::replace(q.begin(), q.end(), ',', '.');
-                st = parse_number(q, v);
-            } else {
-                st = parse_number(f[i], v);
-            }
+            const NumberStatus st = parse_field(f[i], comma, v);
             if (st != NumberStatus::ok)
                 throw MeasuredDataError(path, where, "column '" + names[i] + "': " + number_problem(st, f[i]));
             return v;

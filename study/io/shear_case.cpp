@@ -138,6 +138,17 @@ void set_case_value(nlohmann::json& doc, const std::string& key, const nlohmann:
     }
 }
 
+std::string case_key_pointer(const std::string& dotted_key) {
+    std::string pointer;
+    std::stringstream ss(dotted_key);
+    std::string part;
+    while (std::getline(ss, part, '.')) {
+        pointer += '/';
+        pointer += pointer_escape(part);
+    }
+    return pointer;
+}
+
 const nlohmann::json* find_case_value(const nlohmann::json& doc, const std::string& key) {
     const nlohmann::json* node = &doc;
     std::stringstream ss(key);

@@ -158,6 +158,9 @@ void set_case_value(nlohmann::json& doc, const std::string& dotted_key, const nl
                     const std::string& file);
 // The value at a dotted key, or nullptr.
 [[nodiscard]] const nlohmann::json* find_case_value(const nlohmann::json& doc, const std::string& dotted_key);
+// The JSON Pointer of a dotted case key ("material.shear_modulus" ->
+// "/material/shear_modulus"), as the case reader names it in its errors.
+[[nodiscard]] std::string case_key_pointer(const std::string& dotted_key);
 
 // Applies "a.b.c=value" overrides to a JSON document (value parsed as JSON when
 // it parses, else taken as a string). Unknown paths are caught by the reader.

@@ -197,11 +197,7 @@ StudyParameter read_parameter(const JsonReader& r, const std::string& design, co
     // the parameter whose case path the error is at (or inside)
     for (std::size_t i = 0; i < s.parameters.size(); ++i)
         for (std::size_t k = 0; k < s.parameters[i].paths.size(); ++k) {
-            std::string ptr;
-            for (char ch : s.parameters[i].paths[k]) ptr += ch == '.' ? '/' : ch;
-            ptr = "/" + ptr;
-            const std::string& ep = e.path();
-            const bool at_key = ep == ptr || ep.rfind(ptr + "/", 0) == 0;
+            const bool at_key = pointer_within(e.path(), case_key_pointer(s.parameters[i].paths[k]));
             // a key the case reader does not know is a bad path, not a bad value
             const bool unknown = at_key && std::string(e.what()).find("unknown key") != std::string::npos;
             if (!at_key) continue;

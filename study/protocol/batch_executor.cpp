@@ -18,7 +18,6 @@
 #include "study/io/json_reader.hpp"
 #include "study/io/output.hpp"
 #include "study/io/progress.hpp"
-#include "study/protocol/direct_shear.hpp"
 
 namespace shearlab {
 
@@ -287,28 +286,6 @@ BatchReport run_batch(const Study& s, const std::string& dir, const BatchExecuti
             throw std::runtime_error(dir + ": " + std::to_string(missing.size()) + " run(s) without a result (the first " +
                                      missing.front() +
                                      "): the calibration there is not finished; resume it with shearlab calibrate");
-        // runs made by another shear revision are read as they are; a refit
-        // the replay makes now is of this one
-        std::size_t other = 0;
-        for (const StudyCase& c : s.cases) {
-            std::ifstream in(fs::path(dir) / "cases" / (c.id + ".json"));
-            nlohmann::json r;
-            try {
-                r = nlohmann::json::parse(in);
-            } catch (const std::exception&) {
-                continue;  // the reader of the records says what is wrong with it
-            }
-            const auto en = r.find("engine");
-            const auto rev = en != r.end() && en->is_object() ? en->find("shear_revision") : r.end();
-            if (en == r.end() || !en->is_object() || rev == en->end() || !rev->is_number_integer() ||
-                rev->get<int>() != k_shear_revision)
-                ++other;
-        }
-        if (other > 0 && !e.quiet)
-            std::fprintf(stderr,
-                         "warning: %s: %zu of its %zu runs were made by another shear revision than this shearlab's "
-                         "(%d): they are read as they are, and a DEM refit made now is of this revision\n",
-                         dir.c_str(), other, s.cases.size(), k_shear_revision);
         rep.run.total = rep.run.selected = rep.run.already_done = s.cases.size();
         rep.run.aggregated = rep.complete = true;
         return rep;

@@ -23,6 +23,13 @@
 
 namespace shearlab {
 
+bool record_of_this_revision(const nlohmann::json& r) {
+    const auto e = r.find("engine");
+    if (e == r.end() || !e->is_object()) return false;
+    const auto v = e->find("shear_revision");
+    return v != e->end() && v->is_number_integer() && v->get<int>() == k_shear_revision;
+}
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -81,9 +88,9 @@ void write_study_curve(const fs::path& path, const std::vector<CurvePoint>& curv
     f.commit();
 }
 
-// What every result record of a case starts with.
-// The engine that made a record: its version, its build and the revision of
-// the shear run (k_shear_revision).
+// What every result record of a case starts with, the engine that made it
+// included: its version, its build and the revision of the shear run
+// (k_shear_revision).
 nlohmann::json record_head(const Study& s, const StudyCase& c) {
     return {{"id", c.id},
             {"seed", c.seed},
@@ -137,31 +144,21 @@ nlohmann::json run_case(const Study& s, const StudyCase& c, const StudyRunOption
     return r;
 }
 
-// A record made by a shear run of this revision (a record of another
-// revision, or of a build before revisions were recorded, is run again).
-bool same_revision(const nlohmann::json& r) {
-    const auto e = r.find("engine");
-    if (e == r.end() || !e->is_object()) return false;
-    const auto v = e->find("shear_revision");
-    return v != e->end() && v->is_number_integer() && v->get<int>() == k_shear_revision;
-}
-
-bool result_is_current(const nlohmann::json& r, const StudyCase& c, const fs::path& dir) {
-    return r.is_object() && r.value("status", "") == "ok" && r.contains("key") && r["key"] == c.key &&
-           same_revision(r) && fs::exists(dir / "curves" / (c.id + ".csv"));
-}
-
-// A failed result of this case input (a rerun retries it; the tables report it).
-bool result_is_failed(const nlohmann::json& r, const StudyCase& c) {
-    return r.is_object() && r.value("status", "") == "failed" && r.contains("key") && r["key"] == c.key &&
-           same_revision(r);
-}
-
 // A finished record of this case input made by any shear revision: what the
 // tables of a collect take (a run decides by result_is_current).
 bool result_is_finished(const nlohmann::json& r, const StudyCase& c, const fs::path& dir) {
     return r.is_object() && r.value("status", "") == "ok" && r.contains("key") && r["key"] == c.key &&
            fs::exists(dir / "curves" / (c.id + ".csv"));
+}
+
+bool result_is_current(const nlohmann::json& r, const StudyCase& c, const fs::path& dir) {
+    return result_is_finished(r, c, dir) && record_of_this_revision(r);
+}
+
+// A failed result of this case input (a rerun retries it; the tables report it).
+bool result_is_failed(const nlohmann::json& r, const StudyCase& c) {
+    return r.is_object() && r.value("status", "") == "failed" && r.contains("key") && r["key"] == c.key &&
+           record_of_this_revision(r);
 }
 
 // The build that made a record ("" when it does not say).
@@ -215,15 +212,8 @@ void prepare_dir(const Study& s, const fs::path& dir) {
         if (!old.contains("study") || !same_study(old["study"], rec["study"])) {
             // what differs: the study's keys
             std::string keys;
-            if (old.contains("study") && old["study"].is_object() && rec["study"].is_object()) {
-                std::set<std::string> all;
-                for (const auto& [k, v] : old["study"].items()) all.insert(k);
-                for (const auto& [k, v] : rec["study"].items()) all.insert(k);
-                for (const std::string& k : all)
-                    if (k != "description" &&
-                        old["study"].value(k, nlohmann::json()) != rec["study"].value(k, nlohmann::json()))
-                        keys += (keys.empty() ? "" : ", ") + ("/" + k);
-            }
+            for (const std::string& k : differing_keys(old.value("study", nlohmann::json()), rec["study"]))
+                if (k != "description") keys += (keys.empty() ? "" : ", ") + ("/" + k);
             throw StudyDirectoryMismatch(
                 (dir / "study.json").string() + ": this output directory holds a different study" +
                 (keys.empty() ? std::string() : " (it differs in " + keys + ")") +
@@ -486,7 +476,6 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
     }
     CollectReport rep;
     std::vector<nlohmann::json> results(s.cases.size());
-    std::size_t other_revision = 0;
     for (std::size_t i = 0; i < s.cases.size(); ++i) {
         const StudyCase& c = s.cases[i];
         nlohmann::json r = read_json_or_null(dir / "cases" / (c.id + ".json"));
@@ -497,7 +486,7 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
             // made by another shear revision: tabulated, and said (a run of
             // the study would run it again)
             ++rep.ok;
-            ++other_revision;
+            ++rep.other_revision;
             results[i] = std::move(r);
         } else if (result_is_failed(r, c)) {
             ++rep.failed;
@@ -508,13 +497,12 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
         }
     }
     write_study_tables(s, results, dir.string());
-    rep.other_revision = other_revision;
-    if (other_revision > 0 && !quiet)
+    if (rep.other_revision > 0 && !quiet)
         std::fprintf(stderr,
                      "[study] warning: %zu of the %zu finished cases were made by another shear revision than this "
                      "shearlab's (%d): the tables hold them as they are; running the study again into this folder "
                      "runs them again\n",
-                     other_revision, rep.ok, k_shear_revision);
+                     rep.other_revision, rep.ok, k_shear_revision);
     if (!quiet)
         std::fprintf(stderr, "[study] collected %zu finished, %zu failed, %zu missing case(s) into %s\n", rep.ok,
                      rep.failed, rep.missing, dir.string().c_str());

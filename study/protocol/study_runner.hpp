@@ -72,6 +72,11 @@ CollectReport collect_study(const std::string& out_dir, const std::vector<std::s
                             bool quiet = false);
 
 // An output directory that holds another study than the one asked for.
+// Whether a case record was made by a shear run of this revision
+// (k_shear_revision); a record of another revision, or one that names none,
+// is run again by a study and read as it is by a replay.
+[[nodiscard]] bool record_of_this_revision(const nlohmann::json& record);
+
 class StudyDirectoryMismatch : public std::runtime_error {
 public:
     using std::runtime_error::runtime_error;
